@@ -1,0 +1,17 @@
+//! All criterion benchmarks of the workspace, one file per area, under one `criterion_main!`.
+//!
+//! Run: `cargo bench -p benches` (or `cargo bench -p benches -- mlp` for one area).
+
+use criterion::{criterion_group, criterion_main};
+
+mod env_steps;
+mod locomotion_steps;
+mod mlp;
+
+criterion_group!(
+    benches,
+    mlp::benches,
+    env_steps::benches,
+    locomotion_steps::benches
+);
+criterion_main!(benches);

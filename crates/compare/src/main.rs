@@ -1,0 +1,155 @@
+//! `compare`: the one command of ebgail-rs.
+//!
+//! Today it lists the tasks and measures the uniform-random policy on each (the 0 of the paper's
+//! scaled score). The learners, the expert trainer and the sweep arrive as their crates land.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use envs::Env;
+
+mod expert;
+
+#[derive(Parser, Debug)]
+#[command(
+    version,
+    about = "Reproduce the EB-GAIL paper's comparison on rapier tasks"
+)]
+struct Cli {
+    /// Worker threads for rollouts (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// List every task with its dimensions, horizon and control step.
+    Tasks,
+    /// Mean return of the uniform-random policy (the 0 of the scaled score).
+    Random {
+        /// A task name, or `all`.
+        #[arg(long, default_value = "all")]
+        task: String,
+        /// Episodes per task.
+        #[arg(long, default_value_t = 50)]
+        episodes: usize,
+        /// Seed of the first episode; episode `i` uses `seed + i`.
+        #[arg(long, default_value_t = imitation::EVALUATION_SEED)]
+        seed: u64,
+    },
+    /// Train an expert with TRPO on the true reward and write `experts/TASK/` (policy,
+    /// demonstrations, measured expert and random returns). Resumes from a checkpoint.
+    Expert {
+        /// A task name, or `all`.
+        #[arg(long)]
+        task: String,
+        /// Master seed of the training run.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Upper bound on TRPO iterations (default: the task family's recipe).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        experts: std::path::PathBuf,
+    },
+}
+
+fn main() -> Result<()> {
+    let cli = Cli::parse();
+    if let Some(threads) = cli.threads {
+        anyhow::ensure!(threads > 0, "--threads must be at least 1");
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build_global()
+            .context("setting up the thread pool for --threads")?;
+    }
+    match cli.command {
+        Command::Tasks => {
+            println!(
+                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
+                "task", "family", "obs", "act", "horizon", "dt (s)"
+            );
+            for name in envs::task_names() {
+                let env = envs::make(name)?;
+                let s = env.spec();
+                println!(
+                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
+                    s.name,
+                    format!("{:?}", s.family),
+                    s.obs_dim,
+                    s.act_dim,
+                    s.horizon,
+                    s.control_dt
+                );
+            }
+        }
+        Command::Random {
+            task,
+            episodes,
+            seed,
+        } => {
+            anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
+            let names = resolve_tasks(&task)?;
+            println!(
+                "uniform-random policy, {episodes} episodes per task, seeds {seed}..{}",
+                seed + episodes as u64
+            );
+            println!(
+                "{:<18} {:>12} {:>10} {:>10}",
+                "task", "mean return", "std", "mean len"
+            );
+            for name in names {
+                let stats = imitation::evaluate_random(
+                    || envs::make(name).expect("registered"),
+                    episodes,
+                    seed,
+                )?;
+                let mean_len = stats.lengths.iter().sum::<usize>() as f64 / episodes as f64;
+                println!(
+                    "{:<18} {:>12.2} {:>10.2} {:>10.1}",
+                    name, stats.mean_return, stats.std_return, mean_len
+                );
+            }
+        }
+        Command::Expert {
+            task,
+            seed,
+            iterations,
+            experts,
+        } => {
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            for name in resolve_tasks(&task)? {
+                let meta = expert::train_expert(&expert::ExpertArgs {
+                    task: name.to_owned(),
+                    seed,
+                    max_iterations: iterations,
+                    experts_dir: experts.clone(),
+                    command: command.clone(),
+                })?;
+                println!(
+                    "{name}: expert {:.2} +- {:.2}, random {:.2} +- {:.2}, {} ({}), {} env steps, {:.0} s",
+                    meta.expert.mean,
+                    meta.expert.std,
+                    meta.random.mean,
+                    meta.random.std,
+                    if meta.solved { "solved" } else { "NOT solved" },
+                    meta.criterion,
+                    meta.training.env_steps,
+                    meta.training.wall_seconds
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `all` or one registered name; an unknown name lists the valid ones.
+fn resolve_tasks(task: &str) -> Result<Vec<&'static str>> {
+    if task == "all" {
+        return Ok(envs::task_names());
+    }
+    let env = envs::make(task).with_context(|| format!("--task {task}"))?;
+    Ok(vec![env.spec().name])
+}

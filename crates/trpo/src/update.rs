@@ -1,0 +1,267 @@
+//! One TRPO iteration (Schulman et al. 2015, Algorithm "single path", with GAE).
+
+use faer::{Mat, MatRef};
+use nn::{
+    FisherOperator, GaussianPolicy, GaussianPolicyConfig, MlpCache, Normalizer, NormalizerConfig,
+};
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+use crate::rollout::{Boundary, Rollouts};
+use crate::value::{ValueConfig, ValueFunction};
+use crate::{StepEnd, backtracking_line_search, conjugate_gradient, dot, gae, standardize};
+
+/// TRPO's hyperparameters. Defaults are those of GAIL's code (Ho & Ermon 2016), which the
+/// EB-GAIL paper's protocol follows (`TASKS.md`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrpoConfig {
+    /// Bound on the mean KL(old || new) of one step. Default 0.01.
+    pub max_kl: f64,
+    /// The line search accepts a step whose measured KL is at most `kl_slack * max_kl`.
+    /// Default 1.5, as OpenAI baselines' TRPO: the full step is scaled so that the *quadratic*
+    /// model of the KL equals `max_kl`, and on cart-pole the measured KL of that step came out
+    /// 0.0105-0.0108 for `max_kl` 0.01; a strict bound then always halved the step, learning
+    /// half as fast for no gain in stability.
+    pub kl_slack: f64,
+    /// Conjugate-gradient iterations for the natural gradient. Default 10.
+    pub cg_iterations: usize,
+    /// CG stops early once the squared residual is below this. Default 1e-10.
+    pub cg_residual_tol: f64,
+    /// Added to the Fisher matrix's diagonal (`F + damping I`). Default 0.1.
+    pub damping: f32,
+    /// Fraction of the batch used for Fisher-vector products (the gradient always uses all of
+    /// it). Default 1.0; 0.2 makes CG about five times cheaper on 50,000-step batches with
+    /// little change in the step (OpenAI baselines' `cg` subsampling).
+    pub fisher_fraction: f64,
+    /// Discount. Default 0.995.
+    pub gamma: f64,
+    /// GAE's lambda. Default 0.97.
+    pub lambda: f64,
+    /// Weight of the policy's entropy in the objective (the paper's `lambda H(pi)`, Algorithm 1
+    /// step 5, entering with the sign that rewards exploration). Default 0.0, as in GAIL's
+    /// TRPO; adversarial learners set their own.
+    pub entropy_coef: f64,
+    /// Step shrink factor of the line search. Default 0.5.
+    pub line_search_shrink: f64,
+    /// Candidate steps tried by the line search. Default 10.
+    pub line_search_steps: usize,
+    /// Standardise advantages over the batch. Default true.
+    pub standardize_advantages: bool,
+    /// Policy network hidden widths. Default `[100, 100]` (the paper, section 4.3).
+    pub policy_hidden: Vec<usize>,
+    /// Initial log standard deviation of the policy. Default 0.0 (std 1 in `[-1, 1]` units).
+    pub init_log_std: f32,
+    /// The value function.
+    pub value: ValueConfig,
+}
+
+impl Default for TrpoConfig {
+    fn default() -> Self {
+        Self {
+            max_kl: 0.01,
+            kl_slack: 1.5,
+            cg_iterations: 10,
+            cg_residual_tol: 1e-10,
+            damping: 0.1,
+            fisher_fraction: 1.0,
+            gamma: 0.995,
+            lambda: 0.97,
+            entropy_coef: 0.0,
+            line_search_shrink: 0.5,
+            line_search_steps: 10,
+            standardize_advantages: true,
+            policy_hidden: vec![100, 100],
+            init_log_std: 0.0,
+            value: ValueConfig::default(),
+        }
+    }
+}
+
+/// What one TRPO iteration did; the same names appear in logs and JSON.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrpoStats {
+    /// Mean KL(old || new) of the accepted step (0 if rejected).
+    pub kl: f64,
+    /// Surrogate improvement of the accepted step (0 if rejected).
+    pub surrogate_gain: f64,
+    /// Improvement the linear model predicted for the full step.
+    pub expected_gain: f64,
+    /// Policy entropy after the step (nats).
+    pub entropy: f64,
+    /// Conjugate-gradient residual norm.
+    pub cg_residual: f64,
+    /// Candidate steps the line search evaluated.
+    pub line_search_steps: usize,
+    /// Whether a step was accepted; when false the policy is unchanged.
+    pub accepted: bool,
+    /// Value function's mean squared error on this batch's targets, before fitting.
+    pub value_loss: f64,
+    /// Mean of the rewards the step optimised (true or relabelled).
+    pub mean_reward: f64,
+}
+
+/// A policy with its observation normaliser and value baseline: everything TRPO updates.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Agent {
+    /// The Gaussian policy, acting on normalised observations.
+    pub policy: GaussianPolicy,
+    /// Running statistics of raw observations, updated after each iteration.
+    pub obs_normalizer: Normalizer,
+    /// The GAE baseline.
+    pub value: ValueFunction,
+}
+
+impl Agent {
+    /// A fresh agent for a task with these dimensions.
+    pub fn new(obs_dim: usize, act_dim: usize, config: &TrpoConfig, seed: u64) -> Self {
+        let mut rng = nn::Rng::seed_from_u64(seed);
+        let mut pc = GaussianPolicyConfig::new(obs_dim, act_dim);
+        pc.hidden = config.policy_hidden.clone();
+        pc.init_log_std = config.init_log_std;
+        Self {
+            policy: GaussianPolicy::new(&pc, &mut rng),
+            obs_normalizer: Normalizer::new(obs_dim, NormalizerConfig::default()),
+            value: ValueFunction::new(obs_dim, &config.value, &mut rng),
+        }
+    }
+}
+
+/// One TRPO iteration on `batch` with per-step `rewards` (the true ones, or a learner's).
+///
+/// 1. Values of every state and of every cut episode's last state; GAE advantages (standardised).
+/// 2. Policy gradient `g` of the surrogate `mean(ratio * A) + entropy_coef * H` at the old policy.
+/// 3. Natural direction `x = F^-1 g` by conjugate gradient on the exact Fisher-vector product.
+/// 4. Full step `x * sqrt(2 max_kl / x^T F x)`, then the backtracking line search.
+/// 5. Value function refit; observation statistics updated with this batch.
+///
+/// # Panics
+/// If `rewards` does not have one entry per step.
+pub fn trpo_step(
+    agent: &mut Agent,
+    batch: &Rollouts,
+    rewards: &[f32],
+    config: &TrpoConfig,
+    rng: &mut nn::Rng,
+) -> TrpoStats {
+    assert_eq!(rewards.len(), batch.len(), "trpo_step: one reward per step");
+    let n = batch.len();
+    let obs = batch.normalized_obs(&agent.obs_normalizer);
+    let acts = batch.acts_mat();
+
+    // 1. Advantages.
+    let values = agent.value.predict(obs.as_ref());
+    let cut_values = if batch.cut_obs.is_empty() {
+        Vec::new()
+    } else {
+        let cut =
+            crate::rollout::rows_to_mat(&batch.cut_obs, batch.obs_dim, Some(&agent.obs_normalizer));
+        agent.value.predict(cut.as_ref())
+    };
+    let ends: Vec<StepEnd> = batch
+        .boundaries
+        .iter()
+        .map(|b| match *b {
+            Boundary::Continues => StepEnd::Continues,
+            Boundary::Terminated => StepEnd::Terminated,
+            Boundary::Cut(k) => StepEnd::Cut {
+                next_value: cut_values[k],
+            },
+        })
+        .collect();
+    let adv = gae(rewards, &values, &ends, config.gamma, config.lambda);
+    let mut advantages = adv.advantages;
+    if config.standardize_advantages {
+        standardize(&mut advantages);
+    }
+
+    // 2. Gradient of the surrogate at the old policy (ratio = 1 there).
+    let old = agent.policy.clone();
+    let old_logp = old.log_prob(obs.as_ref(), acts.as_ref());
+    let weights: Vec<f32> = advantages.iter().map(|&a| a / n as f32).collect();
+    let mut g = vec![0.0f32; old.num_params()];
+    let mut cache = MlpCache::new();
+    old.grad_weighted_log_prob(obs.as_ref(), acts.as_ref(), &weights, &mut g, &mut cache);
+    let mean_params = old.mean_net().num_params();
+    for gl in &mut g[mean_params..] {
+        // dH/dl_j = 1 for a diagonal Gaussian.
+        *gl += config.entropy_coef as f32;
+    }
+    let surrogate = |policy: &GaussianPolicy, cache: &mut MlpCache| -> f64 {
+        let logp = policy.log_prob_with(obs.as_ref(), acts.as_ref(), cache);
+        let s: f64 = logp
+            .iter()
+            .zip(&old_logp)
+            .zip(&advantages)
+            .map(|((&l, &lo), &a)| f64::from(l - lo).exp() * f64::from(a))
+            .sum::<f64>()
+            / n as f64;
+        s + config.entropy_coef * f64::from(policy.entropy())
+    };
+    let surrogate_before = surrogate(&old, &mut cache);
+
+    // 3. Natural gradient direction.
+    let fisher_obs = subsample_rows(obs.as_ref(), config.fisher_fraction);
+    let mut fisher = FisherOperator::new(&old, fisher_obs.as_ref(), config.damping);
+    let cg = conjugate_gradient(
+        |v, out| fisher.apply(v, out),
+        &g,
+        config.cg_iterations,
+        config.cg_residual_tol,
+    );
+    let mut fx = vec![0.0f32; g.len()];
+    fisher.apply(&cg.x, &mut fx);
+    let x_f_x = dot(&cg.x, &fx);
+
+    // 4. Scale to the trust region and search along the step.
+    let mut stats = TrpoStats {
+        cg_residual: cg.residual_norm,
+        mean_reward: rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / n.max(1) as f64,
+        ..TrpoStats::default()
+    };
+    if x_f_x.is_finite() && x_f_x > 0.0 {
+        let scale = (2.0 * config.max_kl / x_f_x).sqrt();
+        let full_step: Vec<f32> =
+            cg.x.iter()
+                .map(|&v| (f64::from(v) * scale) as f32)
+                .collect();
+        stats.expected_gain = dot(&g, &full_step);
+        let mut params = old.params();
+        let mut candidate = old.clone();
+        let outcome = backtracking_line_search(
+            &mut params,
+            &full_step,
+            surrogate_before,
+            config.max_kl * config.kl_slack,
+            config.line_search_shrink,
+            config.line_search_steps,
+            |p| {
+                candidate.set_params(p);
+                let s = surrogate(&candidate, &mut cache);
+                (s, f64::from(old.kl(&candidate, obs.as_ref())))
+            },
+        );
+        agent.policy.set_params(&params);
+        stats.accepted = outcome.accepted;
+        stats.kl = outcome.kl;
+        stats.surrogate_gain = outcome.surrogate_gain;
+        stats.line_search_steps = outcome.candidates;
+    }
+    stats.entropy = f64::from(agent.policy.entropy());
+
+    // 5. Baseline and observation statistics for the next iteration.
+    stats.value_loss = agent.value.fit(obs.as_ref(), &adv.returns, rng);
+    let raw = crate::rollout::rows_to_mat(&batch.obs, batch.obs_dim, None);
+    agent.obs_normalizer.update(raw.as_ref());
+    stats
+}
+
+/// Every `1/fraction`-th row (all rows when `fraction >= 1`): a deterministic, evenly spread
+/// subsample, so CG sees every part of every trajectory.
+fn subsample_rows(m: MatRef<'_, f32>, fraction: f64) -> Mat<f32> {
+    if fraction >= 1.0 || m.nrows() < 2 {
+        return m.to_owned();
+    }
+    let stride = (1.0 / fraction.max(1e-6)).round().max(1.0) as usize;
+    let rows: Vec<usize> = (0..m.nrows()).step_by(stride).collect();
+    Mat::from_fn(rows.len(), m.ncols(), |i, j| m[(rows[i], j)])
+}

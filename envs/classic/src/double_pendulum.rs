@@ -1,0 +1,250 @@
+//! `double-pendulum`: balance two poles stacked on a cart (rllab
+//! `mujoco/inverted_double_pendulum_env.py`, model `inverted_double_pendulum.xml`).
+
+use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
+use rand::{Rng, SeedableRng};
+use rapier2d::prelude::*;
+
+use crate::sim::{self, Sim};
+
+/// Cart mass (kg): MuJoCo's capsule of radius 0.1 and half-length 0.1 at density 1000.
+pub const CART_MASS: f32 = 10.472;
+/// Mass of each pole (kg): a capsule of radius 0.045 and length 0.6 at density 1000.
+pub const POLE_MASS: f32 = 4.1987;
+/// Inertia of each pole about its centre of mass, across the pole (kg m^2), as MuJoCo compiles it.
+pub const POLE_INERTIA: f32 = 0.15497;
+/// Length of each pole (m), hinge to hinge; the tip site is at the end of pole 2.
+pub const POLE_LENGTH: f32 = 0.6;
+/// Gravity (m/s^2, downwards). MuJoCo's model also has 1e-5 along x, which we drop.
+pub const GRAVITY: f32 = 9.81;
+/// Force on the cart (N) for an action of 1: the actuator's gear.
+pub const GEAR: f32 = 500.0;
+/// Viscous damping of every joint (N s/m or N m s/rad): the model's joint default.
+pub const JOINT_DAMPING: f32 = 0.05;
+/// Range of the cart's slider (m).
+pub const SLIDER_RANGE: f32 = 10.0;
+/// Observed velocities are clipped to +-this (rllab's observation).
+pub const VELOCITY_CLIP: f32 = 10.0;
+/// Seconds per control step: MuJoCo's 0.01 s with frame skip 2.
+pub const CONTROL_DT: f32 = 0.02;
+
+/// Substeps per control step used by `new` (see the crate README for the accuracy study).
+pub const DEFAULT_SUBSTEPS: usize = 4;
+
+/// The state in MuJoCo's generalized coordinates (`qpos`, `qvel`): the pole angles turn about
+/// MuJoCo's +y axis, so a positive angle leans the pole towards +x; `q2` is relative to pole 1.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DoublePendulumState {
+    /// Cart position (m).
+    pub x: f32,
+    /// Angle of pole 1 from upright (rad), unwrapped.
+    pub q1: f32,
+    /// Angle of pole 2 relative to pole 1 (rad), unwrapped.
+    pub q2: f32,
+    /// Cart velocity (m/s).
+    pub x_dot: f32,
+    /// Angular velocity of hinge 1 (rad/s).
+    pub q1_dot: f32,
+    /// Angular velocity of hinge 2 (rad/s).
+    pub q2_dot: f32,
+}
+
+impl DoublePendulumState {
+    /// Position `(x, height)` of the tip site at the end of pole 2 (m); the hinge of pole 1 is at
+    /// height 0.
+    pub fn tip(&self) -> [f32; 2] {
+        let a2 = self.q1 + self.q2;
+        [
+            self.x + POLE_LENGTH * (self.q1.sin() + a2.sin()),
+            POLE_LENGTH * (self.q1.cos() + a2.cos()),
+        ]
+    }
+
+    /// Writes the 8 observations.
+    fn write(&self, obs: &mut [f32]) {
+        let clip = |v: f32| v.clamp(-VELOCITY_CLIP, VELOCITY_CLIP);
+        obs.copy_from_slice(&[
+            self.x,
+            self.q1.sin(),
+            self.q2.sin(),
+            self.q1.cos(),
+            self.q2.cos(),
+            clip(self.x_dot),
+            clip(self.q1_dot),
+            clip(self.q2_dot),
+        ]);
+    }
+}
+
+/// `double-pendulum`: the inverted double pendulum on a cart, MuJoCo's model rebuilt in 2D.
+///
+/// | | rllab `InvertedDoublePendulumEnv` (MuJoCo) | this task (rapier2d) |
+/// |---|---|---|
+/// | bodies | cart 10.472 kg on a slider (range +-10 m); two 0.6 m capsule poles of 4.1987 kg, inertia 0.15497 across | same masses, centres of mass and inertias; no colliders (the model's geoms have `contype 0`) |
+/// | joints | slider, hinge, hinge, each with damping 0.05 | same, as one reduced-coordinate multibody |
+/// | gravity | -9.81 (and 1e-5 along x) | -9.81 |
+/// | step | 0.01 s x frame skip 2, RK4 | 0.02 s as 4 semi-implicit Euler substeps of 5 ms |
+/// | action | gear 500 on the slider, ctrl in [-1, 1] | force `500 a` N on the cart |
+/// | observation (11) | x, sin q1, sin q2, cos q1, cos q2, clip(qvel, +-10) (3), clip(qfrc_constraint, +-10) (3) | the first 8; the constraint forces are dropped |
+/// | reset | q1 ~ U(-20 deg, 20 deg), the rest 0 | same |
+/// | reward | `10 - (0.01 x_tip^2 + (y_tip - 2)^2) - (1e-3 q1'^2 + 5e-3 q2'^2)` | same |
+/// | termination | y_tip <= 1 | same |
+///
+/// Deviations:
+/// - The observation has 8 components, not 11. MuJoCo's `qfrc_constraint` here is only non-zero
+///   while the slider presses its +-10 m limit (the model has no contacts), which an episode that
+///   stays balanced for 500 steps does not reach; rapier does not expose it cheaply.
+/// - Semi-implicit Euler substeps instead of RK4 (see the crate README for the accuracy check).
+/// - The slider limit is rapier's joint limit (a stiff velocity constraint) instead of MuJoCo's
+///   soft constraint with margin 0.01.
+pub struct DoublePendulum {
+    spec: EnvSpec,
+    sim: Sim,
+    cart: RigidBodyHandle,
+    top: MultibodyJointHandle,
+}
+
+impl DoublePendulum {
+    /// Registry name.
+    pub const NAME: &'static str = "double-pendulum";
+
+    /// Builds the task with [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before stepping.
+    pub fn new() -> Self {
+        Self::with_substeps(DEFAULT_SUBSTEPS)
+    }
+
+    /// Builds the task with `substeps` integration substeps per control step (for accuracy
+    /// studies; the task is defined with [`DEFAULT_SUBSTEPS`]).
+    pub fn with_substeps(substeps: usize) -> Self {
+        let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
+        let ground = world.insert_body(RigidBodyBuilder::fixed());
+        let cart = world.insert_body(sim::massive_body(
+            Vector::ZERO,
+            Vector::ZERO,
+            CART_MASS,
+            // MuJoCo's inertia of the cart capsule; irrelevant, the cart cannot turn.
+            0.126_71,
+        ));
+        let com = Vector::new(0.0, POLE_LENGTH / 2.0);
+        let pole1 = world.insert_body(sim::massive_body(
+            Vector::ZERO,
+            com,
+            POLE_MASS,
+            POLE_INERTIA,
+        ));
+        let pole2 = world.insert_body(sim::massive_body(
+            Vector::new(0.0, POLE_LENGTH),
+            com,
+            POLE_MASS,
+            POLE_INERTIA,
+        ));
+        let slider = PrismaticJointBuilder::new(Vector::X)
+            .limits([-SLIDER_RANGE, SLIDER_RANGE])
+            .contacts_enabled(false);
+        world
+            .multibody_joints
+            .insert(ground, cart, slider, true)
+            .expect("slider");
+        let hinge1 = RevoluteJointBuilder::new().contacts_enabled(false);
+        world
+            .multibody_joints
+            .insert(cart, pole1, hinge1, true)
+            .expect("hinge 1");
+        let hinge2 = RevoluteJointBuilder::new()
+            .local_anchor1(Vector::new(0.0, POLE_LENGTH))
+            .contacts_enabled(false);
+        let top = world
+            .multibody_joints
+            .insert(pole1, pole2, hinge2, true)
+            .expect("hinge 2");
+        Self {
+            spec: EnvSpec {
+                name: Self::NAME,
+                family: TaskFamily::Basic,
+                obs_dim: 8,
+                act_dim: 1,
+                action_scale: vec![GEAR],
+                horizon: 500,
+                control_dt: CONTROL_DT,
+            },
+            sim: Sim::new(world, JOINT_DAMPING),
+            cart,
+            top,
+        }
+    }
+
+    /// The current state. Rapier's angles are counter-clockwise in the x-y plane; MuJoCo's turn
+    /// about +y of its x-z plane, the opposite sense, hence the sign flips.
+    pub fn state(&self) -> DoublePendulumState {
+        let ([x, a1, a2], [x_dot, w1, w2]) = self.sim.chain_state::<3>(self.top);
+        DoublePendulumState {
+            x,
+            q1: -a1,
+            q2: -a2,
+            x_dot,
+            q1_dot: -w1,
+            q2_dot: -w2,
+        }
+    }
+
+    /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
+    pub fn set_state(&mut self, s: DoublePendulumState) {
+        self.sim.set_chain_state(
+            self.top,
+            &[s.x, -s.q1, -s.q2],
+            &[s.x_dot, -s.q1_dot, -s.q2_dot],
+        );
+    }
+
+    /// Whether `state` ends the episode: the tip at or below height 1.
+    pub fn is_terminal(state: &DoublePendulumState) -> bool {
+        state.tip()[1] <= 1.0
+    }
+
+    /// The reward for arriving in `state`.
+    pub fn reward(state: &DoublePendulumState) -> f32 {
+        let [x, y] = state.tip();
+        let distance_penalty = 0.01 * x * x + (y - 2.0) * (y - 2.0);
+        let velocity_penalty =
+            1e-3 * state.q1_dot * state.q1_dot + 5e-3 * state.q2_dot * state.q2_dot;
+        10.0 - distance_penalty - velocity_penalty
+    }
+}
+
+impl Default for DoublePendulum {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Env for DoublePendulum {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+        let mut rng = EnvRng::seed_from_u64(seed);
+        let q1 = (rng.random::<f32>() - 0.5) * 40.0f32.to_radians();
+        self.sim.restore();
+        let state = DoublePendulumState {
+            q1,
+            ..DoublePendulumState::default()
+        };
+        self.set_state(state);
+        self.state().write(obs);
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+        let cart = &mut self.sim.world.bodies[self.cart];
+        cart.reset_forces(false);
+        cart.add_force(Vector::new(GEAR * action[0], 0.0), false);
+        self.sim.step();
+        let state = self.state();
+        state.write(obs);
+        Ok(Step {
+            reward: Self::reward(&state),
+            terminated: Self::is_terminal(&state),
+            ..Step::default()
+        })
+    }
+}

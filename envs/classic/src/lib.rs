@@ -1,0 +1,90 @@
+//! The five basic tasks of the benchmark on rapier2d.
+//!
+//! | name | type | obs | act (a = 1 means) | control step | reference |
+//! |---|---|---|---|---|---|
+//! | `cartpole` | [`Cartpole`] | 4 | 10 N on the cart | 0.05 s | rllab `box2d/cartpole_env.py` |
+//! | `cartpole-swingup` | [`CartpoleSwingup`] | 4 | 10 N on the cart | 0.05 s | rllab `box2d/cartpole_swingup_env.py` |
+//! | `mountain-car` | [`MountainCar`] | 2 | 1 N along the car | 0.05 s | rllab `box2d/mountain_car_env.py` |
+//! | `acrobot` | [`Acrobot`] | 6 | 50 N m at the elbow | 0.02 s | rllab `box2d/double_pendulum_env.py` |
+//! | `double-pendulum` | [`DoublePendulum`] | 8 | 500 N on the cart | 0.02 s | rllab `mujoco/inverted_double_pendulum_env.py` |
+//!
+//! Each task's documentation puts its definition next to the rllab reference and lists every
+//! deviation; `README.md` adds the integration study and speeds. Raw tasks assume clipped, valid
+//! actions and never truncate; get them from the registry (`envs::make`), which wraps them in
+//! [`envs_core::Checked`] (validation, clipping, the 500-step horizon, blow-up detection).
+//!
+//! Physics: the chains (cart-poles, acrobot, double pendulum) are reduced-coordinate rapier
+//! multibodies without colliders, so joints are exact; the mountain car is a rigid box on a
+//! static polyline. Every control step is one rapier step split into
+//! `DEFAULT_SUBSTEPS` (4) semi-implicit Euler substeps. Reset noise comes from
+//! [`envs_core::EnvRng`] seeded with the seed passed to `reset`, and every reset restores a
+//! snapshot of the freshly built world, so trajectories are bitwise functions of the seed and
+//! the actions.
+
+mod acrobot;
+mod cartpole;
+mod cartpole_swingup;
+mod double_pendulum;
+mod mountain_car;
+mod sim;
+
+pub use acrobot::{Acrobot, AcrobotState};
+pub use cartpole::{Cartpole, CartpoleState};
+pub use cartpole_swingup::CartpoleSwingup;
+pub use double_pendulum::{DoublePendulum, DoublePendulumState};
+pub use mountain_car::{MountainCar, MountainCarState, track_height};
+
+/// Physical parameters of the cart-pole model, shared by both cart-pole tasks.
+pub mod cartpole_params {
+    pub use crate::cartpole::{
+        CART_HEIGHT, CART_MASS, CART_WIDTH, CONTROL_DT, DEFAULT_SUBSTEPS, FORCE_LIMIT, GRAVITY,
+        POLE_INERTIA, POLE_LENGTH, POLE_MASS, POLE_WIDTH,
+    };
+}
+
+/// Physical parameters of the mountain car.
+pub mod mountain_car_params {
+    pub use crate::mountain_car::{
+        CAR_DENSITY, CAR_HALF_EXTENTS, CONTROL_DT, DEFAULT_SUBSTEPS, FORCE_LIMIT, FRICTION, GOAL_X,
+        GRAVITY, MAX_ABS_X, TRACK_VERTICES,
+    };
+}
+
+/// Physical parameters of the acrobot.
+pub mod acrobot_params {
+    pub use crate::acrobot::{
+        CONTROL_DT, DEFAULT_SUBSTEPS, GRAVITY, LINK_INERTIA, LINK_LENGTH, LINK_MASS, LINK_WIDTH,
+        MAX_ANGULAR_SPEED, TORQUE_LIMIT,
+    };
+}
+
+/// Physical parameters of the inverted double pendulum.
+pub mod double_pendulum_params {
+    pub use crate::double_pendulum::{
+        CART_MASS, CONTROL_DT, DEFAULT_SUBSTEPS, GEAR, GRAVITY, JOINT_DAMPING, POLE_INERTIA,
+        POLE_LENGTH, POLE_MASS, SLIDER_RANGE, VELOCITY_CLIP,
+    };
+}
+
+use envs_core::Env;
+
+/// Names of the tasks this crate provides.
+pub const TASK_NAMES: &[&str] = &[
+    Cartpole::NAME,
+    CartpoleSwingup::NAME,
+    MountainCar::NAME,
+    Acrobot::NAME,
+    DoublePendulum::NAME,
+];
+
+/// Builds the raw (unwrapped) task registered under `name`, or `None` if this crate has none.
+pub fn make_raw(name: &str) -> Option<Box<dyn Env>> {
+    Some(match name {
+        Cartpole::NAME => Box::new(Cartpole::new()),
+        CartpoleSwingup::NAME => Box::new(CartpoleSwingup::new()),
+        MountainCar::NAME => Box::new(MountainCar::new()),
+        Acrobot::NAME => Box::new(Acrobot::new()),
+        DoublePendulum::NAME => Box::new(DoublePendulum::new()),
+        _ => return None,
+    })
+}

@@ -1,0 +1,308 @@
+use rayon::prelude::*;
+
+use crate::{Env, EnvError, EnvSpec, Step, derive_seed};
+
+/// `num_envs` copies of one task stepped together, with automatic reset.
+///
+/// Copy `i` starts its `k`-th episode with seed `derive_seed(derive_seed(master, i), k)`, so every
+/// trajectory is a function of the master seed alone: stepping on 1 or 16 threads, in any order,
+/// gives bitwise the same numbers. Work is spread over the current rayon pool (install a pool of
+/// the size you want with `rayon::ThreadPool::install`); each thread takes a contiguous block of
+/// copies, because one step of a basic task (a few microseconds) is too short to schedule alone.
+pub struct VecEnv<E> {
+    slots: Vec<Slot<E>>,
+    spec: EnvSpec,
+    obs: Vec<f32>,
+    out: VecStep,
+}
+
+struct Slot<E> {
+    env: E,
+    seed_stream: u64,
+    episodes: u64,
+    episode_return: f64,
+    episode_len: usize,
+    /// Return and length of the episode that ended last, kept for [`EpisodeSummary`].
+    last_return: f64,
+    last_len: usize,
+}
+
+/// What one vectorised step produced, for every copy (index `i` is copy `i`).
+#[derive(Clone, Debug, Default)]
+pub struct VecStep {
+    /// Rewards of the transitions just taken.
+    pub rewards: Vec<f32>,
+    /// Per-copy step flags (`terminated`, `truncated`, `diverged`).
+    pub steps: Vec<Step>,
+    /// For a copy whose episode just ended, the observation it ended in (row `i`, `obs_dim`
+    /// values), which is what a truncated episode bootstraps from; the observation returned by
+    /// [`VecEnv::observations`] is already the first of the next episode. Rows of copies that did
+    /// not finish hold stale values.
+    pub final_obs: Vec<f32>,
+    /// Episodes that ended in this step, in copy order.
+    pub finished: Vec<EpisodeSummary>,
+}
+
+/// The return and length of one finished episode.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EpisodeSummary {
+    /// Which copy it ran in.
+    pub env_index: usize,
+    /// Undiscounted sum of rewards, accumulated in f64.
+    pub episode_return: f64,
+    /// Number of control steps.
+    pub length: usize,
+    /// It ended in a physics blow-up.
+    pub diverged: bool,
+}
+
+impl<E: Env> VecEnv<E> {
+    /// Builds `num_envs` copies with `make` and resets them all from `master_seed`.
+    ///
+    /// # Panics
+    /// If `num_envs` is zero.
+    pub fn new(num_envs: usize, master_seed: u64, mut make: impl FnMut() -> E) -> Self {
+        assert!(num_envs > 0, "VecEnv needs at least one environment");
+        let slots: Vec<Slot<E>> = (0..num_envs)
+            .map(|i| Slot {
+                env: make(),
+                seed_stream: derive_seed(master_seed, i as u64),
+                episodes: 0,
+                episode_return: 0.0,
+                episode_len: 0,
+                last_return: 0.0,
+                last_len: 0,
+            })
+            .collect();
+        let spec = slots[0].env.spec().clone();
+        let mut this = Self {
+            obs: vec![0.0; num_envs * spec.obs_dim],
+            out: VecStep {
+                rewards: vec![0.0; num_envs],
+                steps: vec![Step::default(); num_envs],
+                final_obs: vec![0.0; num_envs * spec.obs_dim],
+                finished: Vec::new(),
+            },
+            slots,
+            spec,
+        };
+        let obs_dim = this.spec.obs_dim;
+        for (slot, obs) in this.slots.iter_mut().zip(this.obs.chunks_mut(obs_dim)) {
+            slot.start_episode(obs);
+        }
+        this
+    }
+
+    /// The task's spec.
+    pub fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    /// Number of copies.
+    pub fn num_envs(&self) -> usize {
+        self.slots.len()
+    }
+
+    /// Current observations, row-major (`num_envs` rows of `obs_dim`).
+    pub fn observations(&self) -> &[f32] {
+        &self.obs
+    }
+
+    /// The copies, e.g. to read a counter of the underlying wrapper.
+    pub fn envs(&self) -> impl Iterator<Item = &E> {
+        self.slots.iter().map(|s| &s.env)
+    }
+
+    /// Steps every copy with its row of `actions` (row-major, `num_envs` rows of `act_dim`),
+    /// resetting the copies whose episode ended.
+    ///
+    /// # Errors
+    /// A wrong-sized slice or a non-finite action is rejected before any copy moves, so the
+    /// batch stays consistent.
+    pub fn step(&mut self, actions: &[f32]) -> Result<&VecStep, EnvError> {
+        let (n, act_dim, obs_dim) = (self.slots.len(), self.spec.act_dim, self.spec.obs_dim);
+        if actions.len() != n * act_dim {
+            return Err(EnvError::VecActionLength {
+                task: self.spec.name,
+                expected: n * act_dim,
+                got: actions.len(),
+                num_envs: n,
+                act_dim,
+            });
+        }
+        for row in actions.chunks(act_dim) {
+            self.spec.validate_action(row)?;
+        }
+
+        let block = n.div_ceil(rayon::current_num_threads().max(1));
+        let out = &mut self.out;
+        let results: Vec<Result<(), EnvError>> = self
+            .slots
+            .par_chunks_mut(block)
+            .zip(self.obs.par_chunks_mut(block * obs_dim))
+            .zip(actions.par_chunks(block * act_dim))
+            .zip(out.rewards.par_chunks_mut(block))
+            .zip(out.steps.par_chunks_mut(block))
+            .zip(out.final_obs.par_chunks_mut(block * obs_dim))
+            .map(|(((((slots, obs), acts), rewards), steps), finals)| {
+                for (i, slot) in slots.iter_mut().enumerate() {
+                    let o = &mut obs[i * obs_dim..(i + 1) * obs_dim];
+                    let step = slot.env.step(&acts[i * act_dim..(i + 1) * act_dim], o)?;
+                    slot.episode_return += f64::from(step.reward);
+                    slot.episode_len += 1;
+                    rewards[i] = step.reward;
+                    steps[i] = step;
+                    if step.done() {
+                        finals[i * obs_dim..(i + 1) * obs_dim].copy_from_slice(o);
+                        slot.start_episode(o);
+                    }
+                }
+                Ok(())
+            })
+            .collect();
+        results.into_iter().collect::<Result<(), EnvError>>()?;
+
+        out.finished.clear();
+        for (i, step) in out.steps.iter().enumerate() {
+            if step.done() {
+                let slot = &self.slots[i];
+                out.finished.push(EpisodeSummary {
+                    env_index: i,
+                    episode_return: slot.last_return,
+                    length: slot.last_len,
+                    diverged: step.diverged,
+                });
+            }
+        }
+        Ok(&self.out)
+    }
+}
+
+impl<E: Env> Slot<E> {
+    fn start_episode(&mut self, obs: &mut [f32]) {
+        self.last_return = self.episode_return;
+        self.last_len = self.episode_len;
+        self.env
+            .reset(derive_seed(self.seed_stream, self.episodes), obs);
+        self.episodes += 1;
+        self.episode_return = 0.0;
+        self.episode_len = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Checked, EnvRng, TaskFamily};
+    use rand::{Rng, SeedableRng};
+
+    /// A noisy random walk that terminates when it leaves [-1, 1]: random reset, so seeds matter.
+    struct Walk {
+        spec: EnvSpec,
+        x: f32,
+        rng: EnvRng,
+    }
+
+    impl Walk {
+        fn new() -> Self {
+            Self {
+                spec: EnvSpec {
+                    name: "walk",
+                    family: TaskFamily::Basic,
+                    obs_dim: 2,
+                    act_dim: 1,
+                    action_scale: vec![0.1],
+                    horizon: 20,
+                    control_dt: 1.0,
+                },
+                x: 0.0,
+                rng: EnvRng::seed_from_u64(0),
+            }
+        }
+    }
+
+    impl Env for Walk {
+        fn spec(&self) -> &EnvSpec {
+            &self.spec
+        }
+        fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+            self.rng = EnvRng::seed_from_u64(seed);
+            self.x = self.rng.random_range(-0.5..0.5);
+            obs.copy_from_slice(&[self.x, 0.0]);
+        }
+        fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+            let noise: f32 = self.rng.random_range(-0.2..0.2);
+            self.x += 0.1 * action[0] + noise;
+            obs.copy_from_slice(&[self.x, noise]);
+            Ok(Step {
+                reward: -self.x.abs(),
+                terminated: self.x.abs() > 1.0,
+                ..Step::default()
+            })
+        }
+    }
+
+    fn run(threads: usize) -> (Vec<f32>, Vec<EpisodeSummary>) {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let mut envs = VecEnv::new(7, 42, || Checked::new(Walk::new()));
+            let mut trace = envs.observations().to_vec();
+            let mut finished = Vec::new();
+            for t in 0..100 {
+                let actions: Vec<f32> = (0..7).map(|i| ((i + t) % 3) as f32 - 1.0).collect();
+                let out = envs.step(&actions).unwrap();
+                trace.extend_from_slice(&out.rewards);
+                trace.extend_from_slice(&out.final_obs);
+                finished.extend_from_slice(&out.finished);
+                trace.extend_from_slice(envs.observations());
+            }
+            (trace, finished)
+        })
+    }
+
+    #[test]
+    fn results_do_not_depend_on_the_thread_count() {
+        let (one, finished_one) = run(1);
+        let (two, finished_two) = run(2);
+        let (three, _) = run(3);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&one), bits(&two));
+        assert_eq!(bits(&one), bits(&three));
+        assert_eq!(finished_one, finished_two);
+        // Both kinds of episode end happened, so autoreset was exercised.
+        assert!(finished_one.iter().any(|e| e.length == 20));
+        assert!(finished_one.iter().any(|e| e.length < 20));
+    }
+
+    #[test]
+    fn copies_get_different_seeds_and_episode_returns_add_up() {
+        let mut envs = VecEnv::new(3, 7, || Checked::new(Walk::new()));
+        let first = envs.observations().to_vec();
+        assert!(first[0] != first[2] && first[2] != first[4]);
+        let mut sums = [0.0f64; 3];
+        for _ in 0..60 {
+            let out = envs.step(&[0.0, 0.0, 0.0]).unwrap().clone();
+            for (sum, &r) in sums.iter_mut().zip(&out.rewards) {
+                *sum += f64::from(r);
+            }
+            for e in &out.finished {
+                assert!((e.episode_return - sums[e.env_index]).abs() < 1e-9);
+                sums[e.env_index] = 0.0;
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_action_moves_no_copy() {
+        let mut envs = VecEnv::new(2, 1, || Checked::new(Walk::new()));
+        let before = envs.observations().to_vec();
+        let e = envs.step(&[0.0, f32::INFINITY]).unwrap_err();
+        assert!(matches!(e, EnvError::ActionNotFinite { task: "walk", .. }));
+        let e = envs.step(&[0.0]).unwrap_err();
+        assert!(e.to_string().contains("2 envs x 1"), "{e}");
+        assert_eq!(envs.observations(), &before[..]);
+    }
+}

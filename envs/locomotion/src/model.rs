@@ -1,0 +1,950 @@
+//! A Rust-side description of a MuJoCo-style articulated robot and its builder on rapier3d.
+//!
+//! Each task writes its robot as a list of [`Body`]s (in the MJCF file's tree order) whose
+//! geoms are capsules and spheres given in the body frame, exactly as `fromto` / `pos` + `size`
+//! in the reference XML. [`Robot::build`] turns it into one reduced-coordinate multibody:
+//!
+//! - masses come from the geom volumes at the model's density (capsule = cylinder + two
+//!   hemispheres, as MuJoCo's `inertiafromgeom`), optionally rescaled to a total mass
+//!   (`settotalmass`); bodies without a joint are welded into their parent's rigid body;
+//! - the root is either a planar joint to a fixed base (MuJoCo's slide x, slide z, hinge y, or
+//!   the swimmer's slide x, slide y, hinge z) or a free 6-DoF root;
+//! - hinges become multibody revolute joints with their range as limits, and their damping,
+//!   armature and stiffness as rapier's per-DoF multibody damping (implicit), armature (added to
+//!   the joint-space mass-matrix diagonal, MuJoCo's definition) and implicit joint spring;
+//! - contacts: only robot-vs-floor (self-contacts of the multibody are disabled, parent/child
+//!   pairs excluded as in MuJoCo); friction combines with `max`, as MuJoCo does.
+//!
+//! The generalised state is exposed in MuJoCo's layout (`qpos`, `qvel`), see [`Robot::qpos`].
+
+use rapier3d::na::Unit;
+use rapier3d::prelude::*;
+
+/// Shape of one geom, in the frame of the body it belongs to.
+#[derive(Clone, Copy, Debug)]
+pub enum Shape {
+    /// A capsule between two end points (MuJoCo `fromto`).
+    Capsule {
+        /// One end of the axis segment.
+        from: Vec3,
+        /// The other end.
+        to: Vec3,
+        /// Radius, m.
+        radius: f32,
+    },
+    /// A sphere.
+    Sphere {
+        /// Centre.
+        center: Vec3,
+        /// Radius, m.
+        radius: f32,
+    },
+}
+
+impl Shape {
+    /// A capsule centred at `center` along the direction `dir` (unit), half-length `half`
+    /// (MuJoCo's `pos`, orientation and `size="radius half"`).
+    pub fn capsule_at(center: Vec3, dir: Vec3, radius: f32, half: f32) -> Shape {
+        Shape::Capsule {
+            from: center - dir * half,
+            to: center + dir * half,
+            radius,
+        }
+    }
+
+    /// Centroid (centre of mass at uniform density).
+    pub fn centroid(&self) -> Vec3 {
+        match *self {
+            Shape::Capsule { from, to, .. } => (from + to) * 0.5,
+            Shape::Sphere { center, .. } => center,
+        }
+    }
+
+    /// Volume in m^3.
+    pub fn volume(&self) -> f32 {
+        use std::f32::consts::PI;
+        match *self {
+            Shape::Capsule { from, to, radius } => {
+                PI * radius * radius * (from.distance(to) + 4.0 / 3.0 * radius)
+            }
+            Shape::Sphere { radius, .. } => 4.0 / 3.0 * PI * radius.powi(3),
+        }
+    }
+}
+
+/// One geom: shape and friction coefficient (MuJoCo's sliding friction).
+#[derive(Clone, Copy, Debug)]
+pub struct Geom {
+    /// Shape and placement.
+    pub shape: Shape,
+    /// Sliding friction coefficient.
+    pub friction: f32,
+}
+
+/// A MuJoCo hinge joint between a body and its parent.
+#[derive(Clone, Copy, Debug)]
+pub struct Hinge {
+    /// Joint name as in the XML.
+    pub name: &'static str,
+    /// Joint position in the child body's frame (MuJoCo `pos`).
+    pub anchor: Vec3,
+    /// Rotation axis (MuJoCo `axis`; need not be normalised).
+    pub axis: Vec3,
+    /// Range in radians, if the joint is limited.
+    pub range: Option<[f32; 2]>,
+    /// Viscous damping, N m s / rad.
+    pub damping: f32,
+    /// Rotor inertia added to the joint's diagonal of the mass matrix, kg m^2.
+    pub armature: f32,
+    /// Joint spring stiffness about `qpos = 0`, N m / rad.
+    pub stiffness: f32,
+}
+
+/// Mass of the virtual bodies between the joints of a multi-joint body, kg.
+const VIRTUAL_MASS: f32 = 1e-4;
+/// Their principal inertia, kg m^2.
+const VIRTUAL_INERTIA: f32 = 1e-7;
+
+/// A body's explicit mass properties (MuJoCo `<inertial pos quat mass diaginertia>`).
+#[derive(Clone, Copy, Debug)]
+pub struct Inertial {
+    /// Centre of mass in the body frame.
+    pub pos: Vec3,
+    /// Orientation of the principal axes in the body frame.
+    pub quat: Rotation,
+    /// Mass, kg.
+    pub mass: f32,
+    /// Principal inertia, kg m^2.
+    pub diag: Vec3,
+}
+
+/// How a body is attached to its parent.
+#[derive(Clone, Debug)]
+pub enum Attach {
+    /// Root: slide x, slide z, hinge y to the world (the planar runners).
+    PlanarXz,
+    /// Root: slide x, slide y, hinge z to the world (the swimmer).
+    PlanarXy,
+    /// Root: a free joint (ant, humanoids).
+    Free,
+    /// A hinge to the parent.
+    Hinge(Hinge),
+    /// Several hinges in the XML's order (MuJoCo composes them in sequence).
+    Hinges(Vec<Hinge>),
+    /// No joint: welded to the parent (its geoms join the parent's rigid body).
+    Weld,
+}
+
+/// One body of the robot.
+#[derive(Clone, Debug)]
+pub struct Body {
+    /// Body name as in the XML.
+    pub name: &'static str,
+    /// Index of the parent body in the description (`None` for the root).
+    pub parent: Option<usize>,
+    /// Position of the body frame in the parent's frame (no body rotations in these models).
+    pub pos: Vec3,
+    /// Joint to the parent.
+    pub attach: Attach,
+    /// Explicit mass properties (MuJoCo `<inertial>`); `None` computes them from the geoms.
+    pub inertial: Option<Inertial>,
+    /// Geoms in the body frame.
+    pub geoms: Vec<Geom>,
+}
+
+/// A whole robot description.
+#[derive(Clone, Debug)]
+pub struct RobotDesc {
+    /// Bodies in tree order (parents first), the root first.
+    pub bodies: Vec<Body>,
+    /// Geom density, kg/m^3 (MuJoCo's default is 1000).
+    pub density: f32,
+    /// Rescale all masses so they sum to this (MuJoCo `settotalmass`).
+    pub total_mass: Option<f32>,
+    /// Actuated joints by name, in the XML's actuator order, with their gear.
+    pub actuators: Vec<(&'static str, f32)>,
+    /// Gravity along -z, m/s^2 (0 for the swimmer, whose plane is horizontal).
+    pub gravity: f32,
+    /// Friction of the floor; `None` for no floor.
+    pub floor_friction: Option<f32>,
+    /// Armature of the planar root's three joints (the swimmer's default class gives 0.1).
+    pub root_armature: f32,
+    /// MuJoCo's `ref` of the planar root's z slide: `qpos[1]` reads `ref + displacement`
+    /// (1.25 for Hopper and Walker, 0 for Half-Cheetah).
+    pub root_z_ref: f32,
+}
+
+/// Integration settings of a task.
+#[derive(Clone, Copy, Debug)]
+pub struct Integration {
+    /// Seconds per control step.
+    pub control_dt: f32,
+    /// Rapier steps per control step (user forces are recomputed before each).
+    pub steps: usize,
+    /// Substeps per rapier step (`num_solver_iterations`).
+    pub substeps: usize,
+    /// Rapier's speculative-contact distance, m (its default is 0.02). Collision detection
+    /// runs once per rapier step, so a long step needs a longer reach to catch fast feet.
+    pub prediction: f32,
+    /// Solve friction also in rapier's position-correcting pass (its default is off). Without
+    /// it, penetration recovery slides resting feet: a resting Half-Cheetah crept backwards at
+    /// 2 cm/s, 0.4 cm/s with it.
+    pub friction_in_bias_pass: bool,
+}
+
+/// The kind of root joint, which fixes the layout of `qpos` / `qvel`'s first entries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RootKind {
+    /// qpos = [x, z, pitch], qvel = [vx, vz, pitch rate] (generalised coordinates of the root
+    /// joint; z is the displacement from the initial height).
+    PlanarXz,
+    /// qpos = [x, y, yaw], qvel likewise.
+    PlanarXy,
+    /// qpos = [x, y, z, qw, qx, qy, qz], qvel = [linear velocity of the body origin (world),
+    /// angular velocity (body frame)], as MuJoCo's free joint.
+    Free,
+}
+
+/// A restorable copy of every rapier set.
+#[derive(Clone)]
+struct Snapshot {
+    bodies: RigidBodySet,
+    colliders: ColliderSet,
+    impulse_joints: ImpulseJointSet,
+    multibody_joints: MultibodyJointSet,
+    islands: IslandManager,
+    broad_phase: BroadPhaseBvh,
+    narrow_phase: NarrowPhase,
+}
+
+/// The velocity of one rigid body of the robot: of its centre of mass, and angular, both in
+/// world coordinates.
+#[derive(Clone, Copy, Debug)]
+pub struct BodyVelocity {
+    /// The body.
+    pub handle: RigidBodyHandle,
+    /// Linear velocity of its centre of mass, m/s.
+    pub linvel: Vec3,
+    /// Angular velocity, rad/s.
+    pub angvel: Vec3,
+}
+
+/// A hinge as built: which multibody link and DoF it is.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BuiltHinge {
+    pub(crate) name: &'static str,
+    link: usize,
+    dof: usize,
+    child: RigidBodyHandle,
+    parent: RigidBodyHandle,
+    /// Axis in the child's rapier-body frame (normalised).
+    local_axis: Vec3,
+    pub(crate) range: Option<[f32; 2]>,
+}
+
+/// A robot built on rapier: the world, the multibody, and the MuJoCo-layout state accessors.
+pub struct Robot {
+    pub(crate) world: PhysicsWorld,
+    root_kind: RootKind,
+    /// Distinct rigid bodies of the robot (one per non-welded description body).
+    pub(crate) rigid_bodies: Vec<RigidBodyHandle>,
+    /// Colliders of the robot.
+    pub(crate) robot_colliders: Vec<ColliderHandle>,
+    root_body: RigidBodyHandle,
+    root_link: usize,
+    mb_index: MultibodyIndex,
+    /// Hinges in tree (qpos) order.
+    pub(crate) hinges: Vec<BuiltHinge>,
+    /// For each actuator: index into `hinges` and gear.
+    actuators: Vec<(usize, f32)>,
+    steps: usize,
+    initial: Snapshot,
+    /// World position of the root body at the initial pose.
+    pub(crate) root_initial: Vec3,
+    /// Free root: the rigid-body frame's offset from MuJoCo's body frame (its centre of mass).
+    root_offset: Vec3,
+    root_z_ref: f32,
+    scratch_disp: Vec<f32>,
+    scratch_vels: Vec<BodyVelocity>,
+}
+
+fn interaction_all() -> InteractionGroups {
+    InteractionGroups::all()
+}
+
+impl Robot {
+    /// Builds the robot at its initial pose (every generalised coordinate zero, the root at the
+    /// root body's `pos`).
+    pub(crate) fn build(desc: &RobotDesc, integration: Integration) -> Robot {
+        let mut world = PhysicsWorld {
+            gravity: Vec3::new(0.0, 0.0, -desc.gravity),
+            ..Default::default()
+        };
+        world.integration_parameters.dt = integration.control_dt / integration.steps as f32;
+        world.integration_parameters.num_solver_iterations = integration.substeps;
+        world.integration_parameters.normalized_prediction_distance = integration.prediction;
+        world.integration_parameters.friction_in_bias_pass = integration.friction_in_bias_pass;
+
+        if let Some(friction) = desc.floor_friction {
+            let floor = world.insert_body(RigidBodyBuilder::fixed());
+            world.insert_collider(
+                ColliderBuilder::halfspace(Unit::new_unchecked(Vec3::Z))
+                    .friction(friction)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .collision_groups(interaction_all()),
+                Some(floor),
+            );
+        }
+
+        // Density: rescaled so that the total mass matches `settotalmass` if given.
+        let raw_mass: f32 = desc
+            .bodies
+            .iter()
+            .filter(|b| b.inertial.is_none())
+            .flat_map(|b| &b.geoms)
+            .map(|g| g.shape.volume() * desc.density)
+            .sum::<f32>()
+            + desc
+                .bodies
+                .iter()
+                .filter_map(|b| b.inertial.map(|i| i.mass))
+                .sum::<f32>();
+        assert!(
+            desc.total_mass.is_none() || desc.bodies.iter().all(|b| b.inertial.is_none()),
+            "settotalmass with explicit inertials is not supported"
+        );
+        let density = match desc.total_mass {
+            Some(m) => desc.density * m / raw_mass,
+            None => desc.density,
+        };
+
+        // World positions of the body frames and the owning rigid body of each.
+        let n = desc.bodies.len();
+        let mut world_pos = vec![Vec3::ZERO; n];
+        let mut owner = vec![0usize; n];
+        for (i, b) in desc.bodies.iter().enumerate() {
+            match b.parent {
+                None => {
+                    assert!(
+                        matches!(
+                            &b.attach,
+                            Attach::PlanarXz | Attach::PlanarXy | Attach::Free
+                        ),
+                        "body `{}` is the root and needs a root joint",
+                        b.name
+                    );
+                    world_pos[i] = b.pos;
+                    owner[i] = i;
+                }
+                Some(p) => {
+                    assert!(p < i, "body `{}` must come after its parent", b.name);
+                    world_pos[i] = world_pos[p] + b.pos;
+                    owner[i] = if matches!(&b.attach, Attach::Weld) {
+                        owner[p]
+                    } else {
+                        i
+                    };
+                }
+            }
+        }
+
+        // A free root's rigid-body frame is put at its centre of mass: rapier integrates a
+        // dynamic multibody root's translation with the velocity its dynamics treat as the
+        // centre of mass's, which is only consistent when the two points coincide. (MuJoCo's
+        // torso frame is restored in `qpos` / `qvel`.)
+        let mut root_offset = Vec3::ZERO;
+        if matches!(&desc.bodies[0].attach, Attach::Free) {
+            let (mut m, mut mc) = (0.0f32, Vec3::ZERO);
+            for (k, b) in desc.bodies.iter().enumerate() {
+                if owner[k] != 0 {
+                    continue;
+                }
+                let rel = world_pos[k] - world_pos[0];
+                if let Some(inr) = b.inertial {
+                    m += inr.mass;
+                    mc += (rel + inr.pos) * inr.mass;
+                } else {
+                    for g in &b.geoms {
+                        let gm = g.shape.volume() * density;
+                        m += gm;
+                        mc += (rel + g.shape.centroid()) * gm;
+                    }
+                }
+            }
+            root_offset = mc / m;
+        }
+        let frame_pos: Vec<Vec3> = (0..n)
+            .map(|i| {
+                if i == 0 {
+                    world_pos[0] + root_offset
+                } else {
+                    world_pos[i]
+                }
+            })
+            .collect();
+
+        let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
+        let mut rigid_bodies = Vec::new();
+        let mut robot_colliders = Vec::new();
+        for i in 0..n {
+            if owner[i] == i {
+                // Explicit inertials of this body and of the bodies welded into it.
+                let mut extra: Option<MassProperties> = None;
+                for (k, b) in desc.bodies.iter().enumerate() {
+                    if let (true, Some(inr)) = (owner[k] == i, b.inertial) {
+                        let mp = MassProperties::with_principal_inertia_frame(
+                            inr.pos + world_pos[k] - frame_pos[i],
+                            inr.mass,
+                            inr.diag,
+                            inr.quat,
+                        );
+                        extra = Some(match extra {
+                            Some(e) => e + mp,
+                            None => mp,
+                        });
+                    }
+                }
+                let mut builder = RigidBodyBuilder::dynamic();
+                if let Some(mp) = extra {
+                    builder = builder.additional_mass_properties(mp);
+                }
+                let h = world.insert_body(builder.translation(frame_pos[i]).can_sleep(false));
+                handles[i] = Some(h);
+                rigid_bodies.push(h);
+            }
+        }
+        for (i, b) in desc.bodies.iter().enumerate() {
+            let o = owner[i];
+            let h = handles[o].expect("owner has a body");
+            let offset = world_pos[i] - frame_pos[o];
+            for g in &b.geoms {
+                let builder = match g.shape {
+                    Shape::Capsule { from, to, radius } => {
+                        ColliderBuilder::capsule_from_endpoints(from + offset, to + offset, radius)
+                    }
+                    Shape::Sphere { center, radius } => {
+                        ColliderBuilder::ball(radius).translation(center + offset)
+                    }
+                };
+                let geom_density = if b.inertial.is_some() { 0.0 } else { density };
+                let c = world.insert_collider(
+                    builder
+                        .density(geom_density)
+                        .friction(g.friction)
+                        .friction_combine_rule(CoefficientCombineRule::Max)
+                        .collision_groups(interaction_all()),
+                    Some(h),
+                );
+                robot_colliders.push(c);
+            }
+        }
+        let body_handles: Vec<RigidBodyHandle> =
+            (0..n).map(|i| handles[owner[i]].unwrap()).collect();
+
+        // Joints.
+        let root_body = body_handles[0];
+        let root_kind = match &desc.bodies[0].attach {
+            Attach::PlanarXz => RootKind::PlanarXz,
+            Attach::PlanarXy => RootKind::PlanarXy,
+            _ => RootKind::Free,
+        };
+        let mut first_handle = None;
+        if root_kind != RootKind::Free {
+            let base = world.insert_body(RigidBodyBuilder::fixed());
+            let free = match root_kind {
+                RootKind::PlanarXz => {
+                    JointAxesMask::LIN_X | JointAxesMask::LIN_Z | JointAxesMask::ANG_Y
+                }
+                _ => JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Z,
+            };
+            let joint = GenericJointBuilder::new(!free)
+                .local_anchor1(world_pos[0])
+                .local_anchor2(Vec3::ZERO)
+                .contacts_enabled(false);
+            first_handle = world.multibody_joints.insert(base, root_body, joint, true);
+        }
+        let mut hinge_descs = Vec::new();
+        for (i, b) in desc.bodies.iter().enumerate() {
+            let chain: Vec<Hinge> = match &b.attach {
+                Attach::Hinge(h) => vec![*h],
+                Attach::Hinges(hs) => hs.clone(),
+                _ => continue,
+            };
+            let p = b.parent.unwrap();
+            let mut parent_body = body_handles[p];
+            // MuJoCo composes several joints of one body in order, each about its axis in the
+            // frame left by the previous ones: a chain through near-massless virtual bodies
+            // that coincide with the body frame at the zero pose.
+            for (j, h) in chain.iter().enumerate() {
+                let last = j + 1 == chain.len();
+                let child_body = if last {
+                    body_handles[i]
+                } else {
+                    world.insert_body(
+                        RigidBodyBuilder::dynamic()
+                            .translation(world_pos[i])
+                            .can_sleep(false)
+                            .additional_mass_properties(MassProperties::new(
+                                Vec3::ZERO,
+                                VIRTUAL_MASS,
+                                Vec3::splat(VIRTUAL_INERTIA),
+                            )),
+                    )
+                };
+                let anchor1 = if j == 0 {
+                    world_pos[i] + h.anchor - frame_pos[owner[p]]
+                } else {
+                    h.anchor
+                };
+                let axis = h.axis.normalize();
+                let mut joint = RevoluteJointBuilder::new(axis)
+                    .local_anchor1(anchor1)
+                    .local_anchor2(h.anchor)
+                    .contacts_enabled(false);
+                if let Some(range) = h.range {
+                    joint = joint.limits(range);
+                }
+                let handle = world
+                    .multibody_joints
+                    .insert(parent_body, child_body, joint, true)
+                    .unwrap_or_else(|| panic!("joint `{}` could not be inserted", h.name));
+                first_handle.get_or_insert(handle);
+                hinge_descs.push((*h, child_body, parent_body, axis));
+                if !last {
+                    rigid_bodies.push(child_body);
+                }
+                parent_body = child_body;
+            }
+        }
+
+        // Mass properties now (rapier would otherwise fold the explicit ones in at the first
+        // step only, after the snapshot and the mass check).
+        for &h in &rigid_bodies {
+            world.bodies[h].recompute_mass_properties_from_colliders(&world.colliders);
+        }
+
+        let first_handle = first_handle.expect("a robot has at least one joint");
+        let mb_index = world
+            .multibody_joints
+            .get(first_handle)
+            .and(world.multibody_joints.rigid_body_link(root_body))
+            .map(|l| l.multibody)
+            .expect("the root is in the multibody");
+        let root_link = world
+            .multibody_joints
+            .rigid_body_link(root_body)
+            .unwrap()
+            .id;
+
+        let hinges: Vec<BuiltHinge> = hinge_descs
+            .iter()
+            .map(|&(h, child, parent, axis)| {
+                let link = world.multibody_joints.rigid_body_link(child).unwrap().id;
+                BuiltHinge {
+                    name: h.name,
+                    link,
+                    dof: 0,
+                    child,
+                    parent,
+                    local_axis: axis,
+                    range: h.range,
+                }
+            })
+            .collect();
+
+        let mut robot = Robot {
+            world,
+            root_kind,
+            rigid_bodies,
+            robot_colliders,
+            root_body,
+            root_link,
+            mb_index,
+            hinges,
+            actuators: Vec::new(),
+            steps: integration.steps,
+            initial: Snapshot {
+                bodies: RigidBodySet::new(),
+                colliders: ColliderSet::new(),
+                impulse_joints: ImpulseJointSet::new(),
+                multibody_joints: MultibodyJointSet::new(),
+                islands: IslandManager::new(),
+                broad_phase: BroadPhaseBvh::new(),
+                narrow_phase: NarrowPhase::new(),
+            },
+            root_initial: world_pos[0],
+            root_offset,
+            root_z_ref: desc.root_z_ref,
+            scratch_disp: Vec::new(),
+            scratch_vels: Vec::new(),
+        };
+
+        // Resolve the root type (a dynamic root becomes a 6-DoF free joint) so the DoF layout is
+        // final, then set damping, armature and springs per DoF.
+        {
+            let PhysicsWorld {
+                bodies,
+                multibody_joints,
+                ..
+            } = &mut robot.world;
+            let mb = multibody_joints.get_multibody_mut(robot.mb_index).unwrap();
+            mb.set_self_contacts_enabled(false);
+            mb.forward_kinematics(bodies, true);
+            mb.damping_mut().fill(0.0);
+            mb.armature_mut().fill(0.0);
+            if root_kind != RootKind::Free {
+                let a = mb.link(robot.root_link).unwrap().assembly_id();
+                for i in 0..3 {
+                    mb.armature_mut()[a + i] = desc.root_armature;
+                }
+            }
+            for (k, (h, ..)) in hinge_descs.iter().enumerate() {
+                let link = robot.hinges[k].link;
+                let dof = mb.link(link).unwrap().assembly_id();
+                robot.hinges[k].dof = dof;
+                mb.damping_mut()[dof] = h.damping;
+                mb.armature_mut()[dof] = h.armature;
+                if h.stiffness != 0.0 {
+                    // The revolute joint's free axis is its local X (angular index 3).
+                    mb.link_mut(link)
+                        .unwrap()
+                        .joint
+                        .set_spring(3, h.stiffness, 0.0);
+                }
+            }
+            let expected = match root_kind {
+                RootKind::Free => 6,
+                _ => 3,
+            } + robot.hinges.len();
+            assert_eq!(mb.ndofs(), expected, "multibody DoF count");
+            mb.update_rigid_bodies(bodies, true);
+        }
+        robot.scratch_disp = vec![0.0; robot.ndofs()];
+
+        robot.actuators = desc
+            .actuators
+            .iter()
+            .map(|&(name, gear)| {
+                let k = robot
+                    .hinges
+                    .iter()
+                    .position(|h| h.name == name)
+                    .unwrap_or_else(|| panic!("actuator on unknown joint `{name}`"));
+                (k, gear)
+            })
+            .collect();
+        robot.initial = robot.snapshot();
+        robot
+    }
+
+    fn snapshot(&self) -> Snapshot {
+        Snapshot {
+            bodies: self.world.bodies.clone(),
+            colliders: self.world.colliders.clone(),
+            impulse_joints: self.world.impulse_joints.clone(),
+            multibody_joints: self.world.multibody_joints.clone(),
+            islands: self.world.islands.clone(),
+            broad_phase: self.world.broad_phase.clone(),
+            narrow_phase: self.world.narrow_phase.clone(),
+        }
+    }
+
+    /// Total mass of the robot, kg (including the negligible virtual bodies between the
+    /// joints of multi-joint bodies).
+    pub fn total_mass(&self) -> f32 {
+        self.rigid_bodies
+            .iter()
+            .map(|&h| self.world.bodies[h].mass())
+            .sum()
+    }
+
+    /// Number of generalised velocities (MuJoCo `nv`).
+    pub(crate) fn ndofs(&self) -> usize {
+        self.root_vel_len() + self.hinges.len()
+    }
+
+    /// Number of generalised positions (MuJoCo `nq`).
+    pub(crate) fn nq(&self) -> usize {
+        self.root_pos_len() + self.hinges.len()
+    }
+
+    fn root_pos_len(&self) -> usize {
+        match self.root_kind {
+            RootKind::Free => 7,
+            _ => 3,
+        }
+    }
+
+    fn root_vel_len(&self) -> usize {
+        match self.root_kind {
+            RootKind::Free => 6,
+            _ => 3,
+        }
+    }
+
+    fn multibody(&self) -> &Multibody {
+        self.world
+            .multibody_joints
+            .get_multibody(self.mb_index)
+            .unwrap()
+    }
+
+    /// The root body (torso) rigid body.
+    pub(crate) fn root(&self) -> &RigidBody {
+        &self.world.bodies[self.root_body]
+    }
+
+    /// Writes the generalised positions in MuJoCo's layout (see [`RootKind`]; hinges in tree
+    /// order, in radians, unwrapped).
+    pub(crate) fn qpos(&self, out: &mut [f32]) {
+        let mb = self.multibody();
+        let r = self.root_pos_len();
+        match self.root_kind {
+            RootKind::PlanarXz | RootKind::PlanarXy => {
+                let c = mb.link(self.root_link).unwrap().joint().coords();
+                let (a, b, ang) = if self.root_kind == RootKind::PlanarXz {
+                    (0, 2, 4)
+                } else {
+                    (0, 1, 5)
+                };
+                out[0] = c[a];
+                out[1] = c[b]
+                    + if self.root_kind == RootKind::PlanarXz {
+                        self.root_z_ref
+                    } else {
+                        0.0
+                    };
+                out[2] = c[ang];
+            }
+            RootKind::Free => {
+                let rb = self.root();
+                let q = rb.rotation();
+                let t = rb.translation() - *q * self.root_offset;
+                out[..7].copy_from_slice(&[t.x, t.y, t.z, q.w, q.x, q.y, q.z]);
+            }
+        }
+        for (k, h) in self.hinges.iter().enumerate() {
+            out[r + k] = mb.link(h.link).unwrap().joint().coords()[3];
+        }
+    }
+
+    /// Writes the generalised velocities in MuJoCo's layout.
+    pub(crate) fn qvel(&self, out: &mut [f32]) {
+        let mb = self.multibody();
+        let v = mb.generalized_velocity();
+        let r = self.root_vel_len();
+        match self.root_kind {
+            RootKind::PlanarXz | RootKind::PlanarXy => {
+                let a = mb.link(self.root_link).unwrap().assembly_id();
+                out[..3].copy_from_slice(&[v[a], v[a + 1], v[a + 2]]);
+            }
+            RootKind::Free => {
+                // The free joint's DoFs: centre-of-mass velocity and angular velocity (world).
+                let rb = self.root();
+                let a = mb.link(self.root_link).unwrap().assembly_id();
+                let v_com = Vec3::new(v[a], v[a + 1], v[a + 2]);
+                let w = Vec3::new(v[a + 3], v[a + 4], v[a + 5]);
+                let origin = rb.translation() - *rb.rotation() * self.root_offset;
+                let lin = v_com + w.cross(origin - rb.center_of_mass());
+                let ang = rb.rotation().inverse() * w;
+                out[..6].copy_from_slice(&[lin.x, lin.y, lin.z, ang.x, ang.y, ang.z]);
+            }
+        }
+        for (k, h) in self.hinges.iter().enumerate() {
+            out[r + k] = v[h.dof];
+        }
+    }
+
+    /// Restores the initial pose, then sets the generalised state (MuJoCo layout; a free
+    /// root's quaternion is normalised, its velocities are taken in the same frames as
+    /// [`Robot::qvel`] reports them).
+    pub(crate) fn reset_to(&mut self, qpos: &[f32], qvel: &[f32]) {
+        let s = self.initial.clone();
+        self.world.bodies = s.bodies;
+        self.world.colliders = s.colliders;
+        self.world.impulse_joints = s.impulse_joints;
+        self.world.multibody_joints = s.multibody_joints;
+        self.world.islands = s.islands;
+        self.world.broad_phase = s.broad_phase;
+        self.world.narrow_phase = s.narrow_phase;
+
+        let mut disp = std::mem::take(&mut self.scratch_disp);
+        disp.fill(0.0);
+        let r = self.root_pos_len();
+        let rv = self.root_vel_len();
+        let root_kind = self.root_kind;
+        let root_initial = self.root_initial;
+        let root_offset = self.root_offset;
+        let PhysicsWorld {
+            bodies,
+            multibody_joints,
+            ..
+        } = &mut self.world;
+        let mb = multibody_joints.get_multibody_mut(self.mb_index).unwrap();
+        let root_dof = mb.link(self.root_link).unwrap().assembly_id();
+        let mut rot = Rotation::IDENTITY;
+        match root_kind {
+            RootKind::PlanarXz | RootKind::PlanarXy => {
+                disp[root_dof..root_dof + 3].copy_from_slice(&qpos[..3]);
+                if root_kind == RootKind::PlanarXz {
+                    disp[root_dof + 1] -= self.root_z_ref;
+                }
+            }
+            RootKind::Free => {
+                rot = Rotation::from_xyzw(qpos[4], qpos[5], qpos[6], qpos[3]).normalize();
+                let t = Vec3::new(qpos[0], qpos[1], qpos[2]) + rot * root_offset
+                    - (root_initial + root_offset);
+                let sa = rot.to_scaled_axis();
+                disp[root_dof..root_dof + 6].copy_from_slice(&[t.x, t.y, t.z, sa.x, sa.y, sa.z]);
+            }
+        }
+        for (k, h) in self.hinges.iter().enumerate() {
+            disp[h.dof] = qpos[r + k];
+        }
+        mb.apply_displacements(&disp);
+        // Velocities.
+        {
+            let mut v = mb.generalized_velocity_mut();
+            match root_kind {
+                RootKind::PlanarXz | RootKind::PlanarXy => {
+                    for i in 0..3 {
+                        v[root_dof + i] = qvel[i];
+                    }
+                }
+                RootKind::Free => {
+                    // qvel's angular part is in the body frame; the free joint's is world.
+                    let root_ang_world = rot * Vec3::new(qvel[3], qvel[4], qvel[5]);
+                    // The free joint's linear DoFs are the centre of mass's velocity.
+                    let com_vel = Vec3::new(qvel[0], qvel[1], qvel[2])
+                        + root_ang_world.cross(rot * root_offset);
+                    v[root_dof] = com_vel.x;
+                    v[root_dof + 1] = com_vel.y;
+                    v[root_dof + 2] = com_vel.z;
+                    v[root_dof + 3] = root_ang_world.x;
+                    v[root_dof + 4] = root_ang_world.y;
+                    v[root_dof + 5] = root_ang_world.z;
+                }
+            }
+            for (k, h) in self.hinges.iter().enumerate() {
+                v[h.dof] = qvel[rv + k];
+            }
+        }
+        mb.forward_kinematics(bodies, false);
+        mb.update_rigid_bodies(bodies, true);
+        // Rigid-body velocities consistent with the generalised ones (observations of a free
+        // root read them): propagate through the body Jacobians.
+        let vel = mb.generalized_velocity().clone_owned();
+        for link in mb.links() {
+            let j = mb.body_jacobian(link.link_id());
+            let tw = j * &vel;
+            let rb = &mut bodies[link.rigid_body_handle()];
+            rb.set_linvel(Vec3::new(tw[0], tw[1], tw[2]), true);
+            rb.set_angvel(Vec3::new(tw[3], tw[4], tw[5]), true);
+        }
+        self.scratch_disp = disp;
+    }
+
+    /// Advances one control period with actuator controls `ctrl` (already scaled to torques
+    /// in N m by the caller's gear mapping: `ctrl[i]` multiplies actuator `i`'s gear).
+    /// `extra` is called before every rapier step to add further forces (e.g. fluid drag).
+    pub(crate) fn step(
+        &mut self,
+        ctrl: &[f32],
+        mut extra: impl FnMut(&mut RigidBodySet, &[BodyVelocity]),
+    ) {
+        let mut vels = std::mem::take(&mut self.scratch_vels);
+        for _ in 0..self.steps {
+            self.body_velocities(&mut vels);
+            for &h in &self.rigid_bodies {
+                let rb = &mut self.world.bodies[h];
+                rb.reset_forces(false);
+                rb.reset_torques(false);
+            }
+            for (&(k, gear), &u) in self.actuators.iter().zip(ctrl) {
+                let h = &self.hinges[k];
+                let torque = gear * u;
+                let axis = self.world.bodies[h.child].rotation() * h.local_axis;
+                self.world.bodies[h.child].add_torque(axis * torque, true);
+                self.world.bodies[h.parent].add_torque(-axis * torque, true);
+            }
+            extra(&mut self.world.bodies, &vels);
+            self.world.step();
+        }
+        self.scratch_vels = vels;
+    }
+
+    /// The current velocity of every robot rigid body, from the multibody's generalised
+    /// velocities. (Rapier writes rigid-body velocities back before each substep but the last,
+    /// so `RigidBody::linvel` lags one substep behind after a step; these do not.)
+    pub fn body_velocities(&self, out: &mut Vec<BodyVelocity>) {
+        out.clear();
+        let mb = self.multibody();
+        let v = mb.generalized_velocity();
+        for link in mb.links() {
+            let handle = link.rigid_body_handle();
+            if !self.world.bodies[handle].is_dynamic() {
+                continue;
+            }
+            let tw = mb.body_jacobian(link.link_id()) * v;
+            out.push(BodyVelocity {
+                handle,
+                linvel: Vec3::new(tw[0], tw[1], tw[2]),
+                angvel: Vec3::new(tw[3], tw[4], tw[5]),
+            });
+        }
+    }
+
+    /// Lowest point of any robot geom (world z).
+    pub fn lowest_point(&self) -> f32 {
+        self.robot_colliders
+            .iter()
+            .map(|&c| self.world.colliders[c].compute_aabb().mins.z)
+            .fold(f32::INFINITY, f32::min)
+    }
+
+    /// Largest linear and angular speed of any robot rigid body.
+    pub fn max_speeds(&self) -> (f32, f32) {
+        let mut vels = Vec::new();
+        self.body_velocities(&mut vels);
+        vels.iter().fold((0.0f32, 0.0f32), |(l, a), b| {
+            (l.max(b.linvel.length()), a.max(b.angvel.length()))
+        })
+    }
+
+    /// For each actuator, the index of its hinge in [`Robot::hinges`].
+    #[cfg(test)]
+    pub(crate) fn actuated_hinges(&self) -> Vec<usize> {
+        self.actuators.iter().map(|&(k, _)| k).collect()
+    }
+
+    /// The root body's handle.
+    pub(crate) fn root_handle(&self) -> RigidBodyHandle {
+        self.root_body
+    }
+
+    /// [`Robot::qpos0`] with every hinge clamped to its range.
+    pub fn qpos0_in_range(&self) -> Vec<f32> {
+        let mut q = self.qpos0();
+        let r = self.root_pos_len();
+        for (k, h) in self.hinges.iter().enumerate() {
+            if let Some([lo, hi]) = h.range {
+                q[r + k] = q[r + k].clamp(lo, hi);
+            }
+        }
+        q
+    }
+
+    /// MuJoCo's `qpos0`: the generalised positions of the model as written in the file.
+    pub fn qpos0(&self) -> Vec<f32> {
+        let mut q = vec![0.0; self.nq()];
+        match self.root_kind {
+            RootKind::PlanarXz => q[1] = self.root_z_ref,
+            RootKind::PlanarXy => {}
+            RootKind::Free => {
+                q[..3].copy_from_slice(&self.root_initial.to_array());
+                q[3] = 1.0;
+            }
+        }
+        q
+    }
+}

@@ -1,0 +1,286 @@
+//! `simple-humanoid`: rllab's `SimpleHumanoidEnv` model (`simple_humanoid.xml`) with the
+//! project's humanoid reward and termination (TASKS.md) and an observation in the spirit of
+//! gymnasium v5.
+//!
+//! | | rllab `SimpleHumanoidEnv` | ours |
+//! |---|---|---|
+//! | model | `simple_humanoid.xml`: torso + welded pelvis, two legs (hip x, hip y, knee; the feet are jointless), two arms (two shoulder hinges, no elbow), explicit `<inertial>`s, 39.89 kg | same dimensions and the same explicit masses, centres of mass and principal inertias (the feet, without `<inertial>`, from their sphere at density 1000) |
+//! | root | free joint, torso at z 1.4 | free multibody root |
+//! | joints | 10 hinges with ranges, stiffness about 0, damping 1, armature 1 | revolute multibody joints; the two hinges of a hip or shoulder form a chain through virtual bodies of 1e-4 kg, composing them as MuJoCo does |
+//! | actions | 10 motors, gear 1, ctrl +-100 (legs), +-20 (arms) | actions [-1, 1] mapped onto those ranges |
+//! | contacts | robot geoms with the floor only (conaffinity 0), friction 1, margin 0.1 | robot vs floor only, friction 1, no margin |
+//! | time step | 0.01 s, frame skip 1 (RK4) | one rapier step of 0.01 s, 1 substep, speculative contacts within 0.1 m |
+//! | observation | qpos, qvel, clip(cfrc_ext, -1, 1), torso centre of mass | qpos[2:] (15: torso z, quaternion w x y z, 10 joint angles), qvel (16): 31, as gymnasium v5's humanoid without its extra blocks |
+//! | reward | x velocity of the torso + 0.2 - 5e-4 sum (ctrl / range)^2 - impact and lateral-velocity costs | TASKS.md: 1.25 x velocity of the torso (finite difference) + 5 (if healthy) - 0.1 sum a^2, with `a = ctrl / range` in [-1, 1] (rllab's control cost is in these normalised units; in raw units of +-100 the term would be 10^4 times the reward scale) |
+//! | termination | torso z below 0.8 or above 2.0 | TASKS.md: torso z outside (1.0, 2.0) |
+//! | reset | qpos0 + N(0, 0.01), qvel + N(0, 0.1) | gymnasium v5 humanoid's: qpos0 + U(+-0.01), qvel U(+-0.01); the knees' qpos0 (0, outside their ranges) projected onto -2 deg |
+//!
+//! Deviations besides the task definition from TASKS.md: no contact margin; the pelvis's tiny
+//! rotation (quat 0.999998 0 -0.002 0) is dropped.
+
+// Numbers are the XML's, digit for digit, even where they approximate pi/4 or 1/sqrt(2).
+#![allow(clippy::approx_constant)]
+
+use crate::model::{Attach, Body, Geom, Hinge, Inertial, Integration, RobotDesc, Shape};
+use crate::task::{Locomotion, ResetNoise, Task};
+use rapier3d::prelude::{Rotation, Vec3};
+
+/// The Simple Humanoid task definition.
+pub struct SimpleHumanoidTask;
+
+/// The Simple Humanoid environment.
+pub type SimpleHumanoid = Locomotion<SimpleHumanoidTask>;
+
+fn v(x: f32, y: f32, z: f32) -> Vec3 {
+    Vec3::new(x, y, z)
+}
+
+/// MuJoCo quaternion (w, x, y, z).
+fn q(w: f32, x: f32, y: f32, z: f32) -> Rotation {
+    Rotation::from_xyzw(x, y, z, w).normalize()
+}
+
+/// A capsule of `size="radius half"` at `pos`, oriented by `quat` from the z axis.
+fn cap(pos: Vec3, quat: Rotation, radius: f32, half: f32) -> Geom {
+    Geom {
+        shape: Shape::capsule_at(pos, quat * Vec3::Z, radius, half),
+        friction: 1.0,
+    }
+}
+
+fn ball(center: Vec3, radius: f32) -> Geom {
+    Geom {
+        shape: Shape::Sphere { center, radius },
+        friction: 1.0,
+    }
+}
+
+fn inertial(pos: Vec3, quat: Rotation, mass: f32, diag: Vec3) -> Option<Inertial> {
+    Some(Inertial {
+        pos,
+        quat,
+        mass,
+        diag,
+    })
+}
+
+/// A hinge with the model's default damping 1 and armature 1.
+fn j(name: &'static str, anchor: Vec3, axis: Vec3, range: [f32; 2], stiffness: f32) -> Hinge {
+    Hinge {
+        name,
+        anchor,
+        axis,
+        range: Some(range),
+        damping: 1.0,
+        armature: 1.0,
+        stiffness,
+    }
+}
+
+fn bodies() -> Vec<Body> {
+    let o = Vec3::ZERO;
+    let id = Rotation::IDENTITY;
+    // quat="0.707107 0.707107 0 0": capsules along y.
+    let along_y = q(0.707107, 0.707107, 0.0, 0.0);
+    let mut b = vec![
+        Body {
+            name: "torso",
+            parent: None,
+            pos: v(0.0, 0.0, 1.4),
+            attach: Attach::Free,
+            inertial: inertial(
+                v(0.0, 0.0, 0.0403624),
+                id,
+                8.32208,
+                v(0.159056, 0.147471, 0.0330627),
+            ),
+            geoms: vec![
+                cap(o, along_y, 0.07, 0.07),
+                ball(v(0.0, 0.0, 0.19), 0.09),
+                cap(v(0.0, 0.0, -0.12), along_y, 0.06, 0.06),
+            ],
+        },
+        Body {
+            name: "pelvis",
+            parent: Some(0),
+            pos: v(0.0, 0.0, -0.425),
+            attach: Attach::Weld,
+            inertial: inertial(
+                v(-0.0148387, 0.0, 0.0387097),
+                q(0.997805, 0.0, 0.0662273, 0.0),
+                7.88854,
+                v(0.0795697, 0.0619562, 0.0449816),
+            ),
+            geoms: vec![
+                cap(v(0.0, 0.0, 0.15), along_y, 0.06, 0.06),
+                cap(v(-0.02, 0.0, 0.0), along_y, 0.09, 0.07),
+            ],
+        },
+    ];
+    for s in [-1.0f32, 1.0] {
+        let right = s < 0.0;
+        let pick = |r: &'static str, l: &'static str| if right { r } else { l };
+        let thigh = b.len();
+        let thigh_quat = q(0.999892, -0.0147011 * s, 0.0, 0.0);
+        b.push(Body {
+            name: pick("right_thigh", "left_thigh"),
+            parent: Some(1),
+            pos: v(0.0, 0.1 * s, -0.04),
+            attach: Attach::Hinges(vec![
+                j(
+                    pick("right_hip1", "left_hip1"),
+                    o,
+                    v(-s, 0.0, 0.0),
+                    [-0.15, 0.0872665],
+                    10.0,
+                ),
+                j(
+                    pick("right_hip3", "left_hip3"),
+                    o,
+                    Vec3::Y,
+                    [-1.91986, 0.174533],
+                    20.0,
+                ),
+            ]),
+            inertial: inertial(
+                v(0.0, -0.005 * s, -0.17),
+                thigh_quat,
+                5.37761,
+                v(0.0792387, 0.0792387, 0.0113602),
+            ),
+            geoms: vec![cap(v(0.0, -0.005 * s, -0.17), thigh_quat, 0.065, 0.170074)],
+        });
+        b.push(Body {
+            name: pick("right_shin", "left_shin"),
+            parent: Some(thigh),
+            pos: v(0.0, -0.01 * s, -0.403),
+            attach: Attach::Hinge(j(
+                pick("right_knee", "left_knee"),
+                v(0.0, 0.0, 0.05),
+                v(0.0, -1.0, 0.0),
+                [-1.3, -0.0349066],
+                0.0,
+            )),
+            inertial: inertial(
+                v(0.0, 0.0, -0.181),
+                id,
+                3.10016,
+                v(0.045501, 0.045501, 0.00372174),
+            ),
+            geoms: vec![cap(v(0.0, 0.0, -0.181), id, 0.049, 0.181)],
+        });
+        b.push(Body {
+            name: pick("right_foot", "left_foot"),
+            parent: Some(thigh + 1),
+            pos: v(0.0, 0.0, -0.45),
+            attach: Attach::Weld,
+            inertial: None,
+            geoms: vec![ball(v(0.0, 0.0, 0.1), 0.075)],
+        });
+    }
+    for s in [-1.0f32, 1.0] {
+        let right = s < 0.0;
+        let pick = |r: &'static str, l: &'static str| if right { r } else { l };
+        let arm_quat = q(0.888074, 0.325058 * s, -0.325058, 0.0);
+        b.push(Body {
+            name: pick("right_upper_arm", "left_upper_arm"),
+            parent: Some(0),
+            pos: v(0.0, 0.17 * s, 0.06),
+            attach: Attach::Hinges(vec![
+                j(
+                    pick("right_shoulder1", "left_shoulder1"),
+                    o,
+                    v(0.0, 0.707107 * s, 0.707107),
+                    [-1.0472, 0.785398],
+                    1.0,
+                ),
+                j(
+                    pick("right_shoulder2", "left_shoulder2"),
+                    o,
+                    v(0.816497, -0.408248 * s, 0.408248),
+                    [-0.785398, 0.785398],
+                    1.0,
+                ),
+            ]),
+            inertial: inertial(
+                v(0.08, 0.08 * s, -0.08),
+                arm_quat,
+                1.59406,
+                v(0.0139972, 0.0139972, 0.00127525),
+            ),
+            geoms: vec![cap(v(0.08, 0.08 * s, -0.08), arm_quat, 0.04, 0.2)],
+        });
+    }
+    b
+}
+
+impl Task for SimpleHumanoidTask {
+    const NAME: &'static str = "simple-humanoid";
+    const OBS_DIM: usize = 31;
+
+    fn desc() -> RobotDesc {
+        RobotDesc {
+            bodies: bodies(),
+            density: 1000.0,
+            total_mass: None,
+            actuators: vec![
+                ("right_hip1", 1.0),
+                ("right_hip3", 1.0),
+                ("right_knee", 1.0),
+                ("left_hip1", 1.0),
+                ("left_hip3", 1.0),
+                ("left_knee", 1.0),
+                ("right_shoulder1", 1.0),
+                ("right_shoulder2", 1.0),
+                ("left_shoulder1", 1.0),
+                ("left_shoulder2", 1.0),
+            ],
+            gravity: 9.81,
+            floor_friction: Some(1.0),
+            root_armature: 0.0,
+            root_z_ref: 0.0,
+        }
+    }
+
+    fn integration() -> Integration {
+        Integration {
+            control_dt: 0.01,
+            steps: 1,
+            substeps: 1,
+            prediction: 0.1,
+            friction_in_bias_pass: false,
+        }
+    }
+
+    fn noise() -> ResetNoise {
+        ResetNoise::Uniform(1e-2)
+    }
+
+    fn ctrl_range(act_dim: usize) -> Vec<f32> {
+        assert_eq!(act_dim, 10);
+        let mut r = vec![100.0; 6];
+        r.extend([20.0; 4]);
+        r
+    }
+
+    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
+        obs[..15].copy_from_slice(&qpos[2..]);
+        obs[15..].copy_from_slice(qvel);
+    }
+
+    fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {
+        let healthy = qpos[2] > 1.0 && qpos[2] < 2.0;
+        // Normalised actions (ctrl / range), as rllab's control cost.
+        let ctrl_cost = 0.1
+            * ctrl
+                .iter()
+                .zip(Self::ctrl_range(ctrl.len()))
+                .map(|(c, r)| (c / r) * (c / r))
+                .sum::<f32>();
+        let healthy_reward = if healthy { 5.0 } else { 0.0 };
+        (
+            1.25 * forward_velocity + healthy_reward - ctrl_cost,
+            !healthy,
+        )
+    }
+}

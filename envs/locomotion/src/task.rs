@@ -1,0 +1,184 @@
+//! The part every locomotion task shares: reset with seeded noise, the control step, forward
+//! velocity by finite difference, and the [`Env`] implementation. Each task supplies a
+//! [`Task`]: its robot, its integration settings, and its observation, reward and termination.
+
+use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rapier3d::prelude::RigidBodySet;
+
+use crate::model::{BodyVelocity, Integration, Robot, RobotDesc};
+
+/// Reset noise as gymnasium v5 draws it, added to `qpos0` and to zero velocities.
+#[derive(Clone, Copy, Debug)]
+pub enum ResetNoise {
+    /// `qpos += U(-s, s)`, `qvel += U(-s, s)` (Hopper, Walker, Swimmer).
+    Uniform(f32),
+    /// `qpos += U(-s, s)`, `qvel += s * N(0, 1)` (Half-Cheetah, Ant).
+    UniformNormal(f32),
+}
+
+/// What one task adds to the shared machinery.
+pub trait Task: Send + 'static {
+    /// Registry name.
+    const NAME: &'static str;
+    /// Observation length.
+    const OBS_DIM: usize;
+    /// The robot.
+    fn desc() -> RobotDesc;
+    /// Time step and substeps.
+    fn integration() -> Integration;
+    /// Reset noise.
+    fn noise() -> ResetNoise;
+    /// What an action of 1 means in the reference's control units, per actuator (1 for every
+    /// task but the humanoids).
+    fn ctrl_range(act_dim: usize) -> Vec<f32> {
+        vec![1.0; act_dim]
+    }
+    /// The pose reset noise is added to: MuJoCo's `qpos0` with every hinge projected onto its
+    /// range (Ant's ankles and the humanoids' knees start outside theirs in the XML, which
+    /// MuJoCo's soft limits then push in; rapier's hard limits would kick instead).
+    fn initial_qpos(robot: &Robot) -> Vec<f32> {
+        robot.qpos0_in_range()
+    }
+    /// Writes the observation from the MuJoCo-layout state.
+    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]);
+    /// Reward and `terminated` for a transition; `ctrl` is the control in reference units.
+    fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], qvel: &[f32]) -> (f32, bool);
+    /// Forces to add before every rapier step (the swimmer's fluid); none by default.
+    /// `velocities` are the robot's bodies' current velocities.
+    fn extra_forces(_bodies: &mut RigidBodySet, _velocities: &[BodyVelocity]) {}
+}
+
+/// A locomotion task on rapier: the generic [`Env`] over a [`Task`].
+pub struct Locomotion<T: Task> {
+    pub(crate) robot: Robot,
+    spec: EnvSpec,
+    qpos: Vec<f32>,
+    qvel: Vec<f32>,
+    ctrl: Vec<f32>,
+    ctrl_range: Vec<f32>,
+    /// Test hook: an extra force on the root body's centre of mass during every step.
+    pub(crate) push: rapier3d::prelude::Vec3,
+    _task: std::marker::PhantomData<T>,
+}
+
+impl<T: Task> Default for Locomotion<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: Task> Locomotion<T> {
+    /// Builds the task at its initial pose; call [`Env::reset`] before stepping.
+    pub fn new() -> Self {
+        Self::with_integration(T::integration())
+    }
+
+    /// Builds the task with other integration settings than its default (for experiments on
+    /// the time step; the control period should stay the task's).
+    pub(crate) fn with_integration(integration: Integration) -> Self {
+        let desc = T::desc();
+        let robot = Robot::build(&desc, integration);
+        let act_dim = desc.actuators.len();
+        let ctrl_range = T::ctrl_range(act_dim);
+        let spec = EnvSpec {
+            name: T::NAME,
+            family: TaskFamily::Locomotion,
+            obs_dim: T::OBS_DIM,
+            act_dim,
+            action_scale: desc
+                .actuators
+                .iter()
+                .zip(&ctrl_range)
+                .map(|(&(_, gear), &r)| gear * r)
+                .collect(),
+            horizon: 1000,
+            control_dt: integration.control_dt,
+        };
+        Self {
+            qpos: vec![0.0; robot.nq()],
+            qvel: vec![0.0; robot.ndofs()],
+            ctrl: vec![0.0; act_dim],
+            ctrl_range,
+            robot,
+            spec,
+            push: rapier3d::prelude::Vec3::ZERO,
+            _task: std::marker::PhantomData,
+        }
+    }
+
+    /// The current generalised positions (MuJoCo layout).
+    pub fn qpos(&self) -> &[f32] {
+        &self.qpos
+    }
+
+    /// The current generalised velocities (MuJoCo layout).
+    pub fn qvel(&self) -> &[f32] {
+        &self.qvel
+    }
+
+    /// Sets the state directly (MuJoCo layout) and writes the observation.
+    pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
+        self.robot.reset_to(qpos, qvel);
+        self.read_state();
+        T::observe(&self.qpos, &self.qvel, obs);
+    }
+
+    fn read_state(&mut self) {
+        self.robot.qpos(&mut self.qpos);
+        self.robot.qvel(&mut self.qvel);
+    }
+}
+
+impl<T: Task> Env for Locomotion<T> {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+        let mut rng = EnvRng::seed_from_u64(seed);
+        let mut qpos = T::initial_qpos(&self.robot);
+        let mut qvel = vec![0.0; self.robot.ndofs()];
+        let (s, normal_vel) = match T::noise() {
+            ResetNoise::Uniform(s) => (s, false),
+            ResetNoise::UniformNormal(s) => (s, true),
+        };
+        for q in &mut qpos {
+            *q += rng.random_range(-s..=s);
+        }
+        for v in &mut qvel {
+            *v += if normal_vel {
+                s * rng.sample::<f32, _>(StandardNormal)
+            } else {
+                rng.random_range(-s..=s)
+            };
+        }
+        self.set_state(&qpos, &qvel, obs);
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+        for ((c, &a), &r) in self.ctrl.iter_mut().zip(action).zip(&self.ctrl_range) {
+            *c = a.clamp(-1.0, 1.0) * r;
+        }
+        let x_before = self.qpos[0];
+        let push = self.push;
+        let root = self.robot.root_handle();
+        self.robot.step(&self.ctrl, |bodies, velocities| {
+            T::extra_forces(bodies, velocities);
+            if push != rapier3d::prelude::Vec3::ZERO {
+                bodies[root].add_force(push, true);
+            }
+        });
+        self.read_state();
+        let forward_velocity = (self.qpos[0] - x_before) / self.spec.control_dt;
+        let (reward, terminated) = T::reward(forward_velocity, &self.ctrl, &self.qpos, &self.qvel);
+        T::observe(&self.qpos, &self.qvel, obs);
+        Ok(Step {
+            reward,
+            terminated,
+            truncated: false,
+            diverged: false,
+        })
+    }
+}

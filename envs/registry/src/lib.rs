@@ -1,0 +1,65 @@
+//! Every task of the paper by name.
+//!
+//! ```
+//! use envs::Env;
+//!
+//! let env = envs::make("cartpole").unwrap();
+//! assert_eq!(env.spec().obs_dim, 4);
+//! ```
+//! [`make`] hands tasks out wrapped in [`Checked`] (validation, clipping to `[-1, 1]`, the
+//! horizon, blow-up detection), so every caller sees the same conventions. To add a task, give it
+//! a name in its crate's `TASK_NAMES` and a branch in its `make_raw`; nothing here changes.
+
+pub use envs_core::*;
+
+/// The environment type [`make`] returns.
+pub type BoxedEnv = Checked<Box<dyn Env>>;
+
+/// Every registered task name: the five basic tasks, then the seven locomotion tasks.
+pub fn task_names() -> Vec<&'static str> {
+    envs_classic::TASK_NAMES
+        .iter()
+        .chain(envs_locomotion::TASK_NAMES)
+        .copied()
+        .collect()
+}
+
+/// Builds the task registered under `name`, wrapped in [`Checked`].
+///
+/// # Errors
+/// [`EnvError::UnknownTask`], listing the valid names, if there is no such task.
+pub fn make(name: &str) -> Result<BoxedEnv, EnvError> {
+    envs_classic::make_raw(name)
+        .or_else(|| envs_locomotion::make_raw(name))
+        .map(Checked::new)
+        .ok_or_else(|| EnvError::UnknownTask {
+            name: name.to_owned(),
+            valid: task_names(),
+        })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unknown_name_lists_the_valid_ones() {
+        let Err(e) = make("cartpol") else {
+            panic!("`cartpol` should not resolve");
+        };
+        let msg = e.to_string();
+        assert!(msg.contains("unknown task `cartpol`"), "{msg}");
+        for name in task_names() {
+            assert!(msg.contains(name), "{msg} should list {name}");
+        }
+    }
+
+    #[test]
+    fn every_listed_name_builds_with_its_own_name_in_the_spec() {
+        for name in task_names() {
+            let env = make(name).unwrap();
+            assert_eq!(env.spec().name, name);
+            assert!(env.spec().obs_dim > 0 && env.spec().act_dim > 0);
+        }
+    }
+}
