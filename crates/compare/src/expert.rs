@@ -199,6 +199,8 @@ pub struct ExpertArgs {
     pub seed: u64,
     /// Override of the recipe's iteration bound.
     pub max_iterations: Option<usize>,
+    /// Override of the recipe's entropy bonus.
+    pub entropy_coef: Option<f64>,
     /// Where `experts/` lives.
     pub experts_dir: PathBuf,
     /// The command line, for the metadata.
@@ -213,6 +215,13 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
     if let Some(n) = args.max_iterations {
         anyhow::ensure!(n > 0, "--iterations must be at least 1");
         recipe.max_iterations = n;
+    }
+    if let Some(c) = args.entropy_coef {
+        anyhow::ensure!(
+            c.is_finite() && c >= 0.0,
+            "--entropy-coef must be a non-negative number"
+        );
+        recipe.trpo.entropy_coef = c;
     }
     let dir = args.experts_dir.join(spec.name);
     let checkpoint_path = dir.join("checkpoint.json");

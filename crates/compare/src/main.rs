@@ -50,6 +50,9 @@ enum Command {
         /// Upper bound on TRPO iterations (default: the task family's recipe).
         #[arg(long)]
         iterations: Option<usize>,
+        /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
+        #[arg(long)]
+        entropy_coef: Option<f64>,
         /// Directory holding one folder per expert.
         #[arg(long, default_value_os_t = expert::default_experts_dir())]
         experts: std::path::PathBuf,
@@ -117,6 +120,7 @@ fn main() -> Result<()> {
             task,
             seed,
             iterations,
+            entropy_coef,
             experts,
         } => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
@@ -125,6 +129,7 @@ fn main() -> Result<()> {
                     task: name.to_owned(),
                     seed,
                     max_iterations: iterations,
+                    entropy_coef,
                     experts_dir: experts.clone(),
                     command: command.clone(),
                 })?;

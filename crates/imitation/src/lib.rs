@@ -6,18 +6,27 @@
 //! - [`evaluate`] and [`scaled_score`]: the protocol's scoring (50 deterministic episodes on
 //!   held-out seeds; expert = 1, random = 0), and [`PolicySnapshot`], a policy with its
 //!   observation statistics, as experts are saved.
+//! - [`Learner`]: the one trait of BC, GCL, GAIL and EB-GAIL; [`Adversarial`]: the loop the
+//!   last three share, around their [`RewardModel`].
 
+mod adversarial;
 mod demonstrations;
 mod evaluation;
 mod expert;
+mod learner;
 pub mod npz;
 
+pub use adversarial::{Adversarial, AdversarialConfig, RewardBatch, RewardModel, pairs_matrix};
 pub use demonstrations::{DemoError, Demonstrations, Pairs};
 pub use evaluation::{
     ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, Episode, EvalStats, PolicySnapshot, evaluate,
     evaluate_random, run_episode, scaled_score,
 };
 pub use expert::{Expert, ExpertError, ExpertMeta, ReturnSummary, TrainingRecord};
+pub use learner::{
+    EnvFactory, IterationReport, Learner, LearnerContext, LearnerError, RewardModelStats,
+    SupervisedStats,
+};
 
 use std::path::Path;
 

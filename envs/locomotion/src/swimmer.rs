@@ -8,7 +8,7 @@
 //! | actions | 2, ctrl [-1, 1], gear 150 | same |
 //! | contacts | none (contype 0) | none (no floor; gravity is perpendicular to the plane and has no effect) |
 //! | fluid | `viscosity` 0.1, `density` 4000: MuJoCo's inertia-box model per body | the same model (below), forces applied before every 0.01 s step |
-//! | time step | 0.01 s x frame skip 4 = 0.04 s (RK4) | four rapier steps of 0.01 s, 1 substep each |
+//! | time step | 0.01 s x frame skip 4 = 0.04 s (RK4) | four rapier steps of 0.01 s, 2 substeps each |
 //! | observation (8) | qpos[2:] (yaw, 2 joint angles), qvel (5) | same |
 //! | reward | x velocity - 1e-4 sum a^2 | same (x velocity: finite difference of the torso x) |
 //! | termination | none | none |
@@ -25,6 +25,10 @@
 //!
 //! The forces are computed from the state at the start of each 0.01 s step and held over it
 //! (MuJoCo evaluates them at every RK4 stage).
+//!
+//! Two substeps per 0.01 s step: with one, position integration in reduced coordinates made
+//! a randomly flailing swimmer's centre of mass drift backwards at 6 mm/s (0.23 m per episode,
+//! a mean random return of -8); with two, 0.7 mm/s, near MuJoCo's +2 mm/s.
 
 use crate::model::{Attach, Body, BodyVelocity, Geom, Hinge, Integration, RobotDesc, Shape};
 use crate::task::{Locomotion, ResetNoise, Task};
@@ -142,7 +146,7 @@ impl Task for SwimmerTask {
         Integration {
             control_dt: 0.04,
             steps: 4,
-            substeps: 1,
+            substeps: 2,
             prediction: 0.02,
             friction_in_bias_pass: false,
         }

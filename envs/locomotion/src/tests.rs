@@ -841,3 +841,50 @@ fn cpu_rate_of_tasks() {
         println!("{name}: {:.0} steps per CPU second", steps as f64 / secs);
     }
 }
+
+/// Mean forward drift (m/s) of the torso under uniform-random actions for several settings:
+/// `DRIFT=swimmer,cheetah cargo test --release -p envs-locomotion drift -- --ignored --nocapture`.
+/// MuJoCo (gymnasium's models, 4.0.1): Swimmer +0.002, Half-Cheetah -0.096 m/s.
+#[test]
+#[ignore = "measurement"]
+fn drift_of_settings() {
+    fn drift<T: Task>(steps: usize, substeps: usize) -> (f64, f64) {
+        let mut i = T::integration();
+        i.steps = steps;
+        i.substeps = substeps;
+        let mut env = Locomotion::<T>::with_integration(i);
+        let mut obs = vec![0.0; env.spec().obs_dim];
+        let mut act = vec![0.0; env.spec().act_dim];
+        let (mut dx, mut t) = (0.0f64, 0.0f64);
+        let start = std::time::Instant::now();
+        for ep in 0..10u64 {
+            env.reset(ep, &mut obs);
+            let mut rng = EnvRng::seed_from_u64(ep + 77);
+            let x0 = env.qpos()[0];
+            for _ in 0..1000 {
+                uniform(&mut rng, &mut act);
+                env.step(&act, &mut obs).unwrap();
+            }
+            dx += (env.qpos()[0] - x0) as f64;
+            t += 1000.0 * env.spec().control_dt as f64;
+        }
+        (dx / t, 10000.0 / start.elapsed().as_secs_f64())
+    }
+    let which = std::env::var("DRIFT").unwrap_or_default();
+    if which.contains("swimmer") {
+        for (a, b) in [(4, 1), (4, 2), (4, 4), (8, 1), (4, 8)] {
+            eprintln!(
+                "swimmer {a}x{b}: drift {:?}",
+                drift::<crate::swimmer::SwimmerTask>(a, b)
+            );
+        }
+    }
+    if which.contains("cheetah") {
+        for (a, b) in [(2, 2), (5, 1), (5, 2), (10, 1), (5, 4)] {
+            eprintln!(
+                "cheetah {a}x{b}: drift {:?}",
+                drift::<crate::half_cheetah::HalfCheetahTask>(a, b)
+            );
+        }
+    }
+}

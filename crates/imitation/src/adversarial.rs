@@ -1,0 +1,287 @@
+//! The adversarial driver shared by GAIL, EB-GAIL and GCL: they differ only in the reward model
+//! they plug in.
+//!
+//! One iteration (EB-GAIL's Algorithm 1; GAIL's and GCL's loops have the same shape):
+//! ```text
+//! rollouts = sample(policy, steps_per_iteration)                // step 2
+//! repeat reward_updates times:                                  // steps 3-4
+//!     reward_model.update(64 policy pairs, 64 expert pairs)     // same batch size per side
+//! rewards = reward_model.reward(rollouts)                       // relabel
+//! trpo_step(policy, rollouts, rewards)                          // step 5
+//! ```
+//! Reward models see state-action pairs normalised with statistics of the expert data (frozen
+//! at the start), so an energy or a logit means the same thing all through training.
+
+use envs_core::{Env, TaskFamily, VecEnv};
+use faer::{Mat, MatRef};
+use nn::{Normalizer, NormalizerConfig};
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use trpo::{Agent, Rollouts, TrpoConfig, collect, steps_per_env, trpo_step};
+
+use crate::{
+    IterationReport, Learner, LearnerContext, LearnerError, Pairs, PolicySnapshot, RewardModelStats,
+};
+
+/// A learned reward: what GAIL, EB-GAIL and GCL each supply.
+pub trait RewardModel: Send {
+    /// Learner name (`gail`, `ebgail`, `gcl`).
+    fn name(&self) -> &'static str;
+
+    /// One update on equally sized minibatches of normalised `(s, a)` rows from the policy and
+    /// from the expert, with each row's log-probability under the current policy (GCL's
+    /// importance weights need them; the others ignore them).
+    fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats;
+
+    /// The reward of each normalised `(s, a)` row, as the policy should maximise it.
+    fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32>;
+}
+
+/// The two sides of one reward-model update.
+pub struct RewardBatch<'a> {
+    /// Policy pairs, one per row.
+    pub policy: MatRef<'a, f32>,
+    /// Expert pairs, as many rows as `policy`.
+    pub expert: MatRef<'a, f32>,
+    /// `log pi(a|s)` of each policy row under the current policy.
+    pub policy_log_prob: &'a [f32],
+    /// `log pi(a|s)` of each expert row under the current policy.
+    pub expert_log_prob: &'a [f32],
+}
+
+/// Settings of the adversarial loop itself (the reward models have their own).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct AdversarialConfig {
+    /// Minibatch size per side. Default 64 (the paper, Appendix A.2).
+    pub minibatch: usize,
+    /// Reward-model minibatch updates per iteration. Default 10: GAIL's code took a single
+    /// step on the whole batch; with the paper's minibatch of 64 a few steps per iteration keep
+    /// the reward model about as strong (too strong a discriminator gives no signal).
+    pub reward_updates: usize,
+    /// Keep every k-th expert step (GAIL's protocol): default 5 on basic tasks, 20 on
+    /// locomotion.
+    pub expert_thinning: usize,
+    /// The policy step.
+    pub trpo: TrpoConfig,
+}
+
+impl AdversarialConfig {
+    /// Defaults for a task family.
+    pub fn for_family(family: TaskFamily) -> Self {
+        Self {
+            minibatch: 64,
+            reward_updates: 10,
+            expert_thinning: match family {
+                TaskFamily::Basic => 5,
+                TaskFamily::Locomotion => 20,
+            },
+            trpo: TrpoConfig {
+                fisher_fraction: if family == TaskFamily::Locomotion {
+                    0.2
+                } else {
+                    1.0
+                },
+                ..TrpoConfig::default()
+            },
+        }
+    }
+}
+
+/// An adversarial imitation learner: the shared loop around one [`RewardModel`].
+pub struct Adversarial<R> {
+    reward_model: R,
+    config: AdversarialConfig,
+    agent: Agent,
+    envs: VecEnv<Box<dyn Env>>,
+    expert: Pairs,
+    expert_inputs: Mat<f32>,
+    input_normalizer: Normalizer,
+    steps_per_env: usize,
+    rng: nn::Rng,
+}
+
+impl<R: RewardModel> Adversarial<R> {
+    /// Builds the learner for `ctx` around `reward_model`.
+    ///
+    /// # Errors
+    /// [`LearnerError::Config`] if the demonstrations are empty or a setting is zero.
+    pub fn new(
+        reward_model: R,
+        config: AdversarialConfig,
+        ctx: &LearnerContext,
+    ) -> Result<Self, LearnerError> {
+        let name = reward_model.name();
+        let bad = |reason: String| LearnerError::Config {
+            learner: name,
+            reason,
+        };
+        if config.minibatch == 0 || config.expert_thinning == 0 {
+            return Err(bad(
+                "minibatch and expert_thinning must be at least 1".into()
+            ));
+        }
+        let mut rng = nn::Rng::seed_from_u64(envs_core::derive_seed(ctx.seed, 1));
+        let expert = ctx.demos.thinned_pairs(config.expert_thinning, &mut rng);
+        if expert.is_empty() {
+            return Err(bad("the demonstrations hold no state-action pairs".into()));
+        }
+        let raw = pairs_matrix(&expert.obs, &expert.acts, expert.obs_dim, expert.act_dim);
+        let mut input_normalizer = Normalizer::new(raw.ncols(), NormalizerConfig::default());
+        input_normalizer.update(raw.as_ref());
+        input_normalizer.freeze();
+        let mut expert_inputs = raw;
+        input_normalizer.normalize(expert_inputs.as_mut());
+
+        let make = ctx.make_env.clone();
+        let envs = VecEnv::new(
+            ctx.num_envs,
+            envs_core::derive_seed(ctx.seed, 2),
+            move || make(),
+        );
+        let agent = Agent::new(
+            ctx.spec.obs_dim,
+            ctx.spec.act_dim,
+            &config.trpo,
+            envs_core::derive_seed(ctx.seed, 3),
+        );
+        Ok(Self {
+            steps_per_env: steps_per_env(&envs, ctx.steps_per_iteration),
+            reward_model,
+            config,
+            agent,
+            envs,
+            expert,
+            expert_inputs,
+            input_normalizer,
+            rng,
+        })
+    }
+
+    /// The reward model, e.g. to inspect its energies in a test.
+    pub fn reward_model(&self) -> &R {
+        &self.reward_model
+    }
+
+    /// Normalised `(s, a)` rows of a batch of rollouts.
+    fn policy_inputs(&self, batch: &Rollouts) -> Mat<f32> {
+        let mut m = pairs_matrix(&batch.obs, &batch.acts, batch.obs_dim, batch.act_dim);
+        self.input_normalizer.normalize(m.as_mut());
+        m
+    }
+
+    fn update_reward_model(
+        &mut self,
+        batch: &Rollouts,
+        inputs: MatRef<'_, f32>,
+    ) -> RewardModelStats {
+        let mb = self.config.minibatch;
+        let width = inputs.ncols();
+        let (od, ad) = (batch.obs_dim, batch.act_dim);
+        let mut pol = Mat::<f32>::zeros(mb, width);
+        let mut exp = Mat::<f32>::zeros(mb, width);
+        let mut pol_obs = Mat::<f32>::zeros(mb, od);
+        let mut pol_act = Mat::<f32>::zeros(mb, ad);
+        let mut exp_obs = Mat::<f32>::zeros(mb, od);
+        let mut exp_act = Mat::<f32>::zeros(mb, ad);
+        let mut stats = RewardModelStats::default();
+        for _ in 0..self.config.reward_updates {
+            for r in 0..mb {
+                let i = self.rng.random_range(0..batch.len());
+                let k = self.rng.random_range(0..self.expert.len());
+                for j in 0..width {
+                    pol[(r, j)] = inputs[(i, j)];
+                    exp[(r, j)] = self.expert_inputs[(k, j)];
+                }
+                for j in 0..od {
+                    pol_obs[(r, j)] = batch.obs[i * od + j];
+                    exp_obs[(r, j)] = self.expert.obs[k * od + j];
+                }
+                for j in 0..ad {
+                    pol_act[(r, j)] = batch.acts[i * ad + j];
+                    exp_act[(r, j)] = self.expert.acts[k * ad + j];
+                }
+            }
+            self.agent.obs_normalizer.normalize(pol_obs.as_mut());
+            self.agent.obs_normalizer.normalize(exp_obs.as_mut());
+            let policy_log_prob = self
+                .agent
+                .policy
+                .log_prob(pol_obs.as_ref(), pol_act.as_ref());
+            let expert_log_prob = self
+                .agent
+                .policy
+                .log_prob(exp_obs.as_ref(), exp_act.as_ref());
+            stats = self.reward_model.update(&RewardBatch {
+                policy: pol.as_ref(),
+                expert: exp.as_ref(),
+                policy_log_prob: &policy_log_prob,
+                expert_log_prob: &expert_log_prob,
+            });
+        }
+        stats
+    }
+}
+
+impl<R: RewardModel> Learner for Adversarial<R> {
+    fn name(&self) -> &'static str {
+        self.reward_model.name()
+    }
+
+    fn train_iteration(&mut self) -> Result<IterationReport, LearnerError> {
+        let learner = self.reward_model.name();
+        let batch = collect(
+            &mut self.envs,
+            &self.agent.policy,
+            &self.agent.obs_normalizer,
+            self.steps_per_env,
+            false,
+            &mut self.rng,
+        )
+        .map_err(|source| LearnerError::Env { learner, source })?;
+        let inputs = self.policy_inputs(&batch);
+        let mut reward_stats = self.update_reward_model(&batch, inputs.as_ref());
+        let rewards = self.reward_model.reward(inputs.as_ref());
+        reward_stats.mean_reward =
+            rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
+        let policy = trpo_step(
+            &mut self.agent,
+            &batch,
+            &rewards,
+            &self.config.trpo,
+            &mut self.rng,
+        );
+        let train_return = (!batch.finished.is_empty()).then(|| {
+            batch.finished.iter().map(|e| e.episode_return).sum::<f64>()
+                / batch.finished.len() as f64
+        });
+        Ok(IterationReport {
+            env_steps: batch.len() as u64,
+            finished: false,
+            policy: Some(policy),
+            reward_model: Some(reward_stats),
+            supervised: None,
+            train_return,
+        })
+    }
+
+    fn snapshot(&self) -> PolicySnapshot {
+        let mut obs_normalizer = self.agent.obs_normalizer.clone();
+        obs_normalizer.freeze();
+        PolicySnapshot {
+            policy: self.agent.policy.clone(),
+            obs_normalizer,
+        }
+    }
+}
+
+/// `[s | a]` rows from row-major observations and actions.
+pub fn pairs_matrix(obs: &[f32], acts: &[f32], obs_dim: usize, act_dim: usize) -> Mat<f32> {
+    let n = obs.len() / obs_dim.max(1);
+    Mat::from_fn(n, obs_dim + act_dim, |i, j| {
+        if j < obs_dim {
+            obs[i * obs_dim + j]
+        } else {
+            acts[i * act_dim + j - obs_dim]
+        }
+    })
+}

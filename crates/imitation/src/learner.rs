@@ -1,0 +1,113 @@
+//! The one trait every learner implements, and what the harness hands it.
+
+use std::sync::Arc;
+
+use envs_core::{Env, EnvSpec};
+use serde::{Deserialize, Serialize};
+use trpo::TrpoStats;
+
+use crate::{Demonstrations, PolicySnapshot};
+
+/// Builds a fresh, checked copy of the task (e.g. `|| envs::make("cartpole").unwrap()`).
+pub type EnvFactory = Arc<dyn Fn() -> Box<dyn Env> + Send + Sync>;
+
+/// Everything a learner may use: the task, the demonstrations it imitates, its seed, and the
+/// sampling protocol. Nothing here reveals the task's true reward to the learner (the
+/// environment computes it, and learners ignore it except in reports).
+#[derive(Clone)]
+pub struct LearnerContext {
+    /// The task's spec.
+    pub spec: EnvSpec,
+    /// The expert trajectories to imitate (already cut to the protocol's count, unthinned).
+    pub demos: Demonstrations,
+    /// Master seed of this run: networks, sampling and environments derive from it.
+    pub seed: u64,
+    /// Environment steps per iteration (the protocol: 5,000 basic, 50,000 locomotion).
+    pub steps_per_iteration: usize,
+    /// Environment copies sampled in parallel.
+    pub num_envs: usize,
+    /// Makes environments.
+    pub make_env: EnvFactory,
+}
+
+/// Statistics of a reward model's update, in the names the logs and JSON use.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RewardModelStats {
+    /// The model's training loss on the last minibatch pair.
+    pub loss: f64,
+    /// Mean score of expert pairs (EB-GAIL: energy; GAIL: D, the probability "policy").
+    pub expert_score: f64,
+    /// Mean score of policy pairs.
+    pub policy_score: f64,
+    /// Mean reward given to the policy's batch after relabelling.
+    pub mean_reward: f64,
+}
+
+/// Statistics of a supervised epoch (BC).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SupervisedStats {
+    /// Mean training loss of the epoch.
+    pub train_loss: f64,
+    /// Validation loss after the epoch.
+    pub validation_loss: f64,
+    /// Lowest validation loss so far (the scored snapshot's).
+    pub best_validation_loss: f64,
+}
+
+/// What one call of [`Learner::train_iteration`] did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct IterationReport {
+    /// Environment steps sampled in this iteration (counted against the budget).
+    pub env_steps: u64,
+    /// The learner has converged and further iterations would change nothing (BC's early stop).
+    pub finished: bool,
+    /// The policy step, for learners that take one.
+    pub policy: Option<TrpoStats>,
+    /// The reward model's update, for adversarial learners.
+    pub reward_model: Option<RewardModelStats>,
+    /// The supervised epoch, for BC.
+    pub supervised: Option<SupervisedStats>,
+    /// Mean true return of the training episodes that finished in this iteration (reported,
+    /// never used by the learner).
+    pub train_return: Option<f64>,
+}
+
+/// Why a learner could not go on.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerError {
+    /// The environment rejected an action (a policy gone non-finite).
+    #[error("{learner}: {source}")]
+    Env {
+        /// The learner.
+        learner: &'static str,
+        /// The environment's error.
+        source: envs_core::EnvError,
+    },
+    /// A configuration value is unusable.
+    #[error("{learner}: {reason}")]
+    Config {
+        /// The learner.
+        learner: &'static str,
+        /// What is wrong and how to fix it.
+        reason: String,
+    },
+}
+
+/// An imitation learner: BC, GCL, GAIL and EB-GAIL all implement this.
+///
+/// Each learner is built by its own crate from a config struct and a [`LearnerContext`]; the
+/// harness then calls [`Learner::train_iteration`] until the environment budget is spent (or the
+/// learner reports `finished`) and scores [`Learner::snapshot`].
+pub trait Learner: Send {
+    /// Short name used in results (`bc`, `gcl`, `gail`, `ebgail`).
+    fn name(&self) -> &'static str;
+
+    /// One iteration of training.
+    ///
+    /// # Errors
+    /// [`LearnerError`] if training cannot continue.
+    fn train_iteration(&mut self) -> Result<IterationReport, LearnerError>;
+
+    /// The policy to score now, with the observation statistics it expects.
+    fn snapshot(&self) -> PolicySnapshot;
+}
