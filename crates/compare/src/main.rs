@@ -1,25 +1,59 @@
 //! `compare`: the one command of ebgail-rs.
 //!
-//! Today it lists the tasks and measures the uniform-random policy on each (the 0 of the paper's
-//! scaled score). The learners, the expert trainer and the sweep arrive as their crates land.
+//! `compare --task NAME` runs the paper's comparison on a task (see [`sweep`]); the subcommands
+//! train experts, list the tasks and measure the uniform-random policy.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
 mod expert;
+mod sweep;
 
 #[derive(Parser, Debug)]
 #[command(
     version,
     about = "Reproduce the EB-GAIL paper's comparison on rapier tasks"
 )]
+#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     /// Worker threads for rollouts (default: all cores). Results do not depend on it.
     #[arg(long, global = true)]
     threads: Option<usize>,
+    #[command(flatten)]
+    sweep: SweepArgs,
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+}
+
+/// The comparison: every learner, same demonstrations, same budget, several seeds.
+#[derive(clap::Args, Debug)]
+struct SweepArgs {
+    /// A task name, or `all`.
+    #[arg(long)]
+    task: Option<String>,
+    /// Comma-separated learners (default: all).
+    #[arg(long)]
+    learners: Option<String>,
+    /// Seeds per learner, `0..N` (the paper ran 10).
+    #[arg(long)]
+    seeds: Option<u64>,
+    /// Expert trajectories given to every learner (default: 10 basic, 25 locomotion).
+    #[arg(long)]
+    trajectories: Option<usize>,
+    /// Environment steps per learner run, the same for every learner (default: 300,000 basic,
+    /// 5,000,000 locomotion).
+    #[arg(long)]
+    budget: Option<i64>,
+    /// Output directory (default: results/TASK).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
+    #[arg(long)]
+    quick: bool,
+    /// Directory holding one folder per expert.
+    #[arg(long, default_value_os_t = expert::default_experts_dir())]
+    experts: std::path::PathBuf,
 }
 
 #[derive(Subcommand, Debug)]
@@ -68,7 +102,10 @@ fn main() -> Result<()> {
             .build_global()
             .context("setting up the thread pool for --threads")?;
     }
-    match cli.command {
+    let Some(command) = cli.command else {
+        return run_sweeps(&cli.sweep);
+    };
+    match command {
         Command::Tasks => {
             println!(
                 "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
@@ -157,4 +194,58 @@ fn resolve_tasks(task: &str) -> Result<Vec<&'static str>> {
     }
     let env = envs::make(task).with_context(|| format!("--task {task}"))?;
     Ok(vec![env.spec().name])
+}
+
+fn run_sweeps(args: &SweepArgs) -> Result<()> {
+    let Some(task) = &args.task else {
+        anyhow::bail!(
+            "say which task to compare: --task NAME (or --task all); `compare tasks` lists them"
+        );
+    };
+    let learners = match &args.learners {
+        Some(list) => Some(sweep::parse_learners(list)?),
+        None => None,
+    };
+    if let Some(b) = args.budget {
+        anyhow::ensure!(
+            b > 0,
+            "--budget must be a positive number of environment steps, got {b}"
+        );
+    }
+    for name in resolve_tasks(task)? {
+        let spec = envs::make(name)?.spec().clone();
+        let mut settings = sweep::SweepSettings::defaults(&spec);
+        if args.quick {
+            settings.seeds = 2;
+            settings.budget = 50_000.max(if spec.family == envs::TaskFamily::Basic {
+                50_000
+            } else {
+                200_000
+            });
+            settings.eval_every = 2;
+            settings.curve_episodes = 5;
+        }
+        if let Some(l) = &learners {
+            settings.learners = l.clone();
+        }
+        if let Some(n) = args.seeds {
+            anyhow::ensure!(n > 0, "--seeds must be at least 1");
+            settings.seeds = n;
+        }
+        if let Some(n) = args.trajectories {
+            settings.trajectories = n;
+        }
+        if let Some(b) = args.budget {
+            settings.budget = b as u64;
+        }
+        let out = args
+            .out
+            .clone()
+            .map(|o| if task == "all" { o.join(name) } else { o })
+            .unwrap_or_else(|| sweep::default_out(name));
+        let summary = sweep::run_sweep(&settings, &args.experts, &out)?;
+        sweep::print_table(&summary);
+        println!("results: {}", out.display());
+    }
+    Ok(())
 }

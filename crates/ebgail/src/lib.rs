@@ -9,10 +9,14 @@
 //!
 //! ## The sign of the reward
 //! The paper's `r = -D` is never positive, so on a task that ends on failure (cart-pole, Hopper,
-//! ...) every extra step of life costs reward and the policy learns to end episodes early. The
-//! default [`RewardForm::Shifted`] pays `m - D` instead: the same ranking of pairs, shifted by the
-//! margin so that a pair the discriminator cannot tell from the expert's (`D < m` at the
-//! equilibrium of Theorem 2) earns a positive reward. [`RewardForm::Paper`] keeps `-D`.
+//! ...) every extra step of life costs reward and the policy learns to end episodes early.
+//! [`RewardForm::Shifted`] pays `m - D` instead: the same ranking of pairs, shifted by the margin
+//! so that a pair the discriminator cannot tell from the expert's (`D < m` at the equilibrium of
+//! Theorem 2) earns a positive reward. But a positive reward is wrong where ending the episode is
+//! the goal (mountain car: the expert terminates at the flag), since it pays the policy to stay
+//! out. The default [`RewardForm::Auto`] reads the answer from the demonstrations: if most expert
+//! episodes terminate, termination is what the expert does and the paper's `-D` is kept;
+//! otherwise the shifted form is used. [`RewardForm::Paper`] always keeps `-D`.
 
 use faer::{Mat, MatRef};
 use imitation::{
@@ -26,10 +30,20 @@ use serde::{Deserialize, Serialize};
 /// How the energy becomes the policy's reward.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
+    /// [`RewardForm::Paper`] if most demonstrations end by termination, else
+    /// [`RewardForm::SoftHinge`].
+    Auto,
     /// `r = -D`, eq. 3 of the paper.
     Paper,
     /// `r = m - D`: eq. 3 shifted by the margin, positive where the policy passes for the expert.
     Shifted,
+    /// `r = [m - D]^+`: the hinge of eq. 2's second term, never negative, so staying alive never
+    /// costs reward; but flat (no signal) wherever `D >= m`.
+    Hinge,
+    /// `r = softplus(m - D) = ln(1 + e^(m - D))`: a smooth hinge. Never negative (alive never
+    /// costs reward), about `m - D` near the expert, and still decreasing in `D` far from it,
+    /// so the policy is told which of two unlike-the-expert states is less unlike.
+    SoftHinge,
 }
 
 /// EB-GAIL's hyperparameters; defaults from the paper's Appendix A.2 unless stated.
@@ -41,7 +55,7 @@ pub struct EbGailConfig {
     pub lr: f32,
     /// The margin `m` of eq. 2. Default 5.
     pub margin: f32,
-    /// Reward given to the policy. Default [`RewardForm::Shifted`] (see the crate docs).
+    /// Reward given to the policy. Default [`RewardForm::Auto`] (see the crate docs).
     pub reward: RewardForm,
     /// The adversarial loop (minibatch 64 per side, TRPO settings, entropy bonus).
     pub adversarial: AdversarialConfig,
@@ -54,7 +68,7 @@ impl EbGailConfig {
             hidden: vec![100; 4],
             lr: 1e-3,
             margin: 5.0,
-            reward: RewardForm::Shifted,
+            reward: RewardForm::Auto,
             adversarial: AdversarialConfig::for_family(family),
         }
     }
@@ -72,7 +86,8 @@ pub struct EnergyModel {
 }
 
 impl EnergyModel {
-    /// A fresh auto-encoder for inputs of width `dim`.
+    /// A fresh auto-encoder for inputs of width `dim`. `config.reward` must be resolved
+    /// ([`RewardForm::Auto`] is treated as [`RewardForm::SoftHinge`]; [`ebgail`] resolves it).
     pub fn new(dim: usize, config: &EbGailConfig, seed: u64) -> Self {
         let mut sizes = vec![dim];
         sizes.extend_from_slice(&config.hidden);
@@ -171,6 +186,14 @@ impl RewardModel for EnergyModel {
         match self.form {
             RewardForm::Paper => energies.iter().map(|&d| -d).collect(),
             RewardForm::Shifted => energies.iter().map(|&d| self.margin - d).collect(),
+            RewardForm::Hinge => energies
+                .iter()
+                .map(|&d| (self.margin - d).max(0.0))
+                .collect(),
+            RewardForm::SoftHinge | RewardForm::Auto => energies
+                .iter()
+                .map(|&d| softplus(self.margin - d))
+                .collect(),
         }
     }
 }
@@ -189,9 +212,18 @@ pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, Lea
             reason: format!("margin must be positive, got {}", config.margin),
         });
     }
+    let mut config = config.clone();
+    if config.reward == RewardForm::Auto {
+        let terminated = ctx.demos.episode_terminated.iter().filter(|&&t| t).count();
+        config.reward = if 2 * terminated > ctx.demos.num_episodes() {
+            RewardForm::Paper
+        } else {
+            RewardForm::SoftHinge
+        };
+    }
     let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
-    let model = EnergyModel::new(dim, config, envs_core::derive_seed(ctx.seed, 10));
-    Adversarial::new(model, config.adversarial.clone(), ctx)
+    let model = EnergyModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
+    Adversarial::new(model, config.adversarial, ctx)
 }
 
 fn reconstruction_errors(x: MatRef<'_, f32>, y: MatRef<'_, f32>) -> Vec<f32> {
@@ -203,6 +235,11 @@ fn reconstruction_errors(x: MatRef<'_, f32>, y: MatRef<'_, f32>) -> Vec<f32> {
             s.sqrt() as f32
         })
         .collect()
+}
+
+/// `ln(1 + e^x)`, without overflow for large `x`.
+fn softplus(x: f32) -> f32 {
+    if x > 20.0 { x } else { x.exp().ln_1p() }
 }
 
 fn mean(x: &[f32]) -> f64 {

@@ -1,0 +1,73 @@
+//! BC on cart-pole from the committed expert: it must beat a random policy within a few
+//! epochs, without any environment interaction.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use bc::{BcConfig, bc};
+use envs::Env;
+use imitation::{ActionMode, Expert, Learner, LearnerContext, evaluate};
+
+fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
+    let spec = envs::make(task).unwrap().spec().clone();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experts")
+        .join(task);
+    let expert = Expert::load(&dir, &spec).unwrap();
+    let name = spec.name;
+    let ctx = LearnerContext {
+        spec,
+        demos: expert.demos.first_episodes(trajectories).unwrap(),
+        seed,
+        steps_per_iteration: 5000,
+        num_envs: 10,
+        make_env: Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>),
+    };
+    (ctx, expert)
+}
+
+#[test]
+fn bc_beats_random_on_cartpole_within_a_few_epochs() {
+    let (ctx, expert) = context("cartpole", 4, 7);
+    let config = BcConfig::for_family(ctx.spec.family);
+    let mut learner = bc(&config, &ctx).unwrap();
+    let mut score = f64::NAN;
+    for epoch in 0..EPOCHS {
+        let report = learner.train_iteration().unwrap();
+        assert_eq!(report.env_steps, 0);
+        let sup = report.supervised.unwrap();
+        let eval = evaluate(
+            &learner.snapshot(),
+            || envs::make("cartpole").unwrap(),
+            10,
+            1_000_000,
+            ActionMode::Deterministic,
+        )
+        .unwrap();
+        score = expert.scaled_score(eval.mean_return);
+        eprintln!(
+            "epoch {epoch}: train {:.5} valid {:.5} best {:.5} eval {:.1} score {:.3} finished {}",
+            sup.train_loss,
+            sup.validation_loss,
+            sup.best_validation_loss,
+            eval.mean_return,
+            score,
+            report.finished
+        );
+        if report.finished {
+            break;
+        }
+    }
+    assert!(
+        learner.train_iteration().unwrap().finished,
+        "early stopping within {EPOCHS} epochs"
+    );
+    assert!(score > THRESHOLD, "scaled score {score}");
+}
+
+// Measured (seed 7, 4 trajectories; `CARGO_TARGET_DIR=/work/target-base cargo test -p bc
+// --test cartpole -- --nocapture`): scaled score 0.13, 0.18, then 1.00 from epoch 3; the best
+// validation MSE (0.414, mostly the stochastic expert's own action noise) came at epoch 6 and
+// early stopping (patience 10) ended training after epoch 16, in 0.8 s with evaluations.
+const EPOCHS: usize = 30;
+const THRESHOLD: f64 = 0.8;

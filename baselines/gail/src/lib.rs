@@ -1,0 +1,367 @@
+//! Generative Adversarial Imitation Learning (Ho & Ermon 2016), the EB-GAIL paper's main
+//! baseline.
+//!
+//! A logistic discriminator `D(s, a) = sigmoid(z(s, a))` (an MLP of two hidden layers of 100
+//! tanh units, the paper's Appendix A.2) is trained by binary cross-entropy to tell policy pairs
+//! from expert pairs; the policy maximises a reward derived from `D` with TRPO, through the
+//! shared adversarial driver of the `imitation` crate: this crate only supplies the
+//! discriminator.
+//!
+//! ## Sign convention
+//! As in GAIL's code, `D` is the probability that a pair came from the **policy**: policy label
+//! 1, expert label 0, and the logit is named [`Discriminator::logits_policy_is_high`]. The loss
+//! (GAIL's eq. 17 as a minimisation) is
+//! `L_D = mean_pi softplus(-z) + mean_E softplus(z)`, halved so that it is the mean binary
+//! cross-entropy over the two equally sized batches; computed from logits, it never takes the
+//! log of a rounded-off probability.
+//!
+//! ## The reward and termination
+//! The policy wants `D` small (to look like the expert). Two rewards with that ranking:
+//! - [`RewardForm::PositiveNegLogD`] (default): `r = -log D = softplus(-z)`, always positive.
+//!   This is what GAIL's code uses. On tasks that end on failure (cart-pole, Hopper, Walker,
+//!   ...) a positive reward makes every extra step alive worth something, so the policy learns
+//!   to survive (a bias that happens to agree with these tasks' experts).
+//! - [`RewardForm::LogOneMinusD`]: `r = log(1 - D) = -softplus(z)`, the minimax objective's own
+//!   term, always negative: on a task that ends on failure it teaches the policy to end
+//!   episodes early. Use it only on tasks with a fixed horizon.
+
+use faer::{Mat, MatRef};
+use imitation::{
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
+    RewardModelStats,
+};
+use nn::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+/// How the discriminator's output becomes the policy's reward (see the crate docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RewardForm {
+    /// `r = -log D = softplus(-z)`, positive: GAIL's code, survival-friendly.
+    PositiveNegLogD,
+    /// `r = log(1 - D) = -softplus(z)`, negative: rewards ending episodes early.
+    LogOneMinusD,
+}
+
+/// GAIL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GailConfig {
+    /// Hidden layers of the discriminator. Default two of 100 (tanh), Appendix A.2.
+    pub hidden: Vec<usize>,
+    /// Adam step size of the discriminator. Default 1e-3, Appendix A.2.
+    pub lr: f32,
+    /// Reward given to the policy. Default [`RewardForm::PositiveNegLogD`] (GAIL's code).
+    pub reward: RewardForm,
+    /// The adversarial loop (minibatch 64 per side, reward-model updates per iteration, expert
+    /// thinning, TRPO settings).
+    pub adversarial: AdversarialConfig,
+}
+
+impl GailConfig {
+    /// Defaults for a task family.
+    pub fn for_family(family: envs_core::TaskFamily) -> Self {
+        Self {
+            hidden: vec![100, 100],
+            lr: 1e-3,
+            reward: RewardForm::PositiveNegLogD,
+            adversarial: AdversarialConfig::for_family(family),
+        }
+    }
+
+    /// Checks every field, naming the first unusable one.
+    ///
+    /// # Errors
+    /// [`LearnerError::Config`] naming the field and the fix.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        let bad = |reason: String| {
+            Err(LearnerError::Config {
+                learner: "gail",
+                reason,
+            })
+        };
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad(format!("lr must be positive and finite, got {}", self.lr));
+        }
+        if self.hidden.contains(&0) {
+            return bad(format!(
+                "hidden layer widths must be positive, got {:?}",
+                self.hidden
+            ));
+        }
+        if self.adversarial.minibatch == 0 {
+            return bad("adversarial.minibatch must be at least 1 (the paper: 64)".into());
+        }
+        if self.adversarial.reward_updates == 0 {
+            return bad("adversarial.reward_updates must be at least 1 (default 10)".into());
+        }
+        Ok(())
+    }
+}
+
+/// The logistic discriminator and its cross-entropy training.
+pub struct Discriminator {
+    net: Mlp,
+    optimizer: Adam,
+    form: RewardForm,
+    cache: MlpCache,
+    grad: Vec<f32>,
+    params: Vec<f32>,
+}
+
+impl Discriminator {
+    /// A fresh discriminator for normalised `(s, a)` rows of width `dim`.
+    pub fn new(dim: usize, config: &GailConfig, seed: u64) -> Self {
+        let mut sizes = vec![dim];
+        sizes.extend_from_slice(&config.hidden);
+        sizes.push(1);
+        let mut rng = nn::Rng::seed_from_u64(seed);
+        let net = Mlp::new(&MlpConfig::new(sizes, Activation::Tanh), &mut rng);
+        let optimizer = Adam::new(
+            AdamConfig {
+                lr: config.lr,
+                ..AdamConfig::default()
+            },
+            net.num_params(),
+        );
+        Self {
+            grad: vec![0.0; net.num_params()],
+            params: net.params(),
+            net,
+            optimizer,
+            form: config.reward,
+            cache: MlpCache::new(),
+        }
+    }
+
+    /// The logit `z` of every row: high means "this pair came from the policy".
+    pub fn logits_policy_is_high(&self, x: MatRef<'_, f32>) -> Vec<f32> {
+        let z = self.net.predict(x);
+        (0..z.nrows()).map(|i| z[(i, 0)]).collect()
+    }
+
+    /// `D = sigmoid(z)`, the probability that each row came from the policy.
+    pub fn prob_policy(&self, x: MatRef<'_, f32>) -> Vec<f32> {
+        self.logits_policy_is_high(x)
+            .into_iter()
+            .map(sigmoid)
+            .collect()
+    }
+
+    /// The cross-entropy loss on a pair of batches, without updating (for tests and logs).
+    pub fn loss(&self, expert: MatRef<'_, f32>, policy: MatRef<'_, f32>) -> f64 {
+        bce_policy_is_one(
+            &self.logits_policy_is_high(expert),
+            &self.logits_policy_is_high(policy),
+        )
+    }
+}
+
+impl RewardModel for Discriminator {
+    fn name(&self) -> &'static str {
+        "gail"
+    }
+
+    /// One Adam step on `L_D = ½ [mean_pi softplus(-z) + mean_E softplus(z)]`.
+    fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
+        let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
+        let x = stack(batch.expert, batch.policy);
+        let z = self.net.forward(x.as_ref(), &mut self.cache);
+        let logits: Vec<f32> = (0..ne + np).map(|i| z[(i, 0)]).collect();
+        let loss = bce_policy_is_one(&logits[..ne], &logits[ne..]);
+        // dL/dz = ½ (sigmoid(z) - label) / side size: label 0 for expert rows, 1 for policy.
+        let d_z = Mat::from_fn(ne + np, 1, |i, _| {
+            let (label, n) = if i < ne { (0.0, ne) } else { (1.0, np) };
+            0.5 * (sigmoid(logits[i]) - label) / n as f32
+        });
+        self.grad.fill(0.0);
+        self.net
+            .backward(&mut self.cache, d_z.as_ref(), &mut self.grad, None);
+        self.optimizer.step(&mut self.params, &self.grad);
+        self.net.set_params(&self.params);
+        let d: Vec<f32> = logits.iter().map(|&z| sigmoid(z)).collect();
+        RewardModelStats {
+            loss,
+            expert_score: mean(&d[..ne]),
+            policy_score: mean(&d[ne..]),
+            mean_reward: 0.0,
+        }
+    }
+
+    fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+        let logits = self.logits_policy_is_high(inputs);
+        match self.form {
+            RewardForm::PositiveNegLogD => logits.iter().map(|&z| softplus(-z)).collect(),
+            RewardForm::LogOneMinusD => logits.iter().map(|&z| -softplus(z)).collect(),
+        }
+    }
+}
+
+/// The GAIL learner: the shared adversarial loop around a [`Discriminator`].
+pub type Gail = Adversarial<Discriminator>;
+
+/// Builds GAIL for a task.
+///
+/// # Errors
+/// [`LearnerError::Config`] naming an unusable setting.
+pub fn gail(config: &GailConfig, ctx: &LearnerContext) -> Result<Gail, LearnerError> {
+    config.validate()?;
+    let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
+    let model = Discriminator::new(dim, config, envs_core::derive_seed(ctx.seed, 10));
+    Adversarial::new(model, config.adversarial.clone(), ctx)
+}
+
+// ---- math helpers ----------------------------------------------------------------------------
+
+/// `log(1 + e^x)` without overflow: `max(x, 0) + log1p(e^-|x|)`.
+pub fn softplus(x: f32) -> f32 {
+    x.max(0.0) + (-x.abs()).exp().ln_1p()
+}
+
+/// The logistic function, stable for large `|x|`.
+pub fn sigmoid(x: f32) -> f32 {
+    if x >= 0.0 {
+        1.0 / (1.0 + (-x).exp())
+    } else {
+        let e = x.exp();
+        e / (1.0 + e)
+    }
+}
+
+/// Mean binary cross-entropy with policy label 1 and expert label 0, from logits:
+/// `½ [mean_pi softplus(-z) + mean_E softplus(z)]`.
+fn bce_policy_is_one(expert_logits: &[f32], policy_logits: &[f32]) -> f64 {
+    let side = |zs: &[f32], sign: f32| {
+        zs.iter()
+            .map(|&z| f64::from(softplus(sign * z)))
+            .sum::<f64>()
+            / zs.len().max(1) as f64
+    };
+    0.5 * (side(policy_logits, -1.0) + side(expert_logits, 1.0))
+}
+
+/// Expert rows on top of policy rows, one forward pass for both.
+fn stack(top: MatRef<'_, f32>, bottom: MatRef<'_, f32>) -> Mat<f32> {
+    let nt = top.nrows();
+    Mat::from_fn(nt + bottom.nrows(), top.ncols(), |i, j| {
+        if i < nt {
+            top[(i, j)]
+        } else {
+            bottom[(i - nt, j)]
+        }
+    })
+}
+
+fn mean(x: &[f32]) -> f64 {
+    x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use envs_core::TaskFamily;
+    use rand::Rng;
+
+    /// Expert pairs around +1 in every coordinate, policy pairs around -1.
+    fn batches(n: usize, dim: usize, seed: u64) -> (Mat<f32>, Mat<f32>) {
+        let mut rng = nn::Rng::seed_from_u64(seed);
+        let mut noisy = |c: f32| Mat::from_fn(n, dim, |_, _| c + rng.random_range(-0.8..0.8));
+        (noisy(1.0), noisy(-1.0))
+    }
+
+    #[test]
+    fn softplus_and_sigmoid_golden_values() {
+        // softplus(0) = ln 2; softplus(x) -> x for large x, -> e^x for very negative x.
+        assert!((softplus(0.0) - std::f32::consts::LN_2).abs() < 1e-7);
+        assert_eq!(softplus(100.0), 100.0);
+        assert!((softplus(-30.0) - (-30.0f32).exp()).abs() < 1e-18);
+        assert!((sigmoid(0.0) - 0.5).abs() < 1e-7);
+        assert!(sigmoid(-200.0) >= 0.0 && sigmoid(200.0) <= 1.0);
+        // -log sigmoid(z) = softplus(-z) and log(1 - sigmoid(z)) = -softplus(z).
+        for z in [-3.0f32, -0.5, 0.0, 0.7, 4.0] {
+            assert!((-sigmoid(z).ln() - softplus(-z)).abs() < 1e-5);
+            assert!(((1.0 - sigmoid(z)).ln() + softplus(z)).abs() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn discriminator_loss_decreases_and_scores_the_policy_higher() {
+        let config = GailConfig::for_family(TaskFamily::Basic);
+        let (expert, policy) = batches(64, 5, 1);
+        let mut d = Discriminator::new(5, &config, 2);
+        let before = d.loss(expert.as_ref(), policy.as_ref());
+        let logp = vec![0.0f32; 64];
+        let mut stats = RewardModelStats::default();
+        for _ in 0..100 {
+            stats = d.update(&RewardBatch {
+                policy: policy.as_ref(),
+                expert: expert.as_ref(),
+                policy_log_prob: &logp,
+                expert_log_prob: &logp,
+            });
+        }
+        let after = d.loss(expert.as_ref(), policy.as_ref());
+        // Measured: 0.70 -> 0.003 after 100 steps.
+        assert!(after < 0.1 * before, "loss {before} -> {after}");
+        assert!(
+            stats.expert_score < 0.1 && stats.policy_score > 0.9,
+            "{stats:?}"
+        );
+        // Both rewards rank expert-like pairs above policy-like pairs; the default is positive.
+        let r_e = d.reward(expert.as_ref());
+        let r_p = d.reward(policy.as_ref());
+        assert!(mean(&r_e) > mean(&r_p));
+        assert!(r_e.iter().chain(&r_p).all(|&r| r > 0.0));
+    }
+
+    #[test]
+    fn log_one_minus_d_is_negative() {
+        let config = GailConfig {
+            reward: RewardForm::LogOneMinusD,
+            ..GailConfig::for_family(TaskFamily::Basic)
+        };
+        let (expert, _) = batches(16, 3, 3);
+        let d = Discriminator::new(3, &config, 4);
+        assert!(d.reward(expert.as_ref()).iter().all(|&r| r < 0.0));
+    }
+
+    #[test]
+    fn bad_configs_name_the_field() {
+        let ok = GailConfig::for_family(TaskFamily::Basic);
+        let cases = [
+            (
+                GailConfig {
+                    lr: f32::NAN,
+                    ..ok.clone()
+                },
+                "lr",
+            ),
+            (
+                GailConfig {
+                    hidden: vec![100, 0],
+                    ..ok.clone()
+                },
+                "hidden",
+            ),
+            (
+                GailConfig {
+                    adversarial: AdversarialConfig {
+                        minibatch: 0,
+                        ..ok.adversarial.clone()
+                    },
+                    ..ok.clone()
+                },
+                "minibatch",
+            ),
+        ];
+        for (config, field) in cases {
+            match config.validate() {
+                Err(LearnerError::Config { learner, reason }) => {
+                    assert_eq!(learner, "gail");
+                    assert!(reason.contains(field), "{reason}");
+                }
+                other => panic!("expected a config error naming {field}, got {other:?}"),
+            }
+        }
+        assert!(ok.validate().is_ok());
+    }
+}

@@ -1,0 +1,67 @@
+//! GAIL on cart-pole from the committed expert: it must beat a random policy within a small
+//! budget.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use envs::Env;
+use gail::{GailConfig, gail};
+use imitation::{ActionMode, Expert, Learner, LearnerContext, evaluate};
+
+fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
+    let spec = envs::make(task).unwrap().spec().clone();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experts")
+        .join(task);
+    let expert = Expert::load(&dir, &spec).unwrap();
+    let name = spec.name;
+    let ctx = LearnerContext {
+        spec,
+        demos: expert.demos.first_episodes(trajectories).unwrap(),
+        seed,
+        steps_per_iteration: 5000,
+        num_envs: 10,
+        make_env: Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>),
+    };
+    (ctx, expert)
+}
+
+#[test]
+fn gail_beats_random_on_cartpole_within_a_small_budget() {
+    let (ctx, expert) = context("cartpole", 4, 7);
+    let config = GailConfig::for_family(ctx.spec.family);
+    let mut learner = gail(&config, &ctx).unwrap();
+    let mut score = f64::NAN;
+    for it in 0..ITERATIONS {
+        let report = learner.train_iteration().unwrap();
+        let rm = report.reward_model.unwrap();
+        let eval = evaluate(
+            &learner.snapshot(),
+            || envs::make("cartpole").unwrap(),
+            10,
+            1_000_000,
+            ActionMode::Deterministic,
+        )
+        .unwrap();
+        score = expert.scaled_score(eval.mean_return);
+        eprintln!(
+            "it {it}: train return {:?} D expert {:.3} policy {:.3} loss {:.3} reward {:.3} eval {:.1} score {:.3}",
+            report.train_return,
+            rm.expert_score,
+            rm.policy_score,
+            rm.loss,
+            rm.mean_reward,
+            eval.mean_return,
+            score
+        );
+    }
+    assert!(score > THRESHOLD, "scaled score {score}");
+}
+
+// Measured (seed 7, 4 trajectories, 5,000 steps x 10 envs per iteration, dev test profile;
+// `CARGO_TARGET_DIR=/work/target-base cargo test -p gail --test cartpole -- --nocapture`):
+// scaled score after iteration 1..30 = 0.02 0.21 0.20 0.18 0.51 0.40 0.52 0.91, then 1.00 from
+// iteration 9 to 22, a dip to 0.86 and 0.57 at 23-24, and 1.00 again to 30 (30 iterations in
+// 9.4 s). 12 iterations with threshold 0.5 leaves margin on both.
+const ITERATIONS: usize = 12;
+const THRESHOLD: f64 = 0.5;

@@ -1,0 +1,394 @@
+//! Guided Cost Learning (Finn, Levine & Abbeel 2016) as sample-based maximum-entropy inverse
+//! reinforcement learning, the EB-GAIL paper's GCL baseline.
+//!
+//! Maximum-entropy IRL models expert pairs as `p(x) = exp(-c(x)) / Z` with a learned cost
+//! `c(s, a)` (an MLP of two hidden layers of 100 tanh units, output 1). The cost minimises the
+//! negative log-likelihood of the demonstrations (Finn et al., eq. 2, per pair):
+//! ```text
+//! L_cost = mean_{x in expert batch} c(x) + log Z,
+//! Z ≈ (1/M) Σ_j exp(-c(x_j)) / q(x_j)          over the union of both batches (M rows)
+//! q(x) = ½ π(a|s) + ½ q_demo(a|s)             the "fused" sampling density (Finn et al. 4.1)
+//! ```
+//! Finn et al. approximate the demonstrations' density with the current policy's, so
+//! `q_demo = π` here and both sides use the `log π(a|s)` the driver supplies
+//! ([`imitation::RewardBatch`]); `q` is formed in log space anyway so that a better demo
+//! density can replace it. Including the expert batch in the sum bounds the loss from below
+//! (without it the cost of the few policy samples could run to infinity).
+//!
+//! The gradient with respect to each cost is exact: `+1/B` for each of the `B` expert rows
+//! (first term) and `-w_j` for every row of the union (the `log Z` term), with the normalised
+//! importance weights `w_j ∝ exp(-c_j - log q_j)`, computed by log-sum-exp in f64.
+//!
+//! The policy maximises `-c` with TRPO through the shared adversarial driver (Finn et al. use
+//! guided policy search; the EB-GAIL paper's comparison trains every learner's policy the same
+//! way). Finn et al.'s cost regularisers (lcr, mono) are not used.
+//!
+//! ## The reward's offset
+//! `L_cost` does not change when a constant is added to `c`, so the cost's level is arbitrary
+//! and drifts during training. On a task that ends on failure that level decides whether living
+//! longer is rewarded: the default [`RewardForm::BatchShifted`] pays `r = max_batch c - c`,
+//! never negative, so every step alive is worth at least zero (survival-friendly, like GAIL's
+//! `-log D`). [`RewardForm::NegCost`] pays the raw `-c`.
+
+use faer::{Mat, MatRef};
+use imitation::{
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
+    RewardModelStats,
+};
+use nn::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
+use rand::SeedableRng;
+use serde::{Deserialize, Serialize};
+
+/// How the learned cost becomes the policy's reward (see the crate docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RewardForm {
+    /// `r = max c - c` over the relabelled batch: the maximum-entropy reward `-c`, shifted to
+    /// be non-negative.
+    BatchShifted,
+    /// `r = -c`, at whatever level the cost network has drifted to.
+    NegCost,
+}
+
+/// GCL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GclConfig {
+    /// Hidden layers of the cost network. Default two of 100 (tanh), as the paper's other
+    /// networks (Appendix A.2 gives GCL only its learning rate).
+    pub hidden: Vec<usize>,
+    /// Adam step size of the cost. Default 1e-3, Appendix A.2.
+    pub lr: f32,
+    /// Reward given to the policy. Default [`RewardForm::BatchShifted`] (see the crate docs).
+    pub reward: RewardForm,
+    /// The adversarial loop (minibatch 64 per side, cost updates per iteration, expert
+    /// thinning, TRPO settings).
+    pub adversarial: AdversarialConfig,
+}
+
+impl GclConfig {
+    /// Defaults for a task family.
+    pub fn for_family(family: envs_core::TaskFamily) -> Self {
+        Self {
+            hidden: vec![100, 100],
+            lr: 1e-3,
+            reward: RewardForm::BatchShifted,
+            adversarial: AdversarialConfig::for_family(family),
+        }
+    }
+
+    /// Checks every field, naming the first unusable one.
+    ///
+    /// # Errors
+    /// [`LearnerError::Config`] naming the field and the fix.
+    pub fn validate(&self) -> Result<(), LearnerError> {
+        let bad = |reason: String| {
+            Err(LearnerError::Config {
+                learner: "gcl",
+                reason,
+            })
+        };
+        if !(self.lr.is_finite() && self.lr > 0.0) {
+            return bad(format!("lr must be positive and finite, got {}", self.lr));
+        }
+        if self.hidden.contains(&0) {
+            return bad(format!(
+                "hidden layer widths must be positive, got {:?}",
+                self.hidden
+            ));
+        }
+        if self.adversarial.minibatch == 0 {
+            return bad("adversarial.minibatch must be at least 1 (the paper: 64)".into());
+        }
+        if self.adversarial.reward_updates == 0 {
+            return bad("adversarial.reward_updates must be at least 1 (default 10)".into());
+        }
+        Ok(())
+    }
+}
+
+/// The cost network `c(s, a)` and its maximum-entropy IRL training.
+pub struct CostModel {
+    net: Mlp,
+    optimizer: Adam,
+    form: RewardForm,
+    cache: MlpCache,
+    grad: Vec<f32>,
+    params: Vec<f32>,
+}
+
+impl CostModel {
+    /// A fresh cost network for normalised `(s, a)` rows of width `dim`.
+    pub fn new(dim: usize, config: &GclConfig, seed: u64) -> Self {
+        let mut sizes = vec![dim];
+        sizes.extend_from_slice(&config.hidden);
+        sizes.push(1);
+        let mut rng = nn::Rng::seed_from_u64(seed);
+        let net = Mlp::new(&MlpConfig::new(sizes, Activation::Tanh), &mut rng);
+        let optimizer = Adam::new(
+            AdamConfig {
+                lr: config.lr,
+                ..AdamConfig::default()
+            },
+            net.num_params(),
+        );
+        Self {
+            grad: vec![0.0; net.num_params()],
+            params: net.params(),
+            net,
+            optimizer,
+            form: config.reward,
+            cache: MlpCache::new(),
+        }
+    }
+
+    /// The cost of every row (low means expert-like).
+    pub fn cost(&self, x: MatRef<'_, f32>) -> Vec<f32> {
+        let c = self.net.predict(x);
+        (0..c.nrows()).map(|i| c[(i, 0)]).collect()
+    }
+
+    /// `L_cost` on a batch, without updating (for tests and logs).
+    pub fn loss(&self, batch: &RewardBatch<'_>) -> f64 {
+        let costs = [self.cost(batch.expert), self.cost(batch.policy)].concat();
+        let log_q = fused_log_density(batch);
+        max_ent_loss(&costs, &log_q, batch.expert.nrows()).0
+    }
+}
+
+impl RewardModel for CostModel {
+    fn name(&self) -> &'static str {
+        "gcl"
+    }
+
+    /// One Adam step on `L_cost = mean_E c + log Z` (see the crate docs).
+    fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
+        let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
+        let x = stack(batch.expert, batch.policy);
+        let out = self.net.forward(x.as_ref(), &mut self.cache);
+        let costs: Vec<f32> = (0..ne + np).map(|i| out[(i, 0)]).collect();
+        let log_q = fused_log_density(batch);
+        let (loss, weights) = max_ent_loss(&costs, &log_q, ne);
+        // dL/dc_j = [j is expert] / B - w_j.
+        let d_c = Mat::from_fn(ne + np, 1, |j, _| {
+            let first = if j < ne { 1.0 / ne as f64 } else { 0.0 };
+            (first - weights[j]) as f32
+        });
+        self.grad.fill(0.0);
+        self.net
+            .backward(&mut self.cache, d_c.as_ref(), &mut self.grad, None);
+        self.optimizer.step(&mut self.params, &self.grad);
+        self.net.set_params(&self.params);
+        RewardModelStats {
+            loss,
+            expert_score: mean(&costs[..ne]),
+            policy_score: mean(&costs[ne..]),
+            mean_reward: 0.0,
+        }
+    }
+
+    fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+        let costs = self.cost(inputs);
+        match self.form {
+            RewardForm::NegCost => costs.iter().map(|&c| -c).collect(),
+            RewardForm::BatchShifted => {
+                let top = costs.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+                costs.iter().map(|&c| top - c).collect()
+            }
+        }
+    }
+}
+
+/// The GCL learner: the shared adversarial loop around a [`CostModel`].
+pub type Gcl = Adversarial<CostModel>;
+
+/// Builds GCL for a task.
+///
+/// # Errors
+/// [`LearnerError::Config`] naming an unusable setting.
+pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError> {
+    config.validate()?;
+    let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
+    let model = CostModel::new(dim, config, envs_core::derive_seed(ctx.seed, 10));
+    Adversarial::new(model, config.adversarial.clone(), ctx)
+}
+
+// ---- math helpers ----------------------------------------------------------------------------
+
+/// `log q` of every row of the union (expert rows first): `q = ½ π + ½ q_demo` with the demo
+/// density approximated by `π` (Finn et al.), in log space.
+fn fused_log_density(batch: &RewardBatch<'_>) -> Vec<f64> {
+    batch
+        .expert_log_prob
+        .iter()
+        .chain(batch.policy_log_prob)
+        .map(|&log_pi| {
+            let log_pi = f64::from(log_pi);
+            let log_demo = log_pi;
+            log_sum_exp(&[log_pi, log_demo]) - std::f64::consts::LN_2
+        })
+        .collect()
+}
+
+/// `L = mean_{j < n_expert} c_j + log((1/M) Σ_j exp(-c_j - log q_j))` and the normalised
+/// importance weights `w_j = softmax_j(-c_j - log q_j)`, in f64. Expert rows come first.
+pub fn max_ent_loss(costs: &[f32], log_q: &[f64], n_expert: usize) -> (f64, Vec<f64>) {
+    assert_eq!(costs.len(), log_q.len(), "max_ent_loss: one log q per cost");
+    let m = costs.len();
+    let log_w: Vec<f64> = costs
+        .iter()
+        .zip(log_q)
+        .map(|(&c, &lq)| -f64::from(c) - lq)
+        .collect();
+    let lse = log_sum_exp(&log_w);
+    let weights = log_w.iter().map(|&l| (l - lse).exp()).collect();
+    let expert_mean =
+        costs[..n_expert].iter().map(|&c| f64::from(c)).sum::<f64>() / n_expert.max(1) as f64;
+    (expert_mean + lse - (m as f64).ln(), weights)
+}
+
+/// `log Σ exp(x_i)`, shifted by the maximum so that nothing overflows.
+pub fn log_sum_exp(x: &[f64]) -> f64 {
+    let top = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    if !top.is_finite() {
+        return top;
+    }
+    top + x.iter().map(|&v| (v - top).exp()).sum::<f64>().ln()
+}
+
+/// Expert rows on top of policy rows, one forward pass for both.
+fn stack(top: MatRef<'_, f32>, bottom: MatRef<'_, f32>) -> Mat<f32> {
+    let nt = top.nrows();
+    Mat::from_fn(nt + bottom.nrows(), top.ncols(), |i, j| {
+        if i < nt {
+            top[(i, j)]
+        } else {
+            bottom[(i - nt, j)]
+        }
+    })
+}
+
+fn mean(x: &[f32]) -> f64 {
+    x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use envs_core::TaskFamily;
+    use rand::Rng;
+
+    /// Expert pairs around +1 in every coordinate, policy pairs around -1.
+    fn batches(n: usize, dim: usize, seed: u64) -> (Mat<f32>, Mat<f32>) {
+        let mut rng = nn::Rng::seed_from_u64(seed);
+        let mut noisy = |c: f32| Mat::from_fn(n, dim, |_, _| c + rng.random_range(-0.8..0.8));
+        (noisy(1.0), noisy(-1.0))
+    }
+
+    #[test]
+    fn max_ent_loss_golden_values() {
+        // Costs (0 | 1, 2) with log q = 0: L = 0 + log((e^0 + e^-1 + e^-2) / 3), and the
+        // weights are the softmax of (0, -1, -2).
+        let (loss, w) = max_ent_loss(&[0.0, 1.0, 2.0], &[0.0; 3], 1);
+        let z: f64 = 1.0 + (-1.0f64).exp() + (-2.0f64).exp();
+        assert!((loss - (z / 3.0).ln()).abs() < 1e-12, "{loss}");
+        assert!((w[0] - 1.0 / z).abs() < 1e-12 && (w[2] - (-2.0f64).exp() / z).abs() < 1e-12);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-12);
+        // Huge costs and densities neither overflow nor underflow to NaN.
+        let (loss, w) = max_ent_loss(&[-500.0, 800.0], &[-300.0, 40.0], 1);
+        assert!(loss.is_finite() && w.iter().all(|v| v.is_finite()));
+        assert!((log_sum_exp(&[1000.0, 1000.0]) - (1000.0 + std::f64::consts::LN_2)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_loss_gradient_matches_finite_differences() {
+        // d/dc_j L = [j expert] / B - w_j, checked on L itself.
+        let costs = [0.3f32, -0.2, 0.5, 1.1];
+        let log_q = [-1.0, -0.4, -2.0, 0.3];
+        let (l0, w) = max_ent_loss(&costs, &log_q, 2);
+        for j in 0..4 {
+            let mut c = costs;
+            c[j] += 1e-3;
+            let numeric = (max_ent_loss(&c, &log_q, 2).0 - l0) / 1e-3;
+            let exact = if j < 2 { 0.5 } else { 0.0 } - w[j];
+            assert!((numeric - exact).abs() < 1e-3, "{j}: {numeric} vs {exact}");
+        }
+    }
+
+    #[test]
+    fn cost_loss_decreases_and_the_expert_costs_less() {
+        let config = GclConfig::for_family(TaskFamily::Basic);
+        let (expert, policy) = batches(64, 5, 1);
+        let logp = vec![-1.0f32; 64];
+        let batch = RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &logp,
+            expert_log_prob: &logp,
+        };
+        let mut model = CostModel::new(5, &config, 2);
+        let before = model.loss(&batch);
+        let mut stats = RewardModelStats::default();
+        for _ in 0..100 {
+            stats = model.update(&batch);
+        }
+        let after = model.loss(&batch);
+        // Measured: see the assertion message; the loss is bounded below by
+        // -mean_E log q - ln 2 = 1 - ln 2 here, and falls towards it.
+        assert!(after < before - 0.5, "loss {before} -> {after}");
+        eprintln!("loss {before} -> {after}, {stats:?}");
+        assert!(
+            stats.expert_score + 1.0 < stats.policy_score,
+            "expert cost {} vs policy cost {}",
+            stats.expert_score,
+            stats.policy_score
+        );
+        // The shift is per relabelled batch, so relabel both sides together.
+        let r = model.reward(stack(expert.as_ref(), policy.as_ref()).as_ref());
+        let (r_e, r_p) = r.split_at(64);
+        assert!(mean(r_e) > mean(r_p));
+        assert!(r.iter().all(|&r| r >= 0.0));
+    }
+
+    #[test]
+    fn bad_configs_name_the_field() {
+        let ok = GclConfig::for_family(TaskFamily::Basic);
+        let cases = [
+            (
+                GclConfig {
+                    lr: f32::INFINITY,
+                    ..ok.clone()
+                },
+                "lr",
+            ),
+            (
+                GclConfig {
+                    adversarial: AdversarialConfig {
+                        minibatch: 0,
+                        ..ok.adversarial.clone()
+                    },
+                    ..ok.clone()
+                },
+                "minibatch",
+            ),
+            (
+                GclConfig {
+                    adversarial: AdversarialConfig {
+                        reward_updates: 0,
+                        ..ok.adversarial.clone()
+                    },
+                    ..ok.clone()
+                },
+                "reward_updates",
+            ),
+        ];
+        for (config, field) in cases {
+            match config.validate() {
+                Err(LearnerError::Config { learner, reason }) => {
+                    assert_eq!(learner, "gcl");
+                    assert!(reason.contains(field), "{reason}");
+                }
+                other => panic!("expected a config error naming {field}, got {other:?}"),
+            }
+        }
+        assert!(ok.validate().is_ok());
+    }
+}

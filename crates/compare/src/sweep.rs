@@ -1,0 +1,348 @@
+//! The paper's comparison: every learner on the same demonstrations with the same environment
+//! budget over several seeds, scored as `(R - R_random) / (R_expert - R_random)`.
+//!
+//! Each finished run is written at once to `OUT/runs/LEARNER-seedK.json` (atomically), so a
+//! killed sweep loses only the run in flight and a rerun with the same settings skips what is
+//! done. `OUT/summary.json` and `OUT/summary.csv` are rewritten at the end.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use envs::{Env, EnvSpec, TaskFamily};
+use imitation::{
+    ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, Expert, Learner, LearnerContext, evaluate,
+    write_atomically,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::{Deserialize, Serialize};
+
+/// Every learner the harness knows, in the order results are shown.
+pub const LEARNERS: &[&str] = &["ebgail"];
+
+/// Options of one sweep over one task.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SweepSettings {
+    /// Task name.
+    pub task: String,
+    /// Learners to run.
+    pub learners: Vec<String>,
+    /// Seeds `0..seeds`.
+    pub seeds: u64,
+    /// Expert trajectories given to every learner.
+    pub trajectories: usize,
+    /// Environment steps per learner run.
+    pub budget: u64,
+    /// Iterations between learning-curve points.
+    pub eval_every: usize,
+    /// Episodes per learning-curve point (the final score always uses 50).
+    pub curve_episodes: usize,
+}
+
+impl SweepSettings {
+    /// The protocol's defaults for a task: the largest trajectory count of the protocol
+    /// (10 basic, 25 locomotion) and a budget that lets every learner reach its plateau.
+    pub fn defaults(spec: &EnvSpec) -> Self {
+        let (trajectories, budget) = match spec.family {
+            TaskFamily::Basic => (10, 300_000),
+            TaskFamily::Locomotion => (25, 5_000_000),
+        };
+        Self {
+            task: spec.name.to_owned(),
+            learners: LEARNERS.iter().map(|s| s.to_string()).collect(),
+            seeds: 5,
+            trajectories,
+            budget,
+            eval_every: 5,
+            curve_episodes: 10,
+        }
+    }
+}
+
+/// One (learner, seed) run, as written to `runs/LEARNER-seedK.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RunResult {
+    /// Learner name.
+    pub learner: String,
+    /// Seed.
+    pub seed: u64,
+    /// The settings it ran under (a rerun with other settings does not reuse it).
+    pub settings: SweepSettings,
+    /// Mean true return of the final policy over 50 deterministic evaluation episodes.
+    pub final_return: f64,
+    /// Its scaled score.
+    pub final_score: f64,
+    /// Environment steps used.
+    pub env_steps: u64,
+    /// Iterations run.
+    pub iterations: usize,
+    /// Wall-clock seconds.
+    pub wall_seconds: f64,
+    /// Learning curve: (environment steps, scaled score over `curve_episodes` episodes).
+    pub curve: Vec<(u64, f64)>,
+}
+
+/// Per-learner aggregate in `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LearnerSummary {
+    /// Learner name.
+    pub name: String,
+    /// One scaled score per seed.
+    pub scores: Vec<f64>,
+    /// Mean of `scores`.
+    pub mean: f64,
+    /// Population standard deviation of `scores`.
+    pub std: f64,
+    /// One raw final return per seed.
+    pub returns: Vec<f64>,
+    /// Mean wall seconds per run.
+    pub mean_wall_seconds: f64,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    /// Task name.
+    pub task: String,
+    /// Environment steps per run.
+    pub budget: u64,
+    /// Expert trajectories per run.
+    pub trajectories: usize,
+    /// The expert's and the random policy's returns (the 1 and the 0).
+    pub expert_return: f64,
+    /// The random policy's return.
+    pub random_return: f64,
+    /// One entry per learner.
+    pub learners: Vec<LearnerSummary>,
+}
+
+/// Builds a learner by name.
+fn build(name: &str, ctx: &LearnerContext) -> Result<Box<dyn Learner>> {
+    Ok(match name {
+        "ebgail" => Box::new(ebgail::ebgail(
+            &ebgail::EbGailConfig::for_family(ctx.spec.family),
+            ctx,
+        )?),
+        other => bail!(
+            "unknown learner `{other}`; valid learners: {}",
+            LEARNERS.join(", ")
+        ),
+    })
+}
+
+/// Checks `--learners` before anything runs.
+pub fn parse_learners(list: &str) -> Result<Vec<String>> {
+    let names: Vec<String> = list
+        .split(',')
+        .map(|s| s.trim().to_owned())
+        .filter(|s| !s.is_empty())
+        .collect();
+    if names.is_empty() {
+        bail!(
+            "--learners is empty; valid learners: {}",
+            LEARNERS.join(", ")
+        );
+    }
+    for n in &names {
+        if !LEARNERS.contains(&n.as_str()) {
+            bail!(
+                "--learners: unknown learner `{n}`; valid learners: {}",
+                LEARNERS.join(", ")
+            );
+        }
+    }
+    Ok(names)
+}
+
+/// Runs (or resumes) the sweep for one task and writes its results under `out`.
+pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Result<Summary> {
+    let probe = envs::make(&settings.task).with_context(|| format!("--task {}", settings.task))?;
+    let spec = probe.spec().clone();
+    let expert = Expert::load(&experts_dir.join(spec.name), &spec)?;
+    let demos = expert
+        .demos
+        .first_episodes(settings.trajectories)
+        .with_context(|| format!("--trajectories {}", settings.trajectories))?;
+    anyhow::ensure!(
+        settings.budget > 0,
+        "--budget must be a positive number of environment steps"
+    );
+    let (steps_per_iteration, num_envs) = match spec.family {
+        TaskFamily::Basic => (5_000, 10),
+        TaskFamily::Locomotion => (50_000, 50),
+    };
+    let task = spec.name;
+    let make_env: imitation::EnvFactory =
+        Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
+
+    let runs: Vec<(String, u64)> = settings
+        .learners
+        .iter()
+        .flat_map(|l| (0..settings.seeds).map(move |s| (l.clone(), s)))
+        .collect();
+    let bar = ProgressBar::new(settings.budget * runs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} env steps, ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    bar.set_prefix(spec.name);
+    let mut results = Vec::new();
+    for (learner_name, seed) in runs {
+        let path = out
+            .join("runs")
+            .join(format!("{learner_name}-seed{seed}.json"));
+        if let Some(done) = read_run(&path, settings) {
+            bar.inc(settings.budget);
+            results.push(done);
+            continue;
+        }
+        let ctx = LearnerContext {
+            spec: spec.clone(),
+            demos: demos.clone(),
+            seed,
+            steps_per_iteration,
+            num_envs,
+            make_env: make_env.clone(),
+        };
+        let started = Instant::now();
+        let mut learner = build(&learner_name, &ctx)?;
+        let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
+        while steps < settings.budget {
+            let report = learner.train_iteration()?;
+            steps += report.env_steps;
+            iterations += 1;
+            bar.inc(report.env_steps);
+            if iterations % settings.eval_every == 0 || report.finished {
+                let eval = evaluate(
+                    &learner.snapshot(),
+                    &*make_env,
+                    settings.curve_episodes,
+                    EVALUATION_SEED,
+                    ActionMode::Deterministic,
+                )?;
+                curve.push((steps, expert.scaled_score(eval.mean_return)));
+            }
+            if report.finished {
+                break;
+            }
+        }
+        let eval = evaluate(
+            &learner.snapshot(),
+            &*make_env,
+            EVALUATION_EPISODES,
+            EVALUATION_SEED,
+            ActionMode::Deterministic,
+        )?;
+        let result = RunResult {
+            learner: learner_name.clone(),
+            seed,
+            settings: settings.clone(),
+            final_return: eval.mean_return,
+            final_score: expert.scaled_score(eval.mean_return),
+            env_steps: steps,
+            iterations,
+            wall_seconds: started.elapsed().as_secs_f64(),
+            curve,
+        };
+        // Through `suspend`, so the line shows whether or not the bar is drawn (it is hidden
+        // when stderr is not a terminal).
+        bar.suspend(|| {
+            println!(
+                "{} {learner_name} seed {seed}: scaled score {:.3} (return {:.1}) in {:.0} s",
+                spec.name, result.final_score, result.final_return, result.wall_seconds
+            )
+        });
+        write_atomically(&path, serde_json::to_string_pretty(&result)?.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+        results.push(result);
+    }
+    bar.finish_and_clear();
+
+    let summary = summarize(settings, &expert, &results);
+    write_atomically(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    write_atomically(&out.join("summary.csv"), summary_csv(&summary).as_bytes())?;
+    Ok(summary)
+}
+
+fn read_run(path: &Path, settings: &SweepSettings) -> Option<RunResult> {
+    let bytes = std::fs::read(path).ok()?;
+    let run: RunResult = serde_json::from_slice(&bytes).ok()?;
+    (run.settings == *settings).then_some(run)
+}
+
+fn summarize(settings: &SweepSettings, expert: &Expert, results: &[RunResult]) -> Summary {
+    let learners = settings
+        .learners
+        .iter()
+        .map(|name| {
+            let runs: Vec<&RunResult> = results.iter().filter(|r| &r.learner == name).collect();
+            let scores: Vec<f64> = runs.iter().map(|r| r.final_score).collect();
+            let n = scores.len().max(1) as f64;
+            let mean = scores.iter().sum::<f64>() / n;
+            let std = (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n).sqrt();
+            LearnerSummary {
+                name: name.clone(),
+                mean,
+                std,
+                returns: runs.iter().map(|r| r.final_return).collect(),
+                mean_wall_seconds: runs.iter().map(|r| r.wall_seconds).sum::<f64>() / n,
+                scores,
+            }
+        })
+        .collect();
+    Summary {
+        task: settings.task.clone(),
+        budget: settings.budget,
+        trajectories: settings.trajectories,
+        expert_return: expert.meta.expert.mean,
+        random_return: expert.meta.random.mean,
+        learners,
+    }
+}
+
+fn summary_csv(summary: &Summary) -> String {
+    let mut out = String::from("task,learner,seed,scaled_score,return,budget,trajectories\n");
+    for l in &summary.learners {
+        for (seed, (score, ret)) in l.scores.iter().zip(&l.returns).enumerate() {
+            out += &format!(
+                "{},{},{seed},{score},{ret},{},{}\n",
+                summary.task, l.name, summary.budget, summary.trajectories
+            );
+        }
+    }
+    out
+}
+
+/// The table printed at the end of a sweep.
+pub fn print_table(summary: &Summary) {
+    println!(
+        "{}: {} env steps per run, {} expert trajectories (expert return {:.1}, random {:.1})",
+        summary.task,
+        summary.budget,
+        summary.trajectories,
+        summary.expert_return,
+        summary.random_return
+    );
+    println!(
+        "{:<8} {:>12} {:>8} {:>14} {:>10}",
+        "learner", "scaled score", "std", "mean return", "time (s)"
+    );
+    for l in &summary.learners {
+        let mean_ret = l.returns.iter().sum::<f64>() / l.returns.len().max(1) as f64;
+        println!(
+            "{:<8} {:>12.3} {:>8.3} {:>14.1} {:>10.0}",
+            l.name, l.mean, l.std, mean_ret, l.mean_wall_seconds
+        );
+    }
+}
+
+/// The default output directory for a task.
+pub fn default_out(task: &str) -> PathBuf {
+    PathBuf::from("results").join(task)
+}

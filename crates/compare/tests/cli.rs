@@ -1,0 +1,107 @@
+//! The `compare` binary end to end: a tiny sweep writes a valid summary, a rerun skips finished
+//! runs, and bad input gets a clear error.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn compare(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_compare"))
+        .args(args)
+        .env("RUST_BACKTRACE", "0")
+        .output()
+        .expect("the compare binary runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("ebgail-compare-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn text(o: &Output) -> String {
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
+}
+
+#[test]
+fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
+    let out = scratch("sweep");
+    let args = [
+        "--task",
+        "cartpole",
+        "--learners",
+        "ebgail",
+        "--seeds",
+        "2",
+        "--budget",
+        "10000",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let first = compare(&args);
+    assert!(first.status.success(), "{}", text(&first));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["task"], "cartpole");
+    assert_eq!(summary["budget"], 10000);
+    assert_eq!(summary["trajectories"], 10);
+    let learner = &summary["learners"][0];
+    assert_eq!(learner["name"], "ebgail");
+    assert_eq!(learner["scores"].as_array().unwrap().len(), 2);
+    assert_eq!(learner["returns"].as_array().unwrap().len(), 2);
+    assert!(learner["mean"].as_f64().unwrap().is_finite());
+    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    for seed in 0..2 {
+        assert!(out.join(format!("runs/ebgail-seed{seed}.json")).exists());
+    }
+    assert!(
+        text(&first).contains("seed 1: scaled score"),
+        "{}",
+        text(&first)
+    );
+
+    // The rerun trains nothing: no "seed K: scaled score" line, same summary.
+    let second = compare(&args);
+    assert!(second.status.success(), "{}", text(&second));
+    assert!(
+        !text(&second).contains(": scaled score"),
+        "{}",
+        text(&second)
+    );
+    let again: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(again, summary);
+}
+
+#[test]
+fn bad_input_names_the_problem_and_the_fix() {
+    let cases: [(&[&str], &str); 5] = [
+        (&["--task", "cartpol"], "valid tasks: cartpole"),
+        (
+            &["--task", "cartpole", "--learners", "ebgail,dagger"],
+            "unknown learner `dagger`",
+        ),
+        (
+            &["--task", "cartpole", "--budget=0"],
+            "--budget must be a positive",
+        ),
+        (
+            &["--task", "cartpole", "--trajectories", "99"],
+            "--trajectories 99",
+        ),
+        (
+            &["--task", "cartpole", "--experts", "/nonexistent"],
+            "compare -- expert --task cartpole",
+        ),
+    ];
+    for (args, expected) in cases {
+        let out = compare(args);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(text(&out).contains(expected), "{args:?}: {}", text(&out));
+    }
+    assert!(!Path::new("results/cartpol").exists());
+}
