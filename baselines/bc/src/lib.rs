@@ -393,7 +393,11 @@ mod tests {
             }
         }
         let stats = last.unwrap();
-        // Measured: initial about 0.21, best about 0.002 after 100 epochs (x 0.01).
+        eprintln!(
+            "validation MSE {initial} -> {stats:?} after {} epochs",
+            learner.epochs()
+        );
+        // Measured: 0.17 -> 7.5e-5 after 100 epochs (x 4e-4; still improving, so no early stop).
         assert!(
             stats.best_validation_loss < 0.05 * initial,
             "validation MSE {initial} -> {}",
@@ -430,6 +434,18 @@ mod tests {
         let report = learner.train_iteration().unwrap();
         assert!(report.finished);
         assert_eq!(learner.epochs(), epochs + 1);
+    }
+
+    #[test]
+    fn the_same_seed_gives_the_same_policy() {
+        let run = || {
+            let mut learner = bc(&BcConfig::default(), &context(3)).unwrap();
+            for _ in 0..3 {
+                learner.train_iteration().unwrap();
+            }
+            learner.snapshot()
+        };
+        assert_eq!(run(), run());
     }
 
     #[test]

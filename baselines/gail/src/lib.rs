@@ -24,6 +24,11 @@
 //! - [`RewardForm::LogOneMinusD`]: `r = log(1 - D) = -softplus(z)`, the minimax objective's own
 //!   term, always negative: on a task that ends on failure it teaches the policy to end
 //!   episodes early. Use it only on tasks with a fixed horizon.
+//!
+//! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
+//! reached scaled score 1.0 after 8 iterations; `LogOneMinusD` stayed at or below 0.006 for 15
+//! iterations, its policy falling as fast as it could. On cart-pole the sign of the reward does
+//! most of the work: any positive reward rewards survival, which is the task.
 
 use faer::{Mat, MatRef};
 use imitation::{
@@ -300,7 +305,8 @@ mod tests {
             });
         }
         let after = d.loss(expert.as_ref(), policy.as_ref());
-        // Measured: 0.70 -> 0.003 after 100 steps.
+        eprintln!("loss {before} -> {after}, {stats:?}");
+        // Measured: 0.92 -> 0.0015 after 100 steps; D(expert) 0.002, D(policy) 0.998.
         assert!(after < 0.1 * before, "loss {before} -> {after}");
         assert!(
             stats.expert_score < 0.1 && stats.policy_score > 0.9,

@@ -58,10 +58,28 @@ fn gail_beats_random_on_cartpole_within_a_small_budget() {
     assert!(score > THRESHOLD, "scaled score {score}");
 }
 
+#[test]
+fn a_bad_config_is_a_config_error_naming_the_field() {
+    let (ctx, _) = context("cartpole", 1, 1);
+    let config = GailConfig {
+        lr: f32::NAN,
+        ..GailConfig::for_family(ctx.spec.family)
+    };
+    match gail(&config, &ctx) {
+        Err(imitation::LearnerError::Config { learner, reason }) => {
+            assert_eq!(learner, "gail");
+            assert!(reason.contains("lr"), "{reason}");
+        }
+        Err(other) => panic!("expected a config error, got {other}"),
+        Ok(_) => panic!("a NaN learning rate was accepted"),
+    }
+}
+
 // Measured (seed 7, 4 trajectories, 5,000 steps x 10 envs per iteration, dev test profile;
 // `CARGO_TARGET_DIR=/work/target-base cargo test -p gail --test cartpole -- --nocapture`):
-// scaled score after iteration 1..30 = 0.02 0.21 0.20 0.18 0.51 0.40 0.52 0.91, then 1.00 from
-// iteration 9 to 22, a dip to 0.86 and 0.57 at 23-24, and 1.00 again to 30 (30 iterations in
-// 9.4 s). 12 iterations with threshold 0.5 leaves margin on both.
+// scaled score after iteration 1..30 = 0.03 0.08 0.13 0.63 0.19 0.46 0.95, then 1.00 from
+// iteration 8 to 20, a dip to 0.45 and 0.37 at 21-22, and 1.00 again to 30 (30 iterations in
+// 8.9 s). 12 iterations with threshold 0.5 leaves margin on both.
+// Seeds 1, 2, 3 (same setup) reached 1.00 at iterations 9, 7 and 8 and stayed there to 12.
 const ITERATIONS: usize = 12;
 const THRESHOLD: f64 = 0.5;

@@ -58,9 +58,27 @@ fn gcl_beats_random_on_cartpole_within_a_small_budget() {
     assert!(score > THRESHOLD, "scaled score {score}");
 }
 
+#[test]
+fn a_bad_config_is_a_config_error_naming_the_field() {
+    let (ctx, _) = context("cartpole", 1, 1);
+    let config = GclConfig {
+        lr: f32::NAN,
+        ..GclConfig::for_family(ctx.spec.family)
+    };
+    match gcl(&config, &ctx) {
+        Err(imitation::LearnerError::Config { learner, reason }) => {
+            assert_eq!(learner, "gcl");
+            assert!(reason.contains("lr"), "{reason}");
+        }
+        Err(other) => panic!("expected a config error, got {other}"),
+        Ok(_) => panic!("a NaN learning rate was accepted"),
+    }
+}
+
 // Measured (seed 7, 4 trajectories, 5,000 steps x 10 envs per iteration, dev test profile;
 // `CARGO_TARGET_DIR=/work/target-base cargo test -p gcl --test cartpole -- --nocapture`):
-// scaled score after iteration 1..30 = 0.01 0.02 0.09 0.14 0.18 0.40 0.55 0.56, then 1.00 from
-// iteration 9 to 30 (30 iterations in 9.4 s). 12 iterations with threshold 0.5 leaves margin.
+// scaled score after iteration 1..30 = 0.02 0.02 0.06 0.13 0.22 0.25 0.29 0.33, then 1.00 from
+// iteration 9 to 30 (30 iterations in 9.2 s). 12 iterations with threshold 0.5 leaves margin.
+// Seeds 1, 2, 3 (same setup) reached 1.00 at iterations 8, 9 and 9 and stayed there to 12.
 const ITERATIONS: usize = 12;
 const THRESHOLD: f64 = 0.5;

@@ -15,7 +15,6 @@ mod sweep;
     version,
     about = "Reproduce the EB-GAIL paper's comparison on rapier tasks"
 )]
-#[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     /// Worker threads for rollouts (default: all cores). Results do not depend on it.
     #[arg(long, global = true)]
@@ -105,6 +104,11 @@ fn main() -> Result<()> {
     let Some(command) = cli.command else {
         return run_sweeps(&cli.sweep);
     };
+    anyhow::ensure!(
+        cli.sweep.task.is_none() && cli.sweep.learners.is_none() && !cli.sweep.quick,
+        "comparison options (--task, --learners, --quick) go without a subcommand; \
+         a subcommand takes its own: `compare expert --task NAME`"
+    );
     match command {
         Command::Tasks => {
             println!(

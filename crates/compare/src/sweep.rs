@@ -18,8 +18,13 @@ use imitation::{
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
-/// Every learner the harness knows, in the order results are shown.
-pub const LEARNERS: &[&str] = &["ebgail"];
+/// Every learner the harness knows, in the order results are shown. `ebgail-paper` is EB-GAIL
+/// with the paper's reward `-D` instead of the default (see the `ebgail` crate docs); it is not
+/// part of the default set.
+pub const LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail", "ebgail-paper"];
+
+/// The learners a sweep runs when `--learners` is not given: the paper's four.
+pub const DEFAULT_LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail"];
 
 /// Options of one sweep over one task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -50,7 +55,7 @@ impl SweepSettings {
         };
         Self {
             task: spec.name.to_owned(),
-            learners: LEARNERS.iter().map(|s| s.to_string()).collect(),
+            learners: DEFAULT_LEARNERS.iter().map(|s| s.to_string()).collect(),
             seeds: 5,
             trajectories,
             budget,
@@ -119,11 +124,22 @@ pub struct Summary {
 
 /// Builds a learner by name.
 fn build(name: &str, ctx: &LearnerContext) -> Result<Box<dyn Learner>> {
+    let family = ctx.spec.family;
     Ok(match name {
+        "bc" => Box::new(bc::bc(&bc::BcConfig::for_family(family), ctx)?),
+        "gcl" => Box::new(gcl::gcl(&gcl::GclConfig::for_family(family), ctx)?),
+        "gail" => Box::new(gail::gail(&gail::GailConfig::for_family(family), ctx)?),
         "ebgail" => Box::new(ebgail::ebgail(
             &ebgail::EbGailConfig::for_family(ctx.spec.family),
             ctx,
         )?),
+        "ebgail-paper" => {
+            let config = ebgail::EbGailConfig {
+                reward: ebgail::RewardForm::Paper,
+                ..ebgail::EbGailConfig::for_family(ctx.spec.family)
+            };
+            Box::new(ebgail::ebgail(&config, ctx)?)
+        }
         other => bail!(
             "unknown learner `{other}`; valid learners: {}",
             LEARNERS.join(", ")
@@ -229,6 +245,8 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
                 break;
             }
         }
+        // BC uses no environment steps and stops early: count its whole share as done.
+        bar.inc(settings.budget.saturating_sub(steps));
         let eval = evaluate(
             &learner.snapshot(),
             &*make_env,

@@ -9,8 +9,11 @@
 //! rewards = reward_model.reward(rollouts)                       // relabel
 //! trpo_step(policy, rollouts, rewards)                          // step 5
 //! ```
-//! Reward models see state-action pairs normalised with statistics of the expert data (frozen
-//! at the start), so an energy or a logit means the same thing all through training.
+//! Reward models see state-action pairs normalised by running statistics that start from the
+//! expert data and fold in every policy batch ([`InputNormalization::Running`], the default);
+//! frozen expert statistics ([`InputNormalization::Expert`]) made every off-expert state of the
+//! double pendulum a clipped outlier, and EB-GAIL reached a scaled score of 0.07 there instead of
+//! 1.0 (60 iterations, seed 0, 10 trajectories).
 
 use envs_core::{Env, TaskFamily, VecEnv};
 use faer::{Mat, MatRef};
@@ -61,8 +64,22 @@ pub struct AdversarialConfig {
     /// Keep every k-th expert step (GAIL's protocol): default 5 on basic tasks, 20 on
     /// locomotion.
     pub expert_thinning: usize,
+    /// Statistics that normalise the reward model's `(s, a)` inputs.
+    pub input_normalization: InputNormalization,
     /// The policy step.
     pub trpo: TrpoConfig,
+}
+
+/// How reward-model inputs are normalised.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum InputNormalization {
+    /// Frozen statistics of the expert pairs. Where the expert's states are tightly bunched
+    /// (a balanced pendulum) nearly every policy state lands many standard deviations out and
+    /// is clipped, which flattens the reward.
+    Expert,
+    /// Statistics of the expert pairs merged with every policy batch seen so far (what
+    /// HumanCompatibleAI `imitation` does with its running normaliser).
+    Running,
 }
 
 impl AdversarialConfig {
@@ -71,6 +88,7 @@ impl AdversarialConfig {
         Self {
             minibatch: 64,
             reward_updates: 10,
+            input_normalization: InputNormalization::Running,
             expert_thinning: match family {
                 TaskFamily::Basic => 5,
                 TaskFamily::Locomotion => 20,
@@ -94,7 +112,8 @@ pub struct Adversarial<R> {
     agent: Agent,
     envs: VecEnv<Box<dyn Env>>,
     expert: Pairs,
-    expert_inputs: Mat<f32>,
+    /// Raw `[s | a]` rows of the expert pairs.
+    expert_raw: Mat<f32>,
     input_normalizer: Normalizer,
     steps_per_env: usize,
     rng: nn::Rng,
@@ -128,9 +147,9 @@ impl<R: RewardModel> Adversarial<R> {
         let raw = pairs_matrix(&expert.obs, &expert.acts, expert.obs_dim, expert.act_dim);
         let mut input_normalizer = Normalizer::new(raw.ncols(), NormalizerConfig::default());
         input_normalizer.update(raw.as_ref());
-        input_normalizer.freeze();
-        let mut expert_inputs = raw;
-        input_normalizer.normalize(expert_inputs.as_mut());
+        if config.input_normalization == InputNormalization::Expert {
+            input_normalizer.freeze();
+        }
 
         let make = ctx.make_env.clone();
         let envs = VecEnv::new(
@@ -151,7 +170,7 @@ impl<R: RewardModel> Adversarial<R> {
             agent,
             envs,
             expert,
-            expert_inputs,
+            expert_raw: raw,
             input_normalizer,
             rng,
         })
@@ -162,9 +181,11 @@ impl<R: RewardModel> Adversarial<R> {
         &self.reward_model
     }
 
-    /// Normalised `(s, a)` rows of a batch of rollouts.
-    fn policy_inputs(&self, batch: &Rollouts) -> Mat<f32> {
+    /// Normalised `(s, a)` rows of a batch of rollouts (first folding the batch into the
+    /// running statistics, unless they are frozen).
+    fn policy_inputs(&mut self, batch: &Rollouts) -> Mat<f32> {
         let mut m = pairs_matrix(&batch.obs, &batch.acts, batch.obs_dim, batch.act_dim);
+        self.input_normalizer.update(m.as_ref());
         self.input_normalizer.normalize(m.as_mut());
         m
     }
@@ -190,7 +211,7 @@ impl<R: RewardModel> Adversarial<R> {
                 let k = self.rng.random_range(0..self.expert.len());
                 for j in 0..width {
                     pol[(r, j)] = inputs[(i, j)];
-                    exp[(r, j)] = self.expert_inputs[(k, j)];
+                    exp[(r, j)] = self.expert_raw[(k, j)];
                 }
                 for j in 0..od {
                     pol_obs[(r, j)] = batch.obs[i * od + j];
@@ -201,6 +222,7 @@ impl<R: RewardModel> Adversarial<R> {
                     exp_act[(r, j)] = self.expert.acts[k * ad + j];
                 }
             }
+            self.input_normalizer.normalize(exp.as_mut());
             self.agent.obs_normalizer.normalize(pol_obs.as_mut());
             self.agent.obs_normalizer.normalize(exp_obs.as_mut());
             let policy_log_prob = self

@@ -16,7 +16,9 @@ mod expert;
 mod learner;
 pub mod npz;
 
-pub use adversarial::{Adversarial, AdversarialConfig, RewardBatch, RewardModel, pairs_matrix};
+pub use adversarial::{
+    Adversarial, AdversarialConfig, InputNormalization, RewardBatch, RewardModel, pairs_matrix,
+};
 pub use demonstrations::{DemoError, Demonstrations, Pairs};
 pub use evaluation::{
     ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, Episode, EvalStats, PolicySnapshot, evaluate,
