@@ -4,14 +4,18 @@
 
 use criterion::{criterion_group, criterion_main};
 
+mod discriminators;
 mod env_steps;
 mod locomotion_steps;
 mod mlp;
+mod trpo_step;
 
 criterion_group!(
     benches,
     mlp::benches,
     env_steps::benches,
-    locomotion_steps::benches
+    locomotion_steps::benches,
+    discriminators::benches,
+    trpo_step::benches
 );
 criterion_main!(benches);

@@ -17,13 +17,15 @@
 //!
 //! ## The reward and termination
 //! The policy wants `D` small (to look like the expert). Two rewards with that ranking:
-//! - [`RewardForm::PositiveNegLogD`] (default): `r = -log D = softplus(-z)`, always positive.
+//! - [`RewardForm::PositiveNegLogD`]: `r = -log D = softplus(-z)`, always positive.
 //!   This is what GAIL's code uses. On tasks that end on failure (cart-pole, Hopper, Walker,
 //!   ...) a positive reward makes every extra step alive worth something, so the policy learns
 //!   to survive (a bias that happens to agree with these tasks' experts).
 //! - [`RewardForm::LogOneMinusD`]: `r = log(1 - D) = -softplus(z)`, the minimax objective's own
 //!   term, always negative: on a task that ends on failure it teaches the policy to end
-//!   episodes early. Use it only on tasks with a fixed horizon.
+//!   episodes early. Right where ending the episode is the goal (mountain car's flag).
+//! - [`RewardForm::Auto`] (default) picks `LogOneMinusD` when most demonstrations end by
+//!   termination and `PositiveNegLogD` otherwise, as GAIL's code chose the sign per task.
 //!
 //! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
 //! reached scaled score 1.0 after 8 iterations; `LogOneMinusD` stayed at or below 0.006 for 15
@@ -42,6 +44,9 @@ use serde::{Deserialize, Serialize};
 /// How the discriminator's output becomes the policy's reward (see the crate docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
+    /// [`RewardForm::LogOneMinusD`] if most demonstrations end by termination (ending is what
+    /// the expert does), else [`RewardForm::PositiveNegLogD`]; resolved by [`gail`].
+    Auto,
     /// `r = -log D = softplus(-z)`, positive: GAIL's code, survival-friendly.
     PositiveNegLogD,
     /// `r = log(1 - D) = -softplus(z)`, negative: rewards ending episodes early.
@@ -55,7 +60,8 @@ pub struct GailConfig {
     pub hidden: Vec<usize>,
     /// Adam step size of the discriminator. Default 1e-3, Appendix A.2.
     pub lr: f32,
-    /// Reward given to the policy. Default [`RewardForm::PositiveNegLogD`] (GAIL's code).
+    /// Reward given to the policy. Default [`RewardForm::Auto`]: GAIL's code chose the sign per
+    /// task; this chooses it from the demonstrations.
     pub reward: RewardForm,
     /// The adversarial loop (minibatch 64 per side, reward-model updates per iteration, expert
     /// thinning, TRPO settings).
@@ -68,7 +74,7 @@ impl GailConfig {
         Self {
             hidden: vec![100, 100],
             lr: 1e-3,
-            reward: RewardForm::PositiveNegLogD,
+            reward: RewardForm::Auto,
             adversarial: AdversarialConfig::for_family(family),
         }
     }
@@ -195,7 +201,9 @@ impl RewardModel for Discriminator {
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         let logits = self.logits_policy_is_high(inputs);
         match self.form {
-            RewardForm::PositiveNegLogD => logits.iter().map(|&z| softplus(-z)).collect(),
+            RewardForm::PositiveNegLogD | RewardForm::Auto => {
+                logits.iter().map(|&z| softplus(-z)).collect()
+            }
             RewardForm::LogOneMinusD => logits.iter().map(|&z| -softplus(z)).collect(),
         }
     }
@@ -210,9 +218,17 @@ pub type Gail = Adversarial<Discriminator>;
 /// [`LearnerError::Config`] naming an unusable setting.
 pub fn gail(config: &GailConfig, ctx: &LearnerContext) -> Result<Gail, LearnerError> {
     config.validate()?;
+    let mut config = config.clone();
+    if config.reward == RewardForm::Auto {
+        config.reward = if ctx.demos.mostly_terminated() {
+            RewardForm::LogOneMinusD
+        } else {
+            RewardForm::PositiveNegLogD
+        };
+    }
     let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
-    let model = Discriminator::new(dim, config, envs_core::derive_seed(ctx.seed, 10));
-    Adversarial::new(model, config.adversarial.clone(), ctx)
+    let model = Discriminator::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
+    Adversarial::new(model, config.adversarial, ctx)
 }
 
 // ---- math helpers ----------------------------------------------------------------------------

@@ -26,10 +26,12 @@
 //! ## The reward's offset
 //! `L_cost` does not change when a constant is added to `c`, so the cost's level is arbitrary
 //! and drifts during training. On a task that ends on failure that level decides whether living
-//! longer is rewarded: the default [`RewardForm::BatchShifted`] pays `r = max_batch c - c`,
+//! longer is rewarded: [`RewardForm::BatchShifted`] pays `r = max_batch c - c`,
 //! never negative, so every step alive is worth at least zero (survival-friendly, like GAIL's
 //! `-log D`). [`RewardForm::NegCost`] pays the raw `-c`. Because it is a per-batch shift,
-//! [`RewardModel::reward`] of a batch depends on the whole batch, not on each row alone.
+//! [`RewardModel::reward`] of a batch depends on the whole batch, not on each row alone. The
+//! default [`RewardForm::Auto`] uses `NegCost` when most demonstrations end by termination
+//! (ending is the goal there) and `BatchShifted` otherwise.
 //!
 //! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
 //! reached scaled score 1.0 after 9 iterations; `NegCost` stayed below 0.05 for 9 iterations
@@ -48,6 +50,9 @@ use serde::{Deserialize, Serialize};
 /// How the learned cost becomes the policy's reward (see the crate docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
+    /// [`RewardForm::NegCost`] if most demonstrations end by termination (ending is what the
+    /// expert does), else [`RewardForm::BatchShifted`]; resolved by [`gcl`].
+    Auto,
     /// `r = max c - c` over the relabelled batch: the maximum-entropy reward `-c`, shifted to
     /// be non-negative.
     BatchShifted,
@@ -63,7 +68,7 @@ pub struct GclConfig {
     pub hidden: Vec<usize>,
     /// Adam step size of the cost. Default 1e-3, Appendix A.2.
     pub lr: f32,
-    /// Reward given to the policy. Default [`RewardForm::BatchShifted`] (see the crate docs).
+    /// Reward given to the policy. Default [`RewardForm::Auto`] (see the crate docs).
     pub reward: RewardForm,
     /// The adversarial loop (minibatch 64 per side, cost updates per iteration, expert
     /// thinning, TRPO settings).
@@ -76,7 +81,7 @@ impl GclConfig {
         Self {
             hidden: vec![100, 100],
             lr: 1e-3,
-            reward: RewardForm::BatchShifted,
+            reward: RewardForm::Auto,
             adversarial: AdversarialConfig::for_family(family),
         }
     }
@@ -195,7 +200,7 @@ impl RewardModel for CostModel {
         let costs = self.cost(inputs);
         match self.form {
             RewardForm::NegCost => costs.iter().map(|&c| -c).collect(),
-            RewardForm::BatchShifted => {
+            RewardForm::BatchShifted | RewardForm::Auto => {
                 let top = costs.iter().copied().fold(f32::NEG_INFINITY, f32::max);
                 costs.iter().map(|&c| top - c).collect()
             }
@@ -212,9 +217,17 @@ pub type Gcl = Adversarial<CostModel>;
 /// [`LearnerError::Config`] naming an unusable setting.
 pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError> {
     config.validate()?;
+    let mut config = config.clone();
+    if config.reward == RewardForm::Auto {
+        config.reward = if ctx.demos.mostly_terminated() {
+            RewardForm::NegCost
+        } else {
+            RewardForm::BatchShifted
+        };
+    }
     let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
-    let model = CostModel::new(dim, config, envs_core::derive_seed(ctx.seed, 10));
-    Adversarial::new(model, config.adversarial.clone(), ctx)
+    let model = CostModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
+    Adversarial::new(model, config.adversarial, ctx)
 }
 
 // ---- math helpers ----------------------------------------------------------------------------

@@ -38,6 +38,14 @@ pub enum Criterion {
         /// Goal position.
         goal: f32,
     },
+    /// At least `full_horizon` of the episodes run to the time limit and the mean return is at
+    /// least `min_mean_return` (a robot that walks, not one that stands still).
+    Walks {
+        /// Fraction of episodes that must not terminate.
+        full_horizon: f64,
+        /// Threshold on the mean return over the episodes.
+        min_mean_return: f64,
+    },
     /// Every episode runs to the limit and its mean reward over the last `steps` steps is at
     /// least `min_mean_reward` (a swing-up brought up and held).
     Held {
@@ -54,6 +62,13 @@ impl Criterion {
             Criterion::FullHorizon(f) => format!(
                 "at least {:.0}% of episodes run to the time limit",
                 f * 100.0
+            ),
+            Criterion::Walks {
+                full_horizon,
+                min_mean_return,
+            } => format!(
+                "at least {:.0}% of episodes run to the time limit and the mean return is at least {min_mean_return}",
+                full_horizon * 100.0
             ),
             Criterion::ReachGoal { index, goal } => {
                 format!("every episode reaches the goal (obs[{index}] >= {goal})")
@@ -72,7 +87,7 @@ impl Criterion {
     /// Whether one episode is a success under this criterion.
     fn episode_ok(&self, episode: &Episode, tail_mean: f64) -> bool {
         match *self {
-            Criterion::FullHorizon(_) => !episode.terminated,
+            Criterion::FullHorizon(_) | Criterion::Walks { .. } => !episode.terminated,
             Criterion::ReachGoal { index, goal } => {
                 episode.terminated && episode.final_obs[index] >= goal
             }
@@ -90,10 +105,22 @@ impl Criterion {
             .filter(|(e, t)| self.episode_ok(e, **t))
             .count();
         let needed = match *self {
-            Criterion::FullHorizon(f) => f,
+            Criterion::FullHorizon(f)
+            | Criterion::Walks {
+                full_horizon: f, ..
+            } => f,
             _ => 1.0,
         };
-        ok as f64 >= needed * episodes.len() as f64
+        let walks = match *self {
+            Criterion::Walks {
+                min_mean_return, ..
+            } => {
+                episodes.iter().map(|e| e.ret).sum::<f64>()
+                    >= min_mean_return * episodes.len() as f64
+            }
+            _ => true,
+        };
+        walks && ok as f64 >= needed * episodes.len() as f64
     }
 
     fn tail(&self) -> usize {
@@ -145,6 +172,25 @@ pub fn recipe(spec: &EnvSpec) -> Recipe {
         "acrobot" => Criterion::Held {
             steps: 100,
             min_mean_reward: -0.3,
+        },
+        // Moving forward at about 0.5 m/s on average over 1000 steps on top of the alive bonus
+        // (1 per step for Hopper, Walker, Ant; 5 for the humanoids, whose forward term is
+        // weighted 1.25), and 0.04 m/s for the slow Swimmer.
+        "hopper" | "walker" | "ant" => Criterion::Walks {
+            full_horizon: 0.9,
+            min_mean_return: 1500.0,
+        },
+        "half-cheetah" => Criterion::Walks {
+            full_horizon: 0.9,
+            min_mean_return: 1000.0,
+        },
+        "swimmer" => Criterion::Walks {
+            full_horizon: 0.9,
+            min_mean_return: 40.0,
+        },
+        "humanoid" | "simple-humanoid" => Criterion::Walks {
+            full_horizon: 0.9,
+            min_mean_return: 5600.0,
         },
         _ if spec.family == TaskFamily::Locomotion => Criterion::FullHorizon(0.9),
         _ => Criterion::FullHorizon(1.0),

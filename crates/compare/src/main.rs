@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 use envs::Env;
 
 mod expert;
+mod figure;
 mod sweep;
 
 #[derive(Parser, Debug)]

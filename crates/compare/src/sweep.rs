@@ -3,7 +3,8 @@
 //!
 //! Each finished run is written at once to `OUT/runs/LEARNER-seedK.json` (atomically), so a
 //! killed sweep loses only the run in flight and a rerun with the same settings skips what is
-//! done. `OUT/summary.json` and `OUT/summary.csv` are rewritten at the end.
+//! done. `OUT/summary.json`, `OUT/summary.csv` and the figures `OUT/scores.svg` (the paper's
+//! Figure 2 for the task) and `OUT/curves.svg` (learning curves) are rewritten at the end.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -285,6 +286,17 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
     write_atomically(&out.join("summary.csv"), summary_csv(&summary).as_bytes())?;
+    write_atomically(
+        &out.join("scores.svg"),
+        crate::figure::scores_svg(&summary).as_bytes(),
+    )?;
+    let curves = crate::figure::curves_svg(
+        &settings.task,
+        settings.budget,
+        &settings.learners,
+        &results,
+    );
+    write_atomically(&out.join("curves.svg"), curves.as_bytes())?;
     Ok(summary)
 }
 

@@ -53,6 +53,14 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     assert_eq!(learner["scores"].as_array().unwrap().len(), 2);
     assert_eq!(learner["returns"].as_array().unwrap().len(), 2);
     assert!(learner["mean"].as_f64().unwrap().is_finite());
+    for figure in ["scores.svg", "curves.svg"] {
+        let svg = std::fs::read_to_string(out.join(figure)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
+            "{figure}"
+        );
+        assert!(svg.contains("ebgail"), "{figure} names the learner");
+    }
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     for seed in 0..2 {

@@ -214,8 +214,7 @@ pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, Lea
     }
     let mut config = config.clone();
     if config.reward == RewardForm::Auto {
-        let terminated = ctx.demos.episode_terminated.iter().filter(|&&t| t).count();
-        config.reward = if 2 * terminated > ctx.demos.num_episodes() {
+        config.reward = if ctx.demos.mostly_terminated() {
             RewardForm::Paper
         } else {
             RewardForm::SoftHinge

@@ -160,6 +160,13 @@ impl Demonstrations {
         self.episode_starts[e]..end
     }
 
+    /// Whether most episodes end by termination rather than the time limit: then ending the
+    /// episode is what the expert does (mountain car's flag), and a learned reward must not pay
+    /// the policy for staying alive. Adversarial learners pick their reward's sign from this.
+    pub fn mostly_terminated(&self) -> bool {
+        2 * self.episode_terminated.iter().filter(|&&t| t).count() > self.num_episodes()
+    }
+
     /// Undiscounted return of every episode, in f64.
     pub fn episode_returns(&self) -> Vec<f64> {
         (0..self.num_episodes())
