@@ -39,9 +39,11 @@ fn y_axis(out: &mut String, lo: f64, hi: f64, y: impl Fn(f64) -> f64) {
     let step = if hi - lo > 3.0 { 0.5 } else { 0.2 };
     let mut v = (lo / step).ceil() * step;
     while v <= hi + 1e-9 {
+        // Avoid a "-0.0" label from accumulated rounding.
+        let v_label = if v.abs() < 1e-9 { 0.0 } else { v };
         let _ = writeln!(
             out,
-            "<line x1=\"{LEFT}\" x2=\"{}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{v:.1}</text>",
+            "<line x1=\"{LEFT}\" x2=\"{}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"#ddd\"/><text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{v_label:.1}</text>",
             WIDTH - RIGHT,
             y(v),
             y(v),
