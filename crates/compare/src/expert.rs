@@ -419,7 +419,11 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         &dir.join("meta.json"),
         serde_json::to_string_pretty(&meta)?.as_bytes(),
     )?;
-    let _ = std::fs::remove_file(&checkpoint_path);
+    // An expert that misses its criterion keeps its checkpoint, so that a rerun with a larger
+    // `--iterations` continues the training instead of starting over.
+    if solved {
+        let _ = std::fs::remove_file(&checkpoint_path);
+    }
     Ok(meta)
 }
 
