@@ -185,10 +185,6 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         settings.budget > 0,
         "--budget must be a positive number of environment steps"
     );
-    let (steps_per_iteration, num_envs) = match spec.family {
-        TaskFamily::Basic => (5_000, 10),
-        TaskFamily::Locomotion => (50_000, 50),
-    };
     let task = spec.name;
     let make_env: imitation::EnvFactory =
         Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
@@ -216,14 +212,8 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
             results.push(done);
             continue;
         }
-        let ctx = LearnerContext {
-            spec: spec.clone(),
-            demos: demos.clone(),
-            seed,
-            steps_per_iteration,
-            num_envs,
-            make_env: make_env.clone(),
-        };
+        let ctx =
+            LearnerContext::with_protocol(spec.clone(), demos.clone(), seed, make_env.clone());
         let started = Instant::now();
         let mut learner = build(&learner_name, &ctx)?;
         let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());

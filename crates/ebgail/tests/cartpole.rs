@@ -15,14 +15,9 @@ fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Exper
         .join(task);
     let expert = Expert::load(&dir, &spec).unwrap();
     let name = spec.name;
-    let ctx = LearnerContext {
-        spec,
-        demos: expert.demos.first_episodes(trajectories).unwrap(),
-        seed,
-        steps_per_iteration: 5000,
-        num_envs: 10,
-        make_env: Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>),
-    };
+    let demos = expert.demos.first_episodes(trajectories).unwrap();
+    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
+    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
     (ctx, expert)
 }
 

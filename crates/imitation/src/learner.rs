@@ -30,6 +30,31 @@ pub struct LearnerContext {
     pub make_env: EnvFactory,
 }
 
+impl LearnerContext {
+    /// A context with the protocol's sampling settings for the task's family (`TASKS.md`):
+    /// 5,000 steps per iteration over 10 copies on basic tasks (one horizon each), 50,000 over
+    /// 50 on locomotion.
+    pub fn with_protocol(
+        spec: EnvSpec,
+        demos: Demonstrations,
+        seed: u64,
+        make_env: EnvFactory,
+    ) -> Self {
+        let (steps_per_iteration, num_envs) = match spec.family {
+            envs_core::TaskFamily::Basic => (5_000, 10),
+            envs_core::TaskFamily::Locomotion => (50_000, 50),
+        };
+        Self {
+            spec,
+            demos,
+            seed,
+            steps_per_iteration,
+            num_envs,
+            make_env,
+        }
+    }
+}
+
 /// Statistics of a reward model's update, in the names the logs and JSON use.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RewardModelStats {
