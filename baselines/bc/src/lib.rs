@@ -116,7 +116,6 @@ pub struct Bc {
     train: Split,
     valid: Split,
     optimizer: Adam,
-    params: Vec<f32>,
     grad: Vec<f32>,
     cache: MlpCache,
     rng: nn::Rng,
@@ -168,20 +167,19 @@ pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
     policy_config.hidden = config.hidden.clone();
     let mut init_rng = nn::Rng::seed_from_u64(derive_seed(ctx.seed, 3));
     let policy = GaussianPolicy::new(&policy_config, &mut init_rng);
-    let params = policy.mean_net().params();
+    let num_params = policy.mean_net().num_params();
     let optimizer = Adam::new(
         AdamConfig {
             lr: config.lr,
             ..AdamConfig::default()
         },
-        params.len(),
+        num_params,
     );
     let best_loss = mean_squared_error(&policy, &valid).0;
     Ok(Bc {
         config: config.clone(),
         best: policy.clone(),
-        grad: vec![0.0; params.len()],
-        params,
+        grad: vec![0.0; num_params],
         policy,
         obs_normalizer,
         train,
@@ -232,8 +230,8 @@ impl Bc {
             total += squared_error(mu, acts.as_ref()) * chunk.len() as f64;
             self.grad.fill(0.0);
             net.backward(&mut self.cache, d_mu.as_ref(), &mut self.grad, None);
-            self.optimizer.step(&mut self.params, &self.grad);
-            self.policy.mean_net_mut().set_params(&self.params);
+            self.optimizer
+                .step(self.policy.mean_net_mut().params_mut(), &self.grad);
         }
         total / n.max(1) as f64
     }

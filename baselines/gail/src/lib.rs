@@ -37,7 +37,7 @@ use imitation::{
     Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
     RewardModelStats,
 };
-use nn::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
+use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
@@ -111,12 +111,8 @@ impl GailConfig {
 
 /// The logistic discriminator and its cross-entropy training.
 pub struct Discriminator {
-    net: Mlp,
-    optimizer: Adam,
+    net: MlpTrainer,
     form: RewardForm,
-    cache: MlpCache,
-    grad: Vec<f32>,
-    params: Vec<f32>,
 }
 
 impl Discriminator {
@@ -126,27 +122,15 @@ impl Discriminator {
         sizes.extend_from_slice(&config.hidden);
         sizes.push(1);
         let mut rng = nn::Rng::seed_from_u64(seed);
-        let net = Mlp::new(&MlpConfig::new(sizes, Activation::Tanh), &mut rng);
-        let optimizer = Adam::new(
-            AdamConfig {
-                lr: config.lr,
-                ..AdamConfig::default()
-            },
-            net.num_params(),
-        );
         Self {
-            grad: vec![0.0; net.num_params()],
-            params: net.params(),
-            net,
-            optimizer,
+            net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
             form: config.reward,
-            cache: MlpCache::new(),
         }
     }
 
     /// The logit `z` of every row: high means "this pair came from the policy".
     pub fn logits_policy_is_high(&self, x: MatRef<'_, f32>) -> Vec<f32> {
-        let z = self.net.predict(x);
+        let z = self.net.net().predict(x);
         (0..z.nrows()).map(|i| z[(i, 0)]).collect()
     }
 
@@ -175,8 +159,8 @@ impl RewardModel for Discriminator {
     /// One Adam step on `L_D = ½ [mean_pi softplus(-z) + mean_E softplus(z)]`.
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
-        let x = stack(batch.expert, batch.policy);
-        let z = self.net.forward(x.as_ref(), &mut self.cache);
+        let x = batch.stacked();
+        let z = self.net.forward(x.as_ref());
         let logits: Vec<f32> = (0..ne + np).map(|i| z[(i, 0)]).collect();
         let loss = bce_policy_is_one(&logits[..ne], &logits[ne..]);
         // dL/dz = ½ (sigmoid(z) - label) / side size: label 0 for expert rows, 1 for policy.
@@ -184,11 +168,7 @@ impl RewardModel for Discriminator {
             let (label, n) = if i < ne { (0.0, ne) } else { (1.0, np) };
             0.5 * (sigmoid(logits[i]) - label) / n as f32
         });
-        self.grad.fill(0.0);
-        self.net
-            .backward(&mut self.cache, d_z.as_ref(), &mut self.grad, None);
-        self.optimizer.step(&mut self.params, &self.grad);
-        self.net.set_params(&self.params);
+        self.net.descend(d_z.as_ref());
         let d: Vec<f32> = logits.iter().map(|&z| sigmoid(z)).collect();
         RewardModelStats {
             loss,
@@ -261,17 +241,6 @@ fn bce_policy_is_one(expert_logits: &[f32], policy_logits: &[f32]) -> f64 {
 }
 
 /// Expert rows on top of policy rows, one forward pass for both.
-fn stack(top: MatRef<'_, f32>, bottom: MatRef<'_, f32>) -> Mat<f32> {
-    let nt = top.nrows();
-    Mat::from_fn(nt + bottom.nrows(), top.ncols(), |i, j| {
-        if i < nt {
-            top[(i, j)]
-        } else {
-            bottom[(i - nt, j)]
-        }
-    })
-}
-
 fn mean(x: &[f32]) -> f64 {
     x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
 }

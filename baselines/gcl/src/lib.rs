@@ -43,7 +43,7 @@ use imitation::{
     Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
     RewardModelStats,
 };
-use nn::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
+use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
@@ -118,12 +118,8 @@ impl GclConfig {
 
 /// The cost network `c(s, a)` and its maximum-entropy IRL training.
 pub struct CostModel {
-    net: Mlp,
-    optimizer: Adam,
+    net: MlpTrainer,
     form: RewardForm,
-    cache: MlpCache,
-    grad: Vec<f32>,
-    params: Vec<f32>,
 }
 
 impl CostModel {
@@ -133,27 +129,15 @@ impl CostModel {
         sizes.extend_from_slice(&config.hidden);
         sizes.push(1);
         let mut rng = nn::Rng::seed_from_u64(seed);
-        let net = Mlp::new(&MlpConfig::new(sizes, Activation::Tanh), &mut rng);
-        let optimizer = Adam::new(
-            AdamConfig {
-                lr: config.lr,
-                ..AdamConfig::default()
-            },
-            net.num_params(),
-        );
         Self {
-            grad: vec![0.0; net.num_params()],
-            params: net.params(),
-            net,
-            optimizer,
+            net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
             form: config.reward,
-            cache: MlpCache::new(),
         }
     }
 
     /// The cost of every row (low means expert-like).
     pub fn cost(&self, x: MatRef<'_, f32>) -> Vec<f32> {
-        let c = self.net.predict(x);
+        let c = self.net.net().predict(x);
         (0..c.nrows()).map(|i| c[(i, 0)]).collect()
     }
 
@@ -173,8 +157,8 @@ impl RewardModel for CostModel {
     /// One Adam step on `L_cost = mean_E c + log Z` (see the crate docs).
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
-        let x = stack(batch.expert, batch.policy);
-        let out = self.net.forward(x.as_ref(), &mut self.cache);
+        let x = batch.stacked();
+        let out = self.net.forward(x.as_ref());
         let costs: Vec<f32> = (0..ne + np).map(|i| out[(i, 0)]).collect();
         let log_q = fused_log_density(batch);
         let (loss, weights) = max_ent_loss(&costs, &log_q, ne);
@@ -183,11 +167,7 @@ impl RewardModel for CostModel {
             let first = if j < ne { 1.0 / ne as f64 } else { 0.0 };
             (first - weights[j]) as f32
         });
-        self.grad.fill(0.0);
-        self.net
-            .backward(&mut self.cache, d_c.as_ref(), &mut self.grad, None);
-        self.optimizer.step(&mut self.params, &self.grad);
-        self.net.set_params(&self.params);
+        self.net.descend(d_c.as_ref());
         RewardModelStats {
             loss,
             expert_score: mean(&costs[..ne]),
@@ -274,17 +254,6 @@ pub fn log_sum_exp(x: &[f64]) -> f64 {
 }
 
 /// Expert rows on top of policy rows, one forward pass for both.
-fn stack(top: MatRef<'_, f32>, bottom: MatRef<'_, f32>) -> Mat<f32> {
-    let nt = top.nrows();
-    Mat::from_fn(nt + bottom.nrows(), top.ncols(), |i, j| {
-        if i < nt {
-            top[(i, j)]
-        } else {
-            bottom[(i - nt, j)]
-        }
-    })
-}
-
 fn mean(x: &[f32]) -> f64 {
     x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
 }
@@ -361,7 +330,7 @@ mod tests {
             stats.policy_score
         );
         // The shift is per relabelled batch, so relabel both sides together.
-        let r = model.reward(stack(expert.as_ref(), policy.as_ref()).as_ref());
+        let r = model.reward(batch.stacked().as_ref());
         let (r_e, r_p) = r.split_at(64);
         assert!(mean(r_e) > mean(r_p));
         assert!(r.iter().all(|&r| r >= 0.0));

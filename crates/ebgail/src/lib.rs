@@ -23,7 +23,7 @@ use imitation::{
     Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
     RewardModelStats,
 };
-use nn::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
+use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
@@ -76,13 +76,9 @@ impl EbGailConfig {
 
 /// The auto-encoder energy `D(x) = ||Dec(Enc(x)) - x||` and its margin-loss training.
 pub struct EnergyModel {
-    net: Mlp,
-    optimizer: Adam,
+    net: MlpTrainer,
     margin: f32,
     form: RewardForm,
-    cache: MlpCache,
-    grad: Vec<f32>,
-    params: Vec<f32>,
 }
 
 impl EnergyModel {
@@ -93,28 +89,16 @@ impl EnergyModel {
         sizes.extend_from_slice(&config.hidden);
         sizes.push(dim);
         let mut rng = nn::Rng::seed_from_u64(seed);
-        let net = Mlp::new(&MlpConfig::new(sizes, Activation::Tanh), &mut rng);
-        let optimizer = Adam::new(
-            AdamConfig {
-                lr: config.lr,
-                ..AdamConfig::default()
-            },
-            net.num_params(),
-        );
         Self {
-            grad: vec![0.0; net.num_params()],
-            params: net.params(),
-            net,
-            optimizer,
+            net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
             margin: config.margin,
             form: config.reward,
-            cache: MlpCache::new(),
         }
     }
 
     /// The energy of every row of `x` (eq. 4).
     pub fn energy(&self, x: MatRef<'_, f32>) -> Vec<f32> {
-        let y = self.net.predict(x);
+        let y = self.net.net().predict(x);
         reconstruction_errors(x, y.as_ref())
     }
 
@@ -140,14 +124,8 @@ impl RewardModel for EnergyModel {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
         let width = batch.expert.ncols();
         // Both sides in one forward pass: expert rows first.
-        let x = Mat::from_fn(ne + np, width, |i, j| {
-            if i < ne {
-                batch.expert[(i, j)]
-            } else {
-                batch.policy[(i - ne, j)]
-            }
-        });
-        let y = self.net.forward(x.as_ref(), &mut self.cache).to_owned();
+        let x = batch.stacked();
+        let y = self.net.forward(x.as_ref()).to_owned();
         let energies = reconstruction_errors(x.as_ref(), y.as_ref());
         // dD/dy = (y - x) / D. Expert rows descend D; policy rows below the margin ascend it.
         let mut d_out = Mat::<f32>::zeros(ne + np, width);
@@ -168,11 +146,7 @@ impl RewardModel for EnergyModel {
                 }
             }
         }
-        self.grad.fill(0.0);
-        self.net
-            .backward(&mut self.cache, d_out.as_ref(), &mut self.grad, None);
-        self.optimizer.step(&mut self.params, &self.grad);
-        self.net.set_params(&self.params);
+        self.net.descend(d_out.as_ref());
         RewardModelStats {
             loss,
             expert_score: mean(&energies[..ne]),

@@ -52,6 +52,20 @@ pub struct RewardBatch<'a> {
     pub expert_log_prob: &'a [f32],
 }
 
+impl RewardBatch<'_> {
+    /// Both sides in one matrix, expert rows first, for a single forward pass.
+    pub fn stacked(&self) -> Mat<f32> {
+        let ne = self.expert.nrows();
+        Mat::from_fn(ne + self.policy.nrows(), self.expert.ncols(), |i, j| {
+            if i < ne {
+                self.expert[(i, j)]
+            } else {
+                self.policy[(i - ne, j)]
+            }
+        })
+    }
+}
+
 /// Settings of the adversarial loop itself (the reward models have their own).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct AdversarialConfig {

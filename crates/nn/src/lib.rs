@@ -21,6 +21,7 @@ pub mod mlp;
 pub mod normalizer;
 pub mod optim;
 pub mod policy;
+pub mod trainer;
 
 pub use activation::{Activation, TANH_APPROX_MAX_ABS_ERROR, tanh_approx, tanh_in_place};
 pub use io::{NnError, Persist};
@@ -28,6 +29,7 @@ pub use mlp::{Mlp, MlpCache, MlpConfig};
 pub use normalizer::{Normalizer, NormalizerConfig};
 pub use optim::{Adam, AdamConfig, Sgd};
 pub use policy::{FisherOperator, GaussianPolicy, GaussianPolicyConfig, fisher_vector_product};
+pub use trainer::MlpTrainer;
 
 /// The project-wide random number generator: small, fast, with a stable stream across
 /// platforms and rand versions. Seed it with `rand::SeedableRng::seed_from_u64`.

@@ -118,8 +118,7 @@ impl ValueFunction {
 
         let mb = self.config.minibatch.max(1).min(n);
         let mut order: Vec<usize> = (0..n).collect();
-        let mut params = self.net.params();
-        let mut grad = vec![0.0f32; params.len()];
+        let mut grad = vec![0.0f32; self.net.num_params()];
         let mut cache = MlpCache::new();
         let mut x = Mat::<f32>::zeros(mb, obs.ncols());
         let mut d_out = Mat::<f32>::zeros(mb, 1);
@@ -139,8 +138,7 @@ impl ValueFunction {
                 grad.fill(0.0);
                 self.net
                     .backward(&mut cache, d_out.as_ref(), &mut grad, None);
-                self.optimizer.step(&mut params, &grad);
-                self.net.set_params(&params);
+                self.optimizer.step(self.net.params_mut(), &grad);
             }
         }
         before
