@@ -36,7 +36,7 @@ mod tests {
     fn derived_seeds_are_stable() {
         // Pinned so that a change of the derivation (which would silently change every committed
         // result) fails loudly.
-        assert_eq!(derive_seed(0, 0), derive_seed(0, 0));
+        assert_eq!(derive_seed(0, 0), 0xA706_DD2F_4D19_7E6F);
         assert_ne!(derive_seed(1, 0), derive_seed(0, 1));
         assert_eq!(splitmix64(0), 0xE220_A839_7B1D_CDAF);
     }
