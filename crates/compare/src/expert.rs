@@ -247,6 +247,8 @@ pub struct ExpertArgs {
     pub max_iterations: Option<usize>,
     /// Override of the recipe's entropy bonus.
     pub entropy_coef: Option<f64>,
+    /// Override of the recipe's environment steps per iteration.
+    pub steps_per_iteration: Option<usize>,
     /// Where `experts/` lives.
     pub experts_dir: PathBuf,
     /// The command line, for the metadata.
@@ -268,6 +270,14 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
             "--entropy-coef must be a non-negative number"
         );
         recipe.trpo.entropy_coef = c;
+    }
+    if let Some(n) = args.steps_per_iteration {
+        anyhow::ensure!(
+            n >= recipe.num_envs,
+            "--batch must be at least {} (one step per environment copy)",
+            recipe.num_envs
+        );
+        recipe.steps_per_iteration = n;
     }
     let dir = args.experts_dir.join(spec.name);
     let checkpoint_path = dir.join("checkpoint.json");
@@ -324,32 +334,16 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
             }
         );
         if state.iteration % recipe.eval_every == 0 || state.iteration == recipe.max_iterations {
-            // Solved means the deterministic policy (what is scored) and the stochastic one
-            // (what the demonstrations are sampled from) both meet the criterion.
             let snapshot = snapshot_of(&state.agent);
-            let tail = recipe.criterion.tail();
-            let (episodes, tails) = run_episodes(
-                &snapshot,
-                make,
-                recipe.selection_episodes,
-                SELECTION_SEED,
-                ActionMode::Deterministic,
-                tail,
-            )?;
-            let (noisy, noisy_tails) = run_episodes(
-                &snapshot,
-                make,
-                recipe.selection_episodes,
-                SELECTION_SEED,
-                ActionMode::Stochastic,
-                tail,
-            )?;
-            let eval_mean = mean(episodes.iter().map(|e| e.ret));
-            let noisy_mean = mean(noisy.iter().map(|e| e.ret));
-            let solved = recipe.criterion.holds(&episodes, &tails)
-                && recipe.criterion.holds(&noisy, &noisy_tails);
+            let selection = select(&snapshot, make, &recipe)?;
+            let (solved, eval_mean) = (selection.solved, selection.deterministic_mean);
             line += &format!(
-                " | eval {eval_mean:>9.2} sampled {noisy_mean:>9.2}{}",
+                " | eval {eval_mean:>9.2} ({} ep){}{}",
+                selection.deterministic_episodes,
+                match selection.stochastic_mean {
+                    Some(m) => format!(" sampled {m:>9.2}"),
+                    None => String::new(),
+                },
                 if solved { " solved" } else { "" }
             );
             // Prefer policies that meet the criterion, then higher returns.
@@ -379,11 +373,11 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         Some((_, _, s)) => s,
         None => snapshot_of(&state.agent),
     };
-    let (final_eps, final_tails) = run_episodes(
+    let (final_eps, final_tails) = run_episodes_from(
         &snapshot,
         make,
-        EVALUATION_EPISODES,
         EVALUATION_SEED,
+        0..EVALUATION_EPISODES,
         ActionMode::Deterministic,
         recipe.criterion.tail(),
     )?;
@@ -427,6 +421,70 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
     Ok(meta)
 }
 
+/// Episodes of the screening stage of a selection evaluation.
+const SCREEN_EPISODES: usize = 10;
+
+/// One selection evaluation.
+struct Selection {
+    /// The deterministic policy (what is scored) and the stochastic one (what the
+    /// demonstrations are sampled from) both met the criterion.
+    solved: bool,
+    /// Mean return of the deterministic episodes run.
+    deterministic_mean: f64,
+    /// How many deterministic episodes that mean is over.
+    deterministic_episodes: usize,
+    /// Mean return of the stochastic episodes, when they were run.
+    stochastic_mean: Option<f64>,
+}
+
+/// Evaluates a candidate expert in stages, each run only when the previous one met the
+/// criterion: `SCREEN_EPISODES` deterministic episodes, then the rest of the recipe's
+/// `selection_episodes`, then as many stochastic ones. Most candidates fail the screen, so a
+/// basic task's 50-episode check (ten times an iteration's own 5,000 steps, in both modes) is
+/// paid only by candidates that may pass it.
+fn select(
+    snapshot: &PolicySnapshot,
+    make: impl Fn() -> BoxedEnv + Sync + Copy,
+    recipe: &Recipe,
+) -> Result<Selection> {
+    let criterion = &recipe.criterion;
+    let tail = criterion.tail();
+    let screen = recipe.selection_episodes.min(SCREEN_EPISODES);
+    let (mut episodes, mut tails) =
+        run_episodes(snapshot, make, 0..screen, ActionMode::Deterministic, tail)?;
+    let mut solved = criterion.holds(&episodes, &tails);
+    if solved && screen < recipe.selection_episodes {
+        let (more, more_tails) = run_episodes(
+            snapshot,
+            make,
+            screen..recipe.selection_episodes,
+            ActionMode::Deterministic,
+            tail,
+        )?;
+        episodes.extend(more);
+        tails.extend(more_tails);
+        solved = criterion.holds(&episodes, &tails);
+    }
+    let mut stochastic_mean = None;
+    if solved {
+        let (noisy, noisy_tails) = run_episodes(
+            snapshot,
+            make,
+            0..recipe.selection_episodes,
+            ActionMode::Stochastic,
+            tail,
+        )?;
+        stochastic_mean = Some(mean(noisy.iter().map(|e| e.ret)));
+        solved = criterion.holds(&noisy, &noisy_tails);
+    }
+    Ok(Selection {
+        solved,
+        deterministic_mean: mean(episodes.iter().map(|e| e.ret)),
+        deterministic_episodes: episodes.len(),
+        stochastic_mean,
+    })
+}
+
 fn snapshot_of(agent: &Agent) -> PolicySnapshot {
     let mut obs_normalizer = agent.obs_normalizer.clone();
     obs_normalizer.freeze();
@@ -436,17 +494,30 @@ fn snapshot_of(agent: &Agent) -> PolicySnapshot {
     }
 }
 
-/// Episodes from consecutive seeds, with the mean reward of each episode's last `tail` steps.
+/// Selection episodes `indices` (seeds `SELECTION_SEED + i`), with the mean reward of each
+/// episode's last `tail` steps.
 fn run_episodes(
     snapshot: &PolicySnapshot,
     make: impl Fn() -> BoxedEnv + Sync,
-    episodes: usize,
+    indices: std::ops::Range<usize>,
+    mode: ActionMode,
+    tail: usize,
+) -> Result<(Vec<Episode>, Vec<f64>)> {
+    run_episodes_from(snapshot, make, SELECTION_SEED, indices, mode, tail)
+}
+
+/// Episodes with seeds `first_seed + i` for `i` in `indices`, with the mean reward of each
+/// episode's last `tail` steps.
+fn run_episodes_from(
+    snapshot: &PolicySnapshot,
+    make: impl Fn() -> BoxedEnv + Sync,
     first_seed: u64,
+    indices: std::ops::Range<usize>,
     mode: ActionMode,
     tail: usize,
 ) -> Result<(Vec<Episode>, Vec<f64>)> {
     use rayon::prelude::*;
-    let runs: Vec<(Episode, f64)> = (0..episodes as u64)
+    let runs: Vec<(Episode, f64)> = (indices.start as u64..indices.end as u64)
         .into_par_iter()
         .map(|i| {
             let mut env = make();

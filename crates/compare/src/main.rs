@@ -87,6 +87,9 @@ enum Command {
         /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
         #[arg(long)]
         entropy_coef: Option<f64>,
+        /// Environment steps per TRPO iteration (default: the task's recipe).
+        #[arg(long)]
+        batch: Option<usize>,
         /// Directory holding one folder per expert.
         #[arg(long, default_value_os_t = expert::default_experts_dir())]
         experts: std::path::PathBuf,
@@ -163,6 +166,7 @@ fn main() -> Result<()> {
             seed,
             iterations,
             entropy_coef,
+            batch,
             experts,
         } => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
@@ -172,6 +176,7 @@ fn main() -> Result<()> {
                     seed,
                     max_iterations: iterations,
                     entropy_coef,
+                    steps_per_iteration: batch,
                     experts_dir: experts.clone(),
                     command: command.clone(),
                 })?;
@@ -217,8 +222,19 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
             "--budget must be a positive number of environment steps, got {b}"
         );
     }
+    let all = task == "all";
+    let mut summaries = Vec::new();
     for name in resolve_tasks(task)? {
         let spec = envs::make(name)?.spec().clone();
+        // `--task all` compares every task that has an expert and says which it skipped; a
+        // named task without one is an error (from `run_sweep`, naming the file).
+        if all && !args.experts.join(name).join("meta.json").exists() {
+            println!(
+                "{name}: skipped, no expert in {} (train one: compare expert --task {name})",
+                args.experts.join(name).display()
+            );
+            continue;
+        }
         let mut settings = sweep::SweepSettings::defaults(&spec);
         if args.quick {
             settings.seeds = 2;
@@ -246,11 +262,29 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         let out = args
             .out
             .clone()
-            .map(|o| if task == "all" { o.join(name) } else { o })
+            .map(|o| if all { o.join(name) } else { o })
             .unwrap_or_else(|| sweep::default_out(name));
         let summary = sweep::run_sweep(&settings, &args.experts, &out)?;
         sweep::print_table(&summary);
         println!("results: {}", out.display());
+        summaries.push(summary);
+    }
+    if all {
+        anyhow::ensure!(
+            !summaries.is_empty(),
+            "--task all: no task has an expert in {}",
+            args.experts.display()
+        );
+        let root = args.out.clone().unwrap_or_else(|| "results".into());
+        imitation::write_atomically(
+            &root.join("summary-all.json"),
+            serde_json::to_string_pretty(&summaries)?.as_bytes(),
+        )?;
+        sweep::write_figure(&root, "scores-all", &figure::sheet_svg(&summaries))?;
+        println!(
+            "every task on one sheet: {}",
+            root.join("scores-all.png").display()
+        );
     }
     Ok(())
 }

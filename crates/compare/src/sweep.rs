@@ -3,8 +3,9 @@
 //!
 //! Each finished run is written at once to `OUT/runs/LEARNER-seedK.json` (atomically), so a
 //! killed sweep loses only the run in flight and a rerun with the same settings skips what is
-//! done. `OUT/summary.json`, `OUT/summary.csv` and the figures `OUT/scores.svg` (the paper's
-//! Figure 2 for the task) and `OUT/curves.svg` (learning curves) are rewritten at the end.
+//! done. `OUT/summary.json`, `OUT/summary.csv` and the figures `OUT/scores.svg`/`.png` (the
+//! paper's Figure 2 for the task) and `OUT/curves.svg`/`.png` (learning curves) are rewritten
+//! at the end.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -276,18 +277,25 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         serde_json::to_string_pretty(&summary)?.as_bytes(),
     )?;
     write_atomically(&out.join("summary.csv"), summary_csv(&summary).as_bytes())?;
-    write_atomically(
-        &out.join("scores.svg"),
-        crate::figure::scores_svg(&summary).as_bytes(),
-    )?;
     let curves = crate::figure::curves_svg(
         &settings.task,
         settings.budget,
         &settings.learners,
         &results,
     );
-    write_atomically(&out.join("curves.svg"), curves.as_bytes())?;
+    write_figure(out, "scores", &crate::figure::scores_svg(&summary))?;
+    write_figure(out, "curves", &curves)?;
     Ok(summary)
+}
+
+/// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
+pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
+    let path = dir.join(format!("{name}.svg"));
+    write_atomically(&path, svg.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let path = dir.join(format!("{name}.png"));
+    let png = crate::figure::png(svg).with_context(|| format!("rendering {}", path.display()))?;
+    write_atomically(&path, &png).with_context(|| format!("writing {}", path.display()))
 }
 
 fn read_run(path: &Path, settings: &SweepSettings) -> Option<RunResult> {

@@ -61,6 +61,10 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
         );
         assert!(svg.contains("ebgail"), "{figure} names the learner");
     }
+    for figure in ["scores.png", "curves.png"] {
+        let png = std::fs::read(out.join(figure)).unwrap();
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{figure} is a PNG");
+    }
     let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     for seed in 0..2 {
@@ -83,6 +87,55 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let again: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(again, summary);
+}
+
+#[test]
+fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
+    let out = scratch("all");
+    let experts = out.join("experts");
+    std::fs::create_dir_all(experts.join("cartpole")).unwrap();
+    let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experts/cartpole");
+    for file in ["meta.json", "policy.json", "demos.npz"] {
+        std::fs::copy(committed.join(file), experts.join("cartpole").join(file)).unwrap();
+    }
+    let run = compare(&[
+        "--task",
+        "all",
+        "--learners",
+        "bc",
+        "--seeds",
+        "1",
+        "--budget",
+        "5000",
+        "--experts",
+        experts.to_str().unwrap(),
+        "--out",
+        out.join("results").to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    assert!(
+        text(&run).contains("acrobot: skipped, no expert"),
+        "{}",
+        text(&run)
+    );
+    let all: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("results/summary-all.json")).unwrap())
+            .unwrap();
+    let tasks: Vec<&str> = all
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["task"].as_str().unwrap())
+        .collect();
+    assert_eq!(tasks, ["cartpole"]);
+    assert!(out.join("results/cartpole/summary.json").exists());
+    let sheet = std::fs::read_to_string(out.join("results/scores-all.svg")).unwrap();
+    assert!(sheet.contains("cartpole (10 traj., 5k steps)"), "{sheet}");
+    assert!(
+        std::fs::read(out.join("results/scores-all.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
 }
 
 #[test]
