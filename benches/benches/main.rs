@@ -5,6 +5,7 @@
 use criterion::{criterion_group, criterion_main};
 
 mod discriminators;
+mod end_to_end;
 mod env_steps;
 mod locomotion_steps;
 mod mlp;
@@ -16,6 +17,7 @@ criterion_group!(
     env_steps::benches,
     locomotion_steps::benches,
     discriminators::benches,
-    trpo_step::benches
+    trpo_step::benches,
+    end_to_end::benches
 );
 criterion_main!(benches);

@@ -64,3 +64,145 @@ fn committed_experts_load_and_reproduce_their_recorded_returns() {
         "the cart-pole expert must be committed (checked: {checked:?})"
     );
 }
+
+/// What one episode of a locomotion expert did to its body.
+#[derive(Debug, Default)]
+struct Gait {
+    steps: usize,
+    /// Forward distance of the root over the episode / its duration (m/s).
+    speed: f32,
+    /// Lowest point any geom reached (m; the floor is at 0).
+    lowest: f32,
+    /// Largest linear speed of any body at any step (m/s).
+    fastest_body: f32,
+    /// Work done by the actuators over the episode (J).
+    actuator_work: f64,
+    /// Largest excess of the mechanical energy gained since the start over the actuators'
+    /// work since the start, at any step (J): energy the simulation created.
+    energy_excess: f64,
+}
+
+/// A raw locomotion task that measures its robot after every step (clipping as `Checked` does).
+struct Audited<T: envs_locomotion::task::Task> {
+    inner: envs_locomotion::Locomotion<T>,
+    clipped: Vec<f32>,
+    start_x: f32,
+    start_energy: f64,
+    gait: Gait,
+}
+
+impl<T: envs_locomotion::task::Task> envs_core::Env for Audited<T> {
+    fn spec(&self) -> &envs_core::EnvSpec {
+        self.inner.spec()
+    }
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+        self.inner.reset(seed, obs);
+        self.start_x = self.inner.qpos()[0];
+        self.start_energy = self.inner.robot().mechanical_energy();
+        self.gait = Gait {
+            lowest: f32::INFINITY,
+            ..Gait::default()
+        };
+    }
+    fn step(
+        &mut self,
+        action: &[f32],
+        obs: &mut [f32],
+    ) -> Result<envs_core::Step, envs_core::EnvError> {
+        self.clipped.clear();
+        self.clipped
+            .extend(action.iter().map(|a| a.clamp(-1.0, 1.0)));
+        let q_before = self.inner.qpos().to_vec();
+        let mut step = self.inner.step(&self.clipped, obs)?;
+        let robot = self.inner.robot();
+        let g = &mut self.gait;
+        for ((i, gear), &u) in robot
+            .actuator_coordinates()
+            .into_iter()
+            .zip(self.inner.ctrl())
+        {
+            g.actuator_work += f64::from(gear * u * (self.inner.qpos()[i] - q_before[i]));
+        }
+        let gained = robot.mechanical_energy() - self.start_energy;
+        g.energy_excess = g.energy_excess.max(gained - g.actuator_work);
+        g.steps += 1;
+        g.lowest = g.lowest.min(robot.lowest_point());
+        g.fastest_body = g.fastest_body.max(robot.max_speeds().0);
+        g.speed =
+            (self.inner.qpos()[0] - self.start_x) / (g.steps as f32 * self.inner.spec().control_dt);
+        step.truncated |= g.steps >= self.inner.spec().horizon && !step.terminated;
+        Ok(step)
+    }
+}
+
+fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Option<Vec<Gait>> {
+    let dir = experts_dir().join(task);
+    if !dir.join("meta.json").exists() {
+        return None;
+    }
+    let spec = envs::make(task).unwrap().spec().clone();
+    let expert = Expert::load(&dir, &spec).unwrap_or_else(|e| panic!("{e}"));
+    let mut gaits = Vec::new();
+    for i in 0..episodes as u64 {
+        let mut env = Audited::<T> {
+            inner: envs_locomotion::Locomotion::new(),
+            clipped: Vec::new(),
+            start_x: 0.0,
+            start_energy: 0.0,
+            gait: Gait::default(),
+        };
+        imitation::run_episode(
+            &expert.snapshot,
+            &mut env,
+            expert.meta.expert.first_seed + i,
+            ActionMode::Deterministic,
+            |_, _, _| {},
+        )
+        .unwrap();
+        gaits.push(env.gait);
+    }
+    Some(gaits)
+}
+
+/// The committed locomotion experts move forward on energy their actuators supplied: at no step
+/// of an episode has the robot's mechanical energy grown by more than the actuators' work
+/// since the start (contacts, friction and damping only dissipate; a gait that fed on energy
+/// the contact solver made up would fail this). And no geom sinks deeper than 8 cm, the
+/// Ant's leg radius (under the Ant's 150 N m per kilogram a foot digs in by most of its
+/// radius for a step; see the envs-locomotion tests), no body moves faster than 30 m/s (a
+/// blow-up), and the robot makes forward progress. Prints each gait for the docs
+/// (`cargo test -p e2e-tests locomotion -- --nocapture`).
+#[test]
+fn locomotion_experts_move_forward_without_exploiting_the_physics() {
+    use envs_locomotion::{
+        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask, walker::WalkerTask,
+    };
+    let audits = [
+        ("hopper", gait_of::<HopperTask>("hopper", 2)),
+        ("walker", gait_of::<WalkerTask>("walker", 2)),
+        (
+            "half-cheetah",
+            gait_of::<HalfCheetahTask>("half-cheetah", 2),
+        ),
+        ("ant", gait_of::<AntTask>("ant", 2)),
+    ];
+    for (task, gaits) in audits {
+        let Some(gaits) = gaits else { continue };
+        for g in gaits {
+            println!("{task}: {g:?}");
+            assert!(g.lowest > -0.08, "{task}: a geom sank to {} m", g.lowest);
+            assert!(
+                g.fastest_body < 30.0,
+                "{task}: a body reached {} m/s",
+                g.fastest_body
+            );
+            assert!(g.speed > 0.2, "{task}: forward speed {} m/s", g.speed);
+            assert!(
+                g.energy_excess < 0.01 * g.actuator_work.abs().max(100.0),
+                "{task}: the simulation created {} J (actuators did {} J)",
+                g.energy_excess,
+                g.actuator_work
+            );
+        }
+    }
+}

@@ -240,6 +240,9 @@ pub(crate) struct BuiltHinge {
     /// Axis in the child's rapier-body frame (normalised).
     local_axis: Vec3,
     pub(crate) range: Option<[f32; 2]>,
+    /// Spring stiffness about 0 (N m / rad) and rotor inertia (kg m^2), for the energy audit.
+    stiffness: f32,
+    armature: f32,
 }
 
 /// A robot built on rapier: the world, the multibody, and the MuJoCo-layout state accessors.
@@ -548,6 +551,8 @@ impl Robot {
                     parent,
                     local_axis: axis,
                     range: h.range,
+                    stiffness: h.stiffness,
+                    armature: h.armature,
                 }
             })
             .collect();
@@ -892,6 +897,52 @@ impl Robot {
                 angvel: Vec3::new(tw[3], tw[4], tw[5]),
             });
         }
+    }
+
+    /// The robot's mechanical energy (J): every body's kinetic energy (translation of its
+    /// centre of mass and rotation), the hinges' rotor inertia (armature), gravitational
+    /// potential energy of the centres of mass above z = 0, and the hinge springs' elastic
+    /// energy. Contacts, friction and joint damping can only remove energy, so over any stretch
+    /// of an episode its increase is at most the actuators' work (see
+    /// [`Robot::actuator_coordinates`]): the check that a trained gait does not feed on energy
+    /// the simulation made up. (The root joint's armature, non-zero only for the planar
+    /// swimmer, is left out.)
+    pub fn mechanical_energy(&self) -> f64 {
+        let mut vels = Vec::new();
+        self.body_velocities(&mut vels);
+        let gravity = self.world.gravity;
+        let mut energy = 0.0f64;
+        for b in &vels {
+            let rb = &self.world.bodies[b.handle];
+            let mprops = rb.mass_properties();
+            let inertia = mprops.effective_angular_inertia();
+            let m = rb.mass();
+            let kinetic =
+                0.5 * m * b.linvel.length_squared() + 0.5 * b.angvel.dot(inertia * b.angvel);
+            let potential = -m * gravity.dot(mprops.world_com);
+            energy += f64::from(kinetic) + f64::from(potential);
+        }
+        let mb = self.multibody();
+        let v = mb.generalized_velocity();
+        let mut qpos = vec![0.0; self.nq()];
+        self.qpos(&mut qpos);
+        let first_hinge = self.root_pos_len();
+        for (k, h) in self.hinges.iter().enumerate() {
+            let (q, qdot) = (qpos[first_hinge + k], v[h.dof]);
+            energy += f64::from(0.5 * h.armature * qdot * qdot + 0.5 * h.stiffness * q * q);
+        }
+        energy
+    }
+
+    /// For each actuator, the index of its hinge's angle in the MuJoCo-layout `qpos` and its
+    /// gear: over a control period with control `u`, actuator `i` does the work
+    /// `gear * u * (q_after - q_before)` (its torque is constant over the period).
+    pub fn actuator_coordinates(&self) -> Vec<(usize, f32)> {
+        let first_hinge = self.root_pos_len();
+        self.actuators
+            .iter()
+            .map(|&(k, gear)| (first_hinge + k, gear))
+            .collect()
     }
 
     /// Lowest point of any robot geom (world z).

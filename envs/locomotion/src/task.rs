@@ -118,6 +118,17 @@ impl<T: Task> Locomotion<T> {
         &self.qvel
     }
 
+    /// The last step's actuator controls in reference units (the action clipped to [-1, 1]
+    /// times the control range); the torque of actuator `i` is this times its gear.
+    pub fn ctrl(&self) -> &[f32] {
+        &self.ctrl
+    }
+
+    /// The simulated robot, for diagnostics (lowest point, body speeds, energy).
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
     /// Sets the state directly (MuJoCo layout) and writes the observation.
     pub fn set_state(&mut self, qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
         self.robot.reset_to(qpos, qvel);

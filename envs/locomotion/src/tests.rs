@@ -289,6 +289,50 @@ pub(crate) fn random_return(name: &str) -> (f64, f64) {
     (total / 50.0, len / 50.0)
 }
 
+/// Dropped from `lift` metres above its initial pose at rest with zero torque, the robot falls
+/// freely for `steps` control steps, as far as symplectic Euler lets a body fall (`1/n` more
+/// than `g t^2 / 2` after `n` substeps), and its mechanical energy (the audit of trained
+/// gaits) never grows: it loses what the integrator loses, `m g` times that extra distance.
+fn free_fall_conserves_energy<T: Task>(z_index: usize, lift: f32, steps: usize) {
+    let mut env = Locomotion::<T>::new();
+    let spec = env.spec().clone();
+    let integration = T::integration();
+    let substeps = (steps * integration.steps * integration.substeps) as f32;
+    let mut obs = vec![0.0; spec.obs_dim];
+    env.reset(0, &mut obs);
+    let mut qpos = T::initial_qpos(env.robot());
+    qpos[z_index] += lift;
+    let qvel = vec![0.0; env.qvel().len()];
+    env.set_state(&qpos, &qvel, &mut obs);
+    let e0 = env.robot().mechanical_energy();
+    let z0 = env.qpos()[z_index];
+    let zero = vec![0.0; spec.act_dim];
+    for _ in 0..steps {
+        env.step(&zero, &mut obs).unwrap();
+        assert!(
+            env.robot().lowest_point() > 0.05,
+            "{}: touched the floor",
+            T::NAME
+        );
+    }
+    let drop = z0 - env.qpos()[z_index];
+    let t = steps as f32 * spec.control_dt;
+    let expected = 0.5 * 9.81 * t * t * (1.0 + 1.0 / substeps);
+    assert!(
+        (drop - expected).abs() < 0.005 * expected,
+        "{}: fell {drop} m in {t} s, expected {expected}",
+        T::NAME
+    );
+    let integrator_loss =
+        f64::from(env.robot().total_mass() * 9.81 * 0.5 * 9.81 * t * t / substeps);
+    let drift = env.robot().mechanical_energy() - e0;
+    assert!(
+        (drift + integrator_loss).abs() < 0.1 * integrator_loss,
+        "{}: energy changed by {drift} J, the integrator's loss is {integrator_loss} J",
+        T::NAME
+    );
+}
+
 #[test]
 #[ignore = "measurement: cargo test -p envs-locomotion --release -- --ignored --nocapture"]
 fn random_policy_returns() {
@@ -327,6 +371,11 @@ mod hopper {
     #[test]
     fn never_sinks() {
         super::no_sinking::<T>(0.01);
+    }
+    #[test]
+    fn free_fall_conserves_energy() {
+        // qpos[1] is the root's height (rootz slide).
+        super::free_fall_conserves_energy::<T>(1, 3.0, 80);
     }
     #[test]
     fn push_gives_forward_reward() {
@@ -374,6 +423,11 @@ mod ant {
         super::no_sinking::<T>(0.08);
     }
     #[test]
+    fn free_fall_conserves_energy() {
+        // qpos[2] is the free root's height.
+        super::free_fall_conserves_energy::<T>(2, 3.0, 12);
+    }
+    #[test]
     fn push_gives_forward_reward() {
         super::push_forward::<T>(5.0, 20);
     }
@@ -418,6 +472,10 @@ mod half_cheetah {
         super::no_sinking::<T>(0.04);
     }
     #[test]
+    fn free_fall_conserves_energy() {
+        super::free_fall_conserves_energy::<T>(1, 3.0, 12);
+    }
+    #[test]
     fn push_gives_forward_reward() {
         super::push_forward::<T>(100.0, 20);
     }
@@ -460,6 +518,10 @@ mod walker {
     #[test]
     fn never_sinks() {
         super::no_sinking::<T>(0.01);
+    }
+    #[test]
+    fn free_fall_conserves_energy() {
+        super::free_fall_conserves_energy::<T>(1, 3.0, 80);
     }
     #[test]
     fn push_gives_forward_reward() {

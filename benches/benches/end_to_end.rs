@@ -1,0 +1,106 @@
+//! Whole training iterations of EB-GAIL and GAIL (sampling with the current policy, the reward
+//! model's updates, relabelling, the TRPO step) on cart-pole and Ant, with the protocol's batch
+//! (5,000 steps over 10 copies; 50,000 over 50), on one and on two threads. Throughput is in
+//! environment steps per second. `physics` steps the same copies with uniform-random actions
+//! and nothing else: the floor that sampling and updates are measured against.
+//!
+//! Needs the committed experts (their demonstrations feed the reward models); a task without
+//! one is skipped with a message.
+//!
+//! Run: `cargo bench -p benches --bench main -- end_to_end`.
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use criterion::{BenchmarkId, Criterion, Throughput};
+use envs::Env;
+use imitation::{Expert, Learner, LearnerContext};
+use rand::{Rng as _, SeedableRng};
+
+fn learner(name: &str, ctx: &LearnerContext) -> Box<dyn Learner> {
+    let family = ctx.spec.family;
+    match name {
+        "ebgail" => Box::new(
+            ebgail::ebgail(&ebgail::EbGailConfig::for_family(family), ctx).expect("valid config"),
+        ),
+        "gail" => {
+            Box::new(gail::gail(&gail::GailConfig::for_family(family), ctx).expect("valid config"))
+        }
+        other => unreachable!("no learner {other} in this bench"),
+    }
+}
+
+/// Every benchmark of this file.
+pub fn benches(c: &mut Criterion) {
+    let mut group = c.benchmark_group("end_to_end");
+    group.sample_size(10);
+    let experts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experts");
+    for task in ["cartpole", "ant"] {
+        let spec = envs::make(task).expect("registered").spec().clone();
+        let expert = match Expert::load(&experts.join(task), &spec) {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("end_to_end/{task}: skipped ({e})");
+                continue;
+            }
+        };
+        let make_env: imitation::EnvFactory =
+            Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
+        let ctx = LearnerContext::with_protocol(spec.clone(), expert.demos.clone(), 0, make_env);
+        group.throughput(Throughput::Elements(ctx.steps_per_iteration as u64));
+        if spec.family == envs::TaskFamily::Locomotion {
+            group.measurement_time(Duration::from_secs(60));
+        } else {
+            group.measurement_time(Duration::from_secs(10));
+        }
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .expect("a thread pool");
+            for name in ["ebgail", "gail"] {
+                // One learner across all samples: later iterations are the steady state
+                // (the first ones also normalise inputs from scratch).
+                let mut learner = pool.install(|| learner(name, &ctx));
+                group.bench_function(
+                    BenchmarkId::new(format!("{task}/{name}"), format!("{threads}t")),
+                    |b| {
+                        b.iter_custom(|iters| {
+                            let started = Instant::now();
+                            for _ in 0..iters {
+                                pool.install(|| learner.train_iteration())
+                                    .expect("training runs");
+                            }
+                            started.elapsed()
+                        })
+                    },
+                );
+            }
+            let mut envs = envs::VecEnv::new(ctx.num_envs, 7, || envs::make(task).expect("task"));
+            let mut rng = nn::Rng::seed_from_u64(7);
+            let mut actions = vec![0.0f32; ctx.num_envs * spec.act_dim];
+            let steps_per_env = ctx.steps_per_iteration / ctx.num_envs;
+            group.bench_function(
+                BenchmarkId::new(format!("{task}/physics"), format!("{threads}t")),
+                |b| {
+                    b.iter_custom(|iters| {
+                        let mut spent = Duration::ZERO;
+                        for _ in 0..iters {
+                            for _ in 0..steps_per_env {
+                                actions
+                                    .iter_mut()
+                                    .for_each(|a| *a = rng.random_range(-1.0f32..1.0));
+                                let started = Instant::now();
+                                pool.install(|| envs.step(&actions)).expect("steps");
+                                spent += started.elapsed();
+                            }
+                        }
+                        spent
+                    })
+                },
+            );
+        }
+    }
+    group.finish();
+}
