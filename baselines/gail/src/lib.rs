@@ -113,6 +113,9 @@ impl GailConfig {
 pub struct Discriminator {
     net: MlpTrainer,
     form: RewardForm,
+    /// Buffers of `update` (stacked inputs, output gradient), reused across steps.
+    x: Mat<f32>,
+    d_z: Mat<f32>,
 }
 
 impl Discriminator {
@@ -125,6 +128,8 @@ impl Discriminator {
         Self {
             net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
             form: config.reward,
+            x: Mat::new(),
+            d_z: Mat::new(),
         }
     }
 
@@ -159,16 +164,17 @@ impl RewardModel for Discriminator {
     /// One Adam step on `L_D = ½ [mean_pi softplus(-z) + mean_E softplus(z)]`.
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
-        let x = batch.stacked();
-        let z = self.net.forward(x.as_ref());
+        batch.stack_into(&mut self.x);
+        let z = self.net.forward(self.x.as_ref());
         let logits: Vec<f32> = (0..ne + np).map(|i| z[(i, 0)]).collect();
         let loss = bce_policy_is_one(&logits[..ne], &logits[ne..]);
         // dL/dz = ½ (sigmoid(z) - label) / side size: label 0 for expert rows, 1 for policy.
-        let d_z = Mat::from_fn(ne + np, 1, |i, _| {
+        self.d_z.resize_with(ne + np, 1, |_, _| 0.0);
+        for (i, &z) in logits.iter().enumerate() {
             let (label, n) = if i < ne { (0.0, ne) } else { (1.0, np) };
-            0.5 * (sigmoid(logits[i]) - label) / n as f32
-        });
-        self.net.descend(d_z.as_ref());
+            self.d_z[(i, 0)] = 0.5 * (sigmoid(z) - label) / n as f32;
+        }
+        self.net.descend(self.d_z.as_ref());
         let d: Vec<f32> = logits.iter().map(|&z| sigmoid(z)).collect();
         RewardModelStats {
             loss,

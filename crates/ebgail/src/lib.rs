@@ -79,6 +79,27 @@ pub struct EnergyModel {
     net: MlpTrainer,
     margin: f32,
     form: RewardForm,
+    scratch: Scratch,
+}
+
+/// Buffers of [`EnergyModel::update`], kept so that a step on same-sized batches allocates
+/// nothing.
+struct Scratch {
+    x: Mat<f32>,
+    d_out: Mat<f32>,
+    energies: Vec<f32>,
+    sums: Vec<f64>,
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        Self {
+            x: Mat::new(),
+            d_out: Mat::new(),
+            energies: Vec::new(),
+            sums: Vec::new(),
+        }
+    }
 }
 
 impl EnergyModel {
@@ -93,13 +114,16 @@ impl EnergyModel {
             net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
             margin: config.margin,
             form: config.reward,
+            scratch: Scratch::default(),
         }
     }
 
     /// The energy of every row of `x` (eq. 4).
     pub fn energy(&self, x: MatRef<'_, f32>) -> Vec<f32> {
         let y = self.net.net().predict(x);
-        reconstruction_errors(x, y.as_ref())
+        let (mut energies, mut sums) = (Vec::new(), Vec::new());
+        reconstruction_errors(x, y.as_ref(), &mut energies, &mut sums);
+        energies
     }
 
     /// The margin loss of eq. 2 on a pair of batches, without updating (for tests and logs).
@@ -123,14 +147,20 @@ impl RewardModel for EnergyModel {
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
         let width = batch.expert.ncols();
+        let Scratch {
+            x,
+            d_out,
+            energies,
+            sums,
+        } = &mut self.scratch;
         // Both sides in one forward pass: expert rows first.
-        let x = batch.stacked();
-        let y = self.net.forward(x.as_ref()).to_owned();
-        let energies = reconstruction_errors(x.as_ref(), y.as_ref());
+        batch.stack_into(x);
+        let y = self.net.forward(x.as_ref());
+        reconstruction_errors(x.as_ref(), y, energies, sums);
         // dD/dy = (y - x) / D. Expert rows descend D; policy rows below the margin ascend it.
-        let mut d_out = Mat::<f32>::zeros(ne + np, width);
+        // The per-row factor weight / D goes in `sums`, now free.
         let mut loss = 0.0f64;
-        for (i, &d) in energies.iter().enumerate() {
+        for (i, (&d, factor)) in energies.iter().zip(sums.iter_mut()).enumerate() {
             let weight = if i < ne {
                 loss += f64::from(d) / ne as f64;
                 1.0 / ne as f32
@@ -140,10 +170,27 @@ impl RewardModel for EnergyModel {
             } else {
                 0.0
             };
-            if weight != 0.0 && d > 0.0 {
-                for j in 0..width {
-                    d_out[(i, j)] = weight * (y[(i, j)] - x[(i, j)]) / d;
-                }
+            *factor = f64::from(if weight != 0.0 && d > 0.0 {
+                weight
+            } else {
+                0.0
+            });
+        }
+        d_out.resize_with(ne + np, width, |_, _| 0.0);
+        for j in 0..width {
+            let (xj, yj) = (column(x.as_ref(), j), column(y, j));
+            let dj = d_out
+                .col_mut(j)
+                .try_as_col_major_mut()
+                .expect("a Mat's columns are contiguous")
+                .as_slice_mut();
+            for i in 0..ne + np {
+                let weight = sums[i] as f32;
+                dj[i] = if weight == 0.0 {
+                    0.0
+                } else {
+                    weight * (yj[i] - xj[i]) / energies[i]
+                };
             }
         }
         self.net.descend(d_out.as_ref());
@@ -199,15 +246,35 @@ pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, Lea
     Adversarial::new(model, config.adversarial, ctx)
 }
 
-fn reconstruction_errors(x: MatRef<'_, f32>, y: MatRef<'_, f32>) -> Vec<f32> {
-    (0..x.nrows())
-        .map(|i| {
-            let s: f64 = (0..x.ncols())
-                .map(|j| f64::from(y[(i, j)] - x[(i, j)]).powi(2))
-                .sum();
-            s.sqrt() as f32
-        })
-        .collect()
+fn reconstruction_errors(
+    x: MatRef<'_, f32>,
+    y: MatRef<'_, f32>,
+    out: &mut Vec<f32>,
+    sums: &mut Vec<f64>,
+) {
+    if x.row_stride() != 1 || y.row_stride() != 1 {
+        return reconstruction_errors(x.to_owned().as_ref(), y.to_owned().as_ref(), out, sums);
+    }
+    // Column by column: faer stores columns contiguously.
+    sums.clear();
+    sums.resize(x.nrows(), 0.0);
+    for j in 0..x.ncols() {
+        let (xj, yj) = (column(x, j), column(y, j));
+        for ((s, &a), &b) in sums.iter_mut().zip(xj).zip(yj) {
+            *s += f64::from(b - a).powi(2);
+        }
+    }
+    out.clear();
+    out.extend(sums.iter().map(|s| s.sqrt() as f32));
+}
+
+/// Column `j` of a matrix whose columns are contiguous (every `Mat`, and views of whole
+/// columns of one).
+fn column<'a>(m: MatRef<'a, f32>, j: usize) -> &'a [f32] {
+    m.col(j)
+        .try_as_col_major()
+        .expect("contiguous columns")
+        .as_slice()
 }
 
 /// `ln(1 + e^x)`, without overflow for large `x`.

@@ -55,14 +55,34 @@ pub struct RewardBatch<'a> {
 impl RewardBatch<'_> {
     /// Both sides in one matrix, expert rows first, for a single forward pass.
     pub fn stacked(&self) -> Mat<f32> {
-        let ne = self.expert.nrows();
-        Mat::from_fn(ne + self.policy.nrows(), self.expert.ncols(), |i, j| {
-            if i < ne {
-                self.expert[(i, j)]
-            } else {
-                self.policy[(i - ne, j)]
+        let mut out = Mat::new();
+        self.stack_into(&mut out);
+        out
+    }
+
+    /// [`RewardBatch::stacked`] into `out`, resized as needed (no allocation when the batch
+    /// sizes repeat, as every minibatch of an iteration does).
+    pub fn stack_into(&self, out: &mut Mat<f32>) {
+        let (ne, np, width) = (
+            self.expert.nrows(),
+            self.policy.nrows(),
+            self.expert.ncols(),
+        );
+        out.resize_with(ne + np, width, |_, _| 0.0);
+        for j in 0..width {
+            let col = out
+                .col_mut(j)
+                .try_as_col_major_mut()
+                .expect("a Mat's columns are contiguous")
+                .as_slice_mut();
+            let (top, bottom) = col.split_at_mut(ne);
+            for (i, v) in top.iter_mut().enumerate() {
+                *v = self.expert[(i, j)];
             }
-        })
+            for (i, v) in bottom.iter_mut().enumerate() {
+                *v = self.policy[(i, j)];
+            }
+        }
     }
 }
 

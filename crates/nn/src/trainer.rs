@@ -2,18 +2,37 @@
 //!
 //! Every learned reward (EB-GAIL's auto-encoder, GAIL's discriminator, GCL's cost) trains the
 //! same way; only the loss's gradient with respect to the network output differs.
+//!
+//! Large batches (at least [`PARALLEL_MIN_ROWS`] rows) are split into [`CHUNKS`] row blocks
+//! whose forward and backward passes run on rayon's current thread pool; their gradients are
+//! summed in block order. The split depends only on the batch size, so an update gives the
+//! same numbers on any number of threads. Smaller batches (the protocol's minibatches of 64
+//! per side) take the one-block path.
 
-use faer::MatRef;
+use faer::{Mat, MatRef};
+use rayon::prelude::*;
 
 use crate::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
+
+/// Batches with at least this many rows are split across threads; below it a block of work
+/// is too small to pay for the hand-off.
+pub const PARALLEL_MIN_ROWS: usize = 4096;
+/// Row blocks of a split batch: a multiple of the thread counts that matter (1, 2, 4, 8), so
+/// that the blocks share out evenly.
+pub const CHUNKS: usize = 8;
 
 /// A network trained by Adam, with the scratch one update needs.
 #[derive(Clone, Debug)]
 pub struct MlpTrainer {
     net: Mlp,
     optimizer: Adam,
-    cache: MlpCache,
-    grad: Vec<f32>,
+    /// One cache and one gradient per row block (a single one for small batches).
+    caches: Vec<MlpCache>,
+    grads: Vec<Vec<f32>>,
+    /// The row blocks of the last forward pass: (first row, rows).
+    blocks: Vec<(usize, usize)>,
+    /// The output of a split forward pass, gathered from the blocks.
+    output: Mat<f32>,
 }
 
 impl MlpTrainer {
@@ -28,10 +47,12 @@ impl MlpTrainer {
             net.num_params(),
         );
         Self {
-            grad: vec![0.0; net.num_params()],
+            grads: vec![vec![0.0; net.num_params()]],
+            caches: vec![MlpCache::new()],
+            blocks: Vec::new(),
+            output: Mat::new(),
             net,
             optimizer,
-            cache: MlpCache::new(),
         }
     }
 
@@ -42,15 +63,115 @@ impl MlpTrainer {
 
     /// Forward pass over `x`, kept for the following [`MlpTrainer::descend`].
     pub fn forward(&mut self, x: MatRef<'_, f32>) -> MatRef<'_, f32> {
-        self.net.forward(x, &mut self.cache)
+        let n = x.nrows();
+        self.blocks.clear();
+        if n < PARALLEL_MIN_ROWS {
+            self.blocks.push((0, n));
+            return self.net.forward(x, &mut self.caches[0]);
+        }
+        let rows = n.div_ceil(CHUNKS);
+        self.blocks.extend(
+            (0..n)
+                .step_by(rows)
+                .map(|start| (start, rows.min(n - start))),
+        );
+        let params = self.net.num_params();
+        self.caches.resize_with(self.blocks.len(), MlpCache::new);
+        self.grads
+            .resize_with(self.blocks.len(), || vec![0.0; params]);
+        let net = &self.net;
+        self.caches
+            .par_iter_mut()
+            .zip(&self.blocks)
+            .for_each(|(cache, &(start, rows))| {
+                net.forward(x.subrows(start, rows), cache);
+            });
+        self.output.resize_with(n, net.output_dim(), |_, _| 0.0);
+        for (cache, &(start, rows)) in self.caches.iter().zip(&self.blocks) {
+            self.output
+                .as_mut()
+                .subrows_mut(start, rows)
+                .copy_from(cache.output());
+        }
+        self.output.as_ref()
     }
 
     /// One Adam step on the loss whose gradient with respect to the output of the last
     /// [`MlpTrainer::forward`] is `d_output`; the parameters are updated in place.
     pub fn descend(&mut self, d_output: MatRef<'_, f32>) {
-        self.grad.fill(0.0);
-        self.net
-            .backward(&mut self.cache, d_output, &mut self.grad, None);
-        self.optimizer.step(self.net.params_mut(), &self.grad);
+        let net = &self.net;
+        let blocks = &self.blocks;
+        let backward = |((cache, grad), &(start, rows)): ((&mut MlpCache, &mut Vec<f32>), _)| {
+            grad.fill(0.0);
+            net.backward(cache, d_output.subrows(start, rows), grad, None);
+        };
+        if blocks.len() == 1 {
+            backward(((&mut self.caches[0], &mut self.grads[0]), &blocks[0]));
+        } else {
+            let work = self.caches.par_iter_mut().zip(&mut self.grads).zip(blocks);
+            work.for_each(backward);
+        }
+        // Sum in block order, whatever thread finished first.
+        let (first, rest) = self.grads.split_at_mut(1);
+        for other in &rest[..blocks.len() - 1] {
+            for (g, o) in first[0].iter_mut().zip(other) {
+                *g += o;
+            }
+        }
+        self.optimizer.step(self.net.params_mut(), &first[0]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng as _, SeedableRng};
+
+    fn trainer() -> MlpTrainer {
+        let mut rng = crate::Rng::seed_from_u64(5);
+        MlpTrainer::new(vec![6, 16, 16, 3], Activation::Tanh, 1e-3, &mut rng)
+    }
+
+    /// A split batch gives the gradient of the whole batch (up to summation order) and the
+    /// same parameters on one thread as on two.
+    #[test]
+    fn split_batches_descend_like_one_batch_on_any_thread_count() {
+        let mut rng = crate::Rng::seed_from_u64(6);
+        let n = PARALLEL_MIN_ROWS + 123;
+        let x = Mat::from_fn(n, 6, |_, _| rng.random_range(-1.0f32..1.0));
+        let d = Mat::from_fn(n, 3, |_, _| rng.random_range(-1.0f32..1.0) / n as f32);
+
+        // The reference: one cache, one gradient.
+        let reference = trainer();
+        let mut cache = MlpCache::new();
+        let y_ref = reference.net.forward(x.as_ref(), &mut cache).to_owned();
+        let mut g_ref = vec![0.0f32; reference.net.num_params()];
+        reference
+            .net
+            .backward(&mut cache, d.as_ref(), &mut g_ref, None);
+
+        let mut params = Vec::new();
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let mut t = trainer();
+            pool.install(|| {
+                let y = t.forward(x.as_ref()).to_owned();
+                assert_eq!(t.blocks.len(), CHUNKS);
+                assert_eq!(y, y_ref, "row blocks compute the same rows");
+                t.descend(d.as_ref());
+            });
+            let summed = &t.grads[0];
+            for (k, (a, b)) in summed.iter().zip(&g_ref).enumerate() {
+                assert!(
+                    (a - b).abs() <= 1e-5 * (1.0 + b.abs()),
+                    "gradient {k}: split {a}, whole {b}"
+                );
+            }
+            params.push(t.net.params());
+        }
+        assert_eq!(params[0], params[1], "bitwise the same on 1 and 2 threads");
     }
 }
