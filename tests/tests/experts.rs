@@ -77,6 +77,8 @@ struct Gait {
     fastest_body: f32,
     /// Work done by the actuators over the episode (J).
     actuator_work: f64,
+    /// Planar robots: the torso's pitch (qpos[2]) range over the episode, radians.
+    pitch: Option<(f32, f32)>,
     /// Largest excess of the mechanical energy gained since the start over the actuators'
     /// work since the start, at any step (J): energy the simulation created.
     energy_excess: f64,
@@ -99,8 +101,10 @@ impl<T: envs_locomotion::task::Task> envs_core::Env for Audited<T> {
         self.inner.reset(seed, obs);
         self.start_x = self.inner.qpos()[0];
         self.start_energy = self.inner.robot().mechanical_energy();
+        let planar = self.inner.robot().actuator_coordinates()[0].0 == 3;
         self.gait = Gait {
             lowest: f32::INFINITY,
+            pitch: planar.then_some((f32::INFINITY, f32::NEG_INFINITY)),
             ..Gait::default()
         };
     }
@@ -125,6 +129,10 @@ impl<T: envs_locomotion::task::Task> envs_core::Env for Audited<T> {
         }
         let gained = robot.mechanical_energy() - self.start_energy;
         g.energy_excess = g.energy_excess.max(gained - g.actuator_work);
+        if let Some((lo, hi)) = &mut g.pitch {
+            let pitch = self.inner.qpos()[2];
+            (*lo, *hi) = (lo.min(pitch), hi.max(pitch));
+        }
         g.steps += 1;
         g.lowest = g.lowest.min(robot.lowest_point());
         g.fastest_body = g.fastest_body.max(robot.max_speeds().0);
@@ -169,8 +177,8 @@ fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Optio
 /// since the start (contacts, friction and damping only dissipate; a gait that fed on energy
 /// the contact solver made up would fail this). And no geom sinks deeper than 8 cm, the
 /// Ant's leg radius (under the Ant's 150 N m per kilogram a foot digs in by most of its
-/// radius for a step; see the envs-locomotion tests), no body moves faster than 30 m/s (a
-/// blow-up), and the robot makes forward progress. Prints each gait for the docs
+/// radius for a step; see the envs-locomotion tests), no body moves faster than 40 m/s (a
+/// blow-up reaches hundreds; the Half-Cheetah's fastest foot moves at 28), and the robot makes forward progress. Prints each gait for the docs
 /// (`cargo test -p e2e-tests locomotion -- --nocapture`).
 #[test]
 fn locomotion_experts_move_forward_without_exploiting_the_physics() {
@@ -192,7 +200,7 @@ fn locomotion_experts_move_forward_without_exploiting_the_physics() {
             println!("{task}: {g:?}");
             assert!(g.lowest > -0.08, "{task}: a geom sank to {} m", g.lowest);
             assert!(
-                g.fastest_body < 30.0,
+                g.fastest_body < 40.0,
                 "{task}: a body reached {} m/s",
                 g.fastest_body
             );
