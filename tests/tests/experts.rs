@@ -183,7 +183,8 @@ fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Optio
 #[test]
 fn locomotion_experts_move_forward_without_exploiting_the_physics() {
     use envs_locomotion::{
-        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask, walker::WalkerTask,
+        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask, swimmer::SwimmerTask,
+        walker::WalkerTask,
     };
     let audits = [
         ("hopper", gait_of::<HopperTask>("hopper", 2)),
@@ -193,12 +194,16 @@ fn locomotion_experts_move_forward_without_exploiting_the_physics() {
             gait_of::<HalfCheetahTask>("half-cheetah", 2),
         ),
         ("ant", gait_of::<AntTask>("ant", 2)),
+        ("swimmer", gait_of::<SwimmerTask>("swimmer", 2)),
     ];
     for (task, gaits) in audits {
         let Some(gaits) = gaits else { continue };
         for g in gaits {
             println!("{task}: {g:?}");
-            assert!(g.lowest > -0.08, "{task}: a geom sank to {} m", g.lowest);
+            // The swimmer has no floor: it swims in the plane z = 0.
+            if task != "swimmer" {
+                assert!(g.lowest > -0.08, "{task}: a geom sank to {} m", g.lowest);
+            }
             assert!(
                 g.fastest_body < 40.0,
                 "{task}: a body reached {} m/s",
