@@ -17,7 +17,7 @@ fn committed_experts_load_and_reproduce_their_recorded_returns() {
     let mut checked = Vec::new();
     for task in envs::task_names() {
         let dir = experts_dir().join(task);
-        if !dir.join("meta.json").exists() {
+        if !Expert::is_present(&dir) {
             continue;
         }
         let spec = envs::make(task).unwrap().spec().clone();
@@ -84,13 +84,30 @@ struct Gait {
     energy_excess: f64,
 }
 
-/// A raw locomotion task that measures its robot after every step (clipping as `Checked` does).
+/// A raw locomotion task that measures its robot after every step; wrapped in `Checked` (the
+/// clipping and time limit every learner's environment has).
 struct Audited<T: envs_locomotion::task::Task> {
     inner: envs_locomotion::Locomotion<T>,
-    clipped: Vec<f32>,
+    /// The robot's actuators: (index of the hinge angle in `qpos`, gear).
+    actuators: Vec<(usize, f32)>,
+    q_before: Vec<f32>,
     start_x: f32,
     start_energy: f64,
     gait: Gait,
+}
+
+impl<T: envs_locomotion::task::Task> Audited<T> {
+    fn new() -> Self {
+        let inner = envs_locomotion::Locomotion::<T>::new();
+        Self {
+            actuators: inner.robot().actuator_coordinates(),
+            inner,
+            q_before: Vec::new(),
+            start_x: 0.0,
+            start_energy: 0.0,
+            gait: Gait::default(),
+        }
+    }
 }
 
 impl<T: envs_locomotion::task::Task> envs_core::Env for Audited<T> {
@@ -101,7 +118,9 @@ impl<T: envs_locomotion::task::Task> envs_core::Env for Audited<T> {
         self.inner.reset(seed, obs);
         self.start_x = self.inner.qpos()[0];
         self.start_energy = self.inner.robot().mechanical_energy();
-        let planar = self.inner.robot().actuator_coordinates()[0].0 == 3;
+        // A planar root has as many positions as velocities (x, z, pitch); a free root has a
+        // quaternion, one position more.
+        let planar = self.inner.qpos().len() == self.inner.qvel().len();
         self.gait = Gait {
             lowest: f32::INFINITY,
             pitch: planar.then_some((f32::INFINITY, f32::NEG_INFINITY)),
@@ -113,52 +132,37 @@ impl<T: envs_locomotion::task::Task> envs_core::Env for Audited<T> {
         action: &[f32],
         obs: &mut [f32],
     ) -> Result<envs_core::Step, envs_core::EnvError> {
-        self.clipped.clear();
-        self.clipped
-            .extend(action.iter().map(|a| a.clamp(-1.0, 1.0)));
-        let q_before = self.inner.qpos().to_vec();
-        let mut step = self.inner.step(&self.clipped, obs)?;
-        let robot = self.inner.robot();
+        self.q_before.clear();
+        self.q_before.extend_from_slice(self.inner.qpos());
+        let step = self.inner.step(action, obs)?;
+        let (robot, qpos) = (self.inner.robot(), self.inner.qpos());
         let g = &mut self.gait;
-        for ((i, gear), &u) in robot
-            .actuator_coordinates()
-            .into_iter()
-            .zip(self.inner.ctrl())
-        {
-            g.actuator_work += f64::from(gear * u * (self.inner.qpos()[i] - q_before[i]));
+        for (&(i, gear), &u) in self.actuators.iter().zip(self.inner.ctrl()) {
+            g.actuator_work += f64::from(gear * u * (qpos[i] - self.q_before[i]));
         }
         let gained = robot.mechanical_energy() - self.start_energy;
         g.energy_excess = g.energy_excess.max(gained - g.actuator_work);
         if let Some((lo, hi)) = &mut g.pitch {
-            let pitch = self.inner.qpos()[2];
-            (*lo, *hi) = (lo.min(pitch), hi.max(pitch));
+            (*lo, *hi) = (lo.min(qpos[2]), hi.max(qpos[2]));
         }
         g.steps += 1;
         g.lowest = g.lowest.min(robot.lowest_point());
         g.fastest_body = g.fastest_body.max(robot.max_speeds().0);
-        g.speed =
-            (self.inner.qpos()[0] - self.start_x) / (g.steps as f32 * self.inner.spec().control_dt);
-        step.truncated |= g.steps >= self.inner.spec().horizon && !step.terminated;
+        g.speed = (qpos[0] - self.start_x) / (g.steps as f32 * self.inner.spec().control_dt);
         Ok(step)
     }
 }
 
 fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Option<Vec<Gait>> {
     let dir = experts_dir().join(task);
-    if !dir.join("meta.json").exists() {
+    if !Expert::is_present(&dir) {
         return None;
     }
     let spec = envs::make(task).unwrap().spec().clone();
     let expert = Expert::load(&dir, &spec).unwrap_or_else(|e| panic!("{e}"));
     let mut gaits = Vec::new();
     for i in 0..episodes as u64 {
-        let mut env = Audited::<T> {
-            inner: envs_locomotion::Locomotion::new(),
-            clipped: Vec::new(),
-            start_x: 0.0,
-            start_energy: 0.0,
-            gait: Gait::default(),
-        };
+        let mut env = envs_core::Checked::new(Audited::<T>::new());
         imitation::run_episode(
             &expert.snapshot,
             &mut env,
@@ -167,7 +171,7 @@ fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Optio
             |_, _, _| {},
         )
         .unwrap();
-        gaits.push(env.gait);
+        gaits.push(std::mem::take(&mut env.inner_mut().gait));
     }
     Some(gaits)
 }

@@ -228,7 +228,7 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         let spec = envs::make(name)?.spec().clone();
         // `--task all` compares every task that has an expert and says which it skipped; a
         // named task without one is an error (from `run_sweep`, naming the file).
-        if all && !args.experts.join(name).join("meta.json").exists() {
+        if all && !imitation::Expert::is_present(&args.experts.join(name)) {
             println!(
                 "{name}: skipped, no expert in {} (train one: compare expert --task {name})",
                 args.experts.join(name).display()

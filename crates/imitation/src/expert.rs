@@ -133,12 +133,18 @@ pub struct Expert {
 }
 
 impl Expert {
+    /// Whether `dir` holds an expert at all (its `meta.json`); [`Expert::load`] says what is
+    /// wrong with one that is there.
+    pub fn is_present(dir: &Path) -> bool {
+        dir.join("meta.json").exists()
+    }
+
     /// Loads and cross-checks the expert in `dir` against `spec`.
     ///
     /// # Errors
     /// [`ExpertError`] naming the file and what does not match.
     pub fn load(dir: &Path, spec: &EnvSpec) -> Result<Expert, ExpertError> {
-        if !dir.join("meta.json").exists() {
+        if !Self::is_present(dir) {
             return Err(ExpertError::Missing {
                 dir: dir.to_owned(),
                 task: spec.name.to_owned(),
