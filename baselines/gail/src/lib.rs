@@ -84,28 +84,7 @@ impl GailConfig {
     /// # Errors
     /// [`LearnerError::Config`] naming the field and the fix.
     pub fn validate(&self) -> Result<(), LearnerError> {
-        let bad = |reason: String| {
-            Err(LearnerError::Config {
-                learner: "gail",
-                reason,
-            })
-        };
-        if !(self.lr.is_finite() && self.lr > 0.0) {
-            return bad(format!("lr must be positive and finite, got {}", self.lr));
-        }
-        if self.hidden.contains(&0) {
-            return bad(format!(
-                "hidden layer widths must be positive, got {:?}",
-                self.hidden
-            ));
-        }
-        if self.adversarial.minibatch == 0 {
-            return bad("adversarial.minibatch must be at least 1 (the paper: 64)".into());
-        }
-        if self.adversarial.reward_updates == 0 {
-            return bad("adversarial.reward_updates must be at least 1 (default 10)".into());
-        }
-        Ok(())
+        imitation::validate_reward_network("gail", &self.hidden, self.lr, &self.adversarial)
     }
 }
 

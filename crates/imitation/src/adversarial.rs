@@ -139,6 +139,35 @@ impl AdversarialConfig {
     }
 }
 
+/// Checks the settings GAIL's and GCL's reward networks share (step size, hidden widths, the
+/// adversarial loop), naming the first unusable one.
+///
+/// # Errors
+/// [`LearnerError::Config`] for `learner`, naming the field and the fix.
+pub fn validate_reward_network(
+    learner: &'static str,
+    hidden: &[usize],
+    lr: f32,
+    adversarial: &AdversarialConfig,
+) -> Result<(), LearnerError> {
+    let bad = |reason: String| Err(LearnerError::Config { learner, reason });
+    if !(lr.is_finite() && lr > 0.0) {
+        return bad(format!("lr must be positive and finite, got {lr}"));
+    }
+    if hidden.contains(&0) {
+        return bad(format!(
+            "hidden layer widths must be positive, got {hidden:?}"
+        ));
+    }
+    if adversarial.minibatch == 0 {
+        return bad("adversarial.minibatch must be at least 1 (the paper: 64)".into());
+    }
+    if adversarial.reward_updates == 0 {
+        return bad("adversarial.reward_updates must be at least 1 (default 10)".into());
+    }
+    Ok(())
+}
+
 /// An adversarial imitation learner: the shared loop around one [`RewardModel`].
 pub struct Adversarial<R> {
     reward_model: R,

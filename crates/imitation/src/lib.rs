@@ -18,6 +18,7 @@ pub mod npz;
 
 pub use adversarial::{
     Adversarial, AdversarialConfig, InputNormalization, RewardBatch, RewardModel, pairs_matrix,
+    validate_reward_network,
 };
 pub use demonstrations::{DemoError, Demonstrations, Pairs};
 pub use evaluation::{
