@@ -280,8 +280,27 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         recipe.steps_per_iteration = n;
     }
     let dir = args.experts_dir.join(spec.name);
-    let checkpoint_path = dir.join("checkpoint.json");
     let make = || envs::make(spec.name).expect("task exists");
+    if let Some(teacher) = envs::teacher(spec.name) {
+        let config = crate::distill::DaggerConfig::default();
+        let distilled =
+            crate::distill::distill(&spec, &recipe, teacher.as_ref(), &config, args.seed)?;
+        let training = TrainingRecord {
+            iterations: distilled.rounds,
+            env_steps: distilled.env_steps,
+            wall_seconds: distilled.wall_seconds,
+            seed: args.seed,
+            threads: rayon::current_num_threads(),
+            command: args.command.clone(),
+            commit: git_describe(),
+            method: Some(format!(
+                "DAgger ({} rounds of {} episodes, BC student) from the model-based teacher `envs::teacher(\"{}\")`",
+                distilled.rounds, config.episodes_per_round, spec.name
+            )),
+        };
+        return finish(&spec, &recipe, &distilled.snapshot, training, &dir);
+    }
+    let checkpoint_path = dir.join("checkpoint.json");
 
     let mut state = match std::fs::read(&checkpoint_path) {
         Ok(bytes) => {
@@ -373,8 +392,37 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         Some((_, _, s)) => s,
         None => snapshot_of(&state.agent),
     };
+    let training = TrainingRecord {
+        iterations: state.iteration,
+        env_steps: state.env_steps,
+        wall_seconds: state.wall_seconds,
+        seed: args.seed,
+        threads: rayon::current_num_threads(),
+        command: args.command.clone(),
+        commit: git_describe(),
+        method: None,
+    };
+    let meta = finish(&spec, &recipe, &snapshot, training, &dir)?;
+    // An expert that misses its criterion keeps its checkpoint, so that a rerun with a larger
+    // `--iterations` continues the training instead of starting over.
+    if meta.solved {
+        let _ = std::fs::remove_file(&checkpoint_path);
+    }
+    Ok(meta)
+}
+
+/// Evaluates the chosen expert policy against the criterion and the random policy, records its
+/// demonstrations, and writes `dir/{policy.json, demos.npz, meta.json}`.
+fn finish(
+    spec: &EnvSpec,
+    recipe: &Recipe,
+    snapshot: &PolicySnapshot,
+    training: TrainingRecord,
+    dir: &Path,
+) -> Result<ExpertMeta> {
+    let make = || envs::make(spec.name).expect("task exists");
     let (final_eps, final_tails) = run_episodes_from(
-        &snapshot,
+        snapshot,
         make,
         EVALUATION_SEED,
         0..EVALUATION_EPISODES,
@@ -385,7 +433,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
     let solved = recipe.criterion.holds(&final_eps, &final_tails);
     let random_eval = evaluate_random(make, EVALUATION_EPISODES, EVALUATION_SEED)?;
     let (demos, rejected_demos) =
-        record_demos(&snapshot, make, recipe.demo_episodes, &recipe.criterion)?;
+        record_demos(snapshot, make, recipe.demo_episodes, &recipe.criterion)?;
 
     let meta = ExpertMeta {
         task: spec.name.to_owned(),
@@ -397,27 +445,15 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         rejected_demos,
         criterion: recipe.criterion.describe(),
         solved,
-        training: TrainingRecord {
-            iterations: state.iteration,
-            env_steps: state.env_steps,
-            wall_seconds: state.wall_seconds,
-            seed: args.seed,
-            threads: rayon::current_num_threads(),
-            command: args.command.clone(),
-            commit: git_describe(),
-        },
+        training,
     };
-    nn::io::save(&snapshot, dir.join("policy.json"))?;
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    nn::io::save(snapshot, dir.join("policy.json"))?;
     demos.save(&dir.join("demos.npz"))?;
     write_atomically(
         &dir.join("meta.json"),
         serde_json::to_string_pretty(&meta)?.as_bytes(),
     )?;
-    // An expert that misses its criterion keeps its checkpoint, so that a rerun with a larger
-    // `--iterations` continues the training instead of starting over.
-    if solved {
-        let _ = std::fs::remove_file(&checkpoint_path);
-    }
     Ok(meta)
 }
 
@@ -425,16 +461,16 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
 const SCREEN_EPISODES: usize = 10;
 
 /// One selection evaluation.
-struct Selection {
+pub(crate) struct Selection {
     /// The deterministic policy (what is scored) and the stochastic one (what the
     /// demonstrations are sampled from) both met the criterion.
-    solved: bool,
+    pub solved: bool,
     /// Mean return of the deterministic episodes run.
-    deterministic_mean: f64,
+    pub deterministic_mean: f64,
     /// How many deterministic episodes that mean is over.
-    deterministic_episodes: usize,
+    pub deterministic_episodes: usize,
     /// Mean return of the stochastic episodes, when they were run.
-    stochastic_mean: Option<f64>,
+    pub stochastic_mean: Option<f64>,
 }
 
 /// Evaluates a candidate expert in stages, each run only when the previous one met the
@@ -442,7 +478,7 @@ struct Selection {
 /// `selection_episodes`, then as many stochastic ones. Most candidates fail the screen, so a
 /// basic task's 50-episode check (ten times an iteration's own 5,000 steps, in both modes) is
 /// paid only by candidates that may pass it.
-fn select(
+pub(crate) fn select(
     snapshot: &PolicySnapshot,
     make: impl Fn() -> BoxedEnv + Sync + Copy,
     recipe: &Recipe,
@@ -544,15 +580,7 @@ fn record_demos(
     criterion: &Criterion,
 ) -> Result<(Demonstrations, usize)> {
     let spec = make().spec().clone();
-    let mut d = Demonstrations {
-        obs_dim: spec.obs_dim,
-        act_dim: spec.act_dim,
-        obs: Vec::new(),
-        acts: Vec::new(),
-        rews: Vec::new(),
-        episode_starts: Vec::new(),
-        episode_terminated: Vec::new(),
-    };
+    let mut d = Demonstrations::empty(spec.obs_dim, spec.act_dim);
     let mut rejected = 0;
     for i in 0..(4 * episodes) as u64 {
         if d.num_episodes() == episodes {

@@ -7,6 +7,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
+mod distill;
 mod expert;
 mod figure;
 mod sweep;

@@ -135,6 +135,19 @@ impl Pairs {
 }
 
 impl Demonstrations {
+    /// No episodes yet, for the given widths.
+    pub fn empty(obs_dim: usize, act_dim: usize) -> Self {
+        Self {
+            obs_dim,
+            act_dim,
+            obs: Vec::new(),
+            acts: Vec::new(),
+            rews: Vec::new(),
+            episode_starts: Vec::new(),
+            episode_terminated: Vec::new(),
+        }
+    }
+
     /// Number of steps over all episodes.
     pub fn len(&self) -> usize {
         self.rews.len()

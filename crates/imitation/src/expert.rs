@@ -64,6 +64,9 @@ pub struct TrainingRecord {
     pub command: String,
     /// `git describe --always --dirty` of the tree the command ran in.
     pub commit: String,
+    /// How the policy was obtained when not by TRPO on the true reward (absent: TRPO).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<String>,
 }
 
 /// `experts/<task>/meta.json`.

@@ -24,6 +24,7 @@
 mod acrobot;
 mod cartpole;
 mod cartpole_swingup;
+pub mod control;
 mod double_pendulum;
 mod mountain_car;
 mod sim;

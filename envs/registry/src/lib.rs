@@ -10,6 +10,7 @@
 //! horizon, blow-up detection), so every caller sees the same conventions. To add a task, give it
 //! a name in its crate's `TASK_NAMES` and a branch in its `make_raw`; nothing here changes.
 
+pub use envs_classic::control::{Controller, teacher};
 pub use envs_core::*;
 
 /// The environment type [`make`] returns.
