@@ -4,8 +4,9 @@
 //! ```text
 //! D = teacher's own episodes, its actions perturbed by Gaussian noise (so D covers recoveries)
 //! for round = 1, 2, ...:
-//!     student = BC(D)                       // the BC learner, same MLP as every other expert
-//!     stop if the student meets the task's criterion (the same staged selection as TRPO's)
+//!     student = BC(D)                       // the BC learner
+//!     stop once the student has met the task's criterion in `solved_streak` rounds in a row
+//!         (the same staged selection, and the same streak, as a TRPO expert's)
 //!     D += the student's own (stochastic) episodes, every visited state labelled by the teacher
 //! ```
 //! The expert is the student, an MLP policy like any other: the learners never see the teacher.
@@ -25,6 +26,10 @@ use crate::expert::{Recipe, select};
 pub struct DaggerConfig {
     /// Upper bound on rounds (one BC fit each).
     pub max_rounds: usize,
+    /// Consecutive rounds whose student meets the criterion before stopping; one lucky
+    /// selection evaluation is not a robust expert (measured: a student that passed once then
+    /// failed 1 of the final 50 episodes).
+    pub solved_streak: usize,
     /// Episodes added to the dataset per round.
     pub episodes_per_round: usize,
     /// Standard deviation of the noise added to the teacher's actions in the first round.
@@ -36,10 +41,14 @@ pub struct DaggerConfig {
 impl Default for DaggerConfig {
     fn default() -> Self {
         Self {
-            max_rounds: 12,
+            max_rounds: 20,
+            solved_streak: 3,
             episodes_per_round: 20,
             teacher_noise: 0.2,
+            // Wider than the learners' 2x100: the teachers switch between two laws, and the
+            // expert's size is not part of the comparison (every learner gets the same demos).
             bc: bc::BcConfig {
+                hidden: vec![256, 256],
                 patience: 20,
                 ..bc::BcConfig::default()
             },
@@ -79,6 +88,7 @@ pub fn distill(
     let mut data = Demonstrations::empty(spec.obs_dim, spec.act_dim);
     let mut env_steps = 0u64;
     let mut student: Option<PolicySnapshot> = None;
+    let mut streak = 0;
     for round in 0..config.max_rounds {
         let actor = match &student {
             None => Actor::NoisyTeacher(config.teacher_noise),
@@ -104,9 +114,9 @@ pub fn distill(
             selection.deterministic_episodes,
             if selection.solved { " solved" } else { "" }
         );
-        let solved = selection.solved;
+        streak = if selection.solved { streak + 1 } else { 0 };
         student = Some(snapshot);
-        if solved {
+        if streak >= config.solved_streak {
             return Ok(Distilled {
                 snapshot: student.take().expect("just set"),
                 rounds: round + 1,
@@ -198,7 +208,7 @@ mod tests {
 
     impl Controller for LinearTeacher {
         fn act(&self, obs: &[f32], action: &mut [f32]) {
-            action[0] = (0.3 * obs[0] - 0.2 * obs[1] + 0.5 * obs[3].sin()).clamp(-1.0, 1.0);
+            action[0] = (0.3 * obs[0] - 0.2 * obs[1] + 0.5 * obs[4].sin()).clamp(-1.0, 1.0);
         }
     }
 
@@ -229,20 +239,20 @@ mod tests {
         assert_eq!(data.episode_starts, vec![0, len as usize]);
         assert_eq!(data.len(), (len + len2) as usize);
         let mut label = [0.0f32];
-        for (obs, act) in data.obs.chunks(4).zip(&data.acts) {
+        for (obs, act) in data.obs.chunks(spec.obs_dim).zip(&data.acts) {
             LinearTeacher.act(obs, &mut label);
             assert_eq!(label[0], *act);
         }
     }
 
-    /// On the states of a fresh noisy-teacher episode, the student fitted on 5 other episodes
+    /// On the states of a fresh noisy-teacher episode, the student fitted on 20 other episodes
     /// reproduces the teacher's actions to within 0.05 RMS (the actions span [-1, 1]).
     #[test]
     fn the_student_copies_a_smooth_teacher() {
         let mut env = envs::make("cartpole-swingup").unwrap();
         let spec = env.spec().clone();
         let mut train = Demonstrations::empty(spec.obs_dim, spec.act_dim);
-        for seed in 0..5 {
+        for seed in 0..20 {
             labelled_episode(
                 &mut env,
                 &LinearTeacher,
@@ -262,7 +272,8 @@ mod tests {
             &mut test,
         )
         .unwrap();
-        let mut obs = faer::Mat::from_fn(test.len(), 4, |i, j| test.obs[4 * i + j]);
+        let d = spec.obs_dim;
+        let mut obs = faer::Mat::from_fn(test.len(), d, |i, j| test.obs[d * i + j]);
         student.obs_normalizer.normalize(obs.as_mut());
         let mean = student.policy.mean_action(obs.as_ref());
         let mse = (0..test.len())

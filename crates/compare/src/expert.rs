@@ -249,6 +249,8 @@ pub struct ExpertArgs {
     pub entropy_coef: Option<f64>,
     /// Override of the recipe's environment steps per iteration.
     pub steps_per_iteration: Option<usize>,
+    /// Use TRPO even where the task has a teacher to distil.
+    pub force_trpo: bool,
     /// Where `experts/` lives.
     pub experts_dir: PathBuf,
     /// The command line, for the metadata.
@@ -281,7 +283,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
     }
     let dir = args.experts_dir.join(spec.name);
     let make = || envs::make(spec.name).expect("task exists");
-    if let Some(teacher) = envs::teacher(spec.name) {
+    if let Some(teacher) = envs::teacher(spec.name).filter(|_| !args.force_trpo) {
         let config = crate::distill::DaggerConfig::default();
         let distilled =
             crate::distill::distill(&spec, &recipe, teacher.as_ref(), &config, args.seed)?;

@@ -91,6 +91,10 @@ enum Command {
         /// Environment steps per TRPO iteration (default: the task's recipe).
         #[arg(long)]
         batch: Option<usize>,
+        /// Train with TRPO even where the task has a model-based teacher to distil (the
+        /// swing-ups, whose experts are otherwise distilled by DAgger).
+        #[arg(long)]
+        trpo: bool,
         /// Directory holding one folder per expert.
         #[arg(long, default_value_os_t = expert::default_experts_dir())]
         experts: std::path::PathBuf,
@@ -168,6 +172,7 @@ fn main() -> Result<()> {
             iterations,
             entropy_coef,
             batch,
+            trpo,
             experts,
         } => {
             let command = std::env::args().collect::<Vec<_>>().join(" ");
@@ -178,6 +183,7 @@ fn main() -> Result<()> {
                     max_iterations: iterations,
                     entropy_coef,
                     steps_per_iteration: batch,
+                    force_trpo: trpo,
                     experts_dir: experts.clone(),
                     command: command.clone(),
                 })?;

@@ -52,6 +52,11 @@ impl SweepSettings {
     /// (10 basic, 25 locomotion) and a budget that lets every learner reach its plateau.
     pub fn defaults(spec: &EnvSpec) -> Self {
         let (trajectories, budget) = match spec.family {
+            // The swing-ups need a policy that both pumps and balances: TRPO on the true
+            // reward needs 1.2M steps for the cart-pole's, the learners more.
+            TaskFamily::Basic if matches!(spec.name, "cartpole-swingup" | "acrobot") => {
+                (10, 3_000_000)
+            }
             TaskFamily::Basic => (10, 300_000),
             TaskFamily::Locomotion => (25, 5_000_000),
         };

@@ -11,15 +11,19 @@ use crate::cartpole::{CONTROL_DT, CartpolePhysics, CartpoleState, DEFAULT_SUBSTE
 /// | | rllab `CartpoleSwingupEnv` (Box2D) | this task (rapier2d) |
 /// |---|---|---|
 /// | model, step, action | as `cartpole` | as [`crate::Cartpole`] (4 substeps of 12.5 ms, `10 a` N) |
-/// | observation | x, x_dot, theta, theta_dot, theta unwrapped | same |
+/// | observation | x, x_dot, theta, theta_dot, theta unwrapped | x, x_dot, cos theta, sin theta, theta_dot (5) |
 /// | reset | x ~ U(-1, 1), x_dot ~ U(-2, 2), theta ~ U(pi - 1, pi + 1), theta_dot ~ U(-3, 3) | same |
 /// | reward | -100 on termination, else -1 if abs(x) > 3, else cos theta | -100 on termination, else cos theta |
 /// | termination | abs(x) > 3 | same |
 ///
 /// Deviations: those of [`crate::Cartpole`]. rllab's "-1 beyond the reward range" branch cannot
-/// fire (its range equals the termination bound, 3), so it is left out. theta is the unwrapped
-/// pole angle, as in rllab (Box2D body angles are unwrapped): a pole that has spun once reads
-/// `theta` near `2 pi`; the reward only uses `cos theta`.
+/// fire (its range equals the termination bound, 3), so it is left out. The observation gives
+/// the pole angle as `(cos theta, sin theta)` instead of rllab's unwrapped Box2D angle (the
+/// convention of dm_control's swing-ups and of our acrobot). Measured reason: with the unwrapped
+/// angle, upright reads 0 or `2 pi` depending on which way the pole went over, and neither
+/// TRPO on the true reward (8.4M steps: deterministic return 206-235, never held) nor GAIL
+/// (3M steps: scaled score 0.24) learned to hold it, where with `(cos, sin)` GAIL reached 0.78
+/// in the same 3M steps and the DAgger expert needed one round instead of six.
 pub struct CartpoleSwingup {
     spec: EnvSpec,
     physics: CartpolePhysics,
@@ -43,7 +47,7 @@ impl CartpoleSwingup {
             spec: EnvSpec {
                 name: Self::NAME,
                 family: TaskFamily::Basic,
-                obs_dim: 4,
+                obs_dim: 5,
                 act_dim: 1,
                 action_scale: vec![FORCE_LIMIT],
                 horizon: 500,
@@ -99,17 +103,23 @@ impl Env for CartpoleSwingup {
             theta_dot: rng.random_range(-3.0..3.0),
         };
         self.physics.reset_to(state);
-        self.physics.state().write(obs);
+        write_observation(&self.physics.state(), obs);
     }
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
         self.physics.step(FORCE_LIMIT * action[0]);
         let state = self.physics.state();
-        state.write(obs);
+        write_observation(&state, obs);
         Ok(Step {
             reward: Self::reward(&state),
             terminated: Self::is_terminal(&state),
             ..Step::default()
         })
     }
+}
+
+/// Writes `[x, x_dot, cos theta, sin theta, theta_dot]`.
+fn write_observation(state: &CartpoleState, obs: &mut [f32]) {
+    let (sin, cos) = state.theta.sin_cos();
+    obs.copy_from_slice(&[state.x, state.x_dot, cos, sin, state.theta_dot]);
 }

@@ -1,6 +1,6 @@
-//! Model-based controllers for the two swing-up tasks: the teachers their experts are distilled
-//! from (TRPO on the true reward plateaus before the poles are held up; see the repository
-//! README's expert table).
+//! Model-based controllers for the two swing-up tasks. The acrobot's is the teacher its expert
+//! is distilled from (TRPO on the true reward plateaus before the links are held up; see the
+//! repository README's expert table); the cart-pole's checks the simulator's linearisation.
 //!
 //! Each controller is classical and uses only the observation, so it can label any state a
 //! student visits (DAgger):
@@ -29,10 +29,11 @@ pub trait Controller: Send + Sync {
 }
 
 /// The teacher of task `name`'s expert, for tasks where TRPO alone does not reach the expert
-/// criterion.
+/// criterion: the acrobot. (The cart-pole swing-up's TRPO expert holds the pole up since its
+/// observation carries `cos theta, sin theta`; its controller stays as a check of the
+/// simulator's linearisation and as a teacher for studies.)
 pub fn teacher(name: &str) -> Option<Box<dyn Controller>> {
     match name {
-        CartpoleSwingup::NAME => Some(Box::new(CartpoleSwingupController::new())),
         Acrobot::NAME => Some(Box::new(AcrobotController::new())),
         _ => None,
     }
@@ -158,7 +159,7 @@ impl CartpoleSwingupController {
     /// Linearises a fresh [`CartpoleSwingup`] about upright and solves its LQR.
     pub fn new() -> Self {
         let mut env = CartpoleSwingup::new();
-        let mut obs = [0.0f32; 4];
+        let mut obs = [0.0f32; 5];
         let (a, b) = linearize::<4>(
             |x, u| {
                 env.set_state(CartpoleState {
@@ -186,8 +187,10 @@ impl Default for CartpoleSwingupController {
 
 impl Controller for CartpoleSwingupController {
     fn act(&self, obs: &[f32], action: &mut [f32]) {
-        let [x, x_dot, theta, theta_dot] = [obs[0], obs[1], obs[2], obs[3]].map(f64::from);
-        let z = [x, x_dot, wrap_angle(theta), theta_dot];
+        let [x, x_dot, cos, sin, theta_dot] =
+            [obs[0], obs[1], obs[2], obs[3], obs[4]].map(f64::from);
+        let theta = sin.atan2(cos);
+        let z = [x, x_dot, theta, theta_dot];
         let u = if quadratic(&self.cost_to_go, &z) < CARTPOLE_CATCH {
             -(0..4).map(|i| self.gain[i] * z[i]).sum::<f64>()
         } else {
@@ -414,9 +417,12 @@ mod tests {
             (Box::new(CartpoleSwingup::new()), 0.95, 20),
             (Box::new(Acrobot::new()), -0.3, 19),
         ];
-        for (mut env, threshold, needed) in cases {
+        let teachers: [Box<dyn Controller>; 2] = [
+            Box::new(CartpoleSwingupController::new()),
+            Box::new(AcrobotController::new()),
+        ];
+        for ((mut env, threshold, needed), teacher) in cases.into_iter().zip(teachers) {
             let name = env.spec().name;
-            let teacher = teacher(name).expect("swing-ups have teachers");
             let held = (200..220)
                 .filter(|&seed| {
                     let (terminated, tail, _) = episode(env.as_mut(), teacher.as_ref(), seed);
@@ -434,7 +440,7 @@ mod tests {
     fn cartpole_lqr_returns_the_simulator_to_upright() {
         let controller = CartpoleSwingupController::new();
         let mut env = CartpoleSwingup::new();
-        let mut obs = [0.0f32; 4];
+        let mut obs = [0.0f32; 5];
         env.set_state(CartpoleState {
             x: 0.2,
             x_dot: 0.0,
@@ -444,7 +450,8 @@ mod tests {
         let mut act = [0.0f32];
         for _ in 0..200 {
             let s = env.state();
-            controller.act(&[s.x, s.x_dot, s.theta, s.theta_dot], &mut act);
+            let (sin, cos) = s.theta.sin_cos();
+            controller.act(&[s.x, s.x_dot, cos, sin, s.theta_dot], &mut act);
             env.step(&act, &mut obs).expect("steps");
         }
         let s = env.state();

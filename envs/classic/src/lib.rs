@@ -3,7 +3,7 @@
 //! | name | type | obs | act (a = 1 means) | control step | reference |
 //! |---|---|---|---|---|---|
 //! | `cartpole` | [`Cartpole`] | 4 | 10 N on the cart | 0.05 s | rllab `box2d/cartpole_env.py` |
-//! | `cartpole-swingup` | [`CartpoleSwingup`] | 4 | 10 N on the cart | 0.05 s | rllab `box2d/cartpole_swingup_env.py` |
+//! | `cartpole-swingup` | [`CartpoleSwingup`] | 5 | 10 N on the cart | 0.05 s | rllab `box2d/cartpole_swingup_env.py` |
 //! | `mountain-car` | [`MountainCar`] | 2 | 1 N along the car | 0.05 s | rllab `box2d/mountain_car_env.py` |
 //! | `acrobot` | [`Acrobot`] | 6 | 50 N m at the elbow | 0.02 s | rllab `box2d/double_pendulum_env.py` |
 //! | `double-pendulum` | [`DoublePendulum`] | 8 | 500 N on the cart | 0.02 s | rllab `mujoco/inverted_double_pendulum_env.py` |

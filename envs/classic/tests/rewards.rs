@@ -89,9 +89,12 @@ fn swingup_reward_and_termination() {
         ..s
     }));
     let mut env = CartpoleSwingup::new();
-    let mut obs = [0.0; 4];
+    let mut obs = [0.0; 5];
     env.reset(4, &mut obs);
-    assert!((PI - 1.0..PI + 1.0).contains(&obs[2]), "{obs:?}");
+    let theta = env.state().theta;
+    assert!((PI - 1.0..PI + 1.0).contains(&theta), "{obs:?}");
+    // The observation carries the angle as its cosine and sine.
+    assert!((obs[2] - theta.cos()).abs() < 1e-6 && (obs[3] - theta.sin()).abs() < 1e-6);
     env.set_state(CartpoleState {
         x: -2.99,
         x_dot: -3.0,

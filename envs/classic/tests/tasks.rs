@@ -12,7 +12,7 @@ fn make(name: &str) -> Checked<Box<dyn Env>> {
 fn every_task_is_registered_with_its_dimensions() {
     let expected = [
         ("cartpole", 4),
-        ("cartpole-swingup", 4),
+        ("cartpole-swingup", 5),
         ("mountain-car", 2),
         ("acrobot", 6),
         ("double-pendulum", 8),
