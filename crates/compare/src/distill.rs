@@ -41,7 +41,7 @@ pub struct DaggerConfig {
 impl Default for DaggerConfig {
     fn default() -> Self {
         Self {
-            max_rounds: 20,
+            max_rounds: 10,
             solved_streak: 3,
             episodes_per_round: 20,
             teacher_noise: 0.2,
@@ -60,6 +60,8 @@ impl Default for DaggerConfig {
 pub struct Distilled {
     /// The student that met the criterion, or the last one.
     pub snapshot: PolicySnapshot,
+    /// Whether it met the criterion (`solved_streak` rounds in a row).
+    pub solved: bool,
     /// Rounds run.
     pub rounds: usize,
     /// Environment steps sampled (teacher's and students' episodes).
@@ -119,6 +121,7 @@ pub fn distill(
         if streak >= config.solved_streak {
             return Ok(Distilled {
                 snapshot: student.take().expect("just set"),
+                solved: true,
                 rounds: round + 1,
                 env_steps,
                 wall_seconds: started.elapsed().as_secs_f64(),
@@ -127,6 +130,7 @@ pub fn distill(
     }
     Ok(Distilled {
         snapshot: student.expect("at least one round"),
+        solved: false,
         rounds: config.max_rounds,
         env_steps,
         wall_seconds: started.elapsed().as_secs_f64(),

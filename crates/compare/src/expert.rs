@@ -235,6 +235,9 @@ struct Checkpoint {
     best: Option<(bool, f64, PolicySnapshot)>,
     /// Consecutive selection evaluations that met the criterion.
     solved_streak: usize,
+    /// How the agent was initialised when not from scratch ([`TrainingRecord::method`]).
+    #[serde(default)]
+    method: Option<String>,
 }
 
 /// Options of `compare expert`.
@@ -283,25 +286,6 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
     }
     let dir = args.experts_dir.join(spec.name);
     let make = || envs::make(spec.name).expect("task exists");
-    if let Some(teacher) = envs::teacher(spec.name).filter(|_| !args.force_trpo) {
-        let config = crate::distill::DaggerConfig::default();
-        let distilled =
-            crate::distill::distill(&spec, &recipe, teacher.as_ref(), &config, args.seed)?;
-        let training = TrainingRecord {
-            iterations: distilled.rounds,
-            env_steps: distilled.env_steps,
-            wall_seconds: distilled.wall_seconds,
-            seed: args.seed,
-            threads: rayon::current_num_threads(),
-            command: args.command.clone(),
-            commit: git_describe(),
-            method: Some(format!(
-                "DAgger ({} rounds of {} episodes, BC student) from the model-based teacher `envs::teacher(\"{}\")`",
-                distilled.rounds, config.episodes_per_round, spec.name
-            )),
-        };
-        return finish(&spec, &recipe, &distilled.snapshot, training, &dir);
-    }
     let checkpoint_path = dir.join("checkpoint.json");
 
     let mut state = match std::fs::read(&checkpoint_path) {
@@ -315,14 +299,51 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
             eprintln!("{}: resuming at iteration {}", spec.name, c.iteration);
             c
         }
-        Err(_) => Checkpoint {
-            iteration: 0,
-            env_steps: 0,
-            wall_seconds: 0.0,
-            agent: Agent::new(spec.obs_dim, spec.act_dim, &recipe.trpo, args.seed),
-            best: None,
-            solved_streak: 0,
-        },
+        Err(_) => {
+            let mut start = Checkpoint {
+                iteration: 0,
+                env_steps: 0,
+                wall_seconds: 0.0,
+                agent: Agent::new(spec.obs_dim, spec.act_dim, &recipe.trpo, args.seed),
+                best: None,
+                solved_streak: 0,
+                method: None,
+            };
+            if let Some(teacher) = envs::teacher(spec.name).filter(|_| !args.force_trpo) {
+                let config = crate::distill::DaggerConfig::default();
+                let distilled =
+                    crate::distill::distill(&spec, &recipe, teacher.as_ref(), &config, args.seed)?;
+                let method = format!(
+                    "DAgger ({} rounds of {} episodes, BC student) from the model-based teacher `envs::teacher(\"{}\")`",
+                    distilled.rounds, config.episodes_per_round, spec.name
+                );
+                if distilled.solved {
+                    let training = TrainingRecord {
+                        iterations: distilled.rounds,
+                        env_steps: distilled.env_steps,
+                        wall_seconds: distilled.wall_seconds,
+                        seed: args.seed,
+                        threads: rayon::current_num_threads(),
+                        command: args.command.clone(),
+                        commit: git_describe(),
+                        method: Some(method),
+                    };
+                    return finish(&spec, &recipe, &distilled.snapshot, training, &dir);
+                }
+                // The student falls short: fine-tune it with TRPO on the true reward, keeping
+                // its (frozen) input statistics so that its inputs keep their meaning.
+                eprintln!(
+                    "{}: the DAgger student misses the criterion; TRPO from it",
+                    spec.name
+                );
+                start.agent.policy = distilled.snapshot.policy;
+                start.agent.obs_normalizer = distilled.snapshot.obs_normalizer;
+                start.env_steps = distilled.env_steps;
+                start.wall_seconds = distilled.wall_seconds;
+                start.method = Some(method + ", then TRPO on the true reward from the student");
+            }
+            start
+        }
     };
     let started = Instant::now() - std::time::Duration::from_secs_f64(state.wall_seconds);
     let env_seed = derive_seed(args.seed, state.iteration as u64);
@@ -402,7 +423,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         threads: rayon::current_num_threads(),
         command: args.command.clone(),
         commit: git_describe(),
-        method: None,
+        method: state.method.clone(),
     };
     let meta = finish(&spec, &recipe, &snapshot, training, &dir)?;
     // An expert that misses its criterion keeps its checkpoint, so that a rerun with a larger
