@@ -8,12 +8,18 @@ use crate::{Env, EnvError, EnvSpec, Step, derive_seed};
 /// trajectory is a function of the master seed alone: stepping on 1 or 16 threads, in any order,
 /// gives bitwise the same numbers. Work is spread over the current rayon pool (install a pool of
 /// the size you want with `rayon::ThreadPool::install`); each thread takes a contiguous block of
-/// copies, because one step of a basic task (a few microseconds) is too short to schedule alone.
+/// copies, because one step of a basic task (a few microseconds) is too short to schedule alone,
+/// and when a whole vectorised step is too short to be worth waking threads for (cart-pole's
+/// ten copies), it runs on the calling thread.
 pub struct VecEnv<E> {
     slots: Vec<Slot<E>>,
     spec: EnvSpec,
     obs: Vec<f32>,
     out: VecStep,
+    /// Steps taken so far.
+    calls: u64,
+    /// Whether the last timed step was worth spreading over the pool.
+    parallel: bool,
 }
 
 struct Slot<E> {
@@ -85,6 +91,8 @@ impl<E: Env> VecEnv<E> {
             },
             slots,
             spec,
+            calls: 0,
+            parallel: false,
         };
         let obs_dim = this.spec.obs_dim;
         for (slot, obs) in this.slots.iter_mut().zip(this.obs.chunks_mut(obs_dim)) {
@@ -134,34 +142,47 @@ impl<E: Env> VecEnv<E> {
             self.spec.validate_action(row)?;
         }
 
-        let block = n.div_ceil(rayon::current_num_threads().max(1));
-        let out = &mut self.out;
-        let results: Vec<Result<(), EnvError>> = self
-            .slots
-            .par_chunks_mut(block)
-            .zip(self.obs.par_chunks_mut(block * obs_dim))
-            .zip(actions.par_chunks(block * act_dim))
-            .zip(out.rewards.par_chunks_mut(block))
-            .zip(out.steps.par_chunks_mut(block))
-            .zip(out.final_obs.par_chunks_mut(block * obs_dim))
-            .map(|(((((slots, obs), acts), rewards), steps), finals)| {
-                for (i, slot) in slots.iter_mut().enumerate() {
-                    let o = &mut obs[i * obs_dim..(i + 1) * obs_dim];
-                    let step = slot.env.step(&acts[i * act_dim..(i + 1) * act_dim], o)?;
-                    slot.episode_return += f64::from(step.reward);
-                    slot.episode_len += 1;
-                    rewards[i] = step.reward;
-                    steps[i] = step;
-                    if step.done() {
-                        finals[i * obs_dim..(i + 1) * obs_dim].copy_from_slice(o);
-                        slot.start_episode(o);
-                    }
-                }
-                Ok(())
-            })
-            .collect();
-        results.into_iter().collect::<Result<(), EnvError>>()?;
+        let threads = rayon::current_num_threads().max(1);
+        // Every `RETIME_EVERY` steps, one step runs on this thread alone and is timed; the
+        // copies are spread over the pool only when that step's work is worth waking threads
+        // for. Which thread steps a copy never changes what it computes, so the choice is
+        // free to depend on timing.
+        if threads > 1 && self.calls.is_multiple_of(RETIME_EVERY) {
+            let started = std::time::Instant::now();
+            step_block(
+                &mut self.slots,
+                &mut self.obs,
+                actions,
+                &mut self.out,
+                &self.spec,
+            )?;
+            self.parallel = started.elapsed() >= MIN_PARALLEL_STEP;
+        } else if threads > 1 && self.parallel {
+            let block = n.div_ceil(threads);
+            let out = &mut self.out;
+            let spec = &self.spec;
+            self.slots
+                .par_chunks_mut(block)
+                .zip(self.obs.par_chunks_mut(block * obs_dim))
+                .zip(actions.par_chunks(block * act_dim))
+                .zip(out.rewards.par_chunks_mut(block))
+                .zip(out.steps.par_chunks_mut(block))
+                .zip(out.final_obs.par_chunks_mut(block * obs_dim))
+                .try_for_each(|(((((slots, obs), acts), rewards), steps), finals)| {
+                    step_slots(slots, obs, acts, rewards, steps, finals, spec)
+                })?;
+        } else {
+            step_block(
+                &mut self.slots,
+                &mut self.obs,
+                actions,
+                &mut self.out,
+                &self.spec,
+            )?;
+        }
+        self.calls += 1;
 
+        let out = &mut self.out;
         out.finished.clear();
         for (i, step) in out.steps.iter().enumerate() {
             if step.done() {
@@ -176,6 +197,59 @@ impl<E: Env> VecEnv<E> {
         }
         Ok(&self.out)
     }
+}
+
+/// Work per vectorised step below which the copies run on one thread: waking a second one costs
+/// more than it saves. Measured on cart-pole (ten copies, about 60 us of physics per step):
+/// spread over two threads they made 95.6k steps/s, on one 151.5k.
+const MIN_PARALLEL_STEP: std::time::Duration = std::time::Duration::from_micros(200);
+
+/// Steps between two timings of a vectorised step.
+const RETIME_EVERY: u64 = 1024;
+
+/// Steps all copies on the calling thread.
+fn step_block<E: Env>(
+    slots: &mut [Slot<E>],
+    obs: &mut [f32],
+    actions: &[f32],
+    out: &mut VecStep,
+    spec: &EnvSpec,
+) -> Result<(), EnvError> {
+    step_slots(
+        slots,
+        obs,
+        actions,
+        &mut out.rewards,
+        &mut out.steps,
+        &mut out.final_obs,
+        spec,
+    )
+}
+
+/// Steps a contiguous block of copies with their rows of the batch's buffers.
+fn step_slots<E: Env>(
+    slots: &mut [Slot<E>],
+    obs: &mut [f32],
+    acts: &[f32],
+    rewards: &mut [f32],
+    steps: &mut [Step],
+    finals: &mut [f32],
+    spec: &EnvSpec,
+) -> Result<(), EnvError> {
+    let (obs_dim, act_dim) = (spec.obs_dim, spec.act_dim);
+    for (i, slot) in slots.iter_mut().enumerate() {
+        let o = &mut obs[i * obs_dim..(i + 1) * obs_dim];
+        let step = slot.env.step(&acts[i * act_dim..(i + 1) * act_dim], o)?;
+        slot.episode_return += f64::from(step.reward);
+        slot.episode_len += 1;
+        rewards[i] = step.reward;
+        steps[i] = step;
+        if step.done() {
+            finals[i * obs_dim..(i + 1) * obs_dim].copy_from_slice(o);
+            slot.start_episode(o);
+        }
+    }
+    Ok(())
 }
 
 impl<E: Env> Slot<E> {
