@@ -147,17 +147,8 @@ impl<E: Env> VecEnv<E> {
         // copies are spread over the pool only when that step's work is worth waking threads
         // for. Which thread steps a copy never changes what it computes, so the choice is
         // free to depend on timing.
-        if threads > 1 && self.calls.is_multiple_of(RETIME_EVERY) {
-            let started = std::time::Instant::now();
-            step_block(
-                &mut self.slots,
-                &mut self.obs,
-                actions,
-                &mut self.out,
-                &self.spec,
-            )?;
-            self.parallel = started.elapsed() >= MIN_PARALLEL_STEP;
-        } else if threads > 1 && self.parallel {
+        let retime = threads > 1 && self.calls.is_multiple_of(RETIME_EVERY);
+        if threads > 1 && self.parallel && !retime {
             let block = n.div_ceil(threads);
             let out = &mut self.out;
             let spec = &self.spec;
@@ -172,13 +163,20 @@ impl<E: Env> VecEnv<E> {
                     step_slots(slots, obs, acts, rewards, steps, finals, spec)
                 })?;
         } else {
-            step_block(
+            let started = std::time::Instant::now();
+            let out = &mut self.out;
+            step_slots(
                 &mut self.slots,
                 &mut self.obs,
                 actions,
-                &mut self.out,
+                &mut out.rewards,
+                &mut out.steps,
+                &mut out.final_obs,
                 &self.spec,
             )?;
+            if retime {
+                self.parallel = started.elapsed() >= MIN_PARALLEL_STEP;
+            }
         }
         self.calls += 1;
 
@@ -206,25 +204,6 @@ const MIN_PARALLEL_STEP: std::time::Duration = std::time::Duration::from_micros(
 
 /// Steps between two timings of a vectorised step.
 const RETIME_EVERY: u64 = 1024;
-
-/// Steps all copies on the calling thread.
-fn step_block<E: Env>(
-    slots: &mut [Slot<E>],
-    obs: &mut [f32],
-    actions: &[f32],
-    out: &mut VecStep,
-    spec: &EnvSpec,
-) -> Result<(), EnvError> {
-    step_slots(
-        slots,
-        obs,
-        actions,
-        &mut out.rewards,
-        &mut out.steps,
-        &mut out.final_obs,
-        spec,
-    )
-}
 
 /// Steps a contiguous block of copies with their rows of the batch's buffers.
 fn step_slots<E: Env>(
@@ -275,10 +254,16 @@ mod tests {
         spec: EnvSpec,
         x: f32,
         rng: EnvRng,
+        /// Busy time per step, to make a vectorised step worth spreading over threads.
+        work: std::time::Duration,
     }
 
     impl Walk {
         fn new() -> Self {
+            Self::busy(std::time::Duration::ZERO)
+        }
+
+        fn busy(work: std::time::Duration) -> Self {
             Self {
                 spec: EnvSpec {
                     name: "walk",
@@ -291,6 +276,7 @@ mod tests {
                 },
                 x: 0.0,
                 rng: EnvRng::seed_from_u64(0),
+                work,
             }
         }
     }
@@ -305,6 +291,10 @@ mod tests {
             obs.copy_from_slice(&[self.x, 0.0]);
         }
         fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+            let started = std::time::Instant::now();
+            while started.elapsed() < self.work {
+                std::hint::spin_loop();
+            }
             let noise: f32 = self.rng.random_range(-0.2..0.2);
             self.x += 0.1 * action[0] + noise;
             obs.copy_from_slice(&[self.x, noise]);
@@ -317,12 +307,20 @@ mod tests {
     }
 
     fn run(threads: usize) -> (Vec<f32>, Vec<EpisodeSummary>) {
+        run_with(threads, std::time::Duration::ZERO).0
+    }
+
+    /// The trace of 100 steps of 7 copies, and whether the last step was spread over the pool.
+    fn run_with(
+        threads: usize,
+        work: std::time::Duration,
+    ) -> ((Vec<f32>, Vec<EpisodeSummary>), bool) {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap();
         pool.install(|| {
-            let mut envs = VecEnv::new(7, 42, || Checked::new(Walk::new()));
+            let mut envs = VecEnv::new(7, 42, || Checked::new(Walk::busy(work)));
             let mut trace = envs.observations().to_vec();
             let mut finished = Vec::new();
             for t in 0..100 {
@@ -333,8 +331,21 @@ mod tests {
                 finished.extend_from_slice(&out.finished);
                 trace.extend_from_slice(envs.observations());
             }
-            (trace, finished)
+            ((trace, finished), envs.parallel)
         })
+    }
+
+    /// Copies worth 7 x 50 us per step are spread over two threads, and give the same numbers
+    /// as on one.
+    #[test]
+    fn expensive_steps_run_in_parallel_with_the_same_results() {
+        let work = std::time::Duration::from_micros(50);
+        let ((one, finished_one), parallel_one) = run_with(1, work);
+        let ((two, finished_two), parallel_two) = run_with(2, work);
+        assert!(!parallel_one && parallel_two);
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&one), bits(&two));
+        assert_eq!(finished_one, finished_two);
     }
 
     #[test]
