@@ -303,10 +303,18 @@ pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
     write_atomically(&path, &png).with_context(|| format!("writing {}", path.display()))
 }
 
+/// A finished run at `path`, if it was made with the settings that shape a run (the learner
+/// list and seed count of the sweep that made it do not: a run of `--learners ebgail` counts
+/// for a later sweep of all four).
 fn read_run(path: &Path, settings: &SweepSettings) -> Option<RunResult> {
     let bytes = std::fs::read(path).ok()?;
     let run: RunResult = serde_json::from_slice(&bytes).ok()?;
-    (run.settings == *settings).then_some(run)
+    let shaped_alike = SweepSettings {
+        learners: settings.learners.clone(),
+        seeds: settings.seeds,
+        ..run.settings.clone()
+    } == *settings;
+    shaped_alike.then_some(run)
 }
 
 fn summarize(settings: &SweepSettings, expert: &Expert, results: &[RunResult]) -> Summary {

@@ -87,6 +87,19 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let again: serde_json::Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(again, summary);
+
+    // A wider sweep reuses the finished runs: the learner list and seed count do not shape a
+    // run, so only the new seed and the new learner train.
+    let mut wider = args.to_vec();
+    wider[3] = "bc,ebgail";
+    wider[5] = "3";
+    let third = compare(&wider);
+    let log = text(&third);
+    assert!(third.status.success(), "{log}");
+    assert!(log.contains("ebgail seed 2: scaled score"), "{log}");
+    assert!(log.contains("bc seed 0: scaled score"), "{log}");
+    assert!(!log.contains("ebgail seed 0: scaled score"), "{log}");
+    assert!(!log.contains("ebgail seed 1: scaled score"), "{log}");
 }
 
 #[test]
