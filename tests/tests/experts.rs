@@ -187,8 +187,8 @@ fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Optio
 #[test]
 fn locomotion_experts_move_forward_without_exploiting_the_physics() {
     use envs_locomotion::{
-        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask, swimmer::SwimmerTask,
-        walker::WalkerTask,
+        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask,
+        simple_humanoid::SimpleHumanoidTask, swimmer::SwimmerTask, walker::WalkerTask,
     };
     let audits = [
         ("hopper", gait_of::<HopperTask>("hopper", 2)),
@@ -199,6 +199,10 @@ fn locomotion_experts_move_forward_without_exploiting_the_physics() {
         ),
         ("ant", gait_of::<AntTask>("ant", 2)),
         ("swimmer", gait_of::<SwimmerTask>("swimmer", 2)),
+        (
+            "simple-humanoid",
+            gait_of::<SimpleHumanoidTask>("simple-humanoid", 2),
+        ),
     ];
     for (task, gaits) in audits {
         let Some(gaits) = gaits else { continue };
