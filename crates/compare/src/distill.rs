@@ -1,5 +1,5 @@
 //! Experts distilled from a model-based teacher by DAgger (Ross, Gordon and Bagnell 2011), for
-//! the tasks where TRPO on the true reward plateaus before the criterion (the two swing-ups).
+//! the tasks where TRPO on the true reward plateaus before the criterion (the acrobot).
 //!
 //! ```text
 //! D = teacher's own episodes, its actions perturbed by Gaussian noise (so D covers recoveries)
@@ -10,6 +10,8 @@
 //!     D += the student's own (stochastic) episodes, every visited state labelled by the teacher
 //! ```
 //! The expert is the student, an MLP policy like any other: the learners never see the teacher.
+//! A student that has not met the criterion after `max_rounds` is handed to TRPO on the true
+//! reward as its starting point (`expert.rs`); the acrobot's expert was made that way.
 
 use std::time::Instant;
 
