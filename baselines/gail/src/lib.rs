@@ -24,6 +24,8 @@
 //! - [`RewardForm::LogOneMinusD`]: `r = log(1 - D) = -softplus(z)`, the minimax objective's own
 //!   term, always negative: on a task that ends on failure it teaches the policy to end
 //!   episodes early. Right where ending the episode is the goal (mountain car's flag).
+//! - [`RewardForm::Logit`]: `r = log(1 - D) - log D = -z`, zero where the discriminator cannot
+//!   tell: no sign bias either way (AIRL's reward; `compare --learners gail-logit`).
 //! - [`RewardForm::Auto`] (default) picks `LogOneMinusD` when most demonstrations end by
 //!   termination and `PositiveNegLogD` otherwise, as GAIL's code chose the sign per task.
 //!
@@ -51,6 +53,9 @@ pub enum RewardForm {
     PositiveNegLogD,
     /// `r = log(1 - D) = -softplus(z)`, negative: rewards ending episodes early.
     LogOneMinusD,
+    /// `r = log(1 - D) - log D = -z`, the logit (AIRL's form): zero where the discriminator
+    /// cannot tell, so neither surviving nor ending is paid for itself.
+    Logit,
 }
 
 /// GAIL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
@@ -170,6 +175,7 @@ impl RewardModel for Discriminator {
                 logits.iter().map(|&z| softplus(-z)).collect()
             }
             RewardForm::LogOneMinusD => logits.iter().map(|&z| -softplus(z)).collect(),
+            RewardForm::Logit => logits.iter().map(|&z| -z).collect(),
         }
     }
 }
@@ -298,6 +304,42 @@ mod tests {
         let (expert, _) = batches(16, 3, 3);
         let d = Discriminator::new(3, &config, 4);
         assert!(d.reward(expert.as_ref()).iter().all(|&r| r < 0.0));
+    }
+
+    /// The logit reward is the sum of the other two, `-log D + log(1 - D)`, on the same
+    /// discriminator (same seed), and changes sign across the batch.
+    #[test]
+    fn logit_reward_is_the_sum_of_the_two_log_rewards() {
+        let with = |reward| {
+            let config = GailConfig {
+                reward,
+                ..GailConfig::for_family(TaskFamily::Basic)
+            };
+            let (expert, policy) = batches(64, 3, 3);
+            let mut d = Discriminator::new(3, &config, 4);
+            let logp = vec![0.0f32; 64];
+            d.update(&RewardBatch {
+                policy: policy.as_ref(),
+                expert: expert.as_ref(),
+                policy_log_prob: &logp,
+                expert_log_prob: &logp,
+            });
+            let mut both = expert.clone();
+            both.resize_with(128, 3, |i, j| policy[(i - 64, j)]);
+            d.reward(both.as_ref())
+        };
+        let (positive, negative, logit) = (
+            with(RewardForm::PositiveNegLogD),
+            with(RewardForm::LogOneMinusD),
+            with(RewardForm::Logit),
+        );
+        for i in 0..logit.len() {
+            assert!(
+                (logit[i] - (positive[i] + negative[i])).abs() < 1e-5,
+                "row {i}"
+            );
+        }
+        assert!(logit.iter().any(|&r| r > 0.0) && logit.iter().any(|&r| r < 0.0));
     }
 
     #[test]

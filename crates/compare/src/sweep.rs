@@ -21,9 +21,9 @@ use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
 /// Every learner the harness knows, in the order results are shown. `ebgail-paper` is EB-GAIL
-/// with the paper's reward `-D` instead of the default (see the `ebgail` crate docs); it is not
-/// part of the default set.
-pub const LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail", "ebgail-paper"];
+/// with the paper's reward `-D` instead of the default (see the `ebgail` crate docs), and
+/// `gail-logit` GAIL with the sign-neutral logit reward; neither is in the default set.
+pub const LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail", "ebgail-paper", "gail-logit"];
 
 /// The learners a sweep runs when `--learners` is not given: the paper's four.
 pub const DEFAULT_LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail"];
@@ -140,6 +140,13 @@ fn build(name: &str, ctx: &LearnerContext) -> Result<Box<dyn Learner>> {
             &ebgail::EbGailConfig::for_family(ctx.spec.family),
             ctx,
         )?),
+        "gail-logit" => {
+            let config = gail::GailConfig {
+                reward: gail::RewardForm::Logit,
+                ..gail::GailConfig::for_family(family)
+            };
+            Box::new(gail::gail(&config, ctx)?)
+        }
         "ebgail-paper" => {
             let config = ebgail::EbGailConfig {
                 reward: ebgail::RewardForm::Paper,
