@@ -33,7 +33,7 @@ struct SweepArgs {
     /// A task name, or `all`.
     #[arg(long)]
     task: Option<String>,
-    /// Comma-separated learners (default: all).
+    /// Comma-separated learners (default: bc,gcl,gail,ebgail; also ebgail-paper, gail-logit).
     #[arg(long)]
     learners: Option<String>,
     /// Seeds per learner, `0..N` (the paper ran 10).
