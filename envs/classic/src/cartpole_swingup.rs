@@ -23,7 +23,9 @@ use crate::cartpole::{CONTROL_DT, CartpolePhysics, CartpoleState, DEFAULT_SUBSTE
 /// angle, upright reads 0 or `2 pi` depending on which way the pole went over, and neither
 /// TRPO on the true reward (8.4M steps: deterministic return 206-235, never held) nor GAIL
 /// (3M steps: scaled score 0.24) learned to hold it, where with `(cos, sin)` GAIL reached 0.78
-/// in the same 3M steps and the DAgger expert needed one round instead of six.
+/// in the same 3M steps and the DAgger expert needed one round instead of six (one-off probes
+/// against a since-replaced DAgger expert; what a command reproduces is TRPO holding the pole
+/// after 1.19M steps, `compare expert --task cartpole-swingup`).
 pub struct CartpoleSwingup {
     spec: EnvSpec,
     physics: CartpolePhysics,
