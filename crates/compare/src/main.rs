@@ -43,12 +43,16 @@ struct SweepArgs {
     #[arg(long)]
     trajectories: Option<usize>,
     /// Environment steps per learner run, the same for every learner (default: 300,000 basic,
-    /// 5,000,000 locomotion).
+    /// 1,000,000 cart-pole swing-up, 3,000,000 acrobot, 5,000,000 locomotion).
     #[arg(long)]
     budget: Option<i64>,
     /// Output directory (default: results/TASK).
     #[arg(long)]
     out: Option<std::path::PathBuf>,
+    /// Starting policy of the adversarial learners: `bc` (behavioural cloning's policy on the
+    /// same demonstrations) or `none` (random). Default: `bc` on the cart-pole swing-up, else `none`.
+    #[arg(long, value_enum)]
+    warm_start: Option<sweep::WarmStart>,
     /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
     #[arg(long)]
     quick: bool,
@@ -265,6 +269,9 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         }
         if let Some(b) = args.budget {
             settings.budget = b as u64;
+        }
+        if let Some(w) = args.warm_start {
+            settings.warm_start = w;
         }
         let out = args
             .out

@@ -14,8 +14,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use envs::{Env, EnvSpec, TaskFamily};
 use imitation::{
-    ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, Expert, Learner, LearnerContext, evaluate,
-    write_atomically,
+    ActionMode, Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, Learner, LearnerContext,
+    PolicySnapshot, RewardModel, evaluate, write_atomically,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -45,20 +45,38 @@ pub struct SweepSettings {
     pub eval_every: usize,
     /// Episodes per learning-curve point (the final score always uses 50).
     pub curve_episodes: usize,
+    /// Where the adversarial learners' policies start (BC uses no environment steps, so the
+    /// budget is unchanged). Runs written before this setting existed started from scratch.
+    #[serde(default)]
+    pub warm_start: WarmStart,
+}
+
+/// The starting policy of the adversarial learners (GCL, GAIL, EB-GAIL and their variants).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum WarmStart {
+    /// A randomly initialised policy, as in the paper's Algorithm 1.
+    #[default]
+    None,
+    /// The policy behavioural cloning fits to the same demonstrations with the run's seed (the
+    /// `bc` learner's result), as OpenAI baselines' GAIL does with `--pretrained`.
+    Bc,
 }
 
 impl SweepSettings {
     /// The protocol's defaults for a task: the largest trajectory count of the protocol
     /// (10 basic, 25 locomotion) and a budget that lets every learner reach its plateau.
     pub fn defaults(spec: &EnvSpec) -> Self {
-        let (trajectories, budget) = match spec.family {
-            // The swing-ups need a policy that both pumps and balances: TRPO on the true
-            // reward needs 1.2M steps for the cart-pole's, the learners more.
-            TaskFamily::Basic if matches!(spec.name, "cartpole-swingup" | "acrobot") => {
-                (10, 3_000_000)
-            }
-            TaskFamily::Basic => (10, 300_000),
-            TaskFamily::Locomotion => (25, 5_000_000),
+        // Acrobot's pump and balance take every learner 3M steps to plateau. From a random
+        // policy no adversarial learner held the cart-pole's pole up in 3M steps either
+        // (scaled scores 0.14-0.60 over 5 seeds); started from BC's policy, which swings the
+        // pole up but lets it fall, GAIL and EB-GAIL held it within 100k steps, so that task
+        // warm-starts and gets 1M.
+        let (trajectories, budget, warm_start) = match spec.family {
+            TaskFamily::Basic if spec.name == "acrobot" => (10, 3_000_000, WarmStart::None),
+            TaskFamily::Basic if spec.name == "cartpole-swingup" => (10, 1_000_000, WarmStart::Bc),
+            TaskFamily::Basic => (10, 300_000, WarmStart::None),
+            TaskFamily::Locomotion => (25, 5_000_000, WarmStart::None),
         };
         Self {
             task: spec.name.to_owned(),
@@ -68,6 +86,7 @@ impl SweepSettings {
             budget,
             eval_every: 5,
             curve_episodes: 10,
+            warm_start,
         }
     }
 }
@@ -129,36 +148,66 @@ pub struct Summary {
     pub learners: Vec<LearnerSummary>,
 }
 
-/// Builds a learner by name.
-fn build(name: &str, ctx: &LearnerContext) -> Result<Box<dyn Learner>> {
+/// Builds a learner by name, its policy started as `warm_start` says.
+fn build(name: &str, ctx: &LearnerContext, warm_start: WarmStart) -> Result<Box<dyn Learner>> {
     let family = ctx.spec.family;
+    let start = || -> Result<Option<PolicySnapshot>> {
+        Ok(match warm_start {
+            WarmStart::None => None,
+            WarmStart::Bc => Some(behaviour_cloned(ctx)?),
+        })
+    };
     Ok(match name {
         "bc" => Box::new(bc::bc(&bc::BcConfig::for_family(family), ctx)?),
-        "gcl" => Box::new(gcl::gcl(&gcl::GclConfig::for_family(family), ctx)?),
-        "gail" => Box::new(gail::gail(&gail::GailConfig::for_family(family), ctx)?),
-        "ebgail" => Box::new(ebgail::ebgail(
-            &ebgail::EbGailConfig::for_family(ctx.spec.family),
-            ctx,
-        )?),
+        "gcl" => started(
+            gcl::gcl(&gcl::GclConfig::for_family(family), ctx)?,
+            start()?,
+        )?,
+        "gail" => started(
+            gail::gail(&gail::GailConfig::for_family(family), ctx)?,
+            start()?,
+        )?,
+        "ebgail" => started(
+            ebgail::ebgail(&ebgail::EbGailConfig::for_family(family), ctx)?,
+            start()?,
+        )?,
         "gail-logit" => {
             let config = gail::GailConfig {
                 reward: gail::RewardForm::Logit,
                 ..gail::GailConfig::for_family(family)
             };
-            Box::new(gail::gail(&config, ctx)?)
+            started(gail::gail(&config, ctx)?, start()?)?
         }
         "ebgail-paper" => {
             let config = ebgail::EbGailConfig {
                 reward: ebgail::RewardForm::Paper,
-                ..ebgail::EbGailConfig::for_family(ctx.spec.family)
+                ..ebgail::EbGailConfig::for_family(family)
             };
-            Box::new(ebgail::ebgail(&config, ctx)?)
+            started(ebgail::ebgail(&config, ctx)?, start()?)?
         }
         other => bail!(
             "unknown learner `{other}`; valid learners: {}",
             LEARNERS.join(", ")
         ),
     })
+}
+
+/// An adversarial learner, boxed, its policy replaced by `start` if given.
+fn started<R: RewardModel + 'static>(
+    mut learner: Adversarial<R>,
+    start: Option<PolicySnapshot>,
+) -> Result<Box<dyn Learner>> {
+    if let Some(snapshot) = start {
+        learner.warm_start(&snapshot)?;
+    }
+    Ok(Box::new(learner))
+}
+
+/// The `bc` learner trained to completion on `ctx`'s demonstrations (no environment steps).
+fn behaviour_cloned(ctx: &LearnerContext) -> Result<PolicySnapshot> {
+    let mut learner = bc::bc(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
+    while !learner.train_iteration()?.finished {}
+    Ok(learner.snapshot())
 }
 
 /// Checks `--learners` before anything runs.
@@ -228,7 +277,7 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         let ctx =
             LearnerContext::with_protocol(spec.clone(), demos.clone(), seed, make_env.clone());
         let started = Instant::now();
-        let mut learner = build(&learner_name, &ctx)?;
+        let mut learner = build(&learner_name, &ctx, settings.warm_start)?;
         let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
         while steps < settings.budget {
             let report = learner.train_iteration()?;
@@ -393,4 +442,56 @@ pub fn print_table(summary: &Summary) {
 /// The default output directory for a task.
 pub fn default_out(task: &str) -> PathBuf {
     PathBuf::from("results").join(task)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn cartpole_context() -> LearnerContext {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experts/cartpole");
+        let expert = Expert::load(&dir, &spec).unwrap();
+        let demos = expert.demos.first_episodes(2).unwrap();
+        let make_env: imitation::EnvFactory =
+            Arc::new(|| Box::new(envs::make("cartpole").unwrap()) as Box<dyn Env>);
+        LearnerContext::with_protocol(spec, demos, 3, make_env)
+    }
+
+    /// Mean actions of a snapshot on a few fixed raw observations.
+    fn actions(snapshot: &PolicySnapshot) -> Vec<f32> {
+        let obs = faer::Mat::from_fn(4, 4, |i, j| 0.05 * (i as f32 - 1.5) * (j as f32 + 1.0));
+        let mut normalized = obs.clone();
+        snapshot.obs_normalizer.normalize(normalized.as_mut());
+        let mean = snapshot.policy.mean_action(normalized.as_ref());
+        (0..mean.nrows()).map(|i| mean[(i, 0)]).collect()
+    }
+
+    #[test]
+    fn a_bc_warm_start_hands_every_adversarial_learner_bc_s_policy() {
+        let ctx = cartpole_context();
+        let cloned = actions(&behaviour_cloned(&ctx).unwrap());
+        for name in ["gcl", "gail", "ebgail"] {
+            let warm = build(name, &ctx, WarmStart::Bc).unwrap();
+            assert_eq!(actions(&warm.snapshot()), cloned, "{name}");
+            let cold = build(name, &ctx, WarmStart::None).unwrap();
+            assert_ne!(actions(&cold.snapshot()), cloned, "{name}");
+        }
+    }
+
+    #[test]
+    fn a_warm_start_from_another_architecture_names_the_setting() {
+        let ctx = cartpole_context();
+        let mut snapshot = behaviour_cloned(&ctx).unwrap();
+        let mut config = nn::GaussianPolicyConfig::new(4, 1);
+        config.hidden = vec![32];
+        snapshot.policy = nn::GaussianPolicy::new(&config, &mut nn::Rng::seed_from_u64(1));
+        let learner = gail::gail(&gail::GailConfig::for_family(ctx.spec.family), &ctx).unwrap();
+        let err = started(learner, Some(snapshot)).err().unwrap().to_string();
+        assert!(
+            err.contains("policy_hidden") && err.contains("[4, 32, 1]"),
+            "{err}"
+        );
+    }
 }

@@ -239,6 +239,34 @@ impl<R: RewardModel> Adversarial<R> {
         })
     }
 
+    /// Continues from `snapshot`'s policy (behavioural cloning's, say) instead of the random
+    /// initial one. Its observation statistics come along frozen: they are what the policy's
+    /// weights were fitted to, and moving them would change the function being refined.
+    ///
+    /// # Errors
+    /// [`LearnerError::Config`] if the snapshot's architecture differs from the learner's
+    /// policy (TRPO's `policy_hidden` and the task's dimensions).
+    pub fn warm_start(&mut self, snapshot: &PolicySnapshot) -> Result<(), LearnerError> {
+        let (ours, theirs) = (self.agent.policy.mean_net(), snapshot.policy.mean_net());
+        if ours.sizes() != theirs.sizes() || ours.activation() != theirs.activation() {
+            return Err(LearnerError::Config {
+                learner: self.reward_model.name(),
+                reason: format!(
+                    "cannot warm-start from a policy of layer sizes {:?} ({:?}): this learner's \
+                     policy is {:?} ({:?}); set trpo.policy_hidden to match",
+                    theirs.sizes(),
+                    theirs.activation(),
+                    ours.sizes(),
+                    ours.activation()
+                ),
+            });
+        }
+        self.agent.policy = snapshot.policy.clone();
+        self.agent.obs_normalizer = snapshot.obs_normalizer.clone();
+        self.agent.obs_normalizer.freeze();
+        Ok(())
+    }
+
     /// The reward model, e.g. to inspect its energies in a test.
     pub fn reward_model(&self) -> &R {
         &self.reward_model
