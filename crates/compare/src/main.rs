@@ -10,6 +10,7 @@ use envs::Env;
 mod distill;
 mod expert;
 mod figure;
+mod overrides;
 mod sweep;
 
 #[derive(Parser, Debug)]
@@ -53,6 +54,11 @@ struct SweepArgs {
     /// same demonstrations) or `none` (random). Default: `bc` on the cart-pole swing-up, else `none`.
     #[arg(long, value_enum)]
     warm_start: Option<sweep::WarmStart>,
+    /// Change one hyperparameter of one learner: `LEARNER.FIELD=VALUE`, repeatable, e.g.
+    /// `--set gail.adversarial.reward_updates=2` or `--set ebgail.margin=10` (fields as in
+    /// the learner's config struct; the value is JSON). Recorded with every run.
+    #[arg(long = "set", value_name = "LEARNER.FIELD=VALUE")]
+    overrides: Vec<String>,
     /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
     #[arg(long)]
     quick: bool,
@@ -273,6 +279,7 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         if let Some(w) = args.warm_start {
             settings.warm_start = w;
         }
+        settings.overrides = args.overrides.clone();
         let out = args
             .out
             .clone()

@@ -20,6 +20,8 @@ use imitation::{
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
+use crate::overrides::{self, Override};
+
 /// Every learner the harness knows, in the order results are shown. `ebgail-paper` is EB-GAIL
 /// with the paper's reward `-D` instead of the default (see the `ebgail` crate docs), and
 /// `gail-logit` GAIL with the sign-neutral logit reward; neither is in the default set.
@@ -49,6 +51,9 @@ pub struct SweepSettings {
     /// budget is unchanged). Runs written before this setting existed started from scratch.
     #[serde(default)]
     pub warm_start: WarmStart,
+    /// `--set LEARNER.FIELD=VALUE` changes to the learners' default configs, as given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub overrides: Vec<String>,
 }
 
 /// The starting policy of the adversarial learners (GCL, GAIL, EB-GAIL and their variants).
@@ -87,6 +92,7 @@ impl SweepSettings {
             eval_every: 5,
             curve_episodes: 10,
             warm_start,
+            overrides: Vec::new(),
         }
     }
 }
@@ -148,48 +154,110 @@ pub struct Summary {
     pub learners: Vec<LearnerSummary>,
 }
 
-/// Builds a learner by name, its policy started as `warm_start` says.
-fn build(name: &str, ctx: &LearnerContext, warm_start: WarmStart) -> Result<Box<dyn Learner>> {
+/// Builds a learner by name from its default config with `overrides` applied, its policy
+/// started as `warm_start` says.
+fn build(
+    name: &str,
+    ctx: &LearnerContext,
+    warm_start: WarmStart,
+    overrides: &[Override],
+) -> Result<Box<dyn Learner>> {
     let family = ctx.spec.family;
     let start = || -> Result<Option<PolicySnapshot>> {
         Ok(match warm_start {
             WarmStart::None => None,
-            WarmStart::Bc => Some(behaviour_cloned(ctx)?),
+            WarmStart::Bc => Some(behaviour_cloned(ctx, overrides)?),
         })
     };
+    let gail_config = |reward| {
+        let default = gail::GailConfig {
+            reward,
+            ..gail::GailConfig::for_family(family)
+        };
+        overrides::apply(name, default, overrides)
+    };
+    let ebgail_config = |reward| {
+        let default = ebgail::EbGailConfig {
+            reward,
+            ..ebgail::EbGailConfig::for_family(family)
+        };
+        overrides::apply(name, default, overrides)
+    };
     Ok(match name {
-        "bc" => Box::new(bc::bc(&bc::BcConfig::for_family(family), ctx)?),
-        "gcl" => started(
-            gcl::gcl(&gcl::GclConfig::for_family(family), ctx)?,
+        "bc" => Box::new(bc::bc(&bc_config(ctx, overrides)?, ctx)?),
+        "gcl" => {
+            let config = overrides::apply(name, gcl::GclConfig::for_family(family), overrides)?;
+            started(gcl::gcl(&config, ctx)?, start()?)?
+        }
+        "gail" => started(
+            gail::gail(&gail_config(gail::RewardForm::Auto)?, ctx)?,
             start()?,
         )?,
-        "gail" => started(
-            gail::gail(&gail::GailConfig::for_family(family), ctx)?,
+        "gail-logit" => started(
+            gail::gail(&gail_config(gail::RewardForm::Logit)?, ctx)?,
             start()?,
         )?,
         "ebgail" => started(
-            ebgail::ebgail(&ebgail::EbGailConfig::for_family(family), ctx)?,
+            ebgail::ebgail(&ebgail_config(ebgail::RewardForm::Auto)?, ctx)?,
             start()?,
         )?,
-        "gail-logit" => {
-            let config = gail::GailConfig {
-                reward: gail::RewardForm::Logit,
-                ..gail::GailConfig::for_family(family)
-            };
-            started(gail::gail(&config, ctx)?, start()?)?
-        }
-        "ebgail-paper" => {
-            let config = ebgail::EbGailConfig {
-                reward: ebgail::RewardForm::Paper,
-                ..ebgail::EbGailConfig::for_family(family)
-            };
-            started(ebgail::ebgail(&config, ctx)?, start()?)?
-        }
+        "ebgail-paper" => started(
+            ebgail::ebgail(&ebgail_config(ebgail::RewardForm::Paper)?, ctx)?,
+            start()?,
+        )?,
         other => bail!(
             "unknown learner `{other}`; valid learners: {}",
             LEARNERS.join(", ")
         ),
     })
+}
+
+/// BC's config for `ctx` with the `bc.` overrides applied.
+fn bc_config(ctx: &LearnerContext, overrides: &[Override]) -> Result<bc::BcConfig> {
+    overrides::apply("bc", bc::BcConfig::for_family(ctx.spec.family), overrides)
+}
+
+/// Checks `--set` before anything runs: each names a learner of this sweep and a field of its
+/// config, with a value that fits.
+pub fn check_overrides(settings: &SweepSettings) -> Result<Vec<Override>> {
+    let parsed = settings
+        .overrides
+        .iter()
+        .map(|t| overrides::parse(t))
+        .collect::<Result<Vec<_>>>()?;
+    for o in &parsed {
+        if !settings.learners.contains(&o.learner) {
+            bail!(
+                "--set {}: `{}` is not one of this sweep's learners ({})",
+                o.text,
+                o.learner,
+                settings.learners.join(", ")
+            );
+        }
+    }
+    let family = envs::make(&settings.task)
+        .with_context(|| format!("--task {}", settings.task))?
+        .spec()
+        .family;
+    for learner in &settings.learners {
+        let learner = learner.as_str();
+        match learner {
+            "bc" => fits(learner, bc::BcConfig::for_family(family), &parsed)?,
+            "gcl" => fits(learner, gcl::GclConfig::for_family(family), &parsed)?,
+            "gail" | "gail-logit" => fits(learner, gail::GailConfig::for_family(family), &parsed)?,
+            _ => fits(learner, ebgail::EbGailConfig::for_family(family), &parsed)?,
+        }
+    }
+    Ok(parsed)
+}
+
+/// Whether `overrides` apply cleanly to `learner`'s `default` config.
+fn fits<T: Serialize + serde::de::DeserializeOwned>(
+    learner: &str,
+    default: T,
+    overrides: &[Override],
+) -> Result<()> {
+    overrides::apply(learner, default, overrides).map(|_| ())
 }
 
 /// An adversarial learner, boxed, its policy replaced by `start` if given.
@@ -204,8 +272,8 @@ fn started<R: RewardModel + 'static>(
 }
 
 /// The `bc` learner trained to completion on `ctx`'s demonstrations (no environment steps).
-fn behaviour_cloned(ctx: &LearnerContext) -> Result<PolicySnapshot> {
-    let mut learner = bc::bc(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
+fn behaviour_cloned(ctx: &LearnerContext, overrides: &[Override]) -> Result<PolicySnapshot> {
+    let mut learner = bc::bc(&bc_config(ctx, overrides)?, ctx)?;
     while !learner.train_iteration()?.finished {}
     Ok(learner.snapshot())
 }
@@ -236,6 +304,7 @@ pub fn parse_learners(list: &str) -> Result<Vec<String>> {
 
 /// Runs (or resumes) the sweep for one task and writes its results under `out`.
 pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Result<Summary> {
+    let overrides = check_overrides(settings)?;
     let probe = envs::make(&settings.task).with_context(|| format!("--task {}", settings.task))?;
     let spec = probe.spec().clone();
     let expert = Expert::load(&experts_dir.join(spec.name), &spec)?;
@@ -277,7 +346,7 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         let ctx =
             LearnerContext::with_protocol(spec.clone(), demos.clone(), seed, make_env.clone());
         let started = Instant::now();
-        let mut learner = build(&learner_name, &ctx, settings.warm_start)?;
+        let mut learner = build(&learner_name, &ctx, settings.warm_start, &overrides)?;
         let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
         while steps < settings.budget {
             let report = learner.train_iteration()?;
@@ -471,11 +540,11 @@ mod tests {
     #[test]
     fn a_bc_warm_start_hands_every_adversarial_learner_bc_s_policy() {
         let ctx = cartpole_context();
-        let cloned = actions(&behaviour_cloned(&ctx).unwrap());
+        let cloned = actions(&behaviour_cloned(&ctx, &[]).unwrap());
         for name in ["gcl", "gail", "ebgail"] {
-            let warm = build(name, &ctx, WarmStart::Bc).unwrap();
+            let warm = build(name, &ctx, WarmStart::Bc, &[]).unwrap();
             assert_eq!(actions(&warm.snapshot()), cloned, "{name}");
-            let cold = build(name, &ctx, WarmStart::None).unwrap();
+            let cold = build(name, &ctx, WarmStart::None, &[]).unwrap();
             assert_ne!(actions(&cold.snapshot()), cloned, "{name}");
         }
     }
@@ -483,7 +552,7 @@ mod tests {
     #[test]
     fn a_warm_start_from_another_architecture_names_the_setting() {
         let ctx = cartpole_context();
-        let mut snapshot = behaviour_cloned(&ctx).unwrap();
+        let mut snapshot = behaviour_cloned(&ctx, &[]).unwrap();
         let mut config = nn::GaussianPolicyConfig::new(4, 1);
         config.hidden = vec![32];
         snapshot.policy = nn::GaussianPolicy::new(&config, &mut nn::Rng::seed_from_u64(1));

@@ -100,6 +100,19 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     assert!(log.contains("bc seed 0: scaled score"), "{log}");
     assert!(!log.contains("ebgail seed 0: scaled score"), "{log}");
     assert!(!log.contains("ebgail seed 1: scaled score"), "{log}");
+
+    // A changed hyperparameter is a different run: it retrains and is recorded with the run.
+    let mut changed = args.to_vec();
+    changed[5] = "1";
+    changed.extend(["--set", "ebgail.margin=10"]);
+    let fourth = compare(&changed);
+    let log = text(&fourth);
+    assert!(fourth.status.success(), "{log}");
+    assert!(log.contains("ebgail seed 0: scaled score"), "{log}");
+    let run: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("runs/ebgail-seed0.json")).unwrap())
+            .unwrap();
+    assert_eq!(run["settings"]["overrides"][0], "ebgail.margin=10");
 }
 
 #[test]
@@ -153,7 +166,7 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 5] = [
+    let cases: [(&[&str], &str); 8] = [
         (&["--task", "cartpol"], "valid tasks: cartpole"),
         (
             &["--task", "cartpole", "--learners", "ebgail,dagger"],
@@ -170,6 +183,30 @@ fn bad_input_names_the_problem_and_the_fix() {
         (
             &["--task", "cartpole", "--experts", "/nonexistent"],
             "compare -- expert --task cartpole",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--set",
+                "gail.adversarial.reward_update=2",
+            ],
+            "no field `reward_update`",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--learners",
+                "bc",
+                "--set",
+                "gail.lr=0.1",
+            ],
+            "`gail` is not one of this sweep's learners",
+        ),
+        (
+            &["--task", "cartpole", "--warm-start", "dagger"],
+            "--warm-start",
         ),
     ];
     for (args, expected) in cases {
