@@ -4,7 +4,8 @@
 //! The run checkpoints its agent after every iteration (`experts/NAME/checkpoint.json`, not
 //! committed), so a killed run resumes where it stopped; a resumed run reseeds its
 //! environments from the iteration it resumes at, so it is reproducible but not bitwise equal to
-//! an uninterrupted one.
+//! an uninterrupted one; `meta.json` lists the iterations it resumed at
+//! (`training.resumed_at`).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -238,6 +239,19 @@ struct Checkpoint {
     /// How the agent was initialised when not from scratch ([`TrainingRecord::method`]).
     #[serde(default)]
     method: Option<String>,
+    /// Iterations at which training resumed from this file ([`TrainingRecord::resumed_at`]).
+    #[serde(default)]
+    resumed_at: Vec<usize>,
+}
+
+impl Checkpoint {
+    /// Records that training continues from this checkpoint. Finishing without training
+    /// (`--iterations` at or below the checkpoint's) changes no number, so it does not count.
+    fn note_resumption(&mut self, max_iterations: usize) {
+        if self.iteration < max_iterations {
+            self.resumed_at.push(self.iteration);
+        }
+    }
 }
 
 /// Options of `compare expert`.
@@ -290,13 +304,14 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
 
     let mut state = match std::fs::read(&checkpoint_path) {
         Ok(bytes) => {
-            let c: Checkpoint = serde_json::from_slice(&bytes).with_context(|| {
+            let mut c: Checkpoint = serde_json::from_slice(&bytes).with_context(|| {
                 format!(
                     "{}: unreadable checkpoint; delete it to start over",
                     checkpoint_path.display()
                 )
             })?;
             eprintln!("{}: resuming at iteration {}", spec.name, c.iteration);
+            c.note_resumption(recipe.max_iterations);
             c
         }
         Err(_) => {
@@ -308,6 +323,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
                 best: None,
                 solved_streak: 0,
                 method: None,
+                resumed_at: Vec::new(),
             };
             if let Some(teacher) = envs::teacher(spec.name).filter(|_| !args.force_trpo) {
                 let config = crate::distill::DaggerConfig::default();
@@ -327,6 +343,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
                         command: args.command.clone(),
                         commit: git_describe(),
                         method: Some(method),
+                        resumed_at: Vec::new(),
                     };
                     return finish(&spec, &recipe, &distilled.snapshot, training, &dir);
                 }
@@ -424,6 +441,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
         command: args.command.clone(),
         commit: git_describe(),
         method: state.method.clone(),
+        resumed_at: state.resumed_at.clone(),
     };
     let meta = finish(&spec, &recipe, &snapshot, training, &dir)?;
     // An expert that misses its criterion keeps its checkpoint, so that a rerun with a larger
@@ -661,4 +679,36 @@ fn git_describe() -> String {
 /// The default `experts/` directory: the workspace's, wherever the binary is run from.
 pub fn default_experts_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experts")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_resumption_that_trains_on_is_recorded() {
+        let mut c = Checkpoint {
+            iteration: 195,
+            env_steps: 9_750_000,
+            wall_seconds: 1.0,
+            agent: Agent::new(4, 1, &TrpoConfig::default(), 0),
+            best: None,
+            solved_streak: 0,
+            method: None,
+            resumed_at: vec![22],
+        };
+        c.note_resumption(1000);
+        assert_eq!(c.resumed_at, vec![22, 195]);
+        c.note_resumption(195);
+        assert_eq!(
+            c.resumed_at,
+            vec![22, 195],
+            "finishing at the checkpoint trains nothing"
+        );
+        // Checkpoints written before the field existed read as never resumed.
+        let mut old = serde_json::to_value(&c).unwrap();
+        old.as_object_mut().unwrap().remove("resumed_at");
+        let read: Checkpoint = serde_json::from_value(old).unwrap();
+        assert!(read.resumed_at.is_empty());
+    }
 }

@@ -67,6 +67,11 @@ pub struct TrainingRecord {
     /// How the policy was obtained when not by TRPO on the true reward (absent: TRPO).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub method: Option<String>,
+    /// Iterations at which training was resumed from its checkpoint (absent: never
+    /// interrupted). Resuming re-seeds the environments, so the command reproduces these
+    /// numbers only when interrupted at the same iterations.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_at: Vec<usize>,
 }
 
 /// `experts/<task>/meta.json`.
