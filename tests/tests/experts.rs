@@ -187,7 +187,7 @@ fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Optio
 #[test]
 fn locomotion_experts_move_forward_without_exploiting_the_physics() {
     use envs_locomotion::{
-        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask,
+        ant::AntTask, half_cheetah::HalfCheetahTask, hopper::HopperTask, humanoid::HumanoidTask,
         simple_humanoid::SimpleHumanoidTask, swimmer::SwimmerTask, walker::WalkerTask,
     };
     let audits = [
@@ -203,6 +203,7 @@ fn locomotion_experts_move_forward_without_exploiting_the_physics() {
             "simple-humanoid",
             gait_of::<SimpleHumanoidTask>("simple-humanoid", 2),
         ),
+        ("humanoid", gait_of::<HumanoidTask>("humanoid", 2)),
     ];
     for (task, gaits) in audits {
         let Some(gaits) = gaits else { continue };
