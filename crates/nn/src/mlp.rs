@@ -42,10 +42,16 @@
 //! contiguous column. Batches of at most [`SMALL_BATCH`] rows skip faer in the forward pass: a
 //! faer product has about 3 µs of fixed cost, more than a whole 27→100→100→8 policy evaluation
 //! by hand. The two paths can differ in the last bits (summation order); each is deterministic.
+//!
+//! [`Mlp::predict`] on a large batch (at least [`PARALLEL_MIN_ROWS`] rows: TRPO's 50,000-step
+//! batches, a reward model relabelling them) splits it into [`row_blocks`] that run on rayon's
+//! current pool. The blocks depend only on the row count, so the numbers do not depend on the
+//! number of threads.
 
 use faer::linalg::matmul::matmul;
 use faer::{Accum, MatMut, MatRef, Par};
 use rand::Rng as _;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::activation::Activation;
@@ -53,6 +59,26 @@ use crate::io::{self, NnError, Persist};
 
 /// Forward passes over at most this many rows use the hand-written matrix-vector path.
 pub const SMALL_BATCH: usize = 2;
+
+/// Batches with at least this many rows are split across threads; below it a block of work
+/// is too small to pay for the hand-off.
+pub const PARALLEL_MIN_ROWS: usize = 4096;
+/// Row blocks of a split batch: a multiple of the thread counts that matter (1, 2, 4, 8), so
+/// that the blocks share out evenly.
+pub const CHUNKS: usize = 8;
+
+/// The `(first row, rows)` blocks a batch of `n` rows is split into: one block below
+/// [`PARALLEL_MIN_ROWS`] (also for `n = 0`), else [`CHUNKS`] nearly equal ones. A function of
+/// `n` alone.
+pub fn row_blocks(n: usize) -> impl Iterator<Item = (usize, usize)> {
+    let (rows, count) = if n < PARALLEL_MIN_ROWS {
+        (n, 1)
+    } else {
+        let rows = n.div_ceil(CHUNKS);
+        (rows, n.div_ceil(rows))
+    };
+    (0..count).map(move |b| (b * rows, rows.min(n - b * rows)))
+}
 
 /// How to build an [`Mlp`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -585,11 +611,27 @@ impl Mlp {
         out.copy_from(view(tangent, n, self.output_dim()));
     }
 
-    /// Convenience forward pass with a temporary cache, returning an owned output. Allocates;
-    /// use [`Mlp::forward`] with a kept [`MlpCache`] in loops.
+    /// Forward pass with temporary caches, returning an owned output; large batches run as
+    /// [`row_blocks`] on rayon's current pool. Allocates; use [`Mlp::forward`] with a kept
+    /// [`MlpCache`] in loops over small batches.
     pub fn predict(&self, x: MatRef<'_, f32>) -> faer::Mat<f32> {
-        let mut cache = MlpCache::new();
-        self.forward(x, &mut cache).to_owned()
+        let blocks: Vec<(usize, usize)> = row_blocks(x.nrows()).collect();
+        if blocks.len() == 1 {
+            let mut cache = MlpCache::new();
+            return self.forward(x, &mut cache).to_owned();
+        }
+        let outputs: Vec<faer::Mat<f32>> = blocks
+            .par_iter()
+            .map(|&(start, rows)| {
+                let mut cache = MlpCache::new();
+                self.forward(x.subrows(start, rows), &mut cache).to_owned()
+            })
+            .collect();
+        let mut out = faer::Mat::zeros(x.nrows(), self.output_dim());
+        for (&(start, rows), block) in blocks.iter().zip(&outputs) {
+            out.as_mut().subrows_mut(start, rows).copy_from(block);
+        }
+        out
     }
 
     /// Saves the network to `path` (versioned JSON envelope, kind `"mlp"`; atomic write).

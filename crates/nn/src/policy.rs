@@ -11,7 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::activation::Activation;
 use crate::io::{self, NnError, Persist};
-use crate::mlp::{Mlp, MlpCache, MlpConfig, check_finite};
+use crate::mlp::{Mlp, MlpCache, MlpConfig, PARALLEL_MIN_ROWS, check_finite};
 
 /// `ln(2π)`.
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
@@ -227,7 +227,8 @@ impl GaussianPolicy {
         self.log_prob_with(obs, acts, &mut MlpCache::new())
     }
 
-    /// [`GaussianPolicy::log_prob`] with a reused cache.
+    /// [`GaussianPolicy::log_prob`] with a reused cache (a large batch goes through
+    /// [`Mlp::predict`]'s row blocks instead, on rayon's current pool).
     ///
     /// # Panics
     /// If `acts` is not `obs.nrows() × act_dim`.
@@ -237,7 +238,13 @@ impl GaussianPolicy {
         acts: MatRef<'_, f32>,
         cache: &mut MlpCache,
     ) -> Vec<f32> {
-        let mu = self.mean.forward(obs, cache);
+        let split;
+        let mu = if obs.nrows() >= PARALLEL_MIN_ROWS {
+            split = self.mean.predict(obs);
+            split.as_ref()
+        } else {
+            self.mean.forward(obs, cache)
+        };
         assert_eq!(
             (acts.nrows(), acts.ncols()),
             (mu.nrows(), mu.ncols()),

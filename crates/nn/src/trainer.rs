@@ -4,22 +4,16 @@
 //! same way; only the loss's gradient with respect to the network output differs.
 //!
 //! Large batches (at least [`PARALLEL_MIN_ROWS`] rows) are split into [`CHUNKS`] row blocks
-//! whose forward and backward passes run on rayon's current thread pool; their gradients are
-//! summed in block order. The split depends only on the batch size, so an update gives the
+//! ([`row_blocks`]) whose forward and backward passes run on rayon's current thread pool; their
+//! gradients are summed in block order. The split depends only on the batch size, so an update gives the
 //! same numbers on any number of threads. Smaller batches (the protocol's minibatches of 64
 //! per side) take the one-block path.
 
 use faer::{Mat, MatRef};
 use rayon::prelude::*;
 
+pub use crate::mlp::{CHUNKS, PARALLEL_MIN_ROWS, row_blocks};
 use crate::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
-
-/// Batches with at least this many rows are split across threads; below it a block of work
-/// is too small to pay for the hand-off.
-pub const PARALLEL_MIN_ROWS: usize = 4096;
-/// Row blocks of a split batch: a multiple of the thread counts that matter (1, 2, 4, 8), so
-/// that the blocks share out evenly.
-pub const CHUNKS: usize = 8;
 
 /// A network trained by Adam, with the scratch one update needs.
 #[derive(Clone, Debug)]
@@ -65,16 +59,10 @@ impl MlpTrainer {
     pub fn forward(&mut self, x: MatRef<'_, f32>) -> MatRef<'_, f32> {
         let n = x.nrows();
         self.blocks.clear();
-        if n < PARALLEL_MIN_ROWS {
-            self.blocks.push((0, n));
+        self.blocks.extend(row_blocks(n));
+        if self.blocks.len() == 1 {
             return self.net.forward(x, &mut self.caches[0]);
         }
-        let rows = n.div_ceil(CHUNKS);
-        self.blocks.extend(
-            (0..n)
-                .step_by(rows)
-                .map(|start| (start, rows.min(n - start))),
-        );
         let params = self.net.num_params();
         self.caches.resize_with(self.blocks.len(), MlpCache::new);
         self.grads

@@ -276,3 +276,45 @@ fn params_roundtrip_and_add_scaled() {
     assert_eq!(net.bias(0)[2], p[6 + 2]);
     assert_eq!(net.weight(1)[(2, 0)], p[9 + 2]);
 }
+
+/// A batch large enough to be split into row blocks predicts exactly what one forward pass over
+/// the whole batch gives, on one thread and on two.
+#[test]
+fn split_predict_matches_one_pass_on_any_thread_count() {
+    let mut rng = Rng::seed_from_u64(8);
+    let net = Mlp::new(
+        &MlpConfig::new(vec![27, 100, 100, 8], Activation::Tanh),
+        &mut rng,
+    );
+    let n = nn::mlp::PARALLEL_MIN_ROWS + 77;
+    let x = Mat::<f32>::from_fn(n, 27, |_, _| rng.random_range(-2.0f32..2.0));
+    let whole = net.forward(x.as_ref(), &mut MlpCache::new()).to_owned();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        let split = pool.install(|| net.predict(x.as_ref()));
+        assert_eq!(split, whole, "{threads} thread(s)");
+    }
+}
+
+/// Row blocks cover every row once, in order: one block for small batches (empty ones too),
+/// `CHUNKS` for large ones.
+#[test]
+fn row_blocks_partition_the_batch() {
+    use nn::mlp::{CHUNKS, PARALLEL_MIN_ROWS, row_blocks};
+    assert_eq!(row_blocks(0).collect::<Vec<_>>(), vec![(0, 0)]);
+    assert_eq!(row_blocks(64).collect::<Vec<_>>(), vec![(0, 64)]);
+    for n in [PARALLEL_MIN_ROWS, 5_000, 50_001] {
+        let blocks: Vec<_> = row_blocks(n).collect();
+        assert_eq!(blocks.len(), CHUNKS, "n = {n}");
+        let mut next = 0;
+        for (start, rows) in blocks {
+            assert_eq!(start, next);
+            assert!(rows > 0);
+            next += rows;
+        }
+        assert_eq!(next, n);
+    }
+}
