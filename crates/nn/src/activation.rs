@@ -56,14 +56,18 @@ impl Activation {
     }
 }
 
-/// Calls `$f` compiled for AVX2 when the CPU has it, else the baseline (SSE2) build of the
-/// same code. Both perform the same IEEE operations in the same order (no FMA contraction in
-/// Rust), so the results are bitwise identical; AVX2 only doubles the vector width.
+/// Calls `$f` compiled for AVX-512 or AVX2 when the CPU has it, else the baseline (SSE2) build
+/// of the same code. All perform the same IEEE operations in the same order (no FMA
+/// contraction in Rust), so the results are bitwise identical; the wider builds only process
+/// 8 or 16 lanes at a time.
 macro_rules! simd_dispatch {
     ($f:ident($($arg:expr),*)) => {{
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx2") {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                // SAFETY: the CPU supports AVX-512F, checked just above.
+                unsafe { kernels::avx512::$f($($arg),*) }
+            } else if std::arch::is_x86_feature_detected!("avx2") {
                 // SAFETY: the CPU supports AVX2, checked just above.
                 unsafe { kernels::avx2::$f($($arg),*) }
             } else {
@@ -78,7 +82,7 @@ macro_rules! simd_dispatch {
 }
 pub(crate) use simd_dispatch;
 
-/// The element-wise loops, written once and compiled twice (baseline and AVX2).
+/// The element-wise loops, written once and compiled three times (baseline, AVX2, AVX-512).
 pub(crate) mod kernels {
     use super::tanh_approx;
 
@@ -137,6 +141,13 @@ pub(crate) mod kernels {
     pub mod avx2 {
         use super::tanh_approx;
         kernels!(target_feature(enable = "avx2"));
+    }
+
+    /// The same loops compiled with AVX-512F enabled; call only on CPUs that have it.
+    #[cfg(target_arch = "x86_64")]
+    pub mod avx512 {
+        use super::tanh_approx;
+        kernels!(target_feature(enable = "avx512f"));
     }
 }
 
@@ -283,5 +294,60 @@ mod tests {
         let mut ds = [2.0f32, 1.0, 3.0];
         Activation::Relu.mul_derivative_from_output(&ys, &mut ds);
         assert_eq!(ds, [2.0, 0.0, 0.0]);
+    }
+
+    /// The baseline, AVX2 and AVX-512 builds of the kernels give the same bits (those this CPU
+    /// can run), on a column length that leaves a remainder for every vector width.
+    #[test]
+    fn every_simd_build_gives_the_same_bits() {
+        let (n, cols) = (1003, 3);
+        let input: Vec<f32> = (0..n * cols)
+            .map(|i| ((i as f32) * 0.618_034).sin() * 9.0)
+            .collect();
+        let biases = [0.3f32, -1.7, 0.0];
+        let baseline = {
+            let mut zs = input.clone();
+            kernels::bias_tanh(&mut zs, n, &biases);
+            let mut ds = input.clone();
+            kernels::mul_tanh_derivative(&zs, &mut ds);
+            let mut ts = input.clone();
+            kernels::tanh_slice(&mut ts);
+            (zs, ds, ts)
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut builds = Vec::new();
+            if std::arch::is_x86_feature_detected!("avx2") {
+                let mut zs = input.clone();
+                let mut ds = input.clone();
+                let mut ts = input.clone();
+                // SAFETY: AVX2 checked just above.
+                unsafe {
+                    kernels::avx2::bias_tanh(&mut zs, n, &biases);
+                    kernels::avx2::mul_tanh_derivative(&zs, &mut ds);
+                    kernels::avx2::tanh_slice(&mut ts);
+                }
+                builds.push(("avx2", (zs, ds, ts)));
+            }
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                let mut zs = input.clone();
+                let mut ds = input.clone();
+                let mut ts = input.clone();
+                // SAFETY: AVX-512F checked just above.
+                unsafe {
+                    kernels::avx512::bias_tanh(&mut zs, n, &biases);
+                    kernels::avx512::mul_tanh_derivative(&zs, &mut ds);
+                    kernels::avx512::tanh_slice(&mut ts);
+                }
+                builds.push(("avx512", (zs, ds, ts)));
+            }
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for (name, (zs, ds, ts)) in builds {
+                assert_eq!(bits(&zs), bits(&baseline.0), "{name}: bias_tanh");
+                assert_eq!(bits(&ds), bits(&baseline.1), "{name}: mul_tanh_derivative");
+                assert_eq!(bits(&ts), bits(&baseline.2), "{name}: tanh_slice");
+            }
+        }
+        let _ = baseline;
     }
 }
