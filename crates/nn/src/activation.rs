@@ -316,30 +316,25 @@ mod tests {
         };
         #[cfg(target_arch = "x86_64")]
         {
+            // Runs the three kernels of one build on copies of the input.
+            macro_rules! run {
+                ($build:ident) => {{
+                    let (mut zs, mut ds, mut ts) = (input.clone(), input.clone(), input.clone());
+                    // SAFETY: called only after checking the CPU has the build's feature.
+                    unsafe {
+                        kernels::$build::bias_tanh(&mut zs, n, &biases);
+                        kernels::$build::mul_tanh_derivative(&zs, &mut ds);
+                        kernels::$build::tanh_slice(&mut ts);
+                    }
+                    (stringify!($build), (zs, ds, ts))
+                }};
+            }
             let mut builds = Vec::new();
             if std::arch::is_x86_feature_detected!("avx2") {
-                let mut zs = input.clone();
-                let mut ds = input.clone();
-                let mut ts = input.clone();
-                // SAFETY: AVX2 checked just above.
-                unsafe {
-                    kernels::avx2::bias_tanh(&mut zs, n, &biases);
-                    kernels::avx2::mul_tanh_derivative(&zs, &mut ds);
-                    kernels::avx2::tanh_slice(&mut ts);
-                }
-                builds.push(("avx2", (zs, ds, ts)));
+                builds.push(run!(avx2));
             }
             if std::arch::is_x86_feature_detected!("avx512f") {
-                let mut zs = input.clone();
-                let mut ds = input.clone();
-                let mut ts = input.clone();
-                // SAFETY: AVX-512F checked just above.
-                unsafe {
-                    kernels::avx512::bias_tanh(&mut zs, n, &biases);
-                    kernels::avx512::mul_tanh_derivative(&zs, &mut ds);
-                    kernels::avx512::tanh_slice(&mut ts);
-                }
-                builds.push(("avx512", (zs, ds, ts)));
+                builds.push(run!(avx512));
             }
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             for (name, (zs, ds, ts)) in builds {
