@@ -7,7 +7,7 @@
 
 use std::hint::black_box;
 
-use criterion::{BenchmarkId, Criterion};
+use criterion::{BatchSize, BenchmarkId, Criterion};
 use envs_core::TaskFamily;
 use faer::Mat;
 use imitation::{RewardBatch, RewardModel};
@@ -48,24 +48,38 @@ fn models(d: usize) -> Vec<(&'static str, Box<dyn RewardModel>)> {
 }
 
 /// One update on `n` policy and `n` expert rows.
+///
+/// Every iteration gets a fresh pair of batches (made outside the timed region), the expert
+/// side shifted from the policy side by a quarter of its spread, as in training, where every
+/// update sees new minibatches of two overlapping distributions. (Updating thousands of times
+/// on one fixed pair let the networks memorise it: the GAIL discriminator's logits grew until
+/// `exp` took glibc's slow path for subnormal results, and saturated tanh units fed subnormal
+/// gradients to the 5000-row products, which measured 18-22% slower than on fresh data.)
 fn updates(c: &mut Criterion) {
     let mut group = c.benchmark_group("discriminator/update");
     for d in [35, 14] {
         for n in [64, 1024, 5000] {
             let mut rng = nn::Rng::seed_from_u64(1);
-            let policy = random(n, d, &mut rng);
-            let expert = random(n, d, &mut rng);
             let log_prob: Vec<f32> = (0..n).map(|_| rng.random_range(-5.0f32..0.0)).collect();
             for (name, mut model) in models(d) {
                 group.bench_function(BenchmarkId::new(format!("{name}/d{d}"), n), |b| {
-                    b.iter(|| {
-                        black_box(model.update(&RewardBatch {
-                            policy: policy.as_ref(),
-                            expert: expert.as_ref(),
-                            policy_log_prob: &log_prob,
-                            expert_log_prob: &log_prob,
-                        }))
-                    })
+                    b.iter_batched(
+                        || {
+                            let policy = random(n, d, &mut rng);
+                            let expert =
+                                Mat::from_fn(n, d, |_, _| rng.random_range(-0.75f32..1.25));
+                            (policy, expert)
+                        },
+                        |(policy, expert)| {
+                            black_box(model.update(&RewardBatch {
+                                policy: policy.as_ref(),
+                                expert: expert.as_ref(),
+                                policy_log_prob: &log_prob,
+                                expert_log_prob: &log_prob,
+                            }))
+                        },
+                        BatchSize::SmallInput,
+                    )
                 });
             }
         }

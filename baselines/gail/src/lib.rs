@@ -150,20 +150,36 @@ impl RewardModel for Discriminator {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
         batch.stack_into(&mut self.x);
         let z = self.net.forward(self.x.as_ref());
-        let logits: Vec<f32> = (0..ne + np).map(|i| z[(i, 0)]).collect();
-        let loss = bce_policy_is_one(&logits[..ne], &logits[ne..]);
-        // dL/dz = ½ (sigmoid(z) - label) / side size: label 0 for expert rows, 1 for policy.
+        // Per row, one exp serves D = sigmoid(z) and the loss term softplus(-z) (policy, label
+        // 1) or softplus(z) (expert, label 0): the same bits as calling `sigmoid` and
+        // `softplus`, a third of the calls.
         self.d_z.resize_with(ne + np, 1, |_, _| 0.0);
-        for (i, &z) in logits.iter().enumerate() {
-            let (label, n) = if i < ne { (0.0, ne) } else { (1.0, np) };
-            self.d_z[(i, 0)] = 0.5 * (sigmoid(z) - label) / n as f32;
+        let (mut loss_sum, mut d_sum) = ([0.0f64; 2], [0.0f64; 2]);
+        for i in 0..ne + np {
+            let z = z[(i, 0)];
+            let e = (-z.abs()).exp();
+            let d = if z >= 0.0 {
+                1.0 / (1.0 + e)
+            } else {
+                e / (1.0 + e)
+            };
+            let (side, label, n, x) = if i < ne {
+                (0, 0.0, ne, z)
+            } else {
+                (1, 1.0, np, -z)
+            };
+            loss_sum[side] += f64::from(x.max(0.0) + e.ln_1p());
+            d_sum[side] += f64::from(d);
+            // dL/dz = ½ (D - label) / side size.
+            self.d_z[(i, 0)] = 0.5 * (d - label) / n as f32;
         }
         self.net.descend(self.d_z.as_ref());
-        let d: Vec<f32> = logits.iter().map(|&z| sigmoid(z)).collect();
+        let (ne, np) = (ne.max(1) as f64, np.max(1) as f64);
         RewardModelStats {
-            loss,
-            expert_score: mean(&d[..ne]),
-            policy_score: mean(&d[ne..]),
+            // L_D = ½ [mean_pi softplus(-z) + mean_E softplus(z)].
+            loss: 0.5 * (loss_sum[1] / np + loss_sum[0] / ne),
+            expert_score: d_sum[0] / ne,
+            policy_score: d_sum[1] / np,
             mean_reward: 0.0,
         }
     }
@@ -231,11 +247,6 @@ fn bce_policy_is_one(expert_logits: &[f32], policy_logits: &[f32]) -> f64 {
     0.5 * (side(policy_logits, -1.0) + side(expert_logits, 1.0))
 }
 
-/// Expert rows on top of policy rows, one forward pass for both.
-fn mean(x: &[f32]) -> f64 {
-    x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -261,6 +272,34 @@ mod tests {
         for z in [-3.0f32, -0.5, 0.0, 0.7, 4.0] {
             assert!((-sigmoid(z).ln() - softplus(-z)).abs() < 1e-5);
             assert!(((1.0 - sigmoid(z)).ln() + softplus(z)).abs() < 1e-5);
+        }
+    }
+
+    fn mean(x: &[f32]) -> f64 {
+        x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
+    }
+
+    /// The statistics an update reports (computed with one exp per row) are bitwise those of
+    /// `loss` and `prob_policy` on the same batch just before the step.
+    #[test]
+    fn update_reports_the_loss_and_scores_of_its_batch() {
+        let config = GailConfig::for_family(TaskFamily::Basic);
+        let (expert, policy) = batches(64, 5, 3);
+        let mut d = Discriminator::new(5, &config, 4);
+        let logp = vec![0.0f32; 64];
+        for _ in 0..20 {
+            let loss = d.loss(expert.as_ref(), policy.as_ref());
+            let expert_score = mean(&d.prob_policy(expert.as_ref()));
+            let policy_score = mean(&d.prob_policy(policy.as_ref()));
+            let stats = d.update(&RewardBatch {
+                policy: policy.as_ref(),
+                expert: expert.as_ref(),
+                policy_log_prob: &logp,
+                expert_log_prob: &logp,
+            });
+            assert_eq!(stats.loss.to_bits(), loss.to_bits());
+            assert_eq!(stats.expert_score.to_bits(), expert_score.to_bits());
+            assert_eq!(stats.policy_score.to_bits(), policy_score.to_bits());
         }
     }
 

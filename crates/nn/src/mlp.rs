@@ -57,6 +57,36 @@ use serde::{Deserialize, Serialize};
 use crate::activation::Activation;
 use crate::io::{self, NnError, Persist};
 
+/// `out = alpha * a * b` (or `out += ...`) by faer on this thread, then
+/// [`clear_upper_vector_state`].
+fn product(out: MatMut<'_, f32>, accum: Accum, a: MatRef<'_, f32>, b: MatRef<'_, f32>, alpha: f32) {
+    matmul(out, accum, a, b, alpha, Par::Seq);
+    clear_upper_vector_state();
+}
+
+/// Marks the upper halves of the vector registers clean (`vzeroupper`).
+///
+/// faer's x86 GEMM kernels return with them dirty, and until something clears them every
+/// legacy-SSE instruction that follows pays for the mixed state: all code compiled for the
+/// baseline target, rapier's physics and libm's callers among it. Measured on this project's
+/// machine (a Sapphire Rapids Xeon): a loop of `f32::exp` calls took 139 ns per call after one
+/// product and 2.8 ns before it or after a `vzeroupper`. Clearing takes a few cycles and
+/// changes no value.
+#[inline]
+pub fn clear_upper_vector_state() {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU supports AVX, checked just above.
+        unsafe { zero_upper() }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn zero_upper() {
+    std::arch::x86_64::_mm256_zeroupper();
+}
+
 /// Forward passes over at most this many rows use the hand-written matrix-vector path.
 pub const SMALL_BATCH: usize = 2;
 
@@ -435,13 +465,12 @@ impl Mlp {
                     }
                 }
             } else {
-                matmul(
+                product(
                     view_mut(out, n, fan_out),
                     Accum::Replace,
                     view(input, n, fan_in),
                     view(w, fan_in, fan_out),
                     1.0,
-                    Par::Seq,
                 );
             }
             if l + 1 < layers {
@@ -503,26 +532,24 @@ impl Mlp {
                     .mul_derivative_from_output(&cache.acts[l + 1], dz);
             }
             let (g_w, g_rest) = grad[off..].split_at_mut(fan_in * fan_out);
-            matmul(
+            product(
                 view_mut(g_w, fan_in, fan_out),
                 Accum::Add,
                 view(&cache.acts[l], n, fan_in).transpose(),
                 view(dz, n, fan_out),
                 1.0,
-                Par::Seq,
             );
             for (g, col) in g_rest[..fan_out].iter_mut().zip(dz.chunks_exact(n.max(1))) {
                 *g += sum(col);
             }
             let w = view(&self.params[off..], fan_in, fan_out);
             if l > 0 {
-                matmul(
+                product(
                     view_mut(next, n, fan_in),
                     Accum::Replace,
                     view(dz, n, fan_out),
                     w.transpose(),
                     1.0,
-                    Par::Seq,
                 );
                 std::mem::swap(delta, next);
             } else if let Some(dx) = d_input.as_mut() {
@@ -531,13 +558,12 @@ impl Mlp {
                     (n, fan_in),
                     "Mlp::backward: d_input shape"
                 );
-                matmul(
+                product(
                     dx.as_mut(),
                     Accum::Replace,
                     view(dz, n, fan_out),
                     w.transpose(),
                     1.0,
-                    Par::Seq,
                 );
             }
         }
@@ -579,22 +605,20 @@ impl Mlp {
             let w = view(&self.params[off..], fan_in, fan_out);
             off += (fan_in + 1) * fan_out;
             let t = &mut next[..n * fan_out];
-            matmul(
+            product(
                 view_mut(t, n, fan_out),
                 Accum::Replace,
                 view(&cache.acts[l], n, fan_in),
                 dw,
                 1.0,
-                Par::Seq,
             );
             if l > 0 {
-                matmul(
+                product(
                     view_mut(t, n, fan_out),
                     Accum::Add,
                     view(tangent, n, fan_in),
                     w,
                     1.0,
-                    Par::Seq,
                 );
             }
             for (col, &bj) in t.chunks_exact_mut(n.max(1)).zip(db) {
