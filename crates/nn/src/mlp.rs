@@ -38,7 +38,8 @@
 //!
 //! # Speed
 //! Every product goes through `faer::linalg::matmul::matmul` with `Par::Seq` (parallelism lives
-//! across rollouts, not inside a product). Bias and activation are fused into one pass over each
+//! across rollouts, not inside a product), followed by a `vzeroupper` (see
+//! [`clear_upper_vector_state`]). Bias and activation are fused into one pass over each
 //! contiguous column. Batches of at most [`SMALL_BATCH`] rows skip faer in the forward pass: a
 //! faer product has about 3 µs of fixed cost, more than a whole 27→100→100→8 policy evaluation
 //! by hand. The two paths can differ in the last bits (summation order); each is deterministic.
