@@ -154,6 +154,66 @@ pub struct Summary {
     pub learners: Vec<LearnerSummary>,
 }
 
+/// A learner's settings: its family's defaults (with the reward form its name selects) and the
+/// `--set` overrides for that name applied.
+enum LearnerConfig {
+    Bc(bc::BcConfig),
+    Gcl(gcl::GclConfig),
+    Gail(gail::GailConfig),
+    EbGail(ebgail::EbGailConfig),
+}
+
+/// The config of the learner called `name` (see [`LEARNERS`]).
+///
+/// # Errors
+/// An unknown name, or an override that does not fit the config (naming the `--set` flag).
+fn learner_config(
+    name: &str,
+    family: TaskFamily,
+    overrides: &[Override],
+) -> Result<LearnerConfig> {
+    Ok(match name {
+        "bc" => LearnerConfig::Bc(overrides::apply(
+            name,
+            bc::BcConfig::for_family(family),
+            overrides,
+        )?),
+        "gcl" => LearnerConfig::Gcl(overrides::apply(
+            name,
+            gcl::GclConfig::for_family(family),
+            overrides,
+        )?),
+        "gail" | "gail-logit" => {
+            let reward = if name == "gail-logit" {
+                gail::RewardForm::Logit
+            } else {
+                gail::RewardForm::Auto
+            };
+            let default = gail::GailConfig {
+                reward,
+                ..gail::GailConfig::for_family(family)
+            };
+            LearnerConfig::Gail(overrides::apply(name, default, overrides)?)
+        }
+        "ebgail" | "ebgail-paper" => {
+            let reward = if name == "ebgail-paper" {
+                ebgail::RewardForm::Paper
+            } else {
+                ebgail::RewardForm::Auto
+            };
+            let default = ebgail::EbGailConfig {
+                reward,
+                ..ebgail::EbGailConfig::for_family(family)
+            };
+            LearnerConfig::EbGail(overrides::apply(name, default, overrides)?)
+        }
+        other => bail!(
+            "unknown learner `{other}`; valid learners: {}",
+            LEARNERS.join(", ")
+        ),
+    })
+}
+
 /// Builds a learner by name from its default config with `overrides` applied, its policy
 /// started as `warm_start` says.
 fn build(
@@ -162,53 +222,17 @@ fn build(
     warm_start: WarmStart,
     overrides: &[Override],
 ) -> Result<Box<dyn Learner>> {
-    let family = ctx.spec.family;
     let start = || -> Result<Option<PolicySnapshot>> {
         Ok(match warm_start {
             WarmStart::None => None,
             WarmStart::Bc => Some(behaviour_cloned(ctx, overrides)?),
         })
     };
-    let gail_config = |reward| {
-        let default = gail::GailConfig {
-            reward,
-            ..gail::GailConfig::for_family(family)
-        };
-        overrides::apply(name, default, overrides)
-    };
-    let ebgail_config = |reward| {
-        let default = ebgail::EbGailConfig {
-            reward,
-            ..ebgail::EbGailConfig::for_family(family)
-        };
-        overrides::apply(name, default, overrides)
-    };
-    Ok(match name {
-        "bc" => Box::new(bc::bc(&bc_config(ctx, overrides)?, ctx)?),
-        "gcl" => {
-            let config = overrides::apply(name, gcl::GclConfig::for_family(family), overrides)?;
-            started(gcl::gcl(&config, ctx)?, start()?)?
-        }
-        "gail" => started(
-            gail::gail(&gail_config(gail::RewardForm::Auto)?, ctx)?,
-            start()?,
-        )?,
-        "gail-logit" => started(
-            gail::gail(&gail_config(gail::RewardForm::Logit)?, ctx)?,
-            start()?,
-        )?,
-        "ebgail" => started(
-            ebgail::ebgail(&ebgail_config(ebgail::RewardForm::Auto)?, ctx)?,
-            start()?,
-        )?,
-        "ebgail-paper" => started(
-            ebgail::ebgail(&ebgail_config(ebgail::RewardForm::Paper)?, ctx)?,
-            start()?,
-        )?,
-        other => bail!(
-            "unknown learner `{other}`; valid learners: {}",
-            LEARNERS.join(", ")
-        ),
+    Ok(match learner_config(name, ctx.spec.family, overrides)? {
+        LearnerConfig::Bc(config) => Box::new(bc::bc(&config, ctx)?),
+        LearnerConfig::Gcl(config) => started(gcl::gcl(&config, ctx)?, start()?)?,
+        LearnerConfig::Gail(config) => started(gail::gail(&config, ctx)?, start()?)?,
+        LearnerConfig::EbGail(config) => started(ebgail::ebgail(&config, ctx)?, start()?)?,
     })
 }
 
@@ -240,24 +264,9 @@ pub fn check_overrides(settings: &SweepSettings) -> Result<Vec<Override>> {
         .spec()
         .family;
     for learner in &settings.learners {
-        let learner = learner.as_str();
-        match learner {
-            "bc" => fits(learner, bc::BcConfig::for_family(family), &parsed)?,
-            "gcl" => fits(learner, gcl::GclConfig::for_family(family), &parsed)?,
-            "gail" | "gail-logit" => fits(learner, gail::GailConfig::for_family(family), &parsed)?,
-            _ => fits(learner, ebgail::EbGailConfig::for_family(family), &parsed)?,
-        }
+        learner_config(learner, family, &parsed)?;
     }
     Ok(parsed)
-}
-
-/// Whether `overrides` apply cleanly to `learner`'s `default` config.
-fn fits<T: Serialize + serde::de::DeserializeOwned>(
-    learner: &str,
-    default: T,
-    overrides: &[Override],
-) -> Result<()> {
-    overrides::apply(learner, default, overrides).map(|_| ())
 }
 
 /// An adversarial learner, boxed, its policy replaced by `start` if given.
