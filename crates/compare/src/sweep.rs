@@ -167,11 +167,7 @@ enum LearnerConfig {
 ///
 /// # Errors
 /// An unknown name, or an override that does not fit the config (naming the `--set` flag).
-fn learner_config(
-    name: &str,
-    family: TaskFamily,
-    overrides: &[Override],
-) -> Result<LearnerConfig> {
+fn learner_config(name: &str, family: TaskFamily, overrides: &[Override]) -> Result<LearnerConfig> {
     Ok(match name {
         "bc" => LearnerConfig::Bc(overrides::apply(
             name,
