@@ -99,6 +99,8 @@ impl GclConfig {
 pub struct CostModel {
     net: MlpTrainer,
     form: RewardForm,
+    /// Both sides of the last update, stacked; kept so that same-sized updates do not allocate.
+    x: Mat<f32>,
 }
 
 impl CostModel {
@@ -111,6 +113,7 @@ impl CostModel {
         Self {
             net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
             form: config.reward,
+            x: Mat::new(),
         }
     }
 
@@ -136,8 +139,8 @@ impl RewardModel for CostModel {
     /// One Adam step on `L_cost = mean_E c + log Z` (see the crate docs).
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
-        let x = batch.stacked();
-        let out = self.net.forward(x.as_ref());
+        batch.stack_into(&mut self.x);
+        let out = self.net.forward(self.x.as_ref());
         let costs: Vec<f32> = (0..ne + np).map(|i| out[(i, 0)]).collect();
         let log_q = fused_log_density(batch);
         let (loss, weights) = max_ent_loss(&costs, &log_q, ne);
