@@ -76,6 +76,7 @@ fn updates(c: &mut Criterion) {
                                 expert: expert.as_ref(),
                                 policy_log_prob: &log_prob,
                                 expert_log_prob: &log_prob,
+                                demo_log_prob: None,
                             }))
                         },
                         BatchSize::SmallInput,

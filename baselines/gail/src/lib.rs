@@ -296,6 +296,7 @@ mod tests {
                 expert: expert.as_ref(),
                 policy_log_prob: &logp,
                 expert_log_prob: &logp,
+                demo_log_prob: None,
             });
             assert_eq!(stats.loss.to_bits(), loss.to_bits());
             assert_eq!(stats.expert_score.to_bits(), expert_score.to_bits());
@@ -317,6 +318,7 @@ mod tests {
                 expert: expert.as_ref(),
                 policy_log_prob: &logp,
                 expert_log_prob: &logp,
+                demo_log_prob: None,
             });
         }
         let after = d.loss(expert.as_ref(), policy.as_ref());
@@ -362,6 +364,7 @@ mod tests {
                 expert: expert.as_ref(),
                 policy_log_prob: &logp,
                 expert_log_prob: &logp,
+                demo_log_prob: None,
             });
             let mut both = expert.clone();
             both.resize_with(128, 3, |i, j| policy[(i - 64, j)]);

@@ -9,11 +9,16 @@
 //! Z ≈ (1/M) Σ_j exp(-c(x_j)) / q(x_j)          over the union of both batches (M rows)
 //! q(x) = ½ π(a|s) + ½ q_demo(a|s)             the "fused" sampling density (Finn et al. 4.1)
 //! ```
-//! Finn et al. approximate the demonstrations' density with the current policy's, so
-//! `q_demo = π` here and both sides use the `log π(a|s)` the driver supplies
-//! ([`imitation::RewardBatch`]); `q` is formed in log space anyway so that a better demo
-//! density can replace it. Including the expert batch in the sum bounds the loss from below
-//! (without it the cost of the few policy samples could run to infinity).
+//! `q_demo` is a fixed estimate of the demonstrations' density: by default
+//! ([`DemoDensity::BehaviouralCloning`]) behavioural cloning's Gaussian policy, fitted to the
+//! same demonstrations before training starts (its standard deviation is the cloning error).
+//! The simpler choice, `q_demo = π` ([`DemoDensity::Policy`], so `q = π`), breaks down once
+//! actions have a few dimensions: the expert's actions are rare under the policy, so the
+//! expert rows' `exp(-c) / q` dwarf the policy rows'. Measured on Hopper (seed 0): the expert
+//! rows held 65-97% of the importance weight, a single row up to 73%, the policy rows got
+//! almost no gradient, and the scaled score fell from 0.81 at 3M steps to 0.05 at 5M; with
+//! BC's density the same run ends at 0.94. Including the expert batch in the sum bounds the
+//! loss from below (without it the cost of the few policy samples could run to infinity).
 //!
 //! The gradient with respect to each cost is exact: `+1/B` for each of the `B` expert rows
 //! (first term) and `-w_j` for every row of the union (the `log Z` term), with the normalised
@@ -40,8 +45,8 @@
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
-    RewardModelStats,
+    Adversarial, AdversarialConfig, Learner, LearnerContext, LearnerError, RewardBatch,
+    RewardModel, RewardModelStats,
 };
 use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
@@ -60,6 +65,17 @@ pub enum RewardForm {
     NegCost,
 }
 
+/// What stands for the demonstrations' own density `q_demo(a|s)` in the sampling density
+/// `q = ½ π + ½ q_demo` of the importance weights (see the crate docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum DemoDensity {
+    /// The current policy, `q_demo = π`, so `q = π` for every row.
+    Policy,
+    /// Behavioural cloning's Gaussian policy, fitted to the same demonstrations before training
+    /// starts (with BC's defaults and the run's seed) and then fixed.
+    BehaviouralCloning,
+}
+
 /// GCL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GclConfig {
@@ -70,6 +86,9 @@ pub struct GclConfig {
     pub lr: f32,
     /// Reward given to the policy. Default [`RewardForm::Auto`] (see the crate docs).
     pub reward: RewardForm,
+    /// The demonstrations' density in the importance weights. Default
+    /// [`DemoDensity::BehaviouralCloning`] (see the crate docs for why not the policy).
+    pub demo_density: DemoDensity,
     /// The adversarial loop (minibatch 64 per side, cost updates per iteration, expert
     /// thinning, TRPO settings).
     pub adversarial: AdversarialConfig,
@@ -82,6 +101,7 @@ impl GclConfig {
             hidden: vec![100, 100],
             lr: 1e-3,
             reward: RewardForm::Auto,
+            demo_density: DemoDensity::BehaviouralCloning,
             adversarial: AdversarialConfig::for_family(family),
         }
     }
@@ -189,22 +209,29 @@ pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError
     }
     let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
     let model = CostModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
-    Adversarial::new(model, config.adversarial, ctx)
+    let mut learner = Adversarial::new(model, config.adversarial, ctx)?;
+    if config.demo_density == DemoDensity::BehaviouralCloning {
+        let mut cloning = bc::bc(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
+        while !cloning.train_iteration()?.finished {}
+        learner.set_demo_density(cloning.snapshot())?;
+    }
+    Ok(learner)
 }
 
 // ---- math helpers ----------------------------------------------------------------------------
 
-/// `log q` of every row of the union (expert rows first): `q = ½ π + ½ q_demo` with the demo
-/// density approximated by `π` (Finn et al.), in log space.
+/// `log q` of every row of the union (expert rows first): `q = ½ π + ½ q_demo`, in log space,
+/// with the batch's demonstration density where it has one and `π` where it does not.
 fn fused_log_density(batch: &RewardBatch<'_>) -> Vec<f64> {
-    batch
-        .expert_log_prob
-        .iter()
-        .chain(batch.policy_log_prob)
-        .map(|&log_pi| {
-            let log_pi = f64::from(log_pi);
-            let log_demo = log_pi;
-            log_sum_exp(&[log_pi, log_demo]) - std::f64::consts::LN_2
+    let log_pi = batch.expert_log_prob.iter().chain(batch.policy_log_prob);
+    let log_demo: Vec<f32> = match batch.demo_log_prob {
+        Some(demo) => demo.expert.iter().chain(demo.policy).copied().collect(),
+        None => log_pi.clone().copied().collect(),
+    };
+    log_pi
+        .zip(log_demo)
+        .map(|(&log_pi, log_demo)| {
+            log_sum_exp(&[f64::from(log_pi), f64::from(log_demo)]) - std::f64::consts::LN_2
         })
         .collect()
 }
@@ -244,6 +271,7 @@ fn mean(x: &[f32]) -> f64 {
 mod tests {
     use super::*;
     use envs_core::TaskFamily;
+    use imitation::DemoLogProb;
     use rand::Rng;
 
     /// Expert pairs around +1 in every coordinate, policy pairs around -1.
@@ -293,6 +321,7 @@ mod tests {
             expert: expert.as_ref(),
             policy_log_prob: &logp,
             expert_log_prob: &logp,
+            demo_log_prob: None,
         };
         let mut model = CostModel::new(5, &config, 2);
         let before = model.loss(&batch);
@@ -316,6 +345,58 @@ mod tests {
         let (r_e, r_p) = r.split_at(64);
         assert!(mean(r_e) > mean(r_p));
         assert!(r.iter().all(|&r| r >= 0.0));
+    }
+
+    #[test]
+    fn a_demonstration_density_keeps_the_expert_rows_from_taking_every_weight() {
+        // What the policy's density does to the weights in practice: the expert's actions are
+        // rare under the policy (log pi -30 here; on Hopper the expert rows held 65-97% of the
+        // weight, one row up to 73%), so with q = pi the partition estimate is a few expert
+        // rows and the policy rows get almost no gradient. A density fitted to the
+        // demonstrations rates the expert's actions as likely and the policy's as unlikely.
+        let config = GclConfig::for_family(TaskFamily::Basic);
+        let (expert, policy) = batches(64, 5, 3);
+        let (policy_lp, expert_lp) = (vec![-1.0f32; 64], vec![-30.0f32; 64]);
+        let (demo_policy, demo_expert) = (vec![-30.0f32; 64], vec![-1.0f32; 64]);
+        let batch = |demo: bool| RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &policy_lp,
+            expert_log_prob: &expert_lp,
+            demo_log_prob: demo.then_some(DemoLogProb {
+                policy: &demo_policy,
+                expert: &demo_expert,
+            }),
+        };
+        let expert_weight = |model: &CostModel, demo: bool| {
+            let b = batch(demo);
+            let costs = [model.cost(b.expert), model.cost(b.policy)].concat();
+            max_ent_loss(&costs, &fused_log_density(&b), 64).1[..64]
+                .iter()
+                .sum::<f64>()
+        };
+        let mut gaps = Vec::new();
+        for demo in [false, true] {
+            let mut model = CostModel::new(5, &config, 4);
+            let share = expert_weight(&model, demo);
+            let mut stats = RewardModelStats::default();
+            for _ in 0..100 {
+                stats = model.update(&batch(demo));
+            }
+            eprintln!("demo density {demo}: expert weight {share:.4}, {stats:?}");
+            gaps.push(stats.policy_score - stats.expert_score);
+            if demo {
+                assert!((0.2..0.9).contains(&share), "expert weight {share}");
+            } else {
+                assert!(share > 0.999, "expert weight {share}");
+            }
+        }
+        // Measured: after 100 steps the policy's cost is above the expert's by 0.05 with
+        // q = pi and by 5.75 with the demonstrations' density (initial expert weight 0.75).
+        assert!(
+            gaps[1] > 1.0 && gaps[1] > 2.0 * gaps[0],
+            "cost gaps {gaps:?}"
+        );
     }
 
     #[test]

@@ -118,6 +118,11 @@ pub struct RunResult {
     pub wall_seconds: f64,
     /// Learning curve: (environment steps, scaled score over `curve_episodes` episodes).
     pub curve: Vec<(u64, f64)>,
+    /// The learner's whole config (its defaults with the overrides applied), so that a rerun
+    /// after a default has changed does not reuse the run. Runs written before this field
+    /// existed have none and are reused as before.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub config: Option<serde_json::Value>,
 }
 
 /// Per-learner aggregate in `summary.json`.
@@ -161,6 +166,18 @@ enum LearnerConfig {
     Gcl(gcl::GclConfig),
     Gail(gail::GailConfig),
     EbGail(ebgail::EbGailConfig),
+}
+
+impl LearnerConfig {
+    /// The config as JSON, as recorded with each run.
+    fn to_json(&self) -> Result<serde_json::Value> {
+        Ok(match self {
+            Self::Bc(c) => serde_json::to_value(c)?,
+            Self::Gcl(c) => serde_json::to_value(c)?,
+            Self::Gail(c) => serde_json::to_value(c)?,
+            Self::EbGail(c) => serde_json::to_value(c)?,
+        })
+    }
 }
 
 /// The config of the learner called `name` (see [`LEARNERS`]).
@@ -343,7 +360,8 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         let path = out
             .join("runs")
             .join(format!("{learner_name}-seed{seed}.json"));
-        if let Some(done) = read_run(&path, settings) {
+        let config = learner_config(&learner_name, spec.family, &overrides)?.to_json()?;
+        if let Some(done) = read_run(&path, settings, &config) {
             bar.inc(settings.budget);
             results.push(done);
             continue;
@@ -391,6 +409,7 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
             iterations,
             wall_seconds: started.elapsed().as_secs_f64(),
             curve,
+            config: Some(config),
         };
         // Through `suspend`, so the line shows whether or not the bar is drawn (it is hidden
         // when stderr is not a terminal).
@@ -435,8 +454,12 @@ pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
 
 /// A finished run at `path`, if it was made with the settings that shape a run (the learner
 /// list and seed count of the sweep that made it do not: a run of `--learners ebgail` counts
-/// for a later sweep of all four).
-fn read_run(path: &Path, settings: &SweepSettings) -> Option<RunResult> {
+/// for a later sweep of all four) and, where it recorded one, the same learner config.
+fn read_run(
+    path: &Path,
+    settings: &SweepSettings,
+    config: &serde_json::Value,
+) -> Option<RunResult> {
     let bytes = std::fs::read(path).ok()?;
     let run: RunResult = serde_json::from_slice(&bytes).ok()?;
     let shaped_alike = SweepSettings {
@@ -444,7 +467,8 @@ fn read_run(path: &Path, settings: &SweepSettings) -> Option<RunResult> {
         seeds: settings.seeds,
         ..run.settings.clone()
     } == *settings;
-    shaped_alike.then_some(run)
+    let configured_alike = run.config.as_ref().is_none_or(|c| c == config);
+    (shaped_alike && configured_alike).then_some(run)
 }
 
 fn summarize(settings: &SweepSettings, expert: &Expert, results: &[RunResult]) -> Summary {
@@ -567,5 +591,44 @@ mod tests {
             err.contains("policy_hidden") && err.contains("[4, 32, 1]"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn a_finished_run_is_reused_only_under_the_same_learner_config() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let settings = SweepSettings::defaults(&spec);
+        let config = |lr: f32| {
+            let gcl = gcl::GclConfig {
+                lr,
+                ..gcl::GclConfig::for_family(spec.family)
+            };
+            LearnerConfig::Gcl(gcl).to_json().unwrap()
+        };
+        let dir = std::env::temp_dir().join(format!("compare-reuse-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("gcl-seed0.json");
+        let write = |config: Option<serde_json::Value>| {
+            let run = RunResult {
+                learner: "gcl".into(),
+                seed: 0,
+                settings: settings.clone(),
+                final_return: 1.0,
+                final_score: 0.5,
+                env_steps: 10,
+                iterations: 1,
+                wall_seconds: 0.1,
+                curve: Vec::new(),
+                config,
+            };
+            std::fs::write(&path, serde_json::to_vec(&run).unwrap()).unwrap();
+        };
+        write(Some(config(1e-3)));
+        assert!(read_run(&path, &settings, &config(1e-3)).is_some());
+        // A changed default (here the cost's step size) makes the old run stale.
+        assert!(read_run(&path, &settings, &config(2e-3)).is_none());
+        // Runs from before configs were recorded are reused, as they always were.
+        write(None);
+        assert!(read_run(&path, &settings, &config(2e-3)).is_some());
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 }

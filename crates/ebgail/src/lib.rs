@@ -310,6 +310,7 @@ mod tests {
                 expert: expert.as_ref(),
                 policy_log_prob: &lp,
                 expert_log_prob: &lp,
+                demo_log_prob: None,
             });
         }
         let after = model.loss(expert.as_ref(), policy.as_ref());

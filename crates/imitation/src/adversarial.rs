@@ -50,6 +50,19 @@ pub struct RewardBatch<'a> {
     pub policy_log_prob: &'a [f32],
     /// `log pi(a|s)` of each expert row under the current policy.
     pub expert_log_prob: &'a [f32],
+    /// `log q_demo(a|s)` of each policy row and of each expert row under a fixed estimate of
+    /// the demonstrations' density, when the learner was given one
+    /// ([`Adversarial::set_demo_density`]; GCL's importance weights).
+    pub demo_log_prob: Option<DemoLogProb<'a>>,
+}
+
+/// Each row's log-density under the fixed estimate of the demonstrations' policy.
+#[derive(Clone, Copy)]
+pub struct DemoLogProb<'a> {
+    /// One per policy row.
+    pub policy: &'a [f32],
+    /// One per expert row.
+    pub expert: &'a [f32],
 }
 
 impl RewardBatch<'_> {
@@ -178,6 +191,9 @@ pub struct Adversarial<R> {
     /// Raw `[s | a]` rows of the expert pairs.
     expert_raw: Mat<f32>,
     input_normalizer: Normalizer,
+    /// A fixed estimate of the demonstrations' policy, whose densities each reward-model
+    /// update receives ([`RewardBatch::demo_log_prob`]).
+    demo_density: Option<PolicySnapshot>,
     steps_per_env: usize,
     rng: nn::Rng,
 }
@@ -235,8 +251,33 @@ impl<R: RewardModel> Adversarial<R> {
             expert,
             expert_raw: raw,
             input_normalizer,
+            demo_density: None,
             rng,
         })
+    }
+
+    /// Gives every reward-model update the log-density of its rows under `snapshot` (a policy
+    /// fitted to the demonstrations, such as behavioural cloning's), with the snapshot's own
+    /// observation statistics.
+    ///
+    /// # Errors
+    /// [`LearnerError::Config`] if the snapshot's dimensions differ from the task's.
+    pub fn set_demo_density(&mut self, snapshot: PolicySnapshot) -> Result<(), LearnerError> {
+        let (obs_dim, act_dim) = (self.expert.obs_dim, self.expert.act_dim);
+        let sizes = snapshot.policy.mean_net().sizes();
+        if sizes.first() != Some(&obs_dim) || sizes.last() != Some(&act_dim) {
+            return Err(LearnerError::Config {
+                learner: self.reward_model.name(),
+                reason: format!(
+                    "the demonstrations' density maps {:?} observations to {:?} actions; \
+                     the task has {obs_dim} and {act_dim}",
+                    sizes.first(),
+                    sizes.last()
+                ),
+            });
+        }
+        self.demo_density = Some(snapshot);
+        Ok(())
     }
 
     /// Continues from `snapshot`'s policy (behavioural cloning's, say) instead of the random
@@ -314,6 +355,14 @@ impl<R: RewardModel> Adversarial<R> {
                 }
             }
             self.input_normalizer.normalize(exp.as_mut());
+            let demo_log_prob = self.demo_density.as_ref().map(|density| {
+                let log_prob = |obs: &Mat<f32>, act: &Mat<f32>| {
+                    let mut obs = obs.clone();
+                    density.obs_normalizer.normalize(obs.as_mut());
+                    density.policy.log_prob(obs.as_ref(), act.as_ref())
+                };
+                (log_prob(&pol_obs, &pol_act), log_prob(&exp_obs, &exp_act))
+            });
             self.agent.obs_normalizer.normalize(pol_obs.as_mut());
             self.agent.obs_normalizer.normalize(exp_obs.as_mut());
             let policy_log_prob = self
@@ -329,6 +378,9 @@ impl<R: RewardModel> Adversarial<R> {
                 expert: exp.as_ref(),
                 policy_log_prob: &policy_log_prob,
                 expert_log_prob: &expert_log_prob,
+                demo_log_prob: demo_log_prob
+                    .as_ref()
+                    .map(|(policy, expert)| DemoLogProb { policy, expert }),
             });
         }
         stats

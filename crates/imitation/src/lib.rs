@@ -17,8 +17,8 @@ mod learner;
 pub mod npz;
 
 pub use adversarial::{
-    Adversarial, AdversarialConfig, InputNormalization, RewardBatch, RewardModel, pairs_matrix,
-    validate_reward_network,
+    Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch, RewardModel,
+    pairs_matrix, validate_reward_network,
 };
 pub use demonstrations::{DemoError, Demonstrations, Pairs};
 pub use evaluation::{
