@@ -33,15 +33,20 @@
 //! and drifts during training. On a task that ends on failure that level decides whether living
 //! longer is rewarded: [`RewardForm::BatchShifted`] pays `r = max_batch c - c`,
 //! never negative, so every step alive is worth at least zero (survival-friendly, like GAIL's
-//! `-log D`). [`RewardForm::NegCost`] pays the raw `-c`. Because it is a per-batch shift,
-//! [`RewardModel::reward`] of a batch depends on the whole batch, not on each row alone. The
-//! default [`RewardForm::Auto`] uses `NegCost` when most demonstrations end by termination
-//! (ending is the goal there) and `BatchShifted` otherwise.
+//! `-log D`). Where ending is the goal (mountain car's flag), the mirror image
+//! [`RewardForm::BatchShiftedDown`] pays `r = min_batch c - c`, never positive, so every step
+//! costs (like GAIL's `log(1 - D)`). [`RewardForm::NegCost`] pays the raw `-c`. Because the
+//! shifts are per batch, [`RewardModel::reward`] of a batch depends on the whole batch, not on
+//! each row alone. The default [`RewardForm::Auto`] uses `BatchShiftedDown` when most
+//! demonstrations end by termination and `BatchShifted` otherwise.
 //!
 //! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
 //! reached scaled score 1.0 after 9 iterations; `NegCost` stayed below 0.05 for 9 iterations
 //! (its costs were mostly positive, so dying early paid) and reached 0.20 after 14, 0.77 after
-//! 15, once the cost's level had drifted below zero.
+//! 15, once the cost's level had drifted below zero. On mountain car (10 trajectories,
+//! 300,000 steps, 5 seeds) `NegCost` scored 0.012 ± 0.015 (wherever the cost's arbitrary level
+//! makes `-c` positive, staying away from the flag pays); `BatchShiftedDown` scored 0.800 ± 0.408 (four seeds
+//! at the expert's 0.99-1.02, seed 0 at -0.02).
 
 use faer::{Mat, MatRef};
 use imitation::{
@@ -55,12 +60,15 @@ use serde::{Deserialize, Serialize};
 /// How the learned cost becomes the policy's reward (see the crate docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
-    /// [`RewardForm::NegCost`] if most demonstrations end by termination (ending is what the
-    /// expert does), else [`RewardForm::BatchShifted`]; resolved by [`gcl`].
+    /// [`RewardForm::BatchShiftedDown`] if most demonstrations end by termination (ending is
+    /// what the expert does), else [`RewardForm::BatchShifted`]; resolved by [`gcl`].
     Auto,
     /// `r = max c - c` over the relabelled batch: the maximum-entropy reward `-c`, shifted to
     /// be non-negative.
     BatchShifted,
+    /// `r = min c - c` over the relabelled batch: `-c` shifted to be never positive, so that
+    /// every step costs and reaching the goal sooner pays.
+    BatchShiftedDown,
     /// `r = -c`, at whatever level the cost network has drifted to.
     NegCost,
 }
@@ -182,6 +190,10 @@ impl RewardModel for CostModel {
         let costs = self.cost(inputs);
         match self.form {
             RewardForm::NegCost => costs.iter().map(|&c| -c).collect(),
+            RewardForm::BatchShiftedDown => {
+                let bottom = costs.iter().copied().fold(f32::INFINITY, f32::min);
+                costs.iter().map(|&c| bottom - c).collect()
+            }
             RewardForm::BatchShifted | RewardForm::Auto => {
                 let top = costs.iter().copied().fold(f32::NEG_INFINITY, f32::max);
                 costs.iter().map(|&c| top - c).collect()
@@ -202,7 +214,7 @@ pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError
     let mut config = config.clone();
     if config.reward == RewardForm::Auto {
         config.reward = if ctx.demos.mostly_terminated() {
-            RewardForm::NegCost
+            RewardForm::BatchShiftedDown
         } else {
             RewardForm::BatchShifted
         };
@@ -345,6 +357,43 @@ mod tests {
         let (r_e, r_p) = r.split_at(64);
         assert!(mean(r_e) > mean(r_p));
         assert!(r.iter().all(|&r| r >= 0.0));
+    }
+
+    #[test]
+    fn each_reward_form_is_minus_the_cost_up_to_its_shift() {
+        let config = GclConfig::for_family(TaskFamily::Basic);
+        let (expert, policy) = batches(32, 5, 5);
+        let rows = RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &[],
+            expert_log_prob: &[],
+            demo_log_prob: None,
+        }
+        .stacked();
+        let mut model = CostModel::new(5, &config, 6);
+        let costs = model.cost(rows.as_ref());
+        let (low, high) = costs
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), &c| {
+                (l.min(c), h.max(c))
+            });
+        for (form, shift, sign_ok) in [
+            (RewardForm::NegCost, 0.0, None),
+            (RewardForm::BatchShifted, high, Some(true)),
+            (RewardForm::BatchShiftedDown, low, Some(false)),
+        ] {
+            model.form = form;
+            let r = model.reward(rows.as_ref());
+            for (&r, &c) in r.iter().zip(&costs) {
+                assert_eq!(r, shift - c, "{form:?}");
+                match sign_ok {
+                    Some(true) => assert!(r >= 0.0, "{form:?} paid {r}"),
+                    Some(false) => assert!(r <= 0.0, "{form:?} paid {r}"),
+                    None => {}
+                }
+            }
+        }
     }
 
     #[test]
