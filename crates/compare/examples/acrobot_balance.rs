@@ -1,4 +1,4 @@
-//! Why the imitation learners do not hold the acrobot up: a diagnostic, about two minutes on one
+//! Why the imitation learners do not hold the acrobot up: a diagnostic, about 30 seconds on one
 //! core.
 //!
 //! ```text
