@@ -107,6 +107,17 @@ impl BcConfig {
     }
 }
 
+/// BC trained on `ctx`'s demonstrations until its validation loss stops falling: the
+/// best-validation policy, as [`Learner::snapshot`] gives it. No environment steps.
+///
+/// # Errors
+/// As [`bc`].
+pub fn fit(config: &BcConfig, ctx: &LearnerContext) -> Result<PolicySnapshot, LearnerError> {
+    let mut learner = bc(config, ctx)?;
+    while !learner.train_iteration()?.finished {}
+    Ok(learner.snapshot())
+}
+
 /// The behavioural-cloning learner.
 pub struct Bc {
     config: BcConfig,

@@ -50,8 +50,8 @@
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, Learner, LearnerContext, LearnerError, RewardBatch,
-    RewardModel, RewardModelStats,
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
+    RewardModelStats,
 };
 use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
@@ -223,9 +223,8 @@ pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError
     let model = CostModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
     let mut learner = Adversarial::new(model, config.adversarial, ctx)?;
     if config.demo_density == DemoDensity::BehaviouralCloning {
-        let mut cloning = bc::bc(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
-        while !cloning.train_iteration()?.finished {}
-        learner.set_demo_density(cloning.snapshot())?;
+        let cloned = bc::fit(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
+        learner.set_demo_density(cloned)?;
     }
     Ok(learner)
 }
@@ -236,13 +235,13 @@ pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError
 /// with the batch's demonstration density where it has one and `π` where it does not.
 fn fused_log_density(batch: &RewardBatch<'_>) -> Vec<f64> {
     let log_pi = batch.expert_log_prob.iter().chain(batch.policy_log_prob);
-    let log_demo: Vec<f32> = match batch.demo_log_prob {
-        Some(demo) => demo.expert.iter().chain(demo.policy).copied().collect(),
-        None => log_pi.clone().copied().collect(),
+    let log_demo = match batch.demo_log_prob {
+        Some(demo) => demo.expert.iter().chain(demo.policy),
+        None => log_pi.clone(),
     };
     log_pi
         .zip(log_demo)
-        .map(|(&log_pi, log_demo)| {
+        .map(|(&log_pi, &log_demo)| {
             log_sum_exp(&[f64::from(log_pi), f64::from(log_demo)]) - std::f64::consts::LN_2
         })
         .collect()

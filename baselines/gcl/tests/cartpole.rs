@@ -114,10 +114,10 @@ fn the_driver_hands_every_update_the_demonstrations_density() {
     plain.train_iteration().unwrap();
     assert!(plain.reward_model().seen.iter().all(Option::is_none));
 
-    let mut cloning = bc::bc(&bc::BcConfig::default(), &ctx).unwrap();
-    while !cloning.train_iteration().unwrap().finished {}
     let mut learner = imitation::Adversarial::new(Recorder::default(), config, &ctx).unwrap();
-    learner.set_demo_density(cloning.snapshot()).unwrap();
+    learner
+        .set_demo_density(bc::fit(&bc::BcConfig::default(), &ctx).unwrap())
+        .unwrap();
     learner.train_iteration().unwrap();
     let seen = &learner.reward_model().seen;
     assert_eq!(seen.len(), 10, "one record per reward update");

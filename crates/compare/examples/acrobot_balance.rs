@@ -23,7 +23,7 @@ use std::sync::Arc;
 use anyhow::Result;
 use envs::{Checked, Env, EnvError, EnvSpec, Step, VecEnv};
 use envs_classic::{Acrobot, AcrobotState};
-use imitation::{ActionMode, Expert, Learner, LearnerContext, PolicySnapshot, evaluate};
+use imitation::{ActionMode, Expert, LearnerContext, PolicySnapshot, evaluate};
 use rand::{Rng, SeedableRng};
 use trpo::{Agent, TrpoConfig, collect, steps_per_env, trpo_step};
 
@@ -105,12 +105,8 @@ fn main() -> Result<()> {
     let make_env: imitation::EnvFactory =
         Arc::new(|| Box::new(envs::make("acrobot").expect("registered")) as Box<dyn Env>);
     let ctx = LearnerContext::with_protocol(spec, demos, 0, make_env);
-    let mut bc = bc::bc(&bc::BcConfig::default(), &ctx)?;
-    while !bc.train_iteration()?.finished {}
-    println!(
-        "behavioural cloning from upright: {}",
-        balance(&bc.snapshot())?
-    );
+    let cloned = bc::fit(&bc::BcConfig::default(), &ctx)?;
+    println!("behavioural cloning from upright: {}", balance(&cloned)?);
 
     let config = TrpoConfig::default();
     let mut envs = VecEnv::new(10, 1, UprightStart::boxed);

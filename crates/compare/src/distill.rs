@@ -17,7 +17,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use envs::{BoxedEnv, Controller, Env, EnvSpec, derive_seed};
-use imitation::{ActionMode, Demonstrations, Learner, LearnerContext, PolicySnapshot, run_episode};
+use imitation::{ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
@@ -199,9 +199,7 @@ fn fit_student(
         Box::new(envs::make(name).expect("task exists")) as Box<dyn Env>
     });
     let ctx = LearnerContext::with_protocol(spec.clone(), data.clone(), seed, make_env);
-    let mut learner = bc::bc(config, &ctx)?;
-    while !learner.train_iteration()?.finished {}
-    Ok(learner.snapshot())
+    Ok(bc::fit(config, &ctx)?)
 }
 
 #[cfg(test)]

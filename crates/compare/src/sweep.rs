@@ -160,24 +160,14 @@ pub struct Summary {
 }
 
 /// A learner's settings: its family's defaults (with the reward form its name selects) and the
-/// `--set` overrides for that name applied.
+/// `--set` overrides for that name applied. Serialised as the inner config alone.
+#[derive(Serialize)]
+#[serde(untagged)]
 enum LearnerConfig {
     Bc(bc::BcConfig),
     Gcl(gcl::GclConfig),
     Gail(gail::GailConfig),
     EbGail(ebgail::EbGailConfig),
-}
-
-impl LearnerConfig {
-    /// The config as JSON, as recorded with each run.
-    fn to_json(&self) -> Result<serde_json::Value> {
-        Ok(match self {
-            Self::Bc(c) => serde_json::to_value(c)?,
-            Self::Gcl(c) => serde_json::to_value(c)?,
-            Self::Gail(c) => serde_json::to_value(c)?,
-            Self::EbGail(c) => serde_json::to_value(c)?,
-        })
-    }
 }
 
 /// The config of the learner called `name` (see [`LEARNERS`]).
@@ -197,25 +187,21 @@ fn learner_config(name: &str, family: TaskFamily, overrides: &[Override]) -> Res
             overrides,
         )?),
         "gail" | "gail-logit" => {
-            let reward = if name == "gail-logit" {
-                gail::RewardForm::Logit
-            } else {
-                gail::RewardForm::Auto
-            };
             let default = gail::GailConfig {
-                reward,
+                reward: match name {
+                    "gail-logit" => gail::RewardForm::Logit,
+                    _ => gail::RewardForm::Auto,
+                },
                 ..gail::GailConfig::for_family(family)
             };
             LearnerConfig::Gail(overrides::apply(name, default, overrides)?)
         }
         "ebgail" | "ebgail-paper" => {
-            let reward = if name == "ebgail-paper" {
-                ebgail::RewardForm::Paper
-            } else {
-                ebgail::RewardForm::Auto
-            };
             let default = ebgail::EbGailConfig {
-                reward,
+                reward: match name {
+                    "ebgail-paper" => ebgail::RewardForm::Paper,
+                    _ => ebgail::RewardForm::Auto,
+                },
                 ..ebgail::EbGailConfig::for_family(family)
             };
             LearnerConfig::EbGail(overrides::apply(name, default, overrides)?)
@@ -227,10 +213,10 @@ fn learner_config(name: &str, family: TaskFamily, overrides: &[Override]) -> Res
     })
 }
 
-/// Builds a learner by name from its default config with `overrides` applied, its policy
-/// started as `warm_start` says.
+/// Builds a learner from its config, its policy started as `warm_start` says (BC's policy with
+/// the `bc.` overrides applied).
 fn build(
-    name: &str,
+    config: LearnerConfig,
     ctx: &LearnerContext,
     warm_start: WarmStart,
     overrides: &[Override],
@@ -241,7 +227,7 @@ fn build(
             WarmStart::Bc => Some(behaviour_cloned(ctx, overrides)?),
         })
     };
-    Ok(match learner_config(name, ctx.spec.family, overrides)? {
+    Ok(match config {
         LearnerConfig::Bc(config) => Box::new(bc::bc(&config, ctx)?),
         LearnerConfig::Gcl(config) => started(gcl::gcl(&config, ctx)?, start()?)?,
         LearnerConfig::Gail(config) => started(gail::gail(&config, ctx)?, start()?)?,
@@ -295,9 +281,7 @@ fn started<R: RewardModel + 'static>(
 
 /// The `bc` learner trained to completion on `ctx`'s demonstrations (no environment steps).
 fn behaviour_cloned(ctx: &LearnerContext, overrides: &[Override]) -> Result<PolicySnapshot> {
-    let mut learner = bc::bc(&bc_config(ctx, overrides)?, ctx)?;
-    while !learner.train_iteration()?.finished {}
-    Ok(learner.snapshot())
+    Ok(bc::fit(&bc_config(ctx, overrides)?, ctx)?)
 }
 
 /// Checks `--learners` before anything runs.
@@ -360,8 +344,9 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         let path = out
             .join("runs")
             .join(format!("{learner_name}-seed{seed}.json"));
-        let config = learner_config(&learner_name, spec.family, &overrides)?.to_json()?;
-        if let Some(done) = read_run(&path, settings, &config) {
+        let config = learner_config(&learner_name, spec.family, &overrides)?;
+        let config_json = serde_json::to_value(&config)?;
+        if let Some(done) = read_run(&path, settings, &config_json) {
             bar.inc(settings.budget);
             results.push(done);
             continue;
@@ -369,7 +354,7 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
         let ctx =
             LearnerContext::with_protocol(spec.clone(), demos.clone(), seed, make_env.clone());
         let started = Instant::now();
-        let mut learner = build(&learner_name, &ctx, settings.warm_start, &overrides)?;
+        let mut learner = build(config, &ctx, settings.warm_start, &overrides)?;
         let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
         while steps < settings.budget {
             let report = learner.train_iteration()?;
@@ -409,7 +394,7 @@ pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Re
             iterations,
             wall_seconds: started.elapsed().as_secs_f64(),
             curve,
-            config: Some(config),
+            config: Some(config_json),
         };
         // Through `suspend`, so the line shows whether or not the bar is drawn (it is hidden
         // when stderr is not a terminal).
@@ -571,9 +556,10 @@ mod tests {
         let ctx = cartpole_context();
         let cloned = actions(&behaviour_cloned(&ctx, &[]).unwrap());
         for name in ["gcl", "gail", "ebgail"] {
-            let warm = build(name, &ctx, WarmStart::Bc, &[]).unwrap();
+            let config = || learner_config(name, ctx.spec.family, &[]).unwrap();
+            let warm = build(config(), &ctx, WarmStart::Bc, &[]).unwrap();
             assert_eq!(actions(&warm.snapshot()), cloned, "{name}");
-            let cold = build(name, &ctx, WarmStart::None, &[]).unwrap();
+            let cold = build(config(), &ctx, WarmStart::None, &[]).unwrap();
             assert_ne!(actions(&cold.snapshot()), cloned, "{name}");
         }
     }
@@ -602,7 +588,7 @@ mod tests {
                 lr,
                 ..gcl::GclConfig::for_family(spec.family)
             };
-            LearnerConfig::Gcl(gcl).to_json().unwrap()
+            serde_json::to_value(LearnerConfig::Gcl(gcl)).unwrap()
         };
         let dir = std::env::temp_dir().join(format!("compare-reuse-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -265,14 +265,14 @@ impl<R: RewardModel> Adversarial<R> {
     pub fn set_demo_density(&mut self, snapshot: PolicySnapshot) -> Result<(), LearnerError> {
         let (obs_dim, act_dim) = (self.expert.obs_dim, self.expert.act_dim);
         let sizes = snapshot.policy.mean_net().sizes();
-        if sizes.first() != Some(&obs_dim) || sizes.last() != Some(&act_dim) {
+        let (ours, theirs) = ((obs_dim, act_dim), (sizes[0], sizes[sizes.len() - 1]));
+        if ours != theirs {
             return Err(LearnerError::Config {
                 learner: self.reward_model.name(),
                 reason: format!(
-                    "the demonstrations' density maps {:?} observations to {:?} actions; \
-                     the task has {obs_dim} and {act_dim}",
-                    sizes.first(),
-                    sizes.last()
+                    "the demonstrations' density maps {} observations to {} actions; the \
+                     task has {obs_dim} and {act_dim}",
+                    theirs.0, theirs.1
                 ),
             });
         }
@@ -336,6 +336,8 @@ impl<R: RewardModel> Adversarial<R> {
         let mut pol_act = Mat::<f32>::zeros(mb, ad);
         let mut exp_obs = Mat::<f32>::zeros(mb, od);
         let mut exp_act = Mat::<f32>::zeros(mb, ad);
+        // The same observations under the demonstration density's own statistics.
+        let (mut demo_pol_obs, mut demo_exp_obs) = (Mat::<f32>::zeros(mb, od), Mat::zeros(mb, od));
         let mut stats = RewardModelStats::default();
         for _ in 0..self.config.reward_updates {
             for r in 0..mb {
@@ -356,12 +358,15 @@ impl<R: RewardModel> Adversarial<R> {
             }
             self.input_normalizer.normalize(exp.as_mut());
             let demo_log_prob = self.demo_density.as_ref().map(|density| {
-                let log_prob = |obs: &Mat<f32>, act: &Mat<f32>| {
-                    let mut obs = obs.clone();
-                    density.obs_normalizer.normalize(obs.as_mut());
-                    density.policy.log_prob(obs.as_ref(), act.as_ref())
+                let log_prob = |obs: &Mat<f32>, normalized: &mut Mat<f32>, act: &Mat<f32>| {
+                    normalized.copy_from(obs);
+                    density.obs_normalizer.normalize(normalized.as_mut());
+                    density.policy.log_prob(normalized.as_ref(), act.as_ref())
                 };
-                (log_prob(&pol_obs, &pol_act), log_prob(&exp_obs, &exp_act))
+                (
+                    log_prob(&pol_obs, &mut demo_pol_obs, &pol_act),
+                    log_prob(&exp_obs, &mut demo_exp_obs, &exp_act),
+                )
             });
             self.agent.obs_normalizer.normalize(pol_obs.as_mut());
             self.agent.obs_normalizer.normalize(exp_obs.as_mut());
