@@ -14,10 +14,11 @@
 //! same demonstrations before training starts (its standard deviation is the cloning error).
 //! The simpler choice, `q_demo = π` ([`DemoDensity::Policy`], so `q = π`), breaks down once
 //! actions have a few dimensions: the expert's actions are rare under the policy, so the
-//! expert rows' `exp(-c) / q` dwarf the policy rows'. Measured on Hopper (seed 0): the expert
-//! rows held 65-97% of the importance weight, a single row up to 73%, the policy rows got
-//! almost no gradient, and the scaled score fell from 0.81 at 3M steps to 0.05 at 5M; with
-//! BC's density the same run ends at 0.94. Including the expert batch in the sum bounds the
+//! expert rows' `exp(-c) / q` dwarf the policy rows'. Measured on Hopper (seed 0, weights
+//! logged by a scratch edit of [`CostModel::update`]): the expert rows held 65-97% of the
+//! importance weight, a single row up to 73%, the policy rows got almost no gradient, and the
+//! scaled score fell from 0.81 at 3M steps to 0.05 at 5M (`compare --task hopper --learners
+//! gcl --set gcl.demo_density=Policy`); with BC's density the same run ends at 0.94. Including the expert batch in the sum bounds the
 //! loss from below (without it the cost of the few policy samples could run to infinity).
 //!
 //! The gradient with respect to each cost is exact: `+1/B` for each of the `B` expert rows
@@ -44,7 +45,8 @@
 //! reached scaled score 1.0 after 9 iterations; `NegCost` stayed below 0.05 for 9 iterations
 //! (its costs were mostly positive, so dying early paid) and reached 0.20 after 14, 0.77 after
 //! 15, once the cost's level had drifted below zero. On mountain car (10 trajectories,
-//! 300,000 steps, 5 seeds) `NegCost` scored 0.012 ± 0.015 (wherever the cost's arbitrary level
+//! 300,000 steps, 5 seeds; `compare --task mountain-car --learners gcl --set
+//! gcl.reward=NegCost`) `NegCost` scored 0.012 ± 0.015 (wherever the cost's arbitrary level
 //! makes `-c` positive, staying away from the flag pays); `BatchShiftedDown` scored 0.800 ± 0.408 (four seeds
 //! at the expert's 0.99-1.02, seed 0 at -0.02).
 

@@ -6,8 +6,9 @@
 //! cargo run --release -p nn --example upper_state
 //! ```
 //!
-//! Measured on the project's machine (Sapphire Rapids Xeon): 2.7 ns per call before, about
-//! 140 ns after a bare faer product, 2.6 ns after the clear and after `Mlp::predict`.
+//! Measured on the project's machine (Sapphire Rapids Xeon), idle: 2.7 ns per call before,
+//! about 140 ns after a bare faer product, 2.6 ns after the clear and after `Mlp::predict`;
+//! with the other core busy 3.5-4.1 ns before, 166 ns after, 3.7-4.8 ns after the clear.
 
 use std::hint::black_box;
 use std::time::Instant;
