@@ -27,7 +27,11 @@
 //! - [`RewardForm::Logit`]: `r = log(1 - D) - log D = -z`, zero where the discriminator cannot
 //!   tell: no sign bias either way (AIRL's reward; `compare --learners gail-logit`).
 //! - [`RewardForm::Auto`] (default) picks `LogOneMinusD` when most demonstrations end by
-//!   termination and `PositiveNegLogD` otherwise, as GAIL's code chose the sign per task.
+//!   termination and `PositiveNegLogD` otherwise, as GAIL's code chose the sign per task. With
+//!   absorbing states (`adversarial.absorbing`, see the `imitation` driver) a terminated
+//!   episode goes on to the horizon in the absorbing state, whose own `-log D` decides whether
+//!   ending pays, so every episode is one that does not terminate and `Auto` picks
+//!   `PositiveNegLogD` whatever the demonstrations do.
 //!
 //! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
 //! reached scaled score 1.0 after 8 iterations; `LogOneMinusD` stayed at or below 0.006 for 15
@@ -47,7 +51,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
     /// [`RewardForm::LogOneMinusD`] if most demonstrations end by termination (ending is what
-    /// the expert does), else [`RewardForm::PositiveNegLogD`]; resolved by [`gail`].
+    /// the expert does) and absorbing states are off, else [`RewardForm::PositiveNegLogD`];
+    /// resolved by [`gail`].
     Auto,
     /// `r = -log D = softplus(-z)`, positive: GAIL's code, survival-friendly.
     PositiveNegLogD,
@@ -121,6 +126,11 @@ impl Discriminator {
     pub fn logits_policy_is_high(&self, x: MatRef<'_, f32>) -> Vec<f32> {
         let z = self.net.net().predict(x);
         (0..z.nrows()).map(|i| z[(i, 0)]).collect()
+    }
+
+    /// How `D` becomes the reward ([`gail`] resolves [`RewardForm::Auto`]).
+    pub fn reward_form(&self) -> RewardForm {
+        self.form
     }
 
     /// `D = sigmoid(z)`, the probability that each row came from the policy.
@@ -207,13 +217,13 @@ pub fn gail(config: &GailConfig, ctx: &LearnerContext) -> Result<Gail, LearnerEr
     config.validate()?;
     let mut config = config.clone();
     if config.reward == RewardForm::Auto {
-        config.reward = if ctx.demos.mostly_terminated() {
+        config.reward = if config.adversarial.auto_reward_pays_for_ending(&ctx.demos) {
             RewardForm::LogOneMinusD
         } else {
             RewardForm::PositiveNegLogD
         };
     }
-    let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
+    let dim = config.adversarial.reward_input_dim(&ctx.spec);
     let model = Discriminator::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
     Adversarial::new(model, config.adversarial, ctx)
 }

@@ -39,7 +39,11 @@
 //! costs (like GAIL's `log(1 - D)`). [`RewardForm::NegCost`] pays the raw `-c`. Because the
 //! shifts are per batch, [`RewardModel::reward`] of a batch depends on the whole batch, not on
 //! each row alone. The default [`RewardForm::Auto`] uses `BatchShiftedDown` when most
-//! demonstrations end by termination and `BatchShifted` otherwise.
+//! demonstrations end by termination and `BatchShifted` otherwise. With absorbing states
+//! (`adversarial.absorbing`, see the `imitation` driver) a terminated episode goes on to the
+//! horizon in the absorbing state, whose learned cost decides whether ending pays, so every
+//! episode is one that does not terminate and `Auto` takes `BatchShifted` whatever the
+//! demonstrations do (the absorbing pair is relabelled with the batch and shares its shift).
 //!
 //! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
 //! reached scaled score 1.0 after 9 iterations; `NegCost` stayed below 0.05 for 9 iterations
@@ -63,7 +67,8 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
     /// [`RewardForm::BatchShiftedDown`] if most demonstrations end by termination (ending is
-    /// what the expert does), else [`RewardForm::BatchShifted`]; resolved by [`gcl`].
+    /// what the expert does) and absorbing states are off, else [`RewardForm::BatchShifted`];
+    /// resolved by [`gcl`].
     Auto,
     /// `r = max c - c` over the relabelled batch: the maximum-entropy reward `-c`, shifted to
     /// be non-negative.
@@ -153,6 +158,11 @@ impl CostModel {
         (0..c.nrows()).map(|i| c[(i, 0)]).collect()
     }
 
+    /// How the cost becomes the reward ([`gcl`] resolves [`RewardForm::Auto`]).
+    pub fn reward_form(&self) -> RewardForm {
+        self.form
+    }
+
     /// `L_cost` on a batch, without updating (for tests and logs).
     pub fn loss(&self, batch: &RewardBatch<'_>) -> f64 {
         let costs = [self.cost(batch.expert), self.cost(batch.policy)].concat();
@@ -215,13 +225,13 @@ pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError
     config.validate()?;
     let mut config = config.clone();
     if config.reward == RewardForm::Auto {
-        config.reward = if ctx.demos.mostly_terminated() {
+        config.reward = if config.adversarial.auto_reward_pays_for_ending(&ctx.demos) {
             RewardForm::BatchShiftedDown
         } else {
             RewardForm::BatchShifted
         };
     }
-    let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
+    let dim = config.adversarial.reward_input_dim(&ctx.spec);
     let model = CostModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
     let mut learner = Adversarial::new(model, config.adversarial, ctx)?;
     if config.demo_density == DemoDensity::BehaviouralCloning {

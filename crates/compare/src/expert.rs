@@ -498,6 +498,47 @@ fn finish(
     Ok(meta)
 }
 
+/// Records more demonstrations from a committed expert, unchanged: the sampled episodes come
+/// from the same consecutive seeds with the same rejection, so the first ones are exactly the
+/// committed demonstrations (checked, bit for bit) and `meta.json` only gains the new
+/// episodes' returns and rejections. Returns the updated metadata.
+///
+/// # Errors
+/// If the expert is missing or invalid, `episodes` is not more than it has, the re-recorded
+/// episodes differ from the committed ones (the expert or the physics changed), or a file
+/// cannot be written.
+pub fn extend_demos(task: &str, experts_dir: &Path, episodes: usize) -> Result<ExpertMeta> {
+    let spec = envs::make(task)?.spec().clone();
+    let dir = experts_dir.join(spec.name);
+    let expert = imitation::Expert::load(&dir, &spec)?;
+    let have = expert.demos.num_episodes();
+    anyhow::ensure!(
+        episodes > have,
+        "--episodes {episodes}: {} already holds {have} demonstrations",
+        dir.join("demos.npz").display()
+    );
+    let recipe = recipe(&spec);
+    let make = || envs::make(spec.name).expect("task exists");
+    let (demos, rejected_demos) =
+        record_demos(&expert.snapshot, make, episodes, &recipe.criterion)?;
+    anyhow::ensure!(
+        demos.first_episodes(have)? == expert.demos,
+        "{}: the first {have} re-recorded episodes differ from the committed ones, so the \
+         expert or the task's dynamics changed; the demonstrations were left as they were",
+        dir.display()
+    );
+    let meta = ExpertMeta {
+        demo_returns: demos.episode_returns(),
+        rejected_demos,
+        ..expert.meta
+    };
+    demos.save(&dir.join("demos.npz"))?;
+    let path = dir.join("meta.json");
+    write_atomically(&path, serde_json::to_string_pretty(&meta)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    Ok(meta)
+}
+
 /// Episodes of the screening stage of a selection evaluation.
 const SCREEN_EPISODES: usize = 10;
 

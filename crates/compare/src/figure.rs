@@ -1,5 +1,8 @@
-//! Figures: the paper's Figure 2 (scaled score per learner, mean and spread over seeds) for one
-//! task or for every task on one sheet, and the learning curves of a task.
+//! Figures: the scores of one comparison (scaled score per learner, mean and spread over
+//! seeds), its learning curves, the paper's Figure 2 as one sheet (a panel per task, scaled
+//! score against the number of expert trajectories, IQM with its 95% interval), and the
+//! aggregate plot (each learner's IQM across the grid, and EB-GAIL's probability of
+//! improvement over the others). A learner has one colour in every figure.
 //!
 //! Each figure is written as SVG by hand (readable, diffable, no plotting dependency) and
 //! rendered to PNG from that same SVG with resvg, so the two never disagree. Text in the PNG
@@ -10,6 +13,7 @@ use std::fmt::Write as _;
 
 use anyhow::{Context, Result};
 
+use crate::grid::{Aggregate, TaskGrid};
 use crate::sweep::{RunResult, Summary};
 
 /// Size of a one-task figure, and of each panel of a sheet.
@@ -20,14 +24,21 @@ const LEFT: f64 = 70.0;
 const RIGHT: f64 = 60.0;
 const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
-/// Panels per row of a sheet.
-const SHEET_COLUMNS: usize = 3;
 /// Pixels per SVG unit in the PNGs (sharp on high-density screens and in papers).
 const PNG_SCALE: f32 = 2.0;
-/// One colour per learner, in the order of `sweep::LEARNERS`-ordered results.
+/// One colour per learner of `sweep::LEARNERS`, in that order.
 const COLORS: &[&str] = &[
     "#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
 ];
+
+/// The colour of a learner, the same in every figure whatever the order of `--learners`.
+fn color_of(learner: &str) -> &'static str {
+    let k = crate::sweep::LEARNERS
+        .iter()
+        .position(|&l| l == learner)
+        .unwrap_or(COLORS.len() - 1);
+    COLORS[k % COLORS.len()]
+}
 
 /// Where a panel sits on its page.
 #[derive(Clone, Copy)]
@@ -131,31 +142,6 @@ pub fn scores_svg(summary: &Summary) -> String {
     page(WIDTH, HEIGHT, &body)
 }
 
-/// Every task's scores on one sheet, `SHEET_COLUMNS` panels per row, in the order given.
-pub fn sheet_svg(summaries: &[Summary]) -> String {
-    let mut body = String::new();
-    for (k, summary) in summaries.iter().enumerate() {
-        let panel = Panel {
-            x: (k % SHEET_COLUMNS) as f64 * WIDTH,
-            y: (k / SHEET_COLUMNS) as f64 * HEIGHT,
-        };
-        scores_panel(
-            &mut body,
-            panel,
-            summary,
-            &format!(
-                "{} ({} traj., {} steps)",
-                summary.task,
-                summary.trajectories,
-                steps_label(summary.budget)
-            ),
-        );
-    }
-    let columns = summaries.len().clamp(1, SHEET_COLUMNS);
-    let rows = summaries.len().div_ceil(SHEET_COLUMNS).max(1);
-    page(columns as f64 * WIDTH, rows as f64 * HEIGHT, &body)
-}
-
 /// Bars of the mean scaled score per learner with whiskers of one standard deviation, and each
 /// seed's score as a dot.
 fn scores_panel(out: &mut String, panel: Panel, summary: &Summary, title: &str) {
@@ -171,7 +157,7 @@ fn scores_panel(out: &mut String, panel: Panel, summary: &Summary, title: &str) 
     let slot = panel.plot_width() / summary.learners.len().max(1) as f64;
     let names_y = panel.y + HEIGHT - BOTTOM;
     for (k, l) in summary.learners.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
+        let color = color_of(&l.name);
         let cx = panel.x + LEFT + slot * (k as f64 + 0.5);
         let (top, base) = (y(l.mean.max(0.0)), y(l.mean.min(0.0)));
         let _ = writeln!(
@@ -212,16 +198,7 @@ pub fn curves_svg(task: &str, budget: u64, learners: &[String], runs: &[RunResul
     let mut series = Vec::new();
     for name in learners {
         let mine: Vec<&RunResult> = runs.iter().filter(|r| &r.learner == name).collect();
-        let longest = mine.iter().map(|r| r.curve.len()).max().unwrap_or(0);
-        let mut points = Vec::new();
-        for i in 0..longest {
-            let at: Vec<(u64, f64)> = mine
-                .iter()
-                .filter_map(|r| r.curve.get(i).copied())
-                .collect();
-            let steps = at.iter().map(|p| p.0).max().unwrap_or(0);
-            points.push((steps, at.iter().map(|p| p.1).sum::<f64>() / at.len() as f64));
-        }
+        let mut points = crate::sweep::mean_curve(&mine);
         if points.iter().all(|p| p.0 == 0) {
             let final_mean =
                 mine.iter().map(|r| r.final_score).sum::<f64>() / mine.len().max(1) as f64;
@@ -257,7 +234,7 @@ pub fn curves_svg(task: &str, budget: u64, learners: &[String], runs: &[RunResul
         HEIGHT - 16.0
     );
     for (k, (name, points)) in series.iter().enumerate() {
-        let color = COLORS[k % COLORS.len()];
+        let color = color_of(name);
         let path: Vec<String> = points
             .iter()
             .map(|&(s, v)| format!("{:.1},{:.1}", x(s), y(v)))
@@ -278,6 +255,321 @@ pub fn curves_svg(task: &str, budget: u64, learners: &[String], runs: &[RunResul
         );
     }
     page(WIDTH, HEIGHT, &out)
+}
+
+/// Layout of the Figure-2 sheet: small panels with large type, so that the sheet stays
+/// readable when shown at about 1,000 pixels wide (a README column).
+mod sheet {
+    /// Size of one panel.
+    pub const W: f64 = 340.0;
+    pub const H: f64 = 290.0;
+    /// Plot margins inside a panel.
+    pub const LEFT: f64 = 58.0;
+    pub const RIGHT: f64 = 14.0;
+    pub const TOP: f64 = 38.0;
+    pub const BOTTOM: f64 = 52.0;
+    /// Panels per row.
+    pub const COLUMNS: usize = 4;
+    /// Height of the legend band above the panels.
+    pub const LEGEND: f64 = 44.0;
+    /// Type sizes: titles, tick labels, axis names.
+    pub const TITLE: f64 = 19.0;
+    pub const TICK: f64 = 15.0;
+    pub const LABEL: f64 = 15.0;
+}
+
+/// The paper's Figure 2 as one sheet: a panel per task (in the order given, which the harness
+/// keeps as the paper's), x = expert trajectories, y = scaled score with the expert (1) and
+/// random (0) levels drawn, one line per learner through its IQM over seeds with its 95%
+/// bootstrap interval as a band.
+pub fn figure2_svg(tasks: &[TaskGrid]) -> String {
+    use sheet::*;
+    let mut body = String::new();
+    let mut learners: Vec<&str> = Vec::new();
+    for l in tasks
+        .iter()
+        .flat_map(|t| &t.sizes)
+        .flat_map(|s| &s.learners)
+    {
+        if !learners.contains(&l.name.as_str()) {
+            learners.push(&l.name);
+        }
+    }
+    // The legend, once for the sheet.
+    let mut x = LEFT;
+    for name in &learners {
+        let _ = writeln!(
+            body,
+            "<rect x=\"{x:.1}\" y=\"16\" width=\"26\" height=\"5\" fill=\"{}\"/><text x=\"{:.1}\" y=\"24\" font-size=\"{TITLE}\">{}</text>",
+            color_of(name),
+            x + 32.0,
+            escape(&display_name(name))
+        );
+        x += 44.0 + 11.0 * display_name(name).len() as f64;
+    }
+    for (k, task) in tasks.iter().enumerate() {
+        let (px, py) = ((k % COLUMNS) as f64 * W, LEGEND + (k / COLUMNS) as f64 * H);
+        figure2_panel(&mut body, px, py, task);
+    }
+    let columns = tasks.len().clamp(1, COLUMNS);
+    let rows = tasks.len().div_ceil(COLUMNS).max(1);
+    page(columns as f64 * W, LEGEND + rows as f64 * H, &body)
+}
+
+/// The learner's name as figures show it.
+fn display_name(name: &str) -> String {
+    match name {
+        "bc" => "BC".into(),
+        "gcl" => "GCL".into(),
+        "gail" => "GAIL".into(),
+        "ebgail" => "EB-GAIL".into(),
+        other => other.into(),
+    }
+}
+
+fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
+    use sheet::*;
+    let (pw, ph) = (W - LEFT - RIGHT, H - TOP - BOTTOM);
+    let point = |l: &crate::sweep::LearnerSummary| {
+        l.iqm
+            .map_or((l.mean, l.mean, l.mean), |i| (i.point, i.lo, i.hi))
+    };
+    let range = y_range(task.sizes.iter().flat_map(|s| &s.learners).flat_map(|l| {
+        let (p, lo, hi) = point(l);
+        [p, lo, hi]
+    }));
+    let (lo, hi) = range;
+    let y = |v: f64| py + TOP + (hi - v) / (hi - lo) * ph;
+    let sizes: Vec<usize> = task.sizes.iter().map(|s| s.trajectories).collect();
+    let (first, last) = (
+        *sizes.first().unwrap_or(&0) as f64,
+        *sizes.last().unwrap_or(&0) as f64,
+    );
+    // Linear in the number of trajectories; a single size sits in the middle.
+    let x = |n: usize| {
+        if last > first {
+            px + LEFT + 12.0 + (n as f64 - first) / (last - first) * (pw - 24.0)
+        } else {
+            px + LEFT + pw / 2.0
+        }
+    };
+    let budget = task.sizes.first().map_or(0, |s| s.budget);
+    let _ = writeln!(
+        out,
+        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"{TITLE}\">{} ({} steps)</text>",
+        px + LEFT + pw / 2.0,
+        py + 24.0,
+        escape(&task.task),
+        steps_label(budget)
+    );
+    // Grid lines every 0.5 (every 0.2 on narrow ranges), then expert and random.
+    let step = if hi - lo > 2.0 { 0.5 } else { 0.2 };
+    let (x0, x1) = (px + LEFT, px + W - RIGHT);
+    let mut v = (lo / step).ceil() * step;
+    while v <= hi + 1e-9 {
+        let label = if v.abs() < 1e-9 { 0.0 } else { v };
+        let yv = y(v);
+        let _ = writeln!(
+            out,
+            "<line x1=\"{x0:.1}\" x2=\"{x1:.1}\" y1=\"{yv:.1}\" y2=\"{yv:.1}\" stroke=\"#e4e4e4\"/><text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\" font-size=\"{TICK}\">{label:.1}</text>",
+            x0 - 5.0,
+            yv + 5.0
+        );
+        v += step;
+    }
+    for level in [1.0, 0.0] {
+        let _ = writeln!(
+            out,
+            "<line x1=\"{x0:.1}\" x2=\"{x1:.1}\" y1=\"{yv:.1}\" y2=\"{yv:.1}\" stroke=\"#777\" stroke-dasharray=\"5 4\"/>",
+            yv = y(level)
+        );
+    }
+    for &n in &sizes {
+        let _ = writeln!(
+            out,
+            "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"{TICK}\">{n}</text>",
+            x(n),
+            py + H - BOTTOM + 19.0
+        );
+    }
+    let _ = writeln!(
+        out,
+        "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"{LABEL}\">expert trajectories</text>",
+        px + LEFT + pw / 2.0,
+        py + H - 12.0
+    );
+    let _ = writeln!(
+        out,
+        "<text transform=\"translate({:.1} {:.1}) rotate(-90)\" text-anchor=\"middle\" font-size=\"{LABEL}\">scaled score</text>",
+        px + 15.0,
+        py + TOP + ph / 2.0
+    );
+    let mut names: Vec<&str> = Vec::new();
+    for l in task.sizes.iter().flat_map(|s| &s.learners) {
+        if !names.contains(&l.name.as_str()) {
+            names.push(&l.name);
+        }
+    }
+    for name in names {
+        let color = color_of(name);
+        let series: Vec<(usize, (f64, f64, f64))> = task
+            .sizes
+            .iter()
+            .filter_map(|s| {
+                let l = s.learners.iter().find(|l| l.name == name)?;
+                (!l.scores.is_empty()).then(|| (s.trajectories, point(l)))
+            })
+            .collect();
+        if series.len() > 1 {
+            let upper = series
+                .iter()
+                .map(|(n, p)| format!("{:.1},{:.1}", x(*n), y(p.2)));
+            let lower = series
+                .iter()
+                .rev()
+                .map(|(n, p)| format!("{:.1},{:.1}", x(*n), y(p.1)));
+            let band: Vec<String> = upper.chain(lower).collect();
+            let _ = writeln!(
+                out,
+                "<polygon points=\"{}\" fill=\"{color}\" fill-opacity=\"0.18\" stroke=\"none\"/>",
+                band.join(" ")
+            );
+            let line: Vec<String> = series
+                .iter()
+                .map(|(n, p)| format!("{:.1},{:.1}", x(*n), y(p.0)))
+                .collect();
+            let _ = writeln!(
+                out,
+                "<polyline points=\"{}\" fill=\"none\" stroke=\"{color}\" stroke-width=\"2.5\"/>",
+                line.join(" ")
+            );
+        }
+        for (n, (p, lo, hi)) in &series {
+            let cx = x(*n);
+            // The interval as a whisker too, so that a single size still shows it.
+            let _ = writeln!(
+                out,
+                "<line x1=\"{cx:.1}\" x2=\"{cx:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"{color}\" stroke-width=\"1.5\"/><circle cx=\"{cx:.1}\" cy=\"{:.1}\" r=\"3.5\" fill=\"{color}\"/>",
+                y(*lo),
+                y(*hi),
+                y(*p)
+            );
+        }
+    }
+}
+
+/// The aggregate plot: each learner's IQM across the grid with its interval (left), and the
+/// probability that EB-GAIL beats each other learner with its interval (right; 0.5 is a tie).
+pub fn aggregate_svg(a: &Aggregate) -> String {
+    const ROW: f64 = 44.0;
+    const PANEL: f64 = 520.0;
+    const NAMES: f64 = 150.0;
+    const TOP: f64 = 72.0;
+    const PAD: f64 = 30.0;
+    let rows = a.learners.len().max(a.improvement.len()).max(1);
+    let height = TOP + rows as f64 * ROW + 60.0;
+    let mut body = String::new();
+    let pct = 100.0 * a.confidence;
+    let headings = [
+        format!("IQM of scaled scores ({pct:.0}% CI)"),
+        format!("P(EB-GAIL > X) ({pct:.0}% CI)"),
+    ];
+    for (k, heading) in headings.iter().enumerate() {
+        let _ = writeln!(
+            body,
+            "<text x=\"{:.1}\" y=\"30\" text-anchor=\"middle\" font-size=\"20\">{}</text>",
+            k as f64 * PANEL + NAMES + (PANEL - NAMES - PAD) / 2.0,
+            escape(heading)
+        );
+    }
+    let _ = writeln!(
+        body,
+        "<text x=\"{:.1}\" y=\"54\" text-anchor=\"middle\" font-size=\"15\" fill=\"#555\">across {} comparisons (task x dataset size), stratified bootstrap, {} resamples</text>",
+        PANEL, a.comparisons, a.resamples
+    );
+    // One interval row: a name, a bar from lo to hi and a dot at the point.
+    let mut interval_rows = |panel: usize,
+                             lo_hi: (f64, f64),
+                             items: Vec<(String, &'static str, stats::Interval)>,
+                             marks: &[f64]| {
+        let x0 = panel as f64 * PANEL + NAMES;
+        let w = PANEL - NAMES - PAD;
+        let (lo, hi) = lo_hi;
+        let x = |v: f64| x0 + (v - lo) / (hi - lo) * w;
+        let bottom = TOP + rows as f64 * ROW;
+        for &m in marks {
+            let _ = writeln!(
+                body,
+                "<line x1=\"{xm:.1}\" x2=\"{xm:.1}\" y1=\"{TOP:.1}\" y2=\"{bottom:.1}\" stroke=\"#888\" stroke-dasharray=\"5 4\"/>",
+                xm = x(m)
+            );
+        }
+        let ticks = 5;
+        for t in 0..=ticks {
+            let v = lo + (hi - lo) * t as f64 / ticks as f64;
+            let _ = writeln!(
+                body,
+                "<line x1=\"{xv:.1}\" x2=\"{xv:.1}\" y1=\"{bottom:.1}\" y2=\"{:.1}\" stroke=\"#444\"/><text x=\"{xv:.1}\" y=\"{:.1}\" text-anchor=\"middle\" font-size=\"15\">{v:.2}</text>",
+                bottom + 5.0,
+                bottom + 24.0,
+                xv = x(v)
+            );
+        }
+        for (row, (name, color, i)) in items.iter().enumerate() {
+            let cy = TOP + (row as f64 + 0.5) * ROW;
+            let _ = writeln!(
+                body,
+                "<text x=\"{:.1}\" y=\"{:.1}\" text-anchor=\"end\" font-size=\"17\">{}</text><rect x=\"{:.1}\" y=\"{:.1}\" width=\"{:.1}\" height=\"16\" fill=\"{color}\" fill-opacity=\"0.55\"/><line x1=\"{xp:.1}\" x2=\"{xp:.1}\" y1=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\" stroke-width=\"2.5\"/>",
+                x0 - 10.0,
+                cy + 6.0,
+                escape(name),
+                x(i.lo),
+                cy - 8.0,
+                (x(i.hi) - x(i.lo)).max(1.5),
+                cy - 11.0,
+                cy + 11.0,
+                xp = x(i.point)
+            );
+        }
+    };
+    let lo = a
+        .learners
+        .iter()
+        .map(|l| l.iqm.lo)
+        .fold(0.0f64, f64::min)
+        .floor();
+    let hi = a
+        .learners
+        .iter()
+        .map(|l| l.iqm.hi)
+        .fold(1.0f64, f64::max)
+        .max(1.0);
+    let hi = (hi * 5.0).ceil() / 5.0;
+    interval_rows(
+        0,
+        (lo, hi),
+        a.learners
+            .iter()
+            .map(|l| (display_name(&l.name), color_of(&l.name), l.iqm))
+            .collect(),
+        &[0.0, 1.0],
+    );
+    interval_rows(
+        1,
+        (0.0, 1.0),
+        a.improvement
+            .iter()
+            .map(|i| {
+                (
+                    format!("X = {}", display_name(&i.over)),
+                    color_of(&i.over),
+                    i.probability,
+                )
+            })
+            .collect(),
+        &[0.5],
+    );
+    page(2.0 * PANEL, height, &body)
 }
 
 /// Renders one of this module's SVGs to PNG bytes at `PNG_SCALE` pixels per unit.
@@ -332,7 +624,7 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
 }
 
 /// `75k`, `1.5M`: axis labels that fit.
-fn steps_label(s: u64) -> String {
+pub fn steps_label(s: u64) -> String {
     match s {
         0 => "0".to_owned(),
         s if s >= 1_000_000 => format!("{}M", s as f64 / 1e6),
@@ -362,12 +654,14 @@ mod tests {
                 .iter()
                 .enumerate()
                 .map(|(k, &m)| LearnerSummary {
-                    name: format!("learner{k}"),
+                    name: crate::sweep::LEARNERS[k].to_owned(),
                     scores: vec![m - 0.05, m + 0.05],
                     mean: m,
                     std: 0.05,
                     returns: vec![0.0, 0.0],
                     mean_wall_seconds: 1.0,
+                    iqm: None,
+                    last_fifth_change: None,
                 })
                 .collect(),
         }
@@ -409,35 +703,129 @@ mod tests {
         assert_eq!(above, [255, 255, 255, 255], "no bar above the mean");
     }
 
+    fn grid(task: &str, points: &[(usize, f64)]) -> TaskGrid {
+        TaskGrid {
+            task: task.to_owned(),
+            sizes: points
+                .iter()
+                .map(|&(n, m)| {
+                    let mut s = summary(task, &[m]);
+                    s.trajectories = n;
+                    s.learners[0].name = "ebgail".into();
+                    s.learners[0].iqm = Some(stats::Interval {
+                        point: m,
+                        lo: m - 0.1,
+                        hi: m + 0.1,
+                    });
+                    s
+                })
+                .collect(),
+        }
+    }
+
     #[test]
-    fn sheet_lays_out_three_panels_per_row() {
-        let summaries: Vec<Summary> = (0..5)
-            .map(|k| summary(&format!("task{k}"), &[0.9]))
+    fn figure2_lays_out_twelve_tasks_four_to_a_row_with_the_interval_as_a_band() {
+        let tasks: Vec<TaskGrid> = (0..12)
+            .map(|k| grid(&format!("task{k}"), &[(1, 0.2), (10, 0.8)]))
             .collect();
-        let svg = sheet_svg(&summaries);
+        let svg = figure2_svg(&tasks);
+        let (w, h) = (4.0 * sheet::W, sheet::LEGEND + 3.0 * sheet::H);
         assert!(
-            svg.contains("width=\"1920\" height=\"800\""),
-            "3 x 2 panels"
+            svg.contains(&format!("width=\"{w}\" height=\"{h}\"")),
+            "4 x 3 panels"
         );
-        for k in 0..5 {
-            assert!(svg.contains(&format!("task{k} (10 traj., 300k steps)")));
+        for k in 0..12 {
+            assert!(svg.contains(&format!("task{k} (300k steps)")));
         }
         let bytes = png(&svg).unwrap();
-        let pixmap = resvg::tiny_skia::Pixmap::decode_png(&bytes).unwrap();
-        assert_eq!((pixmap.width(), pixmap.height()), (3840, 1600));
-        // The fifth panel (row 2, column 2) has its bar; the sixth slot is empty.
-        let range = y_range([0.85, 0.95].into_iter());
-        let fifth = Panel {
-            x: WIDTH,
-            y: HEIGHT,
-        };
-        let c = pixel(
-            &bytes,
-            fifth.x + LEFT + 10.0 + (WIDTH - LEFT - RIGHT) * 0.3,
-            fifth.y(0.3, range),
+        // Panel 0, halfway between the two sizes: the line is at 0.5 and the band spans
+        // 0.4-0.6, so 0.45 is inside the band (EB-GAIL's colour, light) and 0.7 outside it.
+        let (pw, ph) = (
+            sheet::W - sheet::LEFT - sheet::RIGHT,
+            sheet::H - sheet::TOP - sheet::BOTTOM,
         );
-        assert_ne!(c, [255, 255, 255, 255], "fifth panel's bar");
-        let empty = pixel(&bytes, 2.0 * WIDTH + WIDTH / 2.0, HEIGHT + HEIGHT / 2.0);
-        assert_eq!(empty, [255, 255, 255, 255], "no sixth panel");
+        let range = y_range([0.1, 0.2, 0.3, 0.7, 0.8, 0.9].into_iter());
+        let y = |v: f64| sheet::LEGEND + sheet::TOP + (range.1 - v) / (range.1 - range.0) * ph;
+        let mid = sheet::LEFT + pw / 2.0;
+        let inside = pixel(&bytes, mid, y(0.45));
+        let ours = [0xc4, 0x4e, 0x52];
+        for c in 0..3 {
+            // 18% of the colour over white.
+            let want = 255.0 - 0.18 * (255.0 - f64::from(ours[c]));
+            assert!(
+                (f64::from(inside[c]) - want).abs() < 8.0,
+                "band, got {inside:?}"
+            );
+        }
+        assert_eq!(
+            pixel(&bytes, mid, y(0.7)),
+            [255, 255, 255, 255],
+            "outside the band"
+        );
+    }
+
+    #[test]
+    fn a_learner_keeps_its_colour_whatever_the_order_of_learners() {
+        assert_eq!(color_of("ebgail"), COLORS[3]);
+        assert_eq!(color_of("gail"), COLORS[2]);
+        let mut two = summary("t", &[0.5, 0.9]);
+        two.learners[0].name = "ebgail".into();
+        two.learners[1].name = "gail".into();
+        let svg = scores_svg(&two);
+        let first_bar = svg.find("<rect x=").unwrap();
+        let ebgail_colour = svg[first_bar..].find(COLORS[3]).unwrap();
+        let gail_colour = svg[first_bar..].find(COLORS[2]).unwrap();
+        assert!(
+            ebgail_colour < gail_colour,
+            "EB-GAIL's bar comes first, in its own colour"
+        );
+    }
+
+    #[test]
+    fn the_aggregate_plot_draws_every_learner_and_every_probability() {
+        let a = Aggregate {
+            comparisons: 3,
+            resamples: 10_000,
+            confidence: 0.95,
+            seed: 0,
+            learners: ["bc", "gail", "ebgail"]
+                .iter()
+                .map(|n| crate::grid::AggregateLearner {
+                    name: (*n).into(),
+                    comparisons: 3,
+                    runs: 15,
+                    iqm: stats::Interval {
+                        point: 0.8,
+                        lo: 0.7,
+                        hi: 0.9,
+                    },
+                })
+                .collect(),
+            improvement: ["bc", "gail"]
+                .iter()
+                .map(|n| crate::grid::Improvement {
+                    learner: "ebgail".into(),
+                    over: (*n).into(),
+                    comparisons: 3,
+                    probability: stats::Interval {
+                        point: 0.6,
+                        lo: 0.4,
+                        hi: 0.8,
+                    },
+                })
+                .collect(),
+        };
+        let svg = aggregate_svg(&a);
+        for label in [
+            "BC",
+            "GAIL",
+            "EB-GAIL",
+            "X = BC",
+            "X = GAIL",
+            "across 3 comparisons",
+        ] {
+            assert!(svg.contains(label), "{label}");
+        }
+        assert!(png(&svg).unwrap().starts_with(b"\x89PNG"));
     }
 }

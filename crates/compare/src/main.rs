@@ -1,16 +1,21 @@
 //! `compare`: the one command of ebgail-rs.
 //!
-//! `compare --task NAME` runs the paper's comparison on a task (see [`sweep`]); the subcommands
-//! train experts, list the tasks and measure the uniform-random policy.
+//! `compare --task NAME` runs the paper's comparison on a task (see [`sweep`]), over a grid of
+//! dataset sizes with `--trajectories 1,4,7,10` and over several tasks with `--task a,b` or
+//! `--task all` (combined by [`grid`]); the subcommands train experts, list the tasks and
+//! measure the uniform-random policy.
 
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
+mod cost;
 mod distill;
 mod expert;
 mod figure;
+mod grid;
 mod overrides;
+mod report;
 mod sweep;
 
 #[derive(Parser, Debug)]
@@ -31,7 +36,7 @@ struct Cli {
 /// The comparison: every learner, same demonstrations, same budget, several seeds.
 #[derive(clap::Args, Debug)]
 struct SweepArgs {
-    /// A task name, or `all`.
+    /// A task name, a comma-separated list, or `all` (every task with an expert).
     #[arg(long)]
     task: Option<String>,
     /// Comma-separated learners (default: bc,gcl,gail,ebgail; also ebgail-paper, gail-logit).
@@ -40,9 +45,11 @@ struct SweepArgs {
     /// Seeds per learner, `0..N` (the paper ran 10).
     #[arg(long)]
     seeds: Option<u64>,
-    /// Expert trajectories given to every learner (default: 10 basic, 25 locomotion).
-    #[arg(long)]
-    trajectories: Option<usize>,
+    /// Expert trajectories given to every learner: one count or a comma-separated grid, each
+    /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on
+    /// the humanoids; with `--task all`, the protocol's 1,4,7,10 / 4,11,18,25 / 80,160,240).
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
+    trajectories: Option<Vec<usize>>,
     /// Environment steps per learner run, the same for every learner (default: 300,000 basic,
     /// 1,000,000 cart-pole swing-up, 3,000,000 acrobot, 5,000,000 locomotion).
     #[arg(long)]
@@ -69,6 +76,33 @@ struct SweepArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Summaries, tables and figures of finished runs, merged from result directories (the
+    /// shards or blocks of a grid); lists missing runs and refuses conflicting ones.
+    Report {
+        /// Result directories: a task's (`DIR/trajectories-N/`) or a grid's
+        /// (`DIR/TASK/trajectories-N/`).
+        #[arg(required = true)]
+        dirs: Vec<std::path::PathBuf>,
+        /// Where to write (default: the one directory given; required with several).
+        #[arg(long = "to")]
+        to: Option<std::path::PathBuf>,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        experts: std::path::PathBuf,
+    },
+    /// Record more demonstrations from a committed expert (the expert is unchanged; the
+    /// committed episodes are re-recorded, checked bit for bit, and kept first).
+    Demos {
+        /// A task name.
+        #[arg(long)]
+        task: String,
+        /// Demonstrations to hold in all (more than the committed ones).
+        #[arg(long)]
+        episodes: usize,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        experts: std::path::PathBuf,
+    },
     /// List every task with its dimensions, horizon and control step.
     Tasks,
     /// Mean return of the uniform-random policy (the 0 of the scaled score).
@@ -123,11 +157,24 @@ fn main() -> Result<()> {
     let Some(command) = cli.command else {
         return run_sweeps(&cli.sweep);
     };
-    anyhow::ensure!(
-        cli.sweep.task.is_none() && cli.sweep.learners.is_none() && !cli.sweep.quick,
-        "comparison options (--task, --learners, --quick) go without a subcommand; \
-         a subcommand takes its own: `compare expert --task NAME`"
-    );
+    let s = &cli.sweep;
+    let sweep_flags = [
+        ("--task", s.task.is_some()),
+        ("--learners", s.learners.is_some()),
+        ("--seeds", s.seeds.is_some()),
+        ("--trajectories", s.trajectories.is_some()),
+        ("--budget", s.budget.is_some()),
+        ("--out", s.out.is_some()),
+        ("--warm-start", s.warm_start.is_some()),
+        ("--set", !s.overrides.is_empty()),
+        ("--quick", s.quick),
+    ];
+    if let Some((flag, _)) = sweep_flags.iter().find(|(_, given)| *given) {
+        anyhow::bail!(
+            "{flag} is a comparison option and goes without a subcommand; a subcommand takes \
+             its own after its name: `compare expert --task NAME`"
+        );
+    }
     match command {
         Command::Tasks => {
             println!(
@@ -176,6 +223,38 @@ fn main() -> Result<()> {
                 );
             }
         }
+        Command::Report { dirs, to, experts } => {
+            let to = match (to, dirs.as_slice()) {
+                (Some(to), _) => to,
+                (None, [one]) => one.clone(),
+                (None, _) => anyhow::bail!(
+                    "report: with several directories, say where to write the merged results: --to DIR"
+                ),
+            };
+            report::report(&dirs, &experts, &to)?;
+            println!("results: {}", to.display());
+        }
+        Command::Demos {
+            task,
+            episodes,
+            experts,
+        } => {
+            let meta = expert::extend_demos(&task, &experts, episodes)?;
+            println!(
+                "{}: {} demonstrations (return {:.1} to {:.1}), {} sampled episodes rejected",
+                meta.task,
+                meta.demo_returns.len(),
+                meta.demo_returns
+                    .iter()
+                    .copied()
+                    .fold(f64::INFINITY, f64::min),
+                meta.demo_returns
+                    .iter()
+                    .copied()
+                    .fold(f64::NEG_INFINITY, f64::max),
+                meta.rejected_demos
+            );
+        }
         Command::Expert {
             task,
             seed,
@@ -223,10 +302,32 @@ fn resolve_tasks(task: &str) -> Result<Vec<&'static str>> {
     Ok(vec![env.spec().name])
 }
 
+/// `all`, one registered name, or a comma-separated list of names (each once), in the paper's
+/// order.
+fn resolve_task_list(task: &str) -> Result<Vec<&'static str>> {
+    if task == "all" {
+        return resolve_tasks(task);
+    }
+    let mut names = Vec::new();
+    for t in task.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        let name = resolve_tasks(t)?[0];
+        anyhow::ensure!(!names.contains(&name), "--task names `{name}` twice");
+        names.push(name);
+    }
+    anyhow::ensure!(
+        !names.is_empty(),
+        "--task is empty; `compare tasks` lists the tasks"
+    );
+    // The registry's order is the paper's: results and sheets follow it whatever the order given.
+    let order = envs::task_names();
+    names.sort_by_key(|n| order.iter().position(|o| o == n));
+    Ok(names)
+}
+
 fn run_sweeps(args: &SweepArgs) -> Result<()> {
     let Some(task) = &args.task else {
         anyhow::bail!(
-            "say which task to compare: --task NAME (or --task all); `compare tasks` lists them"
+            "say which task to compare: --task NAME (or a list, or --task all); `compare tasks` lists them"
         );
     };
     let learners = match &args.learners {
@@ -239,12 +340,33 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
             "--budget must be a positive number of environment steps, got {b}"
         );
     }
+    if let Some(sizes) = &args.trajectories {
+        anyhow::ensure!(
+            !sizes.is_empty() && !sizes.contains(&0),
+            "--trajectories takes positive counts, e.g. --trajectories 1,4,7,10"
+        );
+        let mut sorted = sizes.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        anyhow::ensure!(
+            sorted.len() == sizes.len(),
+            "--trajectories names a count twice: {sizes:?}"
+        );
+    }
     let all = task == "all";
-    let mut summaries = Vec::new();
-    for name in resolve_tasks(task)? {
+    let names = resolve_task_list(task)?;
+    let several = names.len() > 1;
+    let root = match (&args.out, several) {
+        (Some(out), _) => out.clone(),
+        (None, true) => "results".into(),
+        (None, false) => sweep::default_out(names[0]),
+    };
+    let mut cells = Vec::new();
+    let mut task_dirs = Vec::new();
+    for name in names {
         let spec = envs::make(name)?.spec().clone();
         // `--task all` compares every task that has an expert and says which it skipped; a
-        // named task without one is an error (from `run_sweep`, naming the file).
+        // named task without one is an error (naming the file) before anything runs.
         if all && !imitation::Expert::is_present(&args.experts.join(name)) {
             println!(
                 "{name}: skipped, no expert in {} (train one: compare expert --task {name})",
@@ -255,11 +377,11 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         let mut settings = sweep::SweepSettings::defaults(&spec);
         if args.quick {
             settings.seeds = 2;
-            settings.budget = 50_000.max(if spec.family == envs::TaskFamily::Basic {
+            settings.budget = if spec.family == envs::TaskFamily::Basic {
                 50_000
             } else {
                 200_000
-            });
+            };
             settings.eval_every = 2;
             settings.curve_episodes = 5;
         }
@@ -270,9 +392,6 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
             anyhow::ensure!(n > 0, "--seeds must be at least 1");
             settings.seeds = n;
         }
-        if let Some(n) = args.trajectories {
-            settings.trajectories = n;
-        }
         if let Some(b) = args.budget {
             settings.budget = b as u64;
         }
@@ -280,32 +399,58 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
             settings.warm_start = w;
         }
         settings.overrides = args.overrides.clone();
-        let out = args
-            .out
-            .clone()
-            .map(|o| if all { o.join(name) } else { o })
-            .unwrap_or_else(|| sweep::default_out(name));
-        let summary = sweep::run_sweep(&settings, &args.experts, &out)?;
-        sweep::print_table(&summary);
-        println!("results: {}", out.display());
-        summaries.push(summary);
+        let sizes = match &args.trajectories {
+            Some(sizes) => sizes.clone(),
+            None if all => sweep::protocol_trajectories(&spec),
+            None => vec![settings.trajectories],
+        };
+        let task_out = if several {
+            root.join(name)
+        } else {
+            root.clone()
+        };
+        for trajectories in sizes {
+            cells.push(sweep::Cell {
+                settings: sweep::SweepSettings {
+                    trajectories,
+                    ..settings.clone()
+                },
+                out: sweep::cell_dir(&task_out, trajectories),
+            });
+        }
+        task_dirs.push((name, task_out));
     }
-    if all {
-        anyhow::ensure!(
-            !summaries.is_empty(),
-            "--task all: no task has an expert in {}",
-            args.experts.display()
-        );
-        let root = args.out.clone().unwrap_or_else(|| "results".into());
-        imitation::write_atomically(
-            &root.join("summary-all.json"),
-            serde_json::to_string_pretty(&summaries)?.as_bytes(),
-        )?;
-        sweep::write_figure(&root, "scores-all", &figure::sheet_svg(&summaries))?;
-        println!(
-            "every task on one sheet: {}",
-            root.join("scores-all.png").display()
-        );
+    anyhow::ensure!(
+        !cells.is_empty(),
+        "--task all: no task has an expert in {}",
+        args.experts.display()
+    );
+    let summaries = sweep::run_grid(&cells, &args.experts)?;
+    let mut tasks = Vec::new();
+    for (name, task_out) in task_dirs {
+        let mut sizes: Vec<sweep::Summary> = summaries
+            .iter()
+            .filter(|s| s.task == name)
+            .cloned()
+            .collect();
+        sizes.sort_by_key(|s| s.trajectories);
+        for summary in &sizes {
+            sweep::print_table(summary);
+        }
+        let task = grid::TaskGrid {
+            task: name.to_owned(),
+            sizes,
+        };
+        if several {
+            grid::write_grid(&task_out, vec![task.clone()])?;
+        }
+        tasks.push(task);
     }
+    let combined = grid::write_grid(&root, tasks)?;
+    grid::print_aggregate(&combined.aggregate);
+    println!(
+        "results: {} (summary.json, figure2.png, aggregate.png; one folder per dataset size)",
+        root.display()
+    );
     Ok(())
 }

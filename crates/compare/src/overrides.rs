@@ -65,8 +65,11 @@ pub fn apply<T: Serialize + DeserializeOwned>(
         return Ok(config);
     }
     let mut tree = serde_json::to_value(&config)?;
+    let mut config = config;
     for o in mine {
+        let before = tree.clone();
         let mut node = &mut tree;
+        let mut inserted = false;
         for (depth, field) in o.path.iter().enumerate() {
             let Value::Object(fields) = node else {
                 bail!(
@@ -76,6 +79,13 @@ pub fn apply<T: Serialize + DeserializeOwned>(
                 );
             };
             let known: Vec<String> = fields.keys().cloned().collect();
+            // A field left out of the serialised config while it has its default (as
+            // `adversarial.absorbing` is) may be set: insert it, and check below that the
+            // config really has it.
+            if depth + 1 == o.path.len() && !fields.contains_key(field) {
+                inserted = true;
+                fields.insert(field.clone(), Value::Null);
+            }
             node = fields.get_mut(field).ok_or_else(|| {
                 anyhow!(
                     "--set {}: {learner}'s config has no field `{field}` here (fields: {})",
@@ -85,18 +95,50 @@ pub fn apply<T: Serialize + DeserializeOwned>(
             })?;
         }
         *node = o.value.clone();
-    }
-    serde_json::from_value(tree).with_context(|| {
-        format!(
-            "--set {}: the value does not fit {learner}'s config",
-            overrides
+        config = serde_json::from_value(tree.clone()).with_context(|| {
+            format!(
+                "--set {}: the value does not fit {learner}'s config",
+                o.text
+            )
+        })?;
+        let back = serde_json::to_value(&config)?;
+        if inserted && !has_path(&back, &o.path) {
+            // serde drops unknown fields silently, and also leaves out a real field set back
+            // to its default. Tell them apart with a value no field of ours accepts (an array
+            // of three nulls): a real field refuses it, an unknown one drops it.
+            let mut probe = tree.clone();
+            let slot = o
+                .path
                 .iter()
-                .filter(|o| o.learner == learner)
-                .map(|o| o.text.as_str())
-                .collect::<Vec<_>>()
-                .join(" --set ")
-        )
-    })
+                .try_fold(&mut probe, |node, field| node.get_mut(field))
+                .expect("the path was just inserted");
+            *slot = Value::Array(vec![Value::Null; 3]);
+            if serde_json::from_value::<T>(probe).is_ok() {
+                let parent = o.path[..o.path.len() - 1]
+                    .iter()
+                    .try_fold(&before, |node, field| node.get(field));
+                let known: Vec<String> = parent
+                    .and_then(Value::as_object)
+                    .map(|f| f.keys().cloned().collect())
+                    .unwrap_or_default();
+                bail!(
+                    "--set {}: {learner}'s config has no field `{}` here (fields: {})",
+                    o.text,
+                    o.path[o.path.len() - 1],
+                    known.join(", ")
+                );
+            }
+        }
+        tree = back;
+    }
+    Ok(config)
+}
+
+/// Whether `path` names a value inside `tree`.
+fn has_path(tree: &Value, path: &[String]) -> bool {
+    path.iter()
+        .try_fold(tree, |node, field| node.get(field))
+        .is_some()
 }
 
 #[cfg(test)]
@@ -106,6 +148,38 @@ mod tests {
 
     fn set(texts: &[&str]) -> Vec<Override> {
         texts.iter().map(|t| parse(t).unwrap()).collect()
+    }
+
+    #[test]
+    fn a_field_left_out_at_its_default_can_still_be_set_and_a_typo_cannot() {
+        let default = gail::GailConfig::for_family(TaskFamily::Basic);
+        assert!(
+            serde_json::to_value(&default).unwrap()["adversarial"]
+                .get("absorbing")
+                .is_none(),
+            "absorbing is left out while off"
+        );
+        let on = apply(
+            "gail",
+            default.clone(),
+            &set(&["gail.adversarial.absorbing=true"]),
+        )
+        .unwrap();
+        assert!(on.adversarial.absorbing);
+        let off = apply(
+            "gail",
+            default.clone(),
+            &set(&["gail.adversarial.absorbing=false"]),
+        )
+        .unwrap();
+        assert_eq!(off, default);
+        let err = apply("gail", default, &set(&["gail.adversarial.absorbin=true"]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("no field `absorbin`") && err.contains("reward_updates"),
+            "{err}"
+        );
     }
 
     #[test]

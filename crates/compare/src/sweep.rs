@@ -1,11 +1,14 @@
 //! The paper's comparison: every learner on the same demonstrations with the same environment
-//! budget over several seeds, scored as `(R - R_random) / (R_expert - R_random)`.
+//! budget over several seeds, scored as `(R - R_random) / (R_expert - R_random)`, for each
+//! dataset size of a grid (the x axis of the paper's Figure 2).
 //!
-//! Each finished run is written at once to `OUT/runs/LEARNER-seedK.json` (atomically), so a
-//! killed sweep loses only the run in flight and a rerun with the same settings skips what is
-//! done. `OUT/summary.json`, `OUT/summary.csv` and the figures `OUT/scores.svg`/`.png` (the
-//! paper's Figure 2 for the task) and `OUT/curves.svg`/`.png` (learning curves) are rewritten
-//! at the end.
+//! A grid is a list of [`Cell`]s, one per (task, number of expert trajectories), each with its
+//! own directory `trajectories-N/`. Each finished run is written at once to
+//! `trajectories-N/runs/LEARNER-seedK.json` (atomically), so a killed sweep loses only the run
+//! in flight and a rerun skips what is done: a run is reused by any later grid whose settings
+//! shape it the same way (task, dataset size, budget, warm start, its learner's config).
+//! Each cell's `summary.json`, `summary.csv` and figures `scores.svg`/`.png` and
+//! `curves.svg`/`.png` are rewritten at the end; [`crate::grid`] combines the cells.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -14,8 +17,8 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use envs::{Env, EnvSpec, TaskFamily};
 use imitation::{
-    ActionMode, Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, Learner, LearnerContext,
-    PolicySnapshot, RewardModel, evaluate, write_atomically,
+    ActionMode, Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, ExpertMeta, Learner,
+    LearnerContext, PolicySnapshot, RewardModel, evaluate, write_atomically,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
@@ -69,8 +72,9 @@ pub enum WarmStart {
 }
 
 impl SweepSettings {
-    /// The protocol's defaults for a task: the largest trajectory count of the protocol
-    /// (10 basic, 25 locomotion) and a budget that lets every learner reach its plateau.
+    /// The protocol's defaults for a task: one dataset size (the largest of the protocol's,
+    /// 10 basic and 25 locomotion; the smallest, 80, on the humanoids, whose sizes are
+    /// GAIL's 80-240) and a budget that lets every learner reach its plateau.
     pub fn defaults(spec: &EnvSpec) -> Self {
         // Acrobot's pump and balance take every learner 3M steps to plateau. From a random
         // policy no adversarial learner held the cart-pole's pole up in 3M steps either
@@ -81,6 +85,7 @@ impl SweepSettings {
             TaskFamily::Basic if spec.name == "acrobot" => (10, 3_000_000, WarmStart::None),
             TaskFamily::Basic if spec.name == "cartpole-swingup" => (10, 1_000_000, WarmStart::Bc),
             TaskFamily::Basic => (10, 300_000, WarmStart::None),
+            TaskFamily::Locomotion if is_humanoid(spec.name) => (80, 5_000_000, WarmStart::None),
             TaskFamily::Locomotion => (25, 5_000_000, WarmStart::None),
         };
         Self {
@@ -94,6 +99,22 @@ impl SweepSettings {
             warm_start,
             overrides: Vec::new(),
         }
+    }
+}
+
+/// The humanoids, which the paper gives more demonstrations than the other locomotion tasks.
+fn is_humanoid(task: &str) -> bool {
+    matches!(task, "simple-humanoid" | "humanoid")
+}
+
+/// The dataset sizes of the protocol (the x axis of Figure 2): 1, 4, 7, 10 expert trajectories
+/// on basic tasks and 4, 11, 18, 25 on locomotion (the paper, after GAIL's protocol), and
+/// GAIL's 80, 160, 240 on the humanoids, for which the paper says only "more".
+pub fn protocol_trajectories(spec: &EnvSpec) -> Vec<usize> {
+    match spec.family {
+        TaskFamily::Basic => vec![1, 4, 7, 10],
+        TaskFamily::Locomotion if is_humanoid(spec.name) => vec![80, 160, 240],
+        TaskFamily::Locomotion => vec![4, 11, 18, 25],
     }
 }
 
@@ -116,6 +137,13 @@ pub struct RunResult {
     pub iterations: usize,
     /// Wall-clock seconds.
     pub wall_seconds: f64,
+    /// CPU seconds of the process over the run, all threads (training, curve points and the
+    /// final evaluation). Runs written before it was recorded have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu_seconds: Option<f64>,
+    /// Threads of the run's pool (results do not depend on it; costs do).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub threads: Option<usize>,
     /// Learning curve: (environment steps, scaled score over `curve_episodes` episodes).
     pub curve: Vec<(u64, f64)>,
     /// The learner's whole config (its defaults with the overrides applied), so that a rerun
@@ -140,6 +168,15 @@ pub struct LearnerSummary {
     pub returns: Vec<f64>,
     /// Mean wall seconds per run.
     pub mean_wall_seconds: f64,
+    /// Interquartile mean of `scores` with its 95% bootstrap interval over seeds
+    /// ([`stats::Bootstrap::default`]: 10,000 resamples, seeded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iqm: Option<stats::Interval>,
+    /// How much the seeds' mean learning curve moved over the last fifth of the budget (its
+    /// last point minus its first point at or after 80% of the budget): a learner still
+    /// rising has not reached its plateau. None for learners without a curve (BC).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub last_fifth_change: Option<f64>,
 }
 
 /// `summary.json`.
@@ -297,7 +334,10 @@ pub fn parse_learners(list: &str) -> Result<Vec<String>> {
             LEARNERS.join(", ")
         );
     }
-    for n in &names {
+    for (k, n) in names.iter().enumerate() {
+        if names[..k].contains(n) {
+            bail!("--learners names `{n}` twice; each learner runs once per seed");
+        }
         if !LEARNERS.contains(&n.as_str()) {
             bail!(
                 "--learners: unknown learner `{n}`; valid learners: {}",
@@ -308,123 +348,268 @@ pub fn parse_learners(list: &str) -> Result<Vec<String>> {
     Ok(names)
 }
 
-/// Runs (or resumes) the sweep for one task and writes its results under `out`.
-pub fn run_sweep(settings: &SweepSettings, experts_dir: &Path, out: &Path) -> Result<Summary> {
-    let overrides = check_overrides(settings)?;
-    let probe = envs::make(&settings.task).with_context(|| format!("--task {}", settings.task))?;
-    let spec = probe.spec().clone();
-    let expert = Expert::load(&experts_dir.join(spec.name), &spec)?;
-    let demos = expert
-        .demos
-        .first_episodes(settings.trajectories)
-        .with_context(|| format!("--trajectories {}", settings.trajectories))?;
-    anyhow::ensure!(
-        settings.budget > 0,
-        "--budget must be a positive number of environment steps"
-    );
-    let task = spec.name;
-    let make_env: imitation::EnvFactory =
-        Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
+/// One comparison of a grid: one task at one dataset size, written under `out`
+/// (`OUT/trajectories-N`, or `OUT/TASK/trajectories-N` for several tasks).
+#[derive(Clone, Debug)]
+pub struct Cell {
+    /// What every run of the comparison shares.
+    pub settings: SweepSettings,
+    /// Its output directory.
+    pub out: PathBuf,
+}
 
-    let runs: Vec<(String, u64)> = settings
-        .learners
+/// The directory of one dataset size inside a task's output directory.
+pub fn cell_dir(task_out: &Path, trajectories: usize) -> PathBuf {
+    task_out.join(format!("trajectories-{trajectories}"))
+}
+
+/// One (learner, seed) run of a cell, finished or not.
+struct PlannedRun {
+    cell: usize,
+    learner: String,
+    seed: u64,
+    path: PathBuf,
+    config: serde_json::Value,
+    done: Option<RunResult>,
+}
+
+/// A cell checked and ready: its expert, demonstrations and parsed overrides.
+struct ReadyCell {
+    spec: EnvSpec,
+    expert: Arc<Expert>,
+    demos: imitation::Demonstrations,
+    overrides: Vec<Override>,
+}
+
+/// Runs (or resumes) every comparison of a grid, one run at a time, and writes each cell's
+/// results. Everything a run needs (the expert, enough demonstrations, the overrides, a
+/// writable output directory) is checked for every cell before the first run starts, and the
+/// plan (runs, finished runs, estimated CPU-hours) is printed first.
+pub fn run_grid(cells: &[Cell], experts_dir: &Path) -> Result<Vec<Summary>> {
+    let mut experts: Vec<(String, Arc<Expert>)> = Vec::new();
+    let mut ready = Vec::with_capacity(cells.len());
+    let mut plan = Vec::new();
+    for (index, cell) in cells.iter().enumerate() {
+        let settings = &cell.settings;
+        let overrides = check_overrides(settings)?;
+        let spec = envs::make(&settings.task)
+            .with_context(|| format!("--task {}", settings.task))?
+            .spec()
+            .clone();
+        let expert = match experts.iter().find(|(t, _)| *t == settings.task) {
+            Some((_, e)) => e.clone(),
+            None => {
+                let e = Arc::new(Expert::load(&experts_dir.join(spec.name), &spec)?);
+                experts.push((settings.task.clone(), e.clone()));
+                e
+            }
+        };
+        let demos = expert
+            .demos
+            .first_episodes(settings.trajectories)
+            .with_context(|| format!("{}: --trajectories {}", spec.name, settings.trajectories))?;
+        anyhow::ensure!(
+            settings.budget > 0,
+            "--budget must be a positive number of environment steps"
+        );
+        let runs_dir = cell.out.join("runs");
+        std::fs::create_dir_all(&runs_dir)
+            .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
+        for learner in &settings.learners {
+            let config = serde_json::to_value(learner_config(learner, spec.family, &overrides)?)?;
+            for seed in 0..settings.seeds {
+                let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
+                let done = read_run(&path, settings, &config);
+                plan.push(PlannedRun {
+                    cell: index,
+                    learner: learner.clone(),
+                    seed,
+                    path,
+                    config: config.clone(),
+                    done,
+                });
+            }
+        }
+        ready.push(ReadyCell {
+            spec,
+            expert,
+            demos,
+            overrides,
+        });
+    }
+    print_plan(cells, &plan);
+
+    // The bar counts the environment steps still to run; BC takes none.
+    let to_run = |r: &&PlannedRun| r.done.is_none() && r.learner != "bc";
+    let steps_left: u64 = plan
         .iter()
-        .flat_map(|l| (0..settings.seeds).map(move |s| (l.clone(), s)))
-        .collect();
-    let bar = ProgressBar::new(settings.budget * runs.len() as u64);
+        .filter(to_run)
+        .map(|r| cells[r.cell].settings.budget)
+        .sum();
+    let bar = ProgressBar::new(steps_left.max(1));
     bar.set_style(
         ProgressStyle::with_template(
-            "{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} env steps, ETA {eta}",
+            "[{elapsed_precise}] {wide_bar} {pos}/{len} env steps, ETA {eta}",
         )
         .expect("valid template"),
     );
-    bar.set_prefix(spec.name);
-    let mut results = Vec::new();
-    for (learner_name, seed) in runs {
-        let path = out
-            .join("runs")
-            .join(format!("{learner_name}-seed{seed}.json"));
-        let config = learner_config(&learner_name, spec.family, &overrides)?;
-        let config_json = serde_json::to_value(&config)?;
-        if let Some(done) = read_run(&path, settings, &config_json) {
-            bar.inc(settings.budget);
-            results.push(done);
-            continue;
-        }
-        let ctx =
-            LearnerContext::with_protocol(spec.clone(), demos.clone(), seed, make_env.clone());
-        let started = Instant::now();
-        let mut learner = build(config, &ctx, settings.warm_start, &overrides)?;
-        let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
-        while steps < settings.budget {
-            let report = learner.train_iteration()?;
-            steps += report.env_steps;
-            iterations += 1;
-            bar.inc(report.env_steps);
-            if iterations % settings.eval_every == 0 || report.finished {
-                let eval = evaluate(
-                    &learner.snapshot(),
-                    &*make_env,
-                    settings.curve_episodes,
-                    EVALUATION_SEED,
-                    ActionMode::Deterministic,
-                )?;
-                curve.push((steps, expert.scaled_score(eval.mean_return)));
-            }
-            if report.finished {
-                break;
-            }
-        }
-        // BC uses no environment steps and stops early: count its whole share as done.
-        bar.inc(settings.budget.saturating_sub(steps));
-        let eval = evaluate(
-            &learner.snapshot(),
-            &*make_env,
-            EVALUATION_EPISODES,
-            EVALUATION_SEED,
-            ActionMode::Deterministic,
-        )?;
-        let result = RunResult {
-            learner: learner_name.clone(),
-            seed,
-            settings: settings.clone(),
-            final_return: eval.mean_return,
-            final_score: expert.scaled_score(eval.mean_return),
-            env_steps: steps,
-            iterations,
-            wall_seconds: started.elapsed().as_secs_f64(),
-            curve,
-            config: Some(config_json),
-        };
-        // Through `suspend`, so the line shows whether or not the bar is drawn (it is hidden
-        // when stderr is not a terminal).
+    for run in plan.iter_mut().filter(|r| r.done.is_none()) {
+        let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
+        let result = train_and_score(cell, ready, &run.learner, run.seed, &run.config, &bar)?;
         bar.suspend(|| {
             println!(
-                "{} {learner_name} seed {seed}: scaled score {:.3} (return {:.1}) in {:.0} s",
-                spec.name, result.final_score, result.final_return, result.wall_seconds
+                "{} ({} traj.) {} seed {}: scaled score {:.3} (return {:.1}) in {:.0} s",
+                ready.spec.name,
+                cell.settings.trajectories,
+                run.learner,
+                run.seed,
+                result.final_score,
+                result.final_return,
+                result.wall_seconds
             )
         });
-        write_atomically(&path, serde_json::to_string_pretty(&result)?.as_bytes())
-            .with_context(|| format!("writing {}", path.display()))?;
-        results.push(result);
+        write_atomically(&run.path, serde_json::to_string_pretty(&result)?.as_bytes())
+            .with_context(|| format!("writing {}", run.path.display()))?;
+        run.done = Some(result);
     }
     bar.finish_and_clear();
 
-    let summary = summarize(settings, &expert, &results);
-    write_atomically(
-        &out.join("summary.json"),
-        serde_json::to_string_pretty(&summary)?.as_bytes(),
-    )?;
-    write_atomically(&out.join("summary.csv"), summary_csv(&summary).as_bytes())?;
-    let curves = crate::figure::curves_svg(
-        &settings.task,
-        settings.budget,
-        &settings.learners,
-        &results,
+    let mut summaries = Vec::with_capacity(cells.len());
+    for (index, cell) in cells.iter().enumerate() {
+        let results: Vec<RunResult> = plan
+            .iter()
+            .filter(|r| r.cell == index)
+            .filter_map(|r| r.done.clone())
+            .collect();
+        let summary = summarize(&cell.settings, &ready[index].expert.meta, &results);
+        write_cell(cell, &summary, &results)?;
+        summaries.push(summary);
+    }
+    Ok(summaries)
+}
+
+/// Trains one learner for the cell's budget and scores its final policy.
+fn train_and_score(
+    cell: &Cell,
+    ready: &ReadyCell,
+    learner_name: &str,
+    seed: u64,
+    config_json: &serde_json::Value,
+    bar: &ProgressBar,
+) -> Result<RunResult> {
+    let settings = &cell.settings;
+    let task = ready.spec.name;
+    let make_env: imitation::EnvFactory =
+        Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
+    let ctx = LearnerContext::with_protocol(
+        ready.spec.clone(),
+        ready.demos.clone(),
+        seed,
+        make_env.clone(),
     );
-    write_figure(out, "scores", &crate::figure::scores_svg(&summary))?;
-    write_figure(out, "curves", &curves)?;
-    Ok(summary)
+    let (started, cpu_started) = (Instant::now(), process_cpu_seconds());
+    let config = learner_config(learner_name, ready.spec.family, &ready.overrides)?;
+    let mut learner = build(config, &ctx, settings.warm_start, &ready.overrides)?;
+    let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
+    while steps < settings.budget {
+        let report = learner.train_iteration()?;
+        steps += report.env_steps;
+        iterations += 1;
+        bar.inc(report.env_steps);
+        if iterations % settings.eval_every == 0 || report.finished {
+            let eval = evaluate(
+                &learner.snapshot(),
+                &*make_env,
+                settings.curve_episodes,
+                EVALUATION_SEED,
+                ActionMode::Deterministic,
+            )?;
+            curve.push((steps, ready.expert.scaled_score(eval.mean_return)));
+        }
+        if report.finished {
+            break;
+        }
+    }
+    let eval = evaluate(
+        &learner.snapshot(),
+        &*make_env,
+        EVALUATION_EPISODES,
+        EVALUATION_SEED,
+        ActionMode::Deterministic,
+    )?;
+    Ok(RunResult {
+        learner: learner_name.to_owned(),
+        seed,
+        settings: settings.clone(),
+        final_return: eval.mean_return,
+        final_score: ready.expert.scaled_score(eval.mean_return),
+        env_steps: steps,
+        iterations,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        cpu_seconds: Some(process_cpu_seconds() - cpu_started),
+        threads: Some(rayon::current_num_threads()),
+        curve,
+        config: Some(config_json.clone()),
+    })
+}
+
+/// `summary.json`, `summary.csv` and the two figures of one cell.
+pub fn write_cell(cell: &Cell, summary: &Summary, results: &[RunResult]) -> Result<()> {
+    let out = &cell.out;
+    let path = out.join("summary.json");
+    write_atomically(&path, serde_json::to_string_pretty(summary)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let path = out.join("summary.csv");
+    write_atomically(&path, summary_csv(summary).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let settings = &cell.settings;
+    let curves =
+        crate::figure::curves_svg(&settings.task, settings.budget, &settings.learners, results);
+    write_figure(out, "scores", &crate::figure::scores_svg(summary))?;
+    write_figure(out, "curves", &curves)
+}
+
+/// The plan, before anything runs: runs in all, finished, and the CPU-hours still to go,
+/// estimated from the measured cost of finished runs of the same task and learner.
+fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
+    let finished = plan.iter().filter(|r| r.done.is_some()).count();
+    let mut task_dirs: Vec<&Path> = cells.iter().filter_map(|c| c.out.parent()).collect();
+    task_dirs.sort();
+    task_dirs.dedup();
+    let costs =
+        crate::cost::CostModel::from_runs(task_dirs.into_iter().flat_map(crate::cost::runs_under));
+    let pending = plan.iter().filter(|r| r.done.is_none()).map(|r| {
+        let s = &cells[r.cell].settings;
+        (s.task.as_str(), r.learner.as_str(), s.budget)
+    });
+    let estimate = costs.estimate(pending);
+    let tasks: Vec<&str> = {
+        let mut t: Vec<&str> = cells.iter().map(|c| c.settings.task.as_str()).collect();
+        t.dedup();
+        t
+    };
+    println!(
+        "plan: {} runs over {} comparisons ({}), {finished} finished, {} to run; {}",
+        plan.len(),
+        cells.len(),
+        tasks.join(", "),
+        plan.len() - finished,
+        estimate.describe()
+    );
+}
+
+/// CPU seconds this process has used so far, on every thread (user and system time).
+pub fn process_cpu_seconds() -> f64 {
+    // SAFETY: `getrusage` only writes the struct it is given, which is zeroed and ours.
+    let usage = unsafe {
+        let mut usage: libc::rusage = std::mem::zeroed();
+        if libc::getrusage(libc::RUSAGE_SELF, &mut usage) != 0 {
+            return f64::NAN;
+        }
+        usage
+    };
+    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    seconds(usage.ru_utime) + seconds(usage.ru_stime)
 }
 
 /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
@@ -439,7 +624,8 @@ pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
 
 /// A finished run at `path`, if it was made with the settings that shape a run (the learner
 /// list and seed count of the sweep that made it do not: a run of `--learners ebgail` counts
-/// for a later sweep of all four) and, where it recorded one, the same learner config.
+/// for a later sweep of all four; nor do `--set` flags addressed to other learners) and, where
+/// it recorded one, the same learner config.
 fn read_run(
     path: &Path,
     settings: &SweepSettings,
@@ -450,13 +636,32 @@ fn read_run(
     let shaped_alike = SweepSettings {
         learners: settings.learners.clone(),
         seeds: settings.seeds,
+        overrides: settings.overrides.clone(),
         ..run.settings.clone()
     } == *settings;
+    let overridden_alike = relevant_overrides(&run.settings, &run.learner)
+        == relevant_overrides(settings, &run.learner);
     let configured_alike = run.config.as_ref().is_none_or(|c| c == config);
-    (shaped_alike && configured_alike).then_some(run)
+    (shaped_alike && overridden_alike && configured_alike).then_some(run)
 }
 
-fn summarize(settings: &SweepSettings, expert: &Expert, results: &[RunResult]) -> Summary {
+/// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
+/// adversarial learners start from BC's policy.
+fn relevant_overrides<'a>(settings: &'a SweepSettings, learner: &str) -> Vec<&'a str> {
+    settings
+        .overrides
+        .iter()
+        .filter(|text| {
+            let target = text.split('.').next().unwrap_or_default();
+            target == learner || (target == "bc" && settings.warm_start == WarmStart::Bc)
+        })
+        .map(String::as_str)
+        .collect()
+}
+
+/// The summary of one comparison: per learner of `settings`, its runs among `results`, scored
+/// against `meta`'s expert and random returns.
+pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResult]) -> Summary {
     let learners = settings
         .learners
         .iter()
@@ -472,6 +677,10 @@ fn summarize(settings: &SweepSettings, expert: &Expert, results: &[RunResult]) -
                 std,
                 returns: runs.iter().map(|r| r.final_return).collect(),
                 mean_wall_seconds: runs.iter().map(|r| r.wall_seconds).sum::<f64>() / n,
+                iqm: stats::Bootstrap::default()
+                    .iqm(std::slice::from_ref(&scores))
+                    .ok(),
+                last_fifth_change: last_fifth_change(&runs, settings.budget),
                 scores,
             }
         })
@@ -480,10 +689,35 @@ fn summarize(settings: &SweepSettings, expert: &Expert, results: &[RunResult]) -
         task: settings.task.clone(),
         budget: settings.budget,
         trajectories: settings.trajectories,
-        expert_return: expert.meta.expert.mean,
-        random_return: expert.meta.random.mean,
+        expert_return: meta.expert.mean,
+        random_return: meta.random.mean,
         learners,
     }
+}
+
+/// The seeds' mean learning curve at its last point minus at its first point at or after 80% of
+/// `budget`; None without curve points there.
+fn last_fifth_change(runs: &[&RunResult], budget: u64) -> Option<f64> {
+    let points = mean_curve(runs);
+    let start = points.iter().find(|p| p.0 * 5 >= budget * 4)?;
+    let end = points.last()?;
+    (end.0 > start.0).then_some(end.1 - start.1)
+}
+
+/// The mean over seeds of each learning-curve point (seeds of one learner share their
+/// evaluation steps); a point is at the largest step count any seed reached for it.
+pub fn mean_curve(runs: &[&RunResult]) -> Vec<(u64, f64)> {
+    let longest = runs.iter().map(|r| r.curve.len()).max().unwrap_or(0);
+    (0..longest)
+        .map(|i| {
+            let at: Vec<(u64, f64)> = runs
+                .iter()
+                .filter_map(|r| r.curve.get(i).copied())
+                .collect();
+            let steps = at.iter().map(|p| p.0).max().unwrap_or(0);
+            (steps, at.iter().map(|p| p.1).sum::<f64>() / at.len() as f64)
+        })
+        .collect()
 }
 
 fn summary_csv(summary: &Summary) -> String {
@@ -510,14 +744,24 @@ pub fn print_table(summary: &Summary) {
         summary.random_return
     );
     println!(
-        "{:<8} {:>12} {:>8} {:>14} {:>10}",
-        "learner", "scaled score", "std", "mean return", "time (s)"
+        "{:<8} {:>6} {:>7} {:>17} {:>7} {:>7} {:>12} {:>9}",
+        "learner", "seeds", "IQM", "95% CI", "mean", "std", "mean return", "time (s)"
     );
     for l in &summary.learners {
         let mean_ret = l.returns.iter().sum::<f64>() / l.returns.len().max(1) as f64;
+        let (iqm, ci) = l.iqm.map_or((f64::NAN, String::new()), |i| {
+            (i.point, format!("[{:.3}, {:.3}]", i.lo, i.hi))
+        });
         println!(
-            "{:<8} {:>12.3} {:>8.3} {:>14.1} {:>10.0}",
-            l.name, l.mean, l.std, mean_ret, l.mean_wall_seconds
+            "{:<8} {:>6} {:>7.3} {:>17} {:>7.3} {:>7.3} {:>12.1} {:>9.0}",
+            l.name,
+            l.scores.len(),
+            iqm,
+            ci,
+            l.mean,
+            l.std,
+            mean_ret,
+            l.mean_wall_seconds
         );
     }
 }
@@ -603,6 +847,8 @@ mod tests {
                 env_steps: 10,
                 iterations: 1,
                 wall_seconds: 0.1,
+                cpu_seconds: None,
+                threads: None,
                 curve: Vec::new(),
                 config,
             };

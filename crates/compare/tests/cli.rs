@@ -1,5 +1,6 @@
 //! The `compare` binary end to end: a tiny sweep writes a valid summary, a rerun skips finished
-//! runs, and bad input gets a clear error.
+//! runs, a grid of dataset sizes and tasks writes its combined summary and figures, and bad
+//! input gets a clear error.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
@@ -43,8 +44,10 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     ];
     let first = compare(&args);
     assert!(first.status.success(), "{}", text(&first));
+    // One dataset size: its comparison in its own folder.
+    let size = out.join("trajectories-10");
     let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(size.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["task"], "cartpole");
     assert_eq!(summary["budget"], 10000);
     assert_eq!(summary["trajectories"], 10);
@@ -54,7 +57,7 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     assert_eq!(learner["returns"].as_array().unwrap().len(), 2);
     assert!(learner["mean"].as_f64().unwrap().is_finite());
     for figure in ["scores.svg", "curves.svg"] {
-        let svg = std::fs::read_to_string(out.join(figure)).unwrap();
+        let svg = std::fs::read_to_string(size.join(figure)).unwrap();
         assert!(
             svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"),
             "{figure}"
@@ -62,16 +65,21 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
         assert!(svg.contains("ebgail"), "{figure} names the learner");
     }
     for figure in ["scores.png", "curves.png"] {
-        let png = std::fs::read(out.join(figure)).unwrap();
+        let png = std::fs::read(size.join(figure)).unwrap();
         assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{figure} is a PNG");
     }
-    let csv = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    let csv = std::fs::read_to_string(size.join("summary.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     for seed in 0..2 {
-        assert!(out.join(format!("runs/ebgail-seed{seed}.json")).exists());
+        assert!(size.join(format!("runs/ebgail-seed{seed}.json")).exists());
     }
     assert!(
         text(&first).contains("seed 1: scaled score"),
+        "{}",
+        text(&first)
+    );
+    assert!(
+        text(&first).contains("plan: 2 runs over 1 comparisons (cartpole), 0 finished, 2 to run"),
         "{}",
         text(&first)
     );
@@ -85,8 +93,13 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
         text(&second)
     );
     let again: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        serde_json::from_slice(&std::fs::read(size.join("summary.json")).unwrap()).unwrap();
     assert_eq!(again, summary);
+    assert!(
+        text(&second).contains("2 finished, 0 to run"),
+        "{}",
+        text(&second)
+    );
 
     // A wider sweep reuses the finished runs: the learner list and seed count do not shape a
     // run, so only the new seed and the new learner train.
@@ -110,9 +123,150 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     assert!(fourth.status.success(), "{log}");
     assert!(log.contains("ebgail seed 0: scaled score"), "{log}");
     let run: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("runs/ebgail-seed0.json")).unwrap())
+        serde_json::from_slice(&std::fs::read(size.join("runs/ebgail-seed0.json")).unwrap())
             .unwrap();
     assert_eq!(run["settings"]["overrides"][0], "ebgail.margin=10");
+    assert!(run["cpu_seconds"].as_f64().unwrap() > 0.0, "{run}");
+}
+
+/// The grid: `--trajectories 1,4 --quick` on cart-pole writes one comparison per size,
+/// the combined summary with IQMs and intervals, the Figure-2 sheet and the aggregate plot.
+#[test]
+fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics() {
+    let out = scratch("grid");
+    let run = compare(&[
+        "--task",
+        "cartpole",
+        "--trajectories",
+        "1,4",
+        "--quick",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let log = text(&run);
+    assert!(run.status.success(), "{log}");
+    assert!(
+        log.contains("plan: 16 runs over 2 comparisons (cartpole), 0 finished, 16 to run"),
+        "{log}"
+    );
+    for n in [1, 4] {
+        let size = out.join(format!("trajectories-{n}"));
+        for file in ["summary.json", "summary.csv", "scores.png", "curves.svg"] {
+            assert!(size.join(file).exists(), "{n}: {file}");
+        }
+        assert_eq!(std::fs::read_dir(size.join("runs")).unwrap().count(), 8);
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let sizes = summary["tasks"][0]["sizes"].as_array().unwrap();
+    assert_eq!(summary["tasks"][0]["task"], "cartpole");
+    assert_eq!(sizes.len(), 2);
+    for (size, n) in sizes.iter().zip([1, 4]) {
+        // The per-size schema, unchanged inside the combined summary.
+        let alone: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(out.join(format!("trajectories-{n}/summary.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(size, &alone);
+        assert_eq!(size["trajectories"], n);
+        for l in size["learners"].as_array().unwrap() {
+            let iqm = &l["iqm"];
+            let (lo, point, hi) = (
+                iqm["lo"].as_f64().unwrap(),
+                iqm["point"].as_f64().unwrap(),
+                iqm["hi"].as_f64().unwrap(),
+            );
+            assert!(lo <= point && point <= hi, "{l}");
+            let scores: Vec<f64> = l["scores"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|s| s.as_f64().unwrap())
+                .collect();
+            // Two seeds: the IQM is their mean and the interval spans exactly the two.
+            assert!((point - (scores[0] + scores[1]) / 2.0).abs() < 1e-12, "{l}");
+            assert_eq!(lo, scores[0].min(scores[1]), "{l}");
+            assert_eq!(hi, scores[0].max(scores[1]), "{l}");
+        }
+    }
+    let aggregate = &summary["aggregate"];
+    assert_eq!(aggregate["comparisons"], 2);
+    assert_eq!(aggregate["resamples"], 10000);
+    let learners: Vec<&str> = aggregate["learners"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|l| l["name"].as_str().unwrap())
+        .collect();
+    assert_eq!(learners, ["bc", "gcl", "gail", "ebgail"]);
+    for l in aggregate["learners"].as_array().unwrap() {
+        assert_eq!(l["runs"], 4, "{l}");
+    }
+    let over: Vec<&str> = aggregate["improvement"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|i| i["over"].as_str().unwrap())
+        .collect();
+    assert_eq!(over, ["bc", "gcl", "gail"]);
+    for i in aggregate["improvement"].as_array().unwrap() {
+        let p = &i["probability"];
+        let (lo, hi) = (p["lo"].as_f64().unwrap(), p["hi"].as_f64().unwrap());
+        assert!((0.0..=1.0).contains(&lo) && lo <= hi && hi <= 1.0, "{i}");
+    }
+    for figure in ["figure2", "aggregate"] {
+        let svg = std::fs::read_to_string(out.join(format!("{figure}.svg"))).unwrap();
+        assert!(svg.contains("EB-GAIL"), "{figure} names the learners");
+        let png = std::fs::read(out.join(format!("{figure}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{figure}.png");
+    }
+    let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
+    assert!(sheet.contains("cartpole (50k steps)"), "{sheet}");
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(table.contains("| `cartpole` | 4 | 50k | 2 |"), "{table}");
+    assert!(table.contains("| ebgail |"), "{table}");
+    assert!(sheet.contains("expert trajectories"), "{sheet}");
+}
+
+#[test]
+fn several_tasks_share_one_sheet_and_each_keeps_its_own_folder() {
+    let out = scratch("tasks");
+    let run = compare(&[
+        "--task",
+        "cartpole,mountain-car",
+        "--trajectories",
+        "1",
+        "--learners",
+        "bc,ebgail",
+        "--seeds",
+        "2",
+        "--budget",
+        "5000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    for task in ["cartpole", "mountain-car"] {
+        assert!(out.join(task).join("trajectories-1/summary.json").exists());
+        assert!(out.join(task).join("figure2.svg").exists());
+    }
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let tasks: Vec<&str> = summary["tasks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t["task"].as_str().unwrap())
+        .collect();
+    assert_eq!(tasks, ["cartpole", "mountain-car"]);
+    assert_eq!(summary["aggregate"]["comparisons"], 2);
+    let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
+    assert!(
+        sheet.contains("cartpole (5k steps)") && sheet.contains("mountain-car (5k steps)"),
+        "{sheet}"
+    );
+    // Two panels side by side under the legend.
+    assert!(sheet.contains("width=\"680\" height=\"334\""), "{sheet}");
 }
 
 #[test]
@@ -145,20 +299,32 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
         text(&run)
     );
     let all: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results/summary-all.json")).unwrap())
-            .unwrap();
-    let tasks: Vec<&str> = all
+        serde_json::from_slice(&std::fs::read(out.join("results/summary.json")).unwrap()).unwrap();
+    let tasks: Vec<&str> = all["tasks"]
         .as_array()
         .unwrap()
         .iter()
         .map(|s| s["task"].as_str().unwrap())
         .collect();
     assert_eq!(tasks, ["cartpole"]);
-    assert!(out.join("results/cartpole/summary.json").exists());
-    let sheet = std::fs::read_to_string(out.join("results/scores-all.svg")).unwrap();
-    assert!(sheet.contains("cartpole (10 traj., 5k steps)"), "{sheet}");
+    // Without --trajectories, `--task all` runs the protocol's dataset sizes.
+    let sizes: Vec<u64> = all["tasks"][0]["sizes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["trajectories"].as_u64().unwrap())
+        .collect();
+    assert_eq!(sizes, [1, 4, 7, 10]);
+    for n in [1, 4, 7, 10] {
+        assert!(
+            out.join(format!("results/cartpole/trajectories-{n}/summary.json"))
+                .exists()
+        );
+    }
+    let sheet = std::fs::read_to_string(out.join("results/figure2.svg")).unwrap();
+    assert!(sheet.contains("cartpole (5k steps)"), "{sheet}");
     assert!(
-        std::fs::read(out.join("results/scores-all.png"))
+        std::fs::read(out.join("results/figure2.png"))
             .unwrap()
             .starts_with(b"\x89PNG")
     );
@@ -166,7 +332,24 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 8] = [
+    let cases: [(&[&str], &str); 13] = [
+        (
+            &["--task", "cartpole", "--learners", "bc,bc"],
+            "names `bc` twice",
+        ),
+        (
+            &["--task", "cartpole", "--trajectories", "1,4,1"],
+            "names a count twice",
+        ),
+        (
+            &["--task", "cartpole", "--trajectories", "0"],
+            "--trajectories takes positive counts",
+        ),
+        (&["--task", "cartpole,cartpole"], "names `cartpole` twice"),
+        (
+            &["--seeds", "3", "random"],
+            "--seeds is a comparison option",
+        ),
         (&["--task", "cartpol"], "valid tasks: cartpole"),
         (
             &["--task", "cartpole", "--learners", "ebgail,dagger"],
@@ -177,7 +360,7 @@ fn bad_input_names_the_problem_and_the_fix() {
             "--budget must be a positive",
         ),
         (
-            &["--task", "cartpole", "--trajectories", "99"],
+            &["--task", "cartpole", "--trajectories", "1,99"],
             "--trajectories 99",
         ),
         (
@@ -215,4 +398,107 @@ fn bad_input_names_the_problem_and_the_fix() {
         assert!(text(&out).contains(expected), "{args:?}: {}", text(&out));
     }
     assert!(!Path::new("results/cartpol").exists());
+}
+
+/// `compare report` rebuilds a sweep's summary from its run files alone, merges directories,
+/// lists missing runs, and refuses two different runs under one identity, naming both files.
+#[test]
+fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
+    let out = scratch("report");
+    let sweep = out.join("sweep");
+    let run = compare(&[
+        "--task",
+        "cartpole",
+        "--trajectories",
+        "1,4",
+        "--learners",
+        "bc,gail",
+        "--seeds",
+        "2",
+        "--budget",
+        "5000",
+        "--out",
+        sweep.to_str().unwrap(),
+    ]);
+    assert!(run.status.success(), "{}", text(&run));
+    let read = |p: &Path| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
+    };
+    let swept = read(&sweep.join("summary.json"));
+
+    // Split the runs into two directories, one seed missing, and merge them again.
+    let (a, b) = (out.join("a"), out.join("b"));
+    for n in [1, 4] {
+        let runs = sweep.join(format!("trajectories-{n}/runs"));
+        for (dir, files) in [
+            (&a, &["bc-seed0.json", "gail-seed0.json"][..]),
+            (
+                &b,
+                &["bc-seed1.json", "gail-seed1.json", "gail-seed0.json"][..],
+            ),
+        ] {
+            let to = dir.join(format!("trajectories-{n}/runs"));
+            std::fs::create_dir_all(&to).unwrap();
+            for f in files {
+                std::fs::copy(runs.join(f), to.join(f)).unwrap();
+            }
+        }
+    }
+    let merged = out.join("merged");
+    let report = compare(&[
+        "report",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--to",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(report.status.success(), "{}", text(&report));
+    assert!(
+        text(&report).contains("no runs missing"),
+        "{}",
+        text(&report)
+    );
+    assert_eq!(
+        read(&merged.join("summary.json")),
+        swept,
+        "the sweep's own summary"
+    );
+
+    // A missing seed is listed.
+    std::fs::remove_file(b.join("trajectories-4/runs/bc-seed1.json")).unwrap();
+    let gap = compare(&[
+        "report",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--to",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(gap.status.success(), "{}", text(&gap));
+    assert!(
+        text(&gap).contains("1 runs missing")
+            && text(&gap).contains("cartpole (4 traj.) bc seed 1"),
+        "{}",
+        text(&gap)
+    );
+
+    // The same run with another result: refused, naming both files.
+    let dup = b.join("trajectories-1/runs/gail-seed0.json");
+    let mut changed = read(&dup);
+    changed["final_score"] = serde_json::json!(0.123);
+    std::fs::write(&dup, serde_json::to_vec(&changed).unwrap()).unwrap();
+    let conflict = compare(&[
+        "report",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--to",
+        merged.to_str().unwrap(),
+    ]);
+    let log = text(&conflict);
+    assert!(!conflict.status.success(), "{log}");
+    assert!(
+        log.contains("a/trajectories-1/runs/gail-seed0.json")
+            && log.contains("b/trajectories-1/runs/gail-seed0.json")
+            && log.contains("different settings, configs or results"),
+        "{log}"
+    );
 }

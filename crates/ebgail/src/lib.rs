@@ -16,7 +16,11 @@
 //! the goal (mountain car: the expert terminates at the flag), since it pays the policy to stay
 //! out. The default [`RewardForm::Auto`] reads the answer from the demonstrations: if most expert
 //! episodes terminate, termination is what the expert does and the paper's `-D` is kept;
-//! otherwise the shifted form is used. [`RewardForm::Paper`] always keeps `-D`.
+//! otherwise the smooth hinge is used. [`RewardForm::Paper`] always keeps `-D`. With absorbing
+//! states (`adversarial.absorbing`, see the `imitation` driver) a terminated episode goes on to
+//! the horizon in the absorbing state, whose learned energy decides whether ending pays, so
+//! every episode is one that does not terminate and `Auto` takes the smooth hinge whatever the
+//! demonstrations do.
 
 use faer::{Mat, MatRef};
 use imitation::{
@@ -30,8 +34,8 @@ use serde::{Deserialize, Serialize};
 /// How the energy becomes the policy's reward.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum RewardForm {
-    /// [`RewardForm::Paper`] if most demonstrations end by termination, else
-    /// [`RewardForm::SoftHinge`].
+    /// [`RewardForm::Paper`] if most demonstrations end by termination and absorbing states
+    /// are off, else [`RewardForm::SoftHinge`].
     Auto,
     /// `r = -D`, eq. 3 of the paper.
     Paper,
@@ -124,6 +128,11 @@ impl EnergyModel {
         let (mut energies, mut sums) = (Vec::new(), Vec::new());
         reconstruction_errors(x, y.as_ref(), &mut energies, &mut sums);
         energies
+    }
+
+    /// How the energy becomes the reward ([`ebgail`] resolves [`RewardForm::Auto`]).
+    pub fn reward_form(&self) -> RewardForm {
+        self.form
     }
 
     /// The margin loss of eq. 2 on a pair of batches, without updating (for tests and logs).
@@ -235,13 +244,13 @@ pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, Lea
     }
     let mut config = config.clone();
     if config.reward == RewardForm::Auto {
-        config.reward = if ctx.demos.mostly_terminated() {
+        config.reward = if config.adversarial.auto_reward_pays_for_ending(&ctx.demos) {
             RewardForm::Paper
         } else {
             RewardForm::SoftHinge
         };
     }
-    let dim = ctx.spec.obs_dim + ctx.spec.act_dim;
+    let dim = config.adversarial.reward_input_dim(&ctx.spec);
     let model = EnergyModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
     Adversarial::new(model, config.adversarial, ctx)
 }

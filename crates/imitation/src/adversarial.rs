@@ -14,16 +14,55 @@
 //! frozen expert statistics ([`InputNormalization::Expert`]) made every off-expert state of the
 //! double pendulum a clipped outlier, and EB-GAIL reached a scaled score of 0.07 there instead of
 //! 1.0 (60 iterations, seed 0, 10 trajectories).
+//!
+//! ## Absorbing states
+//! On a task that can terminate, a learned reward's sign is a bias of its own: positive
+//! everywhere, it pays the policy to stay alive; negative everywhere, to end early, whatever the
+//! expert does. So each reward model's `Auto` form has chosen the sign from whether the
+//! demonstrations mostly terminate. With [`AdversarialConfig::absorbing`] (off by default) the
+//! driver instead follows Kostrikov et al., "Discriminator-Actor-Critic" (ICLR 2019): an episode
+//! that terminates (not one cut by the time limit) goes on in an absorbing state, whose reward
+//! the reward model learns like any pair's, so it is the model that says whether ending pays.
+//! - Every reward-model row gains an indicator column, `[s | a | 0]` for real pairs and
+//!   `[0 | 0 | 1]` for the absorbing pair (s and a zero in raw units). The `s` and `a` columns are
+//!   normalised as without absorbing states, by statistics of the real pairs only (the zeros of
+//!   absorbing rows would drag them); the indicator column is never normalised: 0 and 1 are
+//!   already unit-scale, while statistics of a column that is almost all 0 would blow its 1s up
+//!   to the clip.
+//! - Each demonstration that ended by termination adds one absorbing row to the expert pairs,
+//!   whatever the thinning, and each terminated episode of a policy batch one to the policy pairs
+//!   (DAC: one absorbing transition per terminal one). Thinning keeps one expert step in
+//!   `expert_thinning` but every absorbing row, so where the policy terminates as often as the
+//!   expert, the expert side holds about `expert_thinning` times the policy side's share of
+//!   absorbing rows, and the reward model rates the absorbing state as expert-like: a bonus for
+//!   ending where the demonstrations end, none where they never do. Absorbing rows'
+//!   log-densities, which only GCL's importance weights use, are those of the zero state and
+//!   action: the absorbing state is a point with no density of its own, and this keeps every
+//!   row on one code path.
+//! - A terminated step bootstraps from the absorbing state's value `r_abs / (1 - gamma)`
+//!   ([`absorbing_state_value`]), `r_abs` being the reward of the absorbing pair, relabelled
+//!   with the batch, instead of from 0. The tail is infinite, not cut at the task's horizon,
+//!   because a time limit bootstraps from the value of the state it cuts: an episode that
+//!   survives is valued as going on forever, and an absorbing tail cut at the horizon would lose
+//!   `gamma^n r_abs / (1 - gamma)` against it, a bias for survival when `r_abs > 0`. With the
+//!   infinite tail, a reward model that pays every pair alike (the equilibrium) makes ending
+//!   neither pay nor cost (`trpo`'s test
+//!   `with_one_reward_everywhere_termination_neither_pays_nor_costs`).
+//! - With absorbing states, `Auto` reward forms resolve as for demonstrations that do not
+//!   terminate ([`AdversarialConfig::auto_reward_pays_for_ending`]).
 
-use envs_core::{Env, TaskFamily, VecEnv};
+use envs_core::{Env, EnvSpec, TaskFamily, VecEnv};
 use faer::{Mat, MatRef};
 use nn::{Normalizer, NormalizerConfig};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use trpo::{Agent, Rollouts, TrpoConfig, collect, steps_per_env, trpo_step};
+use trpo::{
+    Agent, Boundary, Rollouts, TrpoConfig, collect, steps_per_env, trpo_step_with_terminal_value,
+};
 
 use crate::{
-    IterationReport, Learner, LearnerContext, LearnerError, Pairs, PolicySnapshot, RewardModelStats,
+    Demonstrations, IterationReport, Learner, LearnerContext, LearnerError, Pairs, PolicySnapshot,
+    RewardModelStats,
 };
 
 /// A learned reward: what GAIL, EB-GAIL and GCL each supply.
@@ -31,12 +70,14 @@ pub trait RewardModel: Send {
     /// Learner name (`gail`, `ebgail`, `gcl`).
     fn name(&self) -> &'static str;
 
-    /// One update on equally sized minibatches of normalised `(s, a)` rows from the policy and
-    /// from the expert, with each row's log-probability under the current policy (GCL's
-    /// importance weights need them; the others ignore them).
+    /// One update on equally sized minibatches of normalised `(s, a)` rows (with absorbing
+    /// states `(s, a, indicator)`; see the module docs) from the policy and from the expert,
+    /// with each row's log-probability under the current policy (GCL's importance weights need
+    /// them; the others ignore them).
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats;
 
-    /// The reward of each normalised `(s, a)` row, as the policy should maximise it.
+    /// The reward of each normalised row (as [`RewardModel::update`] sees them), as the policy
+    /// should maximise it.
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32>;
 }
 
@@ -113,6 +154,11 @@ pub struct AdversarialConfig {
     pub expert_thinning: usize,
     /// Statistics that normalise the reward model's `(s, a)` inputs.
     pub input_normalization: InputNormalization,
+    /// Absorbing states after termination (Kostrikov et al. 2019; see the module docs).
+    /// Default false. Left out of the serialised config while false, so that the configs
+    /// recorded with earlier runs read back equal and those runs stay reusable.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub absorbing: bool,
     /// The policy step.
     pub trpo: TrpoConfig,
 }
@@ -136,6 +182,7 @@ impl AdversarialConfig {
             minibatch: 64,
             reward_updates: 10,
             input_normalization: InputNormalization::Running,
+            absorbing: false,
             expert_thinning: match family {
                 TaskFamily::Basic => 5,
                 TaskFamily::Locomotion => 20,
@@ -149,6 +196,22 @@ impl AdversarialConfig {
                 ..TrpoConfig::default()
             },
         }
+    }
+
+    /// Width of the reward model's input rows on `spec`'s task: `s` and `a`, and the absorbing
+    /// indicator when absorbing states are on.
+    pub fn reward_input_dim(&self, spec: &EnvSpec) -> usize {
+        spec.obs_dim + spec.act_dim + usize::from(self.absorbing)
+    }
+
+    /// Whether a reward model's `Auto` form should take its never-positive variant, the one
+    /// that pays for ending episodes: where most demonstrations end by termination (ending is
+    /// what the expert does), unless absorbing states are on. With them every episode goes on
+    /// (in the absorbing state) as one that does not terminate, and the learned reward of the
+    /// absorbing state, not the sign of the reward, decides whether ending pays; so the form
+    /// for demonstrations that do not terminate is the one to use.
+    pub fn auto_reward_pays_for_ending(&self, demos: &Demonstrations) -> bool {
+        !self.absorbing && demos.mostly_terminated()
     }
 }
 
@@ -187,9 +250,15 @@ pub struct Adversarial<R> {
     config: AdversarialConfig,
     agent: Agent,
     envs: VecEnv<Box<dyn Env>>,
+    /// The thinned expert pairs, then with absorbing states one zero pair (the absorbing state
+    /// and action in raw units) per demonstration that ended by termination.
     expert: Pairs,
-    /// Raw `[s | a]` rows of the expert pairs.
+    /// Raw rows of the expert pairs, as the reward model sees them before normalisation:
+    /// `[s | a]`, or with absorbing states `[s | a | 0]` and then `[0 | 0 | 1]` per absorbing
+    /// pair.
     expert_raw: Mat<f32>,
+    /// Statistics of the real pairs' `s` and `a` columns (never of the indicator column, never
+    /// of absorbing pairs).
     input_normalizer: Normalizer,
     /// A fixed estimate of the demonstrations' policy, whose densities each reward-model
     /// update receives ([`RewardBatch::demo_log_prob`]).
@@ -219,16 +288,26 @@ impl<R: RewardModel> Adversarial<R> {
             ));
         }
         let mut rng = nn::Rng::seed_from_u64(envs_core::derive_seed(ctx.seed, 1));
-        let expert = ctx.demos.thinned_pairs(config.expert_thinning, &mut rng);
+        let mut expert = ctx.demos.thinned_pairs(config.expert_thinning, &mut rng);
         if expert.is_empty() {
             return Err(bad("the demonstrations hold no state-action pairs".into()));
         }
-        let raw = pairs_matrix(&expert.obs, &expert.acts, expert.obs_dim, expert.act_dim);
-        let mut input_normalizer = Normalizer::new(raw.ncols(), NormalizerConfig::default());
-        input_normalizer.update(raw.as_ref());
+        // One absorbing pair per demonstration that ended by termination, kept whatever the
+        // thinning: the termination is a single event, not one of many near-duplicate steps.
+        let absorbing = if config.absorbing {
+            ctx.demos.episode_terminated.iter().filter(|&&t| t).count()
+        } else {
+            0
+        };
+        let (real, od, ad) = (expert.len(), expert.obs_dim, expert.act_dim);
+        let raw = raw_inputs(&config, &expert.obs, &expert.acts, od, ad, absorbing);
+        let mut input_normalizer = Normalizer::new(od + ad, NormalizerConfig::default());
+        input_normalizer.update(raw.as_ref().submatrix(0, 0, real, od + ad));
         if config.input_normalization == InputNormalization::Expert {
             input_normalizer.freeze();
         }
+        expert.obs.resize((real + absorbing) * od, 0.0);
+        expert.acts.resize((real + absorbing) * ad, 0.0);
 
         let make = ctx.make_env.clone();
         let envs = VecEnv::new(
@@ -313,13 +392,37 @@ impl<R: RewardModel> Adversarial<R> {
         &self.reward_model
     }
 
-    /// Normalised `(s, a)` rows of a batch of rollouts (first folding the batch into the
+    /// Normalised reward-model rows of a batch of rollouts, one per step, then with absorbing
+    /// states one absorbing row per terminated episode (first folding the steps into the
     /// running statistics, unless they are frozen).
     fn policy_inputs(&mut self, batch: &Rollouts) -> Mat<f32> {
-        let mut m = pairs_matrix(&batch.obs, &batch.acts, batch.obs_dim, batch.act_dim);
-        self.input_normalizer.update(m.as_ref());
-        self.input_normalizer.normalize(m.as_mut());
+        let (od, ad) = (batch.obs_dim, batch.act_dim);
+        let absorbing = if self.config.absorbing {
+            let terminated = |b: &&Boundary| **b == Boundary::Terminated;
+            batch.boundaries.iter().filter(terminated).count()
+        } else {
+            0
+        };
+        let mut m = raw_inputs(&self.config, &batch.obs, &batch.acts, od, ad, absorbing);
+        self.input_normalizer
+            .update(m.as_ref().submatrix(0, 0, batch.len(), od + ad));
+        self.input_normalizer
+            .normalize(m.as_mut().subcols_mut(0, od + ad));
         m
+    }
+
+    /// The reward of each of the batch's `steps` rows of `inputs`, and what a terminated
+    /// episode bootstraps from: the absorbing state's value when `inputs` holds absorbing rows
+    /// (after the steps), else nothing (value 0).
+    fn relabel(&self, inputs: MatRef<'_, f32>, steps: usize) -> (Vec<f32>, Option<f32>) {
+        // One pass over all rows, absorbing ones included: GCL's batch-shifted rewards depend
+        // on the whole relabelled batch. Absorbing rows are identical, so any one is r_abs.
+        let mut rewards = self.reward_model.reward(inputs);
+        let terminal_value = rewards
+            .get(steps)
+            .map(|&r_abs| absorbing_state_value(r_abs, self.config.trpo.gamma));
+        rewards.truncate(steps);
+        (rewards, terminal_value)
     }
 
     fn update_reward_model(
@@ -329,7 +432,8 @@ impl<R: RewardModel> Adversarial<R> {
     ) -> RewardModelStats {
         let mb = self.config.minibatch;
         let width = inputs.ncols();
-        let (od, ad) = (batch.obs_dim, batch.act_dim);
+        let normalized = self.input_normalizer.dim();
+        let (od, ad, steps) = (batch.obs_dim, batch.act_dim, batch.len());
         let mut pol = Mat::<f32>::zeros(mb, width);
         let mut exp = Mat::<f32>::zeros(mb, width);
         let mut pol_obs = Mat::<f32>::zeros(mb, od);
@@ -341,22 +445,25 @@ impl<R: RewardModel> Adversarial<R> {
         let mut stats = RewardModelStats::default();
         for _ in 0..self.config.reward_updates {
             for r in 0..mb {
-                let i = self.rng.random_range(0..batch.len());
+                let i = self.rng.random_range(0..inputs.nrows());
                 let k = self.rng.random_range(0..self.expert.len());
                 for j in 0..width {
                     pol[(r, j)] = inputs[(i, j)];
                     exp[(r, j)] = self.expert_raw[(k, j)];
                 }
+                // Policy rows past the batch's steps are absorbing pairs: zero state and action.
+                let real = i < steps;
                 for j in 0..od {
-                    pol_obs[(r, j)] = batch.obs[i * od + j];
+                    pol_obs[(r, j)] = if real { batch.obs[i * od + j] } else { 0.0 };
                     exp_obs[(r, j)] = self.expert.obs[k * od + j];
                 }
                 for j in 0..ad {
-                    pol_act[(r, j)] = batch.acts[i * ad + j];
+                    pol_act[(r, j)] = if real { batch.acts[i * ad + j] } else { 0.0 };
                     exp_act[(r, j)] = self.expert.acts[k * ad + j];
                 }
             }
-            self.input_normalizer.normalize(exp.as_mut());
+            self.input_normalizer
+                .normalize(exp.as_mut().subcols_mut(0, normalized));
             let demo_log_prob = self.demo_density.as_ref().map(|density| {
                 let log_prob = |obs: &Mat<f32>, normalized: &mut Mat<f32>, act: &Mat<f32>| {
                     normalized.copy_from(obs);
@@ -410,13 +517,14 @@ impl<R: RewardModel> Learner for Adversarial<R> {
         .map_err(|source| LearnerError::Env { learner, source })?;
         let inputs = self.policy_inputs(&batch);
         let mut reward_stats = self.update_reward_model(&batch, inputs.as_ref());
-        let rewards = self.reward_model.reward(inputs.as_ref());
+        let (rewards, terminal_value) = self.relabel(inputs.as_ref(), batch.len());
         reward_stats.mean_reward =
             rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
-        let policy = trpo_step(
+        let policy = trpo_step_with_terminal_value(
             &mut self.agent,
             &batch,
             &rewards,
+            terminal_value,
             &self.config.trpo,
             &mut self.rng,
         );
@@ -444,6 +552,54 @@ impl<R: RewardModel> Learner for Adversarial<R> {
     }
 }
 
+/// The value of the absorbing state when every step in it earns `reward`:
+/// `reward / (1 - gamma)`, the discounted sum of an episode that never ends (see the module docs
+/// for why the tail is not cut at the task's horizon).
+pub fn absorbing_state_value(reward: f32, gamma: f64) -> f32 {
+    (f64::from(reward) / (1.0 - gamma)) as f32
+}
+
+/// Raw reward-model rows of these pairs as `config` wants them: [`pairs_matrix`] without
+/// absorbing states, [`absorbing_pairs_matrix`] with `absorbing` absorbing rows with them.
+fn raw_inputs(
+    config: &AdversarialConfig,
+    obs: &[f32],
+    acts: &[f32],
+    obs_dim: usize,
+    act_dim: usize,
+    absorbing: usize,
+) -> Mat<f32> {
+    if config.absorbing {
+        absorbing_pairs_matrix(obs, acts, obs_dim, act_dim, absorbing)
+    } else {
+        pairs_matrix(obs, acts, obs_dim, act_dim)
+    }
+}
+
+/// `[s | a | 0]` rows from row-major observations and actions, then `absorbing` rows of the
+/// absorbing pair `[0 | 0 | 1]`: the reward model's raw inputs with absorbing states.
+pub fn absorbing_pairs_matrix(
+    obs: &[f32],
+    acts: &[f32],
+    obs_dim: usize,
+    act_dim: usize,
+    absorbing: usize,
+) -> Mat<f32> {
+    let n = obs.len() / obs_dim.max(1);
+    let width = obs_dim + act_dim;
+    Mat::from_fn(n + absorbing, width + 1, |i, j| {
+        if j == width {
+            if i < n { 0.0 } else { 1.0 }
+        } else if i >= n {
+            0.0
+        } else if j < obs_dim {
+            obs[i * obs_dim + j]
+        } else {
+            acts[i * act_dim + j - obs_dim]
+        }
+    })
+}
+
 /// `[s | a]` rows from row-major observations and actions.
 pub fn pairs_matrix(obs: &[f32], acts: &[f32], obs_dim: usize, act_dim: usize) -> Mat<f32> {
     let n = obs.len() / obs_dim.max(1);
@@ -454,4 +610,250 @@ pub fn pairs_matrix(obs: &[f32], acts: &[f32], obs_dim: usize, act_dim: usize) -
             acts[i * act_dim + j - obs_dim]
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::Arc;
+
+    use super::*;
+
+    /// Pays 1 for a real row and 3 for an absorbing one (`1 + 2 * indicator`), learning nothing.
+    struct Probe;
+
+    impl RewardModel for Probe {
+        fn name(&self) -> &'static str {
+            "probe"
+        }
+        fn update(&mut self, _: &RewardBatch<'_>) -> RewardModelStats {
+            RewardModelStats::default()
+        }
+        fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+            let last = inputs.ncols() - 1;
+            (0..inputs.nrows())
+                .map(|i| 1.0 + 2.0 * inputs[(i, last)])
+                .collect()
+        }
+    }
+
+    /// Cart-pole-shaped demonstrations (4 observations, 1 action): episodes of 12, 10 and 8
+    /// steps, step `i` observing `(i, i + 0.5, -i, 1)` and acting `i / 10`; which of them
+    /// terminated is `terminated`.
+    fn demos(terminated: [bool; 3]) -> Demonstrations {
+        let n = 30;
+        Demonstrations {
+            obs_dim: 4,
+            act_dim: 1,
+            obs: (0..n)
+                .flat_map(|i| [i as f32, i as f32 + 0.5, -(i as f32), 1.0])
+                .collect(),
+            acts: (0..n).map(|i| i as f32 / 10.0).collect(),
+            rews: vec![1.0; n],
+            episode_starts: vec![0, 12, 22],
+            episode_terminated: terminated.to_vec(),
+        }
+    }
+
+    const SEED: u64 = 11;
+
+    fn probe_learner(terminated: [bool; 3], absorbing: bool) -> Adversarial<Probe> {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let ctx = LearnerContext {
+            spec,
+            demos: demos(terminated),
+            seed: SEED,
+            steps_per_iteration: 40,
+            num_envs: 2,
+            make_env: Arc::new(|| Box::new(envs::make("cartpole").unwrap()) as Box<dyn Env>),
+        };
+        let config = AdversarialConfig {
+            absorbing,
+            ..AdversarialConfig::for_family(TaskFamily::Basic)
+        };
+        Adversarial::new(Probe, config, &ctx).unwrap()
+    }
+
+    /// The expert pairs the driver thins from `demos(terminated)` (its first draws).
+    fn thinned(terminated: [bool; 3]) -> Pairs {
+        let mut rng = nn::Rng::seed_from_u64(envs_core::derive_seed(SEED, 1));
+        demos(terminated).thinned_pairs(5, &mut rng)
+    }
+
+    fn row(m: &Mat<f32>, i: usize) -> Vec<f32> {
+        (0..m.ncols()).map(|j| m[(i, j)]).collect()
+    }
+
+    #[test]
+    fn absorbing_is_off_by_default_and_absent_from_the_serialised_config() {
+        let config = AdversarialConfig::for_family(TaskFamily::Basic);
+        assert!(!config.absorbing);
+        let json = serde_json::to_value(&config).unwrap();
+        assert!(json.get("absorbing").is_none(), "{json}");
+        // A config recorded before the option (cart-pole swing-up, entropy 0.01) reads back
+        // and serialises to the same JSON, so its runs stay reusable.
+        let recorded: serde_json::Value = serde_json::from_str(RECORDED).unwrap();
+        let read: AdversarialConfig = serde_json::from_value(recorded.clone()).unwrap();
+        assert!(!read.absorbing);
+        assert_eq!(serde_json::to_value(&read).unwrap(), recorded);
+        let on = AdversarialConfig {
+            absorbing: true,
+            ..config
+        };
+        let json = serde_json::to_value(&on).unwrap();
+        assert_eq!(json["absorbing"], serde_json::Value::Bool(true));
+        assert_eq!(
+            serde_json::from_value::<AdversarialConfig>(json).unwrap(),
+            on
+        );
+    }
+
+    const RECORDED: &str = r#"{"expert_thinning":5,"input_normalization":"Running","minibatch":64,"reward_updates":10,"trpo":{"cg_iterations":10,"cg_residual_tol":1e-10,"damping":0.10000000149011612,"entropy_coef":0.01,"fisher_fraction":1.0,"gamma":0.995,"init_log_std":0.0,"kl_slack":1.5,"lambda":0.97,"line_search_shrink":0.5,"line_search_steps":10,"max_kl":0.01,"policy_hidden":[100,100],"standardize_advantages":true,"value":{"epochs":5,"hidden":[100,100],"lr":0.0010000000474974513,"minibatch":64}}}"#;
+
+    /// Two of three demonstrations terminated: the expert rows are the thinned pairs with
+    /// indicator 0, then two absorbing rows, zero but for the indicator, in raw units (and
+    /// zero pairs for their log-densities); the input statistics are the real pairs' alone.
+    #[test]
+    fn each_terminated_demonstration_adds_one_absorbing_expert_row() {
+        let terminated = [true, false, true];
+        let learner = probe_learner(terminated, true);
+        let real = thinned(terminated);
+        let n = real.len();
+        assert!(n >= 5, "{n} thinned pairs");
+        assert_eq!(learner.expert_raw.shape(), (n + 2, 6));
+        assert_eq!(learner.expert.len(), n + 2);
+        for i in 0..n {
+            let mut want = real.obs[i * 4..(i + 1) * 4].to_vec();
+            want.extend_from_slice(&[real.acts[i], 0.0]);
+            assert_eq!(row(&learner.expert_raw, i), want, "row {i}");
+        }
+        for i in n..n + 2 {
+            assert_eq!(row(&learner.expert_raw, i), [0.0, 0.0, 0.0, 0.0, 0.0, 1.0]);
+        }
+        assert!(learner.expert.obs[n * 4..].iter().all(|&x| x == 0.0));
+        assert_eq!(learner.expert.acts[n..], [0.0, 0.0]);
+        let mut stats = Normalizer::new(5, NormalizerConfig::default());
+        stats.update(pairs_matrix(&real.obs, &real.acts, 4, 1).as_ref());
+        assert_eq!(learner.input_normalizer.count(), n as f64);
+        assert_eq!(learner.input_normalizer.mean(), stats.mean());
+        assert_eq!(learner.input_normalizer.var(), stats.var());
+    }
+
+    #[test]
+    fn time_limited_demonstrations_add_no_absorbing_rows() {
+        let terminated = [false; 3];
+        let learner = probe_learner(terminated, true);
+        let n = thinned(terminated).len();
+        assert_eq!(learner.expert_raw.shape(), (n, 6));
+        assert!((0..n).all(|i| learner.expert_raw[(i, 5)] == 0.0));
+        // Without absorbing states, terminated demonstrations add nothing either.
+        let terminated = [true, false, true];
+        let off = probe_learner(terminated, false);
+        assert_eq!(off.expert_raw.shape(), (thinned(terminated).len(), 5));
+    }
+
+    /// A policy batch of two terminated episodes and two cut ones (7 steps).
+    fn batch() -> Rollouts {
+        use Boundary::{Continues, Cut, Terminated};
+        Rollouts {
+            obs_dim: 4,
+            act_dim: 1,
+            obs: (0..28).map(|i| (i % 5) as f32 - 2.0).collect(),
+            acts: (0..7).map(|i| i as f32 / 7.0).collect(),
+            rewards: vec![0.0; 7],
+            boundaries: vec![
+                Continues,
+                Continues,
+                Terminated,
+                Cut(0),
+                Terminated,
+                Continues,
+                Cut(1),
+            ],
+            cut_obs: vec![0.0; 8],
+            finished: Vec::new(),
+        }
+    }
+
+    /// Each terminated episode adds one absorbing row after the steps: indicator exactly 1
+    /// (never normalised), `s` and `a` the raw zeros normalised like any row; the running
+    /// statistics take in the 7 real steps only.
+    #[test]
+    fn each_terminated_policy_episode_adds_one_absorbing_row() {
+        let mut learner = probe_learner([true, false, true], true);
+        let before = learner.input_normalizer.clone();
+        let batch = batch();
+        let inputs = learner.policy_inputs(&batch);
+        assert_eq!(inputs.shape(), (9, 6));
+        let mut steps = before;
+        steps.update(pairs_matrix(&batch.obs, &batch.acts, 4, 1).as_ref());
+        assert_eq!(learner.input_normalizer.count(), steps.count());
+        assert_eq!(learner.input_normalizer.mean(), steps.mean());
+        let mut zero = Mat::<f32>::zeros(1, 5);
+        learner.input_normalizer.normalize(zero.as_mut());
+        let mut absorbing = row(&zero, 0);
+        absorbing.push(1.0);
+        assert!(absorbing[..5].iter().any(|&x| x != 0.0), "{absorbing:?}");
+        for i in 7..9 {
+            assert_eq!(row(&inputs, i), absorbing, "row {i}");
+        }
+        assert!((0..7).all(|i| inputs[(i, 5)] == 0.0));
+        // Without absorbing states the rows are the steps alone, `[s | a]`.
+        let mut off = probe_learner([true, false, true], false);
+        assert_eq!(off.policy_inputs(&batch).shape(), (7, 5));
+    }
+
+    /// The probe pays 1 per step and 3 in the absorbing state, so a terminated episode
+    /// bootstraps from 3 / (1 - 0.995) = 600; a batch with no termination has no such value.
+    #[test]
+    fn relabelling_gives_the_steps_rewards_and_the_absorbing_state_value() {
+        let mut learner = probe_learner([true, false, true], true);
+        let batch = batch();
+        let inputs = learner.policy_inputs(&batch);
+        let (rewards, terminal) = learner.relabel(inputs.as_ref(), batch.len());
+        assert_eq!(rewards, vec![1.0; 7]);
+        assert_eq!(terminal, Some(600.0));
+        assert_eq!(absorbing_state_value(3.0, 0.995), 600.0);
+        let mut cut = batch.clone();
+        cut.boundaries[2] = Boundary::Cut(0);
+        cut.boundaries[4] = Boundary::Cut(1);
+        let inputs = learner.policy_inputs(&cut);
+        assert_eq!(
+            learner.relabel(inputs.as_ref(), cut.len()),
+            (vec![1.0; 7], None)
+        );
+    }
+
+    /// Whole iterations run with absorbing states on, on sampled cart-pole episodes: the
+    /// random policy drops the pole within tens of steps, long before the 500-step time limit,
+    /// so every episode that finishes here terminated.
+    #[test]
+    fn training_iterations_run_with_absorbing_states() {
+        let mut learner = probe_learner([true, false, true], true);
+        let mut finished = 0;
+        for _ in 0..5 {
+            let report = learner.train_iteration().unwrap();
+            assert_eq!(report.env_steps, 40);
+            assert!(report.policy.unwrap().value_loss.is_finite());
+            finished += usize::from(report.train_return.is_some());
+        }
+        assert!(finished > 0, "no episode terminated in 5 iterations");
+    }
+
+    #[test]
+    fn auto_forms_pay_for_ending_only_without_absorbing_states() {
+        let config = AdversarialConfig::for_family(TaskFamily::Basic);
+        let on = AdversarialConfig {
+            absorbing: true,
+            ..config.clone()
+        };
+        let (ending, living) = (demos([true, true, false]), demos([true, false, false]));
+        assert!(config.auto_reward_pays_for_ending(&ending));
+        assert!(!config.auto_reward_pays_for_ending(&living));
+        assert!(!on.auto_reward_pays_for_ending(&ending));
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        assert_eq!(
+            (config.reward_input_dim(&spec), on.reward_input_dim(&spec)),
+            (5, 6)
+        );
+    }
 }

@@ -18,7 +18,7 @@ pub mod npz;
 
 pub use adversarial::{
     Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch, RewardModel,
-    pairs_matrix, validate_reward_network,
+    absorbing_pairs_matrix, absorbing_state_value, pairs_matrix, validate_reward_network,
 };
 pub use demonstrations::{DemoError, Demonstrations, Pairs};
 pub use evaluation::{
@@ -35,12 +35,25 @@ use std::path::Path;
 
 /// Writes `bytes` to `path` through a temporary sibling and a rename, so that readers (and a
 /// rerun after a kill) only ever see a complete file.
+///
+/// The temporary name is unique to the writing process and call (`NAME.PID-K.tmp`), so that
+/// several processes writing into one directory (two sweeps, or the shards of one on a shared
+/// file system) never write into each other's temporary file; a failed write removes its own.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    static WRITES: AtomicU64 = AtomicU64::new(0);
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)?;
     }
     let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    std::fs::write(&tmp, bytes)?;
-    std::fs::rename(&tmp, path)
+    tmp.push(format!(
+        ".{}-{}.tmp",
+        std::process::id(),
+        WRITES.fetch_add(1, Ordering::Relaxed)
+    ));
+    let written = std::fs::write(&tmp, bytes).and_then(|()| std::fs::rename(&tmp, path));
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }

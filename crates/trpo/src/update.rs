@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 
 use crate::rollout::{Boundary, Rollouts};
 use crate::value::{ValueConfig, ValueFunction};
-use crate::{StepEnd, backtracking_line_search, conjugate_gradient, dot, gae, standardize};
+use crate::{
+    Advantages, StepEnd, backtracking_line_search, conjugate_gradient, dot, gae, standardize,
+};
 
 /// TRPO's hyperparameters. Defaults are those of GAIL's code (Ho & Ermon 2016), which the
 /// EB-GAIL paper's protocol follows (`TASKS.md`).
@@ -143,32 +145,31 @@ pub fn trpo_step(
     config: &TrpoConfig,
     rng: &mut nn::Rng,
 ) -> TrpoStats {
+    trpo_step_with_terminal_value(agent, batch, rewards, None, config, rng)
+}
+
+/// [`trpo_step`] where a terminated episode does not end at value 0 but goes on in a state
+/// worth `terminal_value`, which its last step bootstraps from like a cut episode from its last
+/// state's value (the absorbing state of Kostrikov et al. 2019, whose learned reward the
+/// imitation driver turns into this value). `None` is the task's own MDP: [`trpo_step`].
+///
+/// # Panics
+/// If `rewards` does not have one entry per step.
+pub fn trpo_step_with_terminal_value(
+    agent: &mut Agent,
+    batch: &Rollouts,
+    rewards: &[f32],
+    terminal_value: Option<f32>,
+    config: &TrpoConfig,
+    rng: &mut nn::Rng,
+) -> TrpoStats {
     assert_eq!(rewards.len(), batch.len(), "trpo_step: one reward per step");
     let n = batch.len();
     let obs = batch.normalized_obs(&agent.obs_normalizer);
     let acts = batch.acts_mat();
 
     // 1. Advantages.
-    let values = agent.value.predict(obs.as_ref());
-    let cut_values = if batch.cut_obs.is_empty() {
-        Vec::new()
-    } else {
-        let cut =
-            crate::rollout::rows_to_mat(&batch.cut_obs, batch.obs_dim, Some(&agent.obs_normalizer));
-        agent.value.predict(cut.as_ref())
-    };
-    let ends: Vec<StepEnd> = batch
-        .boundaries
-        .iter()
-        .map(|b| match *b {
-            Boundary::Continues => StepEnd::Continues,
-            Boundary::Terminated => StepEnd::Terminated,
-            Boundary::Cut(k) => StepEnd::Cut {
-                next_value: cut_values[k],
-            },
-        })
-        .collect();
-    let adv = gae(rewards, &values, &ends, config.gamma, config.lambda);
+    let adv = batch_advantages(agent, batch, obs.as_ref(), rewards, terminal_value, config);
     let mut advantages = adv.advantages;
     if config.standardize_advantages {
         standardize(&mut advantages);
@@ -255,6 +256,42 @@ pub fn trpo_step(
     stats
 }
 
+/// GAE over `batch` (observations `obs`, already normalised) with the values of `agent`'s
+/// baseline: a cut episode bootstraps from the value of the state it was cut in, a terminated
+/// one from `terminal_value` if given, else from nothing (value 0).
+fn batch_advantages(
+    agent: &Agent,
+    batch: &Rollouts,
+    obs: MatRef<'_, f32>,
+    rewards: &[f32],
+    terminal_value: Option<f32>,
+    config: &TrpoConfig,
+) -> Advantages {
+    let values = agent.value.predict(obs);
+    let cut_values = if batch.cut_obs.is_empty() {
+        Vec::new()
+    } else {
+        let cut =
+            crate::rollout::rows_to_mat(&batch.cut_obs, batch.obs_dim, Some(&agent.obs_normalizer));
+        agent.value.predict(cut.as_ref())
+    };
+    let ends: Vec<StepEnd> = batch
+        .boundaries
+        .iter()
+        .map(|b| match *b {
+            Boundary::Continues => StepEnd::Continues,
+            Boundary::Terminated => match terminal_value {
+                None => StepEnd::Terminated,
+                Some(next_value) => StepEnd::Cut { next_value },
+            },
+            Boundary::Cut(k) => StepEnd::Cut {
+                next_value: cut_values[k],
+            },
+        })
+        .collect();
+    gae(rewards, &values, &ends, config.gamma, config.lambda)
+}
+
 /// Every `1/fraction`-th row (all rows when `fraction >= 1`): a deterministic, evenly spread
 /// subsample, so CG sees every part of every trajectory.
 fn subsample_rows(m: MatRef<'_, f32>, fraction: f64) -> Mat<f32> {
@@ -264,4 +301,89 @@ fn subsample_rows(m: MatRef<'_, f32>, fraction: f64) -> Mat<f32> {
     let stride = (1.0 / fraction.max(1e-6)).round().max(1.0) as usize;
     let rows: Vec<usize> = (0..m.nrows()).step_by(stride).collect();
     Mat::from_fn(rows.len(), m.ncols(), |i, j| m[(rows[i], j)])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rows_to_mat;
+
+    /// Two episodes of one-dimensional states: steps 0-2 terminate, steps 3-4 are cut by the
+    /// time limit in a state (0.7) whose value the baseline estimates.
+    fn batch() -> Rollouts {
+        Rollouts {
+            obs_dim: 1,
+            act_dim: 1,
+            obs: vec![0.1, 0.2, 0.3, -0.4, -0.5],
+            acts: vec![0.0; 5],
+            rewards: vec![1.0, 2.0, 3.0, 0.0, 1.0],
+            boundaries: vec![
+                Boundary::Continues,
+                Boundary::Continues,
+                Boundary::Terminated,
+                Boundary::Continues,
+                Boundary::Cut(0),
+            ],
+            cut_obs: vec![0.7],
+            finished: Vec::new(),
+        }
+    }
+
+    fn returns(batch: &Rollouts, terminal_value: Option<f32>) -> (Vec<f32>, f64) {
+        let config = TrpoConfig {
+            gamma: 0.9,
+            lambda: 1.0,
+            ..TrpoConfig::default()
+        };
+        let agent = Agent::new(1, 1, &config, 5);
+        let obs = batch.normalized_obs(&agent.obs_normalizer);
+        let cut = rows_to_mat(&batch.cut_obs, 1, Some(&agent.obs_normalizer));
+        let cut_value = f64::from(agent.value.predict(cut.as_ref())[0]);
+        let adv = batch_advantages(
+            &agent,
+            batch,
+            obs.as_ref(),
+            &batch.rewards,
+            terminal_value,
+            &config,
+        );
+        (adv.returns, cut_value)
+    }
+
+    fn close(got: &[f32], want: &[f64]) {
+        for (i, (&g, &w)) in got.iter().zip(want).enumerate() {
+            assert!((f64::from(g) - w).abs() < 1e-5, "step {i}: {g} vs {w}");
+        }
+    }
+
+    /// With lambda = 1 the value targets are discounted returns, worked by hand (gamma 0.9).
+    /// The terminated episode goes on in an absorbing state worth 5 (a reward of 0.5 per step
+    /// forever: 0.5 / (1 - 0.9)): G_2 = 3 + 0.9 * 5 = 7.5, G_1 = 2 + 0.9 * 7.5 = 8.75,
+    /// G_0 = 1 + 0.9 * 8.75 = 8.875; without it 3, 4.7 and 5.23. The cut episode bootstraps from
+    /// its last state's value V either way: G_4 = 1 + 0.9 V, G_3 = 0.9 G_4, bit for bit.
+    #[test]
+    fn a_terminated_episode_bootstraps_from_the_terminal_value_and_a_cut_one_is_unchanged() {
+        let batch = batch();
+        let (with, v) = returns(&batch, Some(5.0));
+        let (without, v_again) = returns(&batch, None);
+        assert_eq!(v, v_again);
+        close(&with[..3], &[8.875, 8.75, 7.5]);
+        close(&without[..3], &[5.23, 4.7, 3.0]);
+        let g4 = 1.0 + 0.9 * v;
+        close(&with[3..], &[0.9 * g4, g4]);
+        assert_eq!(with[3..], without[3..]);
+    }
+
+    /// Why the absorbing tail is infinite (the driver's `r_abs / (1 - gamma)`): a time limit
+    /// bootstraps from the value of the state it cuts, so a surviving episode is valued as if it
+    /// went on forever. When every pair, the absorbing one included, earns the same reward r,
+    /// ending then neither pays nor costs: every return is r / (1 - gamma), as it would be
+    /// for an episode that never ends.
+    #[test]
+    fn with_one_reward_everywhere_termination_neither_pays_nor_costs() {
+        let mut batch = batch();
+        batch.rewards = vec![1.0; 5];
+        let (returns, _) = returns(&batch, Some(1.0 / (1.0 - 0.9)));
+        close(&returns[..3], &[10.0; 3]);
+    }
 }

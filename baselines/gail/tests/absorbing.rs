@@ -1,0 +1,154 @@
+//! Absorbing states (Kostrikov et al. 2019, `imitation`'s adversarial driver) in GAIL: off by
+//! default with every number as before the option existed, and with them `Auto` takes the
+//! reward form for demonstrations that do not terminate.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+
+use envs::Env;
+use gail::{GailConfig, RewardForm, gail};
+use imitation::{Expert, IterationReport, Learner, LearnerContext};
+
+fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
+    let spec = envs::make(task).unwrap().spec().clone();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../experts")
+        .join(task);
+    let expert = Expert::load(&dir, &spec).unwrap();
+    let name = spec.name;
+    let demos = expert.demos.first_episodes(trajectories).unwrap();
+    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
+    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
+    (ctx, expert)
+}
+
+/// FNV-1a over the bits of everything `iterations` iterations produce: each report's `Debug`
+/// text (Rust prints floats with the shortest digits that round-trip, so the text is exact),
+/// the policy's parameters and its observation statistics.
+fn fingerprint(learner: &mut dyn Learner, iterations: usize) -> (u64, Vec<IterationReport>) {
+    let mut hash = 0xcbf2_9ce4_8422_2325u64;
+    let mut eat = |bytes: &[u8]| {
+        for &b in bytes {
+            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    let mut reports = Vec::new();
+    for _ in 0..iterations {
+        let report = learner.train_iteration().unwrap();
+        eat(format!("{report:?}").as_bytes());
+        reports.push(report);
+    }
+    let snapshot = learner.snapshot();
+    for p in snapshot.policy.params() {
+        eat(&p.to_bits().to_le_bytes());
+    }
+    for m in snapshot.obs_normalizer.mean() {
+        eat(&m.to_bits().to_le_bytes());
+    }
+    (hash, reports)
+}
+
+/// With absorbing states off (the default), two iterations on cart-pole (whose episodes
+/// terminate when the pole falls) and on mountain car (seed 7, 4 trajectories) give bit for bit
+/// what they gave before the option existed: the fingerprints and numbers below were captured
+/// at the parent commit (1161d99) with a scratch copy of this test. They hold on the machine they
+/// were captured on; faer may pick other SIMD kernels on another CPU, so a failure there first
+/// needs the capture rerun at that commit.
+#[test]
+fn absorbing_off_gives_the_numbers_from_before_the_option() {
+    // (task, fingerprint, second iteration's reward-model loss, KL and mean training return)
+    let expected = [
+        (
+            "cartpole",
+            0xdf70_9431_51dc_7ccb_u64,
+            0.322949351936586,
+            0.009842711500823498,
+            83.63147421633259,
+        ),
+        (
+            "mountain-car",
+            0x4b02_b91c_4f2f_15dc,
+            0.7083054718095809,
+            0.008589164353907108,
+            -409.4836154341698,
+        ),
+    ];
+    for (task, hash, loss, kl, train_return) in expected {
+        let (ctx, _) = context(task, 4, 7);
+        let config = GailConfig::for_family(ctx.spec.family);
+        assert!(!config.adversarial.absorbing);
+        let mut learner = gail(&config, &ctx).unwrap();
+        let (got, reports) = fingerprint(&mut learner, 2);
+        let last = &reports[1];
+        assert_eq!(last.reward_model.unwrap().loss, loss, "{task}");
+        assert_eq!(last.policy.unwrap().kl, kl, "{task}");
+        assert_eq!(last.train_return, Some(train_return), "{task}");
+        assert_eq!(got, hash, "{task}: {got:#018x}");
+    }
+}
+
+/// Mountain car's demonstrations all end at the flag: without absorbing states `Auto` takes the
+/// never-positive `log(1 - D)`, with them the positive `-log D` of demonstrations that do not
+/// terminate (the absorbing state's own reward now says whether ending pays).
+#[test]
+fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_terminate() {
+    let (ctx, _) = context("mountain-car", 4, 7);
+    assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
+    let mut config = GailConfig::for_family(ctx.spec.family);
+    assert_eq!(config.reward, RewardForm::Auto);
+    let form = |config: &GailConfig| gail(config, &ctx).unwrap().reward_model().reward_form();
+    assert_eq!(form(&config), RewardForm::LogOneMinusD);
+    config.adversarial.absorbing = true;
+    assert_eq!(form(&config), RewardForm::PositiveNegLogD);
+}
+
+/// Mountain car with the positive `-log D`, learned from 4 demonstrations (seed 7): with
+/// absorbing states the policy learns to reach the flag, because the absorbing state after it
+/// earns a learned reward forever; without them the same positive reward pays for staying out
+/// until the time limit.
+///
+/// Measured (test profile, busy 2-core machine, about 4 s per 12 iterations): with absorbing
+/// states the scaled score after iteration 8, 10, 12 was 0.84, 0.96, 1.01 (training return
+/// -279, -126, -85), and 1.02 from iteration 17 to 40; seeds 1, 2, 3 scored 0.91-1.01 at
+/// iteration 8 and 1.01-1.02 at 12. Without, the training return stayed between -319 and -424
+/// over 40 iterations (seeds 1 and 2: -355 to -415 over iterations 8-14) and the
+/// deterministic score jumped about between -0.02 and 0.93. The test asks a score above 0.9
+/// after 12 iterations, and a mean training return over iterations 10-12 above -200 with
+/// absorbing states (measured -103) and below -280 without (measured -358).
+#[test]
+fn with_absorbing_states_a_positive_reward_learns_to_reach_mountain_cars_flag() {
+    let run = |absorbing: bool| {
+        let (ctx, expert) = context("mountain-car", 4, 7);
+        let mut config = GailConfig::for_family(ctx.spec.family);
+        config.adversarial.absorbing = absorbing;
+        config.reward = RewardForm::PositiveNegLogD;
+        let mut learner = gail(&config, &ctx).unwrap();
+        let mut returns = Vec::new();
+        for _ in 0..12 {
+            returns.extend(learner.train_iteration().unwrap().train_return);
+        }
+        let eval = imitation::evaluate(
+            &learner.snapshot(),
+            || envs::make("mountain-car").unwrap(),
+            10,
+            1_000_000,
+            imitation::ActionMode::Deterministic,
+        )
+        .unwrap();
+        let late = &returns[returns.len() - 3..];
+        let late = late.iter().sum::<f64>() / late.len() as f64;
+        eprintln!("absorbing {absorbing}: training returns {returns:.0?}");
+        (expert.scaled_score(eval.mean_return), late)
+    };
+    let (score, late) = run(true);
+    assert!(score > 0.9, "scaled score {score} with absorbing states");
+    assert!(
+        late > -200.0,
+        "late training return {late} with absorbing states"
+    );
+    let (_, late) = run(false);
+    assert!(
+        late < -280.0,
+        "late training return {late} without absorbing states"
+    );
+}

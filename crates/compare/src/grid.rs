@@ -1,0 +1,270 @@
+//! A grid's combined results: every dataset size of every task in one `summary.json`, the
+//! statistics across them, and the paper's Figure 2 as one sheet.
+//!
+//! Mean ± std over a handful of seeds cannot carry a claim that one learner beats another
+//! (on the double pendulum GAIL scored 0.988 on seeds 0-4 and 0.30 on seed 5). So each
+//! comparison reports the interquartile mean (IQM) with a 95% bootstrap interval over seeds,
+//! and across all comparisons each learner gets the IQM of its scaled scores with a stratified
+//! bootstrap interval and EB-GAIL the probability of improvement over every other learner,
+//! as Agarwal et al. (2021) recommend and `rliable` computes (see the `stats` crate).
+
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
+
+use crate::sweep::{Summary, write_figure};
+use imitation::write_atomically;
+
+/// `summary.json` of a grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GridSummary {
+    /// One entry per task, in the paper's order.
+    pub tasks: Vec<TaskGrid>,
+    /// Every learner across all tasks and dataset sizes.
+    pub aggregate: Aggregate,
+}
+
+/// One task's comparisons, one per dataset size, smallest first.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TaskGrid {
+    /// Task name.
+    pub task: String,
+    /// Each as in `trajectories-N/summary.json`.
+    pub sizes: Vec<Summary>,
+}
+
+/// The statistics across every comparison of a grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Aggregate {
+    /// Comparisons (task, dataset size) in the grid: the strata of the bootstrap.
+    pub comparisons: usize,
+    /// Resamples of every bootstrap interval.
+    pub resamples: usize,
+    /// Their confidence level.
+    pub confidence: f64,
+    /// The seed of their resampling.
+    pub seed: u64,
+    /// Per learner, in the grid's order.
+    pub learners: Vec<AggregateLearner>,
+    /// P(EB-GAIL > X) for every other learner X (empty without `ebgail` in the grid).
+    pub improvement: Vec<Improvement>,
+}
+
+/// One learner across the grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AggregateLearner {
+    /// Learner name.
+    pub name: String,
+    /// Comparisons it ran in.
+    pub comparisons: usize,
+    /// Its runs in all.
+    pub runs: usize,
+    /// IQM of all its scaled scores, with the stratified-bootstrap interval.
+    pub iqm: stats::Interval,
+}
+
+/// The probability that a run of `learner` scores above a run of `over` on the same
+/// comparison, averaged over the comparisons both ran in.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Improvement {
+    /// The learner said to improve (EB-GAIL).
+    pub learner: String,
+    /// The learner it is compared with.
+    pub over: String,
+    /// Comparisons both ran in.
+    pub comparisons: usize,
+    /// The probability with its interval.
+    pub probability: stats::Interval,
+}
+
+/// The learner whose improvement over the others the aggregate reports: the paper's.
+const OURS: &str = "ebgail";
+
+/// The aggregate statistics of `tasks`' comparisons.
+///
+/// # Errors
+/// If a learner's scores hold a NaN (the `stats` crate refuses them).
+pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
+    let bootstrap = stats::Bootstrap::default();
+    let comparisons: Vec<&Summary> = tasks.iter().flat_map(|t| &t.sizes).collect();
+    let mut names: Vec<&str> = Vec::new();
+    for l in comparisons.iter().flat_map(|s| &s.learners) {
+        if !names.contains(&l.name.as_str()) {
+            names.push(&l.name);
+        }
+    }
+    // One stratum per comparison the learner has scores in.
+    let strata = |name: &str| -> Vec<Vec<f64>> {
+        comparisons
+            .iter()
+            .filter_map(|s| s.learners.iter().find(|l| l.name == name))
+            .filter(|l| !l.scores.is_empty())
+            .map(|l| l.scores.clone())
+            .collect()
+    };
+    let mut learners = Vec::new();
+    for &name in &names {
+        let mine = strata(name);
+        if mine.is_empty() {
+            continue;
+        }
+        learners.push(AggregateLearner {
+            name: name.to_owned(),
+            comparisons: mine.len(),
+            runs: mine.iter().map(Vec::len).sum(),
+            iqm: bootstrap
+                .iqm(&mine)
+                .with_context(|| format!("the IQM of {name}'s scaled scores"))?,
+        });
+    }
+    let mut improvement = Vec::new();
+    if names.contains(&OURS) {
+        for &other in names.iter().filter(|&&n| n != OURS) {
+            // Only the comparisons where both learners have runs.
+            let (ours, theirs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = comparisons
+                .iter()
+                .filter_map(|s| {
+                    let find = |n: &str| {
+                        s.learners
+                            .iter()
+                            .find(|l| l.name == n && !l.scores.is_empty())
+                    };
+                    Some((find(OURS)?.scores.clone(), find(other)?.scores.clone()))
+                })
+                .unzip();
+            if ours.is_empty() {
+                continue;
+            }
+            improvement.push(Improvement {
+                learner: OURS.to_owned(),
+                over: other.to_owned(),
+                comparisons: ours.len(),
+                probability: bootstrap
+                    .probability_of_improvement(&ours, &theirs)
+                    .with_context(|| format!("P({OURS} > {other})"))?,
+            });
+        }
+    }
+    Ok(Aggregate {
+        comparisons: comparisons.len(),
+        resamples: bootstrap.resamples,
+        confidence: bootstrap.confidence,
+        seed: bootstrap.seed,
+        learners,
+        improvement,
+    })
+}
+
+/// Writes `root/summary.json`, the tables as Markdown `root/table.md`, the Figure-2 sheet `root/figure2.svg`/`.png` and the aggregate
+/// plot `root/aggregate.svg`/`.png`, and returns the summary.
+pub fn write_grid(root: &Path, tasks: Vec<TaskGrid>) -> Result<GridSummary> {
+    let summary = GridSummary {
+        aggregate: aggregate(&tasks)?,
+        tasks,
+    };
+    let path = root.join("summary.json");
+    write_atomically(&path, serde_json::to_string_pretty(&summary)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let path = root.join("table.md");
+    write_atomically(&path, markdown_table(&summary).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    write_figure(root, "figure2", &crate::figure::figure2_svg(&summary.tasks))?;
+    write_figure(
+        root,
+        "aggregate",
+        &crate::figure::aggregate_svg(&summary.aggregate),
+    )?;
+    Ok(summary)
+}
+
+/// The aggregate table printed at the end of a grid.
+pub fn print_aggregate(a: &Aggregate) {
+    let pct = 100.0 * a.confidence;
+    println!(
+        "across {} comparisons: IQM of scaled scores [{pct:.0}% stratified-bootstrap interval, {} resamples]",
+        a.comparisons, a.resamples
+    );
+    for l in &a.learners {
+        println!(
+            "  {:<8} {:>7.3} [{:.3}, {:.3}]  ({} runs in {} comparisons)",
+            l.name, l.iqm.point, l.iqm.lo, l.iqm.hi, l.runs, l.comparisons
+        );
+    }
+    for i in &a.improvement {
+        println!(
+            "  P({} > {}) = {:.3} [{:.3}, {:.3}]  ({} comparisons)",
+            i.learner,
+            i.over,
+            i.probability.point,
+            i.probability.lo,
+            i.probability.hi,
+            i.comparisons
+        );
+    }
+}
+
+/// The grid as Markdown: per task and dataset size each learner's IQM over seeds with its 95%
+/// interval, then the aggregate rows (what the README shows).
+pub fn markdown_table(g: &GridSummary) -> String {
+    let mut names: Vec<&str> = Vec::new();
+    for l in g
+        .tasks
+        .iter()
+        .flat_map(|t| &t.sizes)
+        .flat_map(|s| &s.learners)
+    {
+        if !names.contains(&l.name.as_str()) {
+            names.push(&l.name);
+        }
+    }
+    let pct = 100.0 * g.aggregate.confidence;
+    let mut out = format!(
+        "Scaled score (expert 1, random 0): IQM over seeds [{pct:.0}% bootstrap interval].\n\n\
+         | task | trajectories | budget | seeds | {} |\n|---|---|---|---|{}\n",
+        names.join(" | "),
+        "---|".repeat(names.len())
+    );
+    for t in &g.tasks {
+        for s in &t.sizes {
+            let seeds = s.learners.iter().map(|l| l.scores.len()).max().unwrap_or(0);
+            let cells: Vec<String> = names
+                .iter()
+                .map(|n| match s.learners.iter().find(|l| l.name == *n) {
+                    Some(l) => match l.iqm {
+                        Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
+                        None => format!("{:.2}", l.mean),
+                    },
+                    None => "-".to_owned(),
+                })
+                .collect();
+            out += &format!(
+                "| `{}` | {} | {} | {seeds} | {} |\n",
+                t.task,
+                s.trajectories,
+                crate::figure::steps_label(s.budget),
+                cells.join(" | ")
+            );
+        }
+    }
+    let a = &g.aggregate;
+    out += &format!(
+        "\nAcross all {} comparisons (stratified bootstrap, {} resamples):\n\n| learner | IQM [{pct:.0}% CI] | runs | P(EB-GAIL > learner) [{pct:.0}% CI] |\n|---|---|---|---|\n",
+        a.comparisons, a.resamples
+    );
+    for l in &a.learners {
+        let p = a
+            .improvement
+            .iter()
+            .find(|i| i.over == l.name)
+            .map_or("-".to_owned(), |i| {
+                let p = i.probability;
+                format!("{:.2} [{:.2}, {:.2}]", p.point, p.lo, p.hi)
+            });
+        out += &format!(
+            "| {} | {:.3} [{:.3}, {:.3}] | {} | {p} |\n",
+            l.name, l.iqm.point, l.iqm.lo, l.iqm.hi, l.runs
+        );
+    }
+    out
+}

@@ -1,0 +1,230 @@
+//! `compare report DIR...`: the summaries, tables and figures of finished runs, from their run
+//! files alone, merged from one or several result directories (the shards of a sweep, or the
+//! blocks of the Figure-2 grid run one after another into one directory).
+//!
+//! A result directory is a task's (`DIR/trajectories-N/runs/`) or a grid's
+//! (`DIR/TASK/trajectories-N/runs/`). Two files for the same run (task, dataset size, learner,
+//! seed) are one run if they agree on its settings, config and results; if they disagree the
+//! report refuses, naming both. Within a comparison every run must share the settings that
+//! shape a run (budget, warm start, evaluation schedule); a learner's missing seeds are listed.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use envs::Env;
+
+use crate::grid::{self, TaskGrid};
+use crate::sweep::{self, Cell, RunResult, SweepSettings};
+
+/// One run file, read.
+struct Found {
+    path: PathBuf,
+    run: RunResult,
+}
+
+/// Every `trajectories-N/runs/` directory at most two levels below `dir`.
+fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut found = Vec::new();
+    let entries = |d: &Path| -> Result<Vec<PathBuf>> {
+        let read = std::fs::read_dir(d).with_context(|| format!("reading {}", d.display()))?;
+        let mut out: Vec<PathBuf> = read.flatten().map(|e| e.path()).collect();
+        out.sort();
+        Ok(out)
+    };
+    let is_cell = |p: &Path| {
+        p.file_name()
+            .is_some_and(|n| n.to_string_lossy().starts_with("trajectories-"))
+            && p.join("runs").is_dir()
+    };
+    for child in entries(dir)? {
+        if is_cell(&child) {
+            found.push(child.join("runs"));
+        } else if child.is_dir() {
+            for grandchild in entries(&child)? {
+                if is_cell(&grandchild) {
+                    found.push(grandchild.join("runs"));
+                }
+            }
+        }
+    }
+    Ok(found)
+}
+
+/// Merges the run files under `dirs` and writes every comparison's summary and figures, each
+/// task's grid and the combined grid under `out` (in the layout a sweep writes: `out/TASK/`
+/// for several tasks, `out/` itself for one). Returns the combined summary.
+///
+/// # Errors
+/// No run files; an unreadable run file; two files for one run that disagree; runs of one
+/// comparison made with different settings; a task without an expert in `experts_dir`.
+pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::GridSummary> {
+    // (task, trajectories) -> (learner, seed) -> the run.
+    let mut cells: BTreeMap<(usize, usize), BTreeMap<(usize, u64), Found>> = BTreeMap::new();
+    let order = envs::task_names();
+    let task_index = |t: &str| order.iter().position(|o| *o == t).unwrap_or(order.len());
+    let learner_index = |l: &str| {
+        sweep::LEARNERS
+            .iter()
+            .position(|o| *o == l)
+            .unwrap_or(sweep::LEARNERS.len())
+    };
+    let mut names: BTreeMap<usize, String> = BTreeMap::new();
+    let mut learner_names: BTreeMap<usize, String> = BTreeMap::new();
+    for dir in dirs {
+        for runs in runs_dirs(dir)? {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(&runs)
+                .with_context(|| format!("reading {}", runs.display()))?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.extension().is_some_and(|e| e == "json"))
+                .collect();
+            files.sort();
+            for path in files {
+                let bytes =
+                    std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+                let run: RunResult = serde_json::from_slice(&bytes)
+                    .with_context(|| format!("{}: not a run file", path.display()))?;
+                let t = task_index(&run.settings.task);
+                names.insert(t, run.settings.task.clone());
+                let l = learner_index(&run.learner);
+                learner_names.insert(l, run.learner.clone());
+                let cell = cells.entry((t, run.settings.trajectories)).or_default();
+                match cell.get(&(l, run.seed)) {
+                    Some(other) => same_run(other, &path, &run)?,
+                    None => {
+                        cell.insert((l, run.seed), Found { path, run });
+                    }
+                }
+            }
+        }
+    }
+    if cells.is_empty() {
+        bail!(
+            "no run files under {} (expected DIR/trajectories-N/runs/*.json or \
+             DIR/TASK/trajectories-N/runs/*.json)",
+            dirs.iter()
+                .map(|d| d.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    let several = names.len() > 1;
+    let mut tasks: Vec<TaskGrid> = Vec::new();
+    let mut missing = Vec::new();
+    for ((t, trajectories), runs) in &cells {
+        let task = &names[t];
+        let first = runs.values().next().expect("a cell has a run");
+        for found in runs.values() {
+            check_shaped_alike(first, found)?;
+        }
+        let mut learners: Vec<String> = Vec::new();
+        for ((l, _), _) in runs.iter() {
+            if !learners.contains(&learner_names[l]) {
+                learners.push(learner_names[l].clone());
+            }
+        }
+        let seeds = runs.keys().map(|(_, s)| s + 1).max().unwrap_or(0);
+        for learner in &learners {
+            let l = learner_index(learner);
+            for seed in 0..seeds {
+                if !runs.contains_key(&(l, seed)) {
+                    missing.push(format!(
+                        "{task} ({trajectories} traj.) {learner} seed {seed}"
+                    ));
+                }
+            }
+        }
+        let settings = SweepSettings {
+            learners,
+            seeds,
+            overrides: Vec::new(),
+            ..first.run.settings.clone()
+        };
+        let spec = envs::make(task)?.spec().clone();
+        let meta = imitation::Expert::load(&experts_dir.join(task), &spec)?.meta;
+        let results: Vec<RunResult> = runs.values().map(|f| f.run.clone()).collect();
+        let summary = sweep::summarize(&settings, &meta, &results);
+        let task_out = if several {
+            out.join(task)
+        } else {
+            out.to_owned()
+        };
+        let cell = Cell {
+            settings,
+            out: sweep::cell_dir(&task_out, *trajectories),
+        };
+        sweep::write_cell(&cell, &summary, &results)?;
+        sweep::print_table(&summary);
+        match tasks.last_mut() {
+            Some(grid) if grid.task == *task => grid.sizes.push(summary),
+            _ => tasks.push(TaskGrid {
+                task: task.clone(),
+                sizes: vec![summary],
+            }),
+        }
+    }
+    if several {
+        for task in &tasks {
+            grid::write_grid(&out.join(&task.task), vec![task.clone()])?;
+        }
+    }
+    let combined = grid::write_grid(out, tasks)?;
+    grid::print_aggregate(&combined.aggregate);
+    if missing.is_empty() {
+        println!("no runs missing");
+    } else {
+        println!("{} runs missing:", missing.len());
+        for m in &missing {
+            println!("  {m}");
+        }
+    }
+    Ok(combined)
+}
+
+/// Two files for one run must be the same run: same settings that shape it, same config, same
+/// results (wall and CPU time may differ).
+fn same_run(a: &Found, path: &Path, b: &RunResult) -> Result<()> {
+    let key = |r: &RunResult| {
+        let mut v = serde_json::to_value(r).expect("a run serialises");
+        let o = v.as_object_mut().expect("a run is an object");
+        for volatile in ["wall_seconds", "cpu_seconds", "threads"] {
+            o.remove(volatile);
+        }
+        let settings = o["settings"]
+            .as_object_mut()
+            .expect("settings are an object");
+        // The sweep that made a run does not shape it (see `read_run`).
+        for sweep_only in ["learners", "seeds", "overrides"] {
+            settings.remove(sweep_only);
+        }
+        v
+    };
+    if key(&a.run) != key(b) {
+        bail!(
+            "{} and {} are the same run ({} with {} trajectories, {} seed {}) with different \
+             settings, configs or results; remove the one that is stale",
+            a.path.display(),
+            path.display(),
+            b.settings.task,
+            b.settings.trajectories,
+            b.learner,
+            b.seed
+        );
+    }
+    Ok(())
+}
+
+/// Every run of a comparison must share the settings that shape a run.
+fn check_shaped_alike(first: &Found, other: &Found) -> Result<()> {
+    let shape = |s: &SweepSettings| (s.budget, s.eval_every, s.curve_episodes, s.warm_start);
+    if shape(&first.run.settings) != shape(&other.run.settings) {
+        bail!(
+            "{} and {} are runs of one comparison with different budgets, warm starts or \
+             evaluation schedules; a comparison needs them alike",
+            first.path.display(),
+            other.path.display()
+        );
+    }
+    Ok(())
+}
