@@ -1,29 +1,13 @@
 //! BC on cart-pole from the committed expert: it must beat a random policy within a few
 //! epochs, without any environment interaction.
 
-use std::path::PathBuf;
-use std::sync::Arc;
-
 use bc::{BcConfig, bc};
-use envs::Env;
-use imitation::{ActionMode, Expert, Learner, LearnerContext, evaluate};
-
-fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
-    let spec = envs::make(task).unwrap().spec().clone();
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experts")
-        .join(task);
-    let expert = Expert::load(&dir, &spec).unwrap();
-    let name = spec.name;
-    let demos = expert.demos.first_episodes(trajectories).unwrap();
-    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
-    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
-    (ctx, expert)
-}
+use imitation::{ActionMode, Learner, evaluate};
+use testkit::committed_expert_context;
 
 #[test]
 fn bc_beats_random_on_cartpole_within_a_few_epochs() {
-    let (ctx, expert) = context("cartpole", 4, 7);
+    let (ctx, expert) = committed_expert_context("cartpole", 4, 7);
     let config = BcConfig::for_family(ctx.spec.family);
     let mut learner = bc(&config, &ctx).unwrap();
     let mut score = f64::NAN;

@@ -2,51 +2,9 @@
 //! default with every number as before the option existed, and with them `Auto` takes the
 //! reward form for demonstrations that do not terminate.
 
-use std::path::PathBuf;
-use std::sync::Arc;
-
-use envs::Env;
 use gail::{GailConfig, RewardForm, gail};
-use imitation::{Expert, IterationReport, Learner, LearnerContext};
-
-fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
-    let spec = envs::make(task).unwrap().spec().clone();
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experts")
-        .join(task);
-    let expert = Expert::load(&dir, &spec).unwrap();
-    let name = spec.name;
-    let demos = expert.demos.first_episodes(trajectories).unwrap();
-    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
-    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
-    (ctx, expert)
-}
-
-/// FNV-1a over the bits of everything `iterations` iterations produce: each report's `Debug`
-/// text (Rust prints floats with the shortest digits that round-trip, so the text is exact),
-/// the policy's parameters and its observation statistics.
-fn fingerprint(learner: &mut dyn Learner, iterations: usize) -> (u64, Vec<IterationReport>) {
-    let mut hash = 0xcbf2_9ce4_8422_2325u64;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    let mut reports = Vec::new();
-    for _ in 0..iterations {
-        let report = learner.train_iteration().unwrap();
-        eat(format!("{report:?}").as_bytes());
-        reports.push(report);
-    }
-    let snapshot = learner.snapshot();
-    for p in snapshot.policy.params() {
-        eat(&p.to_bits().to_le_bytes());
-    }
-    for m in snapshot.obs_normalizer.mean() {
-        eat(&m.to_bits().to_le_bytes());
-    }
-    (hash, reports)
-}
+use imitation::Learner;
+use testkit::{committed_expert_context, fingerprint};
 
 /// With absorbing states off (the default), two iterations on cart-pole (whose episodes
 /// terminate when the pole falls) and on mountain car (seed 7, 4 trajectories) give bit for bit
@@ -74,7 +32,7 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
         ),
     ];
     for (task, hash, loss, kl, train_return) in expected {
-        let (ctx, _) = context(task, 4, 7);
+        let (ctx, _) = committed_expert_context(task, 4, 7);
         let config = GailConfig::for_family(ctx.spec.family);
         assert!(!config.adversarial.absorbing);
         let mut learner = gail(&config, &ctx).unwrap();
@@ -92,7 +50,7 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
 /// terminate (the absorbing state's own reward now says whether ending pays).
 #[test]
 fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_terminate() {
-    let (ctx, _) = context("mountain-car", 4, 7);
+    let (ctx, _) = committed_expert_context("mountain-car", 4, 7);
     assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
     let mut config = GailConfig::for_family(ctx.spec.family);
     assert_eq!(config.reward, RewardForm::Auto);
@@ -118,7 +76,7 @@ fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_term
 #[test]
 fn with_absorbing_states_a_positive_reward_learns_to_reach_mountain_cars_flag() {
     let run = |absorbing: bool| {
-        let (ctx, expert) = context("mountain-car", 4, 7);
+        let (ctx, expert) = committed_expert_context("mountain-car", 4, 7);
         let mut config = GailConfig::for_family(ctx.spec.family);
         config.adversarial.absorbing = absorbing;
         config.reward = RewardForm::PositiveNegLogD;

@@ -1,29 +1,13 @@
 //! GAIL on cart-pole from the committed expert: it must beat a random policy within a small
 //! budget.
 
-use std::path::PathBuf;
-use std::sync::Arc;
-
-use envs::Env;
 use gail::{GailConfig, gail};
-use imitation::{ActionMode, Expert, Learner, LearnerContext, evaluate};
-
-fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
-    let spec = envs::make(task).unwrap().spec().clone();
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experts")
-        .join(task);
-    let expert = Expert::load(&dir, &spec).unwrap();
-    let name = spec.name;
-    let demos = expert.demos.first_episodes(trajectories).unwrap();
-    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
-    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
-    (ctx, expert)
-}
+use imitation::{ActionMode, Learner, evaluate};
+use testkit::committed_expert_context;
 
 #[test]
 fn gail_beats_random_on_cartpole_within_a_small_budget() {
-    let (ctx, expert) = context("cartpole", 4, 7);
+    let (ctx, expert) = committed_expert_context("cartpole", 4, 7);
     let config = GailConfig::for_family(ctx.spec.family);
     let mut learner = gail(&config, &ctx).unwrap();
     let mut score = f64::NAN;
@@ -55,7 +39,7 @@ fn gail_beats_random_on_cartpole_within_a_small_budget() {
 
 #[test]
 fn a_bad_config_is_a_config_error_naming_the_field() {
-    let (ctx, _) = context("cartpole", 1, 1);
+    let (ctx, _) = committed_expert_context("cartpole", 1, 1);
     let config = GailConfig {
         lr: f32::NAN,
         ..GailConfig::for_family(ctx.spec.family)

@@ -2,51 +2,8 @@
 //! default with every number as before the option existed, and with them `Auto` takes the
 //! reward form for demonstrations that do not terminate.
 
-use std::path::PathBuf;
-use std::sync::Arc;
-
-use envs::Env;
 use gcl::{DemoDensity, GclConfig, RewardForm, gcl};
-use imitation::{Expert, IterationReport, Learner, LearnerContext};
-
-fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
-    let spec = envs::make(task).unwrap().spec().clone();
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experts")
-        .join(task);
-    let expert = Expert::load(&dir, &spec).unwrap();
-    let name = spec.name;
-    let demos = expert.demos.first_episodes(trajectories).unwrap();
-    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
-    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
-    (ctx, expert)
-}
-
-/// FNV-1a over the bits of everything `iterations` iterations produce: each report's `Debug`
-/// text (Rust prints floats with the shortest digits that round-trip, so the text is exact),
-/// the policy's parameters and its observation statistics.
-fn fingerprint(learner: &mut dyn Learner, iterations: usize) -> (u64, Vec<IterationReport>) {
-    let mut hash = 0xcbf2_9ce4_8422_2325u64;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    let mut reports = Vec::new();
-    for _ in 0..iterations {
-        let report = learner.train_iteration().unwrap();
-        eat(format!("{report:?}").as_bytes());
-        reports.push(report);
-    }
-    let snapshot = learner.snapshot();
-    for p in snapshot.policy.params() {
-        eat(&p.to_bits().to_le_bytes());
-    }
-    for m in snapshot.obs_normalizer.mean() {
-        eat(&m.to_bits().to_le_bytes());
-    }
-    (hash, reports)
-}
+use testkit::{committed_expert_context, fingerprint};
 
 /// With absorbing states off (the default), two iterations on cart-pole (whose episodes
 /// terminate when the pole falls) and on mountain car (seed 7, 4 trajectories) give bit for bit
@@ -74,7 +31,7 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
         ),
     ];
     for (task, hash, loss, kl, train_return) in expected {
-        let (ctx, _) = context(task, 4, 7);
+        let (ctx, _) = committed_expert_context(task, 4, 7);
         let config = GclConfig::for_family(ctx.spec.family);
         assert!(!config.adversarial.absorbing);
         let mut learner = gcl(&config, &ctx).unwrap();
@@ -93,7 +50,7 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
 /// pays).
 #[test]
 fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_terminate() {
-    let (ctx, _) = context("mountain-car", 4, 7);
+    let (ctx, _) = committed_expert_context("mountain-car", 4, 7);
     assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
     let mut config = GclConfig {
         // The form does not depend on the density; the policy's skips fitting BC.

@@ -1,29 +1,13 @@
 //! GCL on cart-pole from the committed expert: it must beat a random policy within a small
 //! budget.
 
-use std::path::PathBuf;
-use std::sync::Arc;
-
-use envs::Env;
 use gcl::{GclConfig, gcl};
-use imitation::{ActionMode, Expert, Learner, LearnerContext, evaluate};
-
-fn context(task: &str, trajectories: usize, seed: u64) -> (LearnerContext, Expert) {
-    let spec = envs::make(task).unwrap().spec().clone();
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../experts")
-        .join(task);
-    let expert = Expert::load(&dir, &spec).unwrap();
-    let name = spec.name;
-    let demos = expert.demos.first_episodes(trajectories).unwrap();
-    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
-    let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
-    (ctx, expert)
-}
+use imitation::{ActionMode, Learner, evaluate};
+use testkit::committed_expert_context;
 
 #[test]
 fn gcl_beats_random_on_cartpole_within_a_small_budget() {
-    let (ctx, expert) = context("cartpole", 4, 7);
+    let (ctx, expert) = committed_expert_context("cartpole", 4, 7);
     let config = GclConfig::for_family(ctx.spec.family);
     let mut learner = gcl(&config, &ctx).unwrap();
     let mut score = f64::NAN;
@@ -55,7 +39,7 @@ fn gcl_beats_random_on_cartpole_within_a_small_budget() {
 
 #[test]
 fn a_bad_config_is_a_config_error_naming_the_field() {
-    let (ctx, _) = context("cartpole", 1, 1);
+    let (ctx, _) = committed_expert_context("cartpole", 1, 1);
     let config = GclConfig {
         lr: f32::NAN,
         ..GclConfig::for_family(ctx.spec.family)
@@ -108,7 +92,7 @@ impl imitation::RewardModel for Recorder {
 
 #[test]
 fn the_driver_hands_every_update_the_demonstrations_density() {
-    let (ctx, _) = context("cartpole", 4, 3);
+    let (ctx, _) = committed_expert_context("cartpole", 4, 3);
     let config = GclConfig::for_family(ctx.spec.family).adversarial;
     let mut plain = imitation::Adversarial::new(Recorder::default(), config.clone(), &ctx).unwrap();
     plain.train_iteration().unwrap();

@@ -78,6 +78,10 @@ pub struct Improvement {
     pub probability: stats::Interval,
 }
 
+/// How far a mean learning curve may move over the last fifth of the budget for the learner to
+/// count as having reached its plateau (the Figure-2 issue's criterion).
+const PLATEAU_TOLERANCE: f64 = 0.03;
+
 /// The learner whose improvement over the others the aggregate reports: the paper's.
 const OURS: &str = "ebgail";
 
@@ -246,6 +250,26 @@ pub fn markdown_table(g: &GridSummary) -> String {
                 cells.join(" | ")
             );
         }
+    }
+    out += "\nPlateau check: an adversarial learner whose seeds' mean learning curve moved by 0.03 \
+            or more over the last fifth of the budget was still changing when the budget ran out.\n\n";
+    let mut moving = Vec::new();
+    for t in &g.tasks {
+        for s in &t.sizes {
+            for l in &s.learners {
+                if let Some(c) = l.last_fifth_change.filter(|c| c.abs() >= PLATEAU_TOLERANCE) {
+                    moving.push(format!(
+                        "`{}` ({} traj.) {}: {c:+.3}",
+                        t.task, s.trajectories, l.name
+                    ));
+                }
+            }
+        }
+    }
+    if moving.is_empty() {
+        out += "Every adversarial learner's curve had flattened (moved less than 0.03).\n";
+    } else {
+        out += &format!("Still moving: {}.\n", moving.join("; "));
     }
     let a = &g.aggregate;
     out += &format!(

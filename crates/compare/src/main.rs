@@ -66,6 +66,10 @@ struct SweepArgs {
     /// the learner's config struct; the value is JSON). Recorded with every run.
     #[arg(long = "set", value_name = "LEARNER.FIELD=VALUE")]
     overrides: Vec<String>,
+    /// Run only shard K of N of the grid (the runs whose index in `compare plan` is K mod N),
+    /// writing run files alone; `compare report OUT` merges the shards afterwards.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<sweep::Shard>,
     /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
     #[arg(long)]
     quick: bool,
@@ -76,6 +80,16 @@ struct SweepArgs {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// The runs a comparison would make, without running anything: one JSON line per run
+    /// (task, learner, seed, trajectories, budget, config fingerprint, finished, estimated CPU
+    /// seconds) and a line of totals. Takes the comparison's own flags.
+    Plan {
+        #[command(flatten)]
+        sweep: SweepArgs,
+        /// `json` (every run) or `count` (just their number).
+        #[arg(long, value_enum, default_value = "json")]
+        format: sweep::PlanFormat,
+    },
     /// Summaries, tables and figures of finished runs, merged from result directories (the
     /// shards or blocks of a grid); lists missing runs and refuses conflicting ones.
     Report {
@@ -167,6 +181,7 @@ fn main() -> Result<()> {
         ("--out", s.out.is_some()),
         ("--warm-start", s.warm_start.is_some()),
         ("--set", !s.overrides.is_empty()),
+        ("--shard", s.shard.is_some()),
         ("--quick", s.quick),
     ];
     if let Some((flag, _)) = sweep_flags.iter().find(|(_, given)| *given) {
@@ -222,6 +237,10 @@ fn main() -> Result<()> {
                     name, stats.mean_return, stats.std_return, mean_len
                 );
             }
+        }
+        Command::Plan { sweep, format } => {
+            let grid = grid_cells(&sweep)?;
+            sweep::print_runs(&grid.cells, &sweep.experts, format)?;
         }
         Command::Report { dirs, to, experts } => {
             let to = match (to, dirs.as_slice()) {
@@ -324,7 +343,56 @@ fn resolve_task_list(task: &str) -> Result<Vec<&'static str>> {
     Ok(names)
 }
 
+/// A comparison's grid: its cells, each task's directory, and the directory of the whole.
+struct Grid {
+    cells: Vec<sweep::Cell>,
+    task_dirs: Vec<(&'static str, std::path::PathBuf)>,
+    root: std::path::PathBuf,
+    several: bool,
+}
+
 fn run_sweeps(args: &SweepArgs) -> Result<()> {
+    let Grid {
+        cells,
+        task_dirs,
+        root,
+        several,
+    } = grid_cells(args)?;
+    if let Some(shard) = args.shard {
+        return sweep::run_shard(&cells, &args.experts, shard);
+    }
+    let summaries = sweep::run_grid(&cells, &args.experts)?;
+    let mut tasks = Vec::new();
+    for (name, task_out) in task_dirs {
+        let mut sizes: Vec<sweep::Summary> = summaries
+            .iter()
+            .filter(|s| s.task == name)
+            .cloned()
+            .collect();
+        sizes.sort_by_key(|s| s.trajectories);
+        for summary in &sizes {
+            sweep::print_table(summary);
+        }
+        let task = grid::TaskGrid {
+            task: name.to_owned(),
+            sizes,
+        };
+        if several {
+            grid::write_grid(&task_out, vec![task.clone()])?;
+        }
+        tasks.push(task);
+    }
+    let combined = grid::write_grid(&root, tasks)?;
+    grid::print_aggregate(&combined.aggregate);
+    println!(
+        "results: {} (summary.json, table.md, figure2.png, aggregate.png; one folder per dataset size)",
+        root.display()
+    );
+    Ok(())
+}
+
+/// The grid the comparison flags describe, checked (flags, task names, dataset sizes).
+fn grid_cells(args: &SweepArgs) -> Result<Grid> {
     let Some(task) = &args.task else {
         anyhow::bail!(
             "say which task to compare: --task NAME (or a list, or --task all); `compare tasks` lists them"
@@ -425,32 +493,10 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         "--task all: no task has an expert in {}",
         args.experts.display()
     );
-    let summaries = sweep::run_grid(&cells, &args.experts)?;
-    let mut tasks = Vec::new();
-    for (name, task_out) in task_dirs {
-        let mut sizes: Vec<sweep::Summary> = summaries
-            .iter()
-            .filter(|s| s.task == name)
-            .cloned()
-            .collect();
-        sizes.sort_by_key(|s| s.trajectories);
-        for summary in &sizes {
-            sweep::print_table(summary);
-        }
-        let task = grid::TaskGrid {
-            task: name.to_owned(),
-            sizes,
-        };
-        if several {
-            grid::write_grid(&task_out, vec![task.clone()])?;
-        }
-        tasks.push(task);
-    }
-    let combined = grid::write_grid(&root, tasks)?;
-    grid::print_aggregate(&combined.aggregate);
-    println!(
-        "results: {} (summary.json, figure2.png, aggregate.png; one folder per dataset size)",
-        root.display()
-    );
-    Ok(())
+    Ok(Grid {
+        cells,
+        task_dirs,
+        root,
+        several,
+    })
 }

@@ -386,6 +386,159 @@ struct ReadyCell {
 /// writable output directory) is checked for every cell before the first run starts, and the
 /// plan (runs, finished runs, estimated CPU-hours) is printed first.
 pub fn run_grid(cells: &[Cell], experts_dir: &Path) -> Result<Vec<Summary>> {
+    let (ready, mut plan) = prepare(cells, experts_dir, true)?;
+    print_plan(cells, &plan);
+    execute(cells, &ready, &mut plan)?;
+    let mut summaries = Vec::with_capacity(cells.len());
+    for (index, cell) in cells.iter().enumerate() {
+        let results: Vec<RunResult> = plan
+            .iter()
+            .filter(|r| r.cell == index)
+            .filter_map(|r| r.done.clone())
+            .collect();
+        let summary = summarize(&cell.settings, &ready[index].expert.meta, &results);
+        write_cell(cell, &summary, &results)?;
+        summaries.push(summary);
+    }
+    Ok(summaries)
+}
+
+/// One of `count` shards of a grid: the runs whose index in the plan is `index` mod `count`.
+///
+/// Round-robin by index rather than balanced by estimated cost: the assignment must be the same
+/// in every shard process and after any restart, and a cost estimate changes as runs finish.
+/// The plan lists each comparison's runs learner by learner and seed by seed, so consecutive
+/// runs (the seeds of one learner, of similar cost) land on different shards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, `0..count`.
+    pub index: usize,
+    /// Shards in all.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let form = || {
+            format!(
+                "`{text}`: expected K/N with 0 <= K < N, e.g. 3/8 (Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"
+            )
+        };
+        let (k, n) = text.split_once('/').ok_or_else(form)?;
+        let (index, count) = (
+            k.trim().parse::<usize>().map_err(|_| form())?,
+            n.trim().parse::<usize>().map_err(|_| form())?,
+        );
+        if count == 0 || index >= count {
+            return Err(form());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// Runs one shard's share of a grid (see [`Shard`]) and writes only run files: with many
+/// shards writing into one directory, the summaries come afterwards from `compare report`.
+///
+/// # Errors
+/// As [`run_grid`].
+pub fn run_shard(cells: &[Cell], experts_dir: &Path, shard: Shard) -> Result<()> {
+    let (ready, plan) = prepare(cells, experts_dir, true)?;
+    let total = plan.len();
+    let mut mine: Vec<PlannedRun> = plan
+        .into_iter()
+        .enumerate()
+        .filter(|(index, _)| index % shard.count == shard.index)
+        .map(|(_, run)| run)
+        .collect();
+    print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
+    print_plan(cells, &mine);
+    execute(cells, &ready, &mut mine)?;
+    println!(
+        "shard {}/{}: done; merge the shards with `compare report DIR`",
+        shard.index, shard.count
+    );
+    Ok(())
+}
+
+/// How `compare plan` prints a grid's runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlanFormat {
+    /// One JSON object per run, then one with the totals.
+    Json,
+    /// The number of runs alone.
+    Count,
+}
+
+/// Prints the runs of a grid without running anything or creating a directory: each run's
+/// identity (task, learner, seed, dataset size, budget, a fingerprint of its learner config),
+/// whether it is finished, and its estimated CPU seconds, then the total.
+///
+/// # Errors
+/// As [`run_grid`]'s checks.
+pub fn print_runs(cells: &[Cell], experts_dir: &Path, format: PlanFormat) -> Result<()> {
+    let (_, plan) = prepare(cells, experts_dir, false)?;
+    if format == PlanFormat::Count {
+        println!("{}", plan.len());
+        return Ok(());
+    }
+    let costs = cost_model(cells);
+    let mut total = 0.0;
+    let mut unknown = 0;
+    for (index, run) in plan.iter().enumerate() {
+        let s = &cells[run.cell].settings;
+        let estimate = costs.run_seconds(&s.task, &run.learner, s.budget);
+        if run.done.is_none() {
+            match estimate {
+                Some(e) => total += e,
+                None => unknown += 1,
+            }
+        }
+        println!(
+            "{}",
+            serde_json::json!({
+                "index": index,
+                "task": s.task,
+                "learner": run.learner,
+                "seed": run.seed,
+                "trajectories": s.trajectories,
+                "budget": s.budget,
+                "config": fingerprint(&run.config),
+                "finished": run.done.is_some(),
+                "estimated_cpu_seconds": estimate,
+            })
+        );
+    }
+    println!(
+        "{}",
+        serde_json::json!({
+            "runs": plan.len(),
+            "finished": plan.iter().filter(|r| r.done.is_some()).count(),
+            "estimated_cpu_hours_to_run": total / 3600.0,
+            "runs_without_an_estimate": unknown,
+        })
+    );
+    Ok(())
+}
+
+/// FNV-1a (64 bits) of a learner config's JSON text, as 16 hex digits: equal configs, equal
+/// fingerprints (serde_json writes an object's keys sorted).
+fn fingerprint(config: &serde_json::Value) -> String {
+    let text = config.to_string();
+    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    });
+    format!("{hash:016x}")
+}
+
+/// Checks every cell (its overrides, expert, demonstrations and budget; with `create_dirs`,
+/// that its output directory can be made) and lists its runs, finished or not.
+fn prepare(
+    cells: &[Cell],
+    experts_dir: &Path,
+    create_dirs: bool,
+) -> Result<(Vec<ReadyCell>, Vec<PlannedRun>)> {
     let mut experts: Vec<(String, Arc<Expert>)> = Vec::new();
     let mut ready = Vec::with_capacity(cells.len());
     let mut plan = Vec::new();
@@ -413,8 +566,10 @@ pub fn run_grid(cells: &[Cell], experts_dir: &Path) -> Result<Vec<Summary>> {
             "--budget must be a positive number of environment steps"
         );
         let runs_dir = cell.out.join("runs");
-        std::fs::create_dir_all(&runs_dir)
-            .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
+        if create_dirs {
+            std::fs::create_dir_all(&runs_dir)
+                .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
+        }
         for learner in &settings.learners {
             let config = serde_json::to_value(learner_config(learner, spec.family, &overrides)?)?;
             for seed in 0..settings.seeds {
@@ -437,8 +592,11 @@ pub fn run_grid(cells: &[Cell], experts_dir: &Path) -> Result<Vec<Summary>> {
             overrides,
         });
     }
-    print_plan(cells, &plan);
+    Ok((ready, plan))
+}
 
+/// Runs every unfinished run of `plan`, one at a time, writing each as it finishes.
+fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Result<()> {
     // The bar counts the environment steps still to run; BC takes none.
     let to_run = |r: &&PlannedRun| r.done.is_none() && r.learner != "bc";
     let steps_left: u64 = plan
@@ -473,19 +631,7 @@ pub fn run_grid(cells: &[Cell], experts_dir: &Path) -> Result<Vec<Summary>> {
         run.done = Some(result);
     }
     bar.finish_and_clear();
-
-    let mut summaries = Vec::with_capacity(cells.len());
-    for (index, cell) in cells.iter().enumerate() {
-        let results: Vec<RunResult> = plan
-            .iter()
-            .filter(|r| r.cell == index)
-            .filter_map(|r| r.done.clone())
-            .collect();
-        let summary = summarize(&cell.settings, &ready[index].expert.meta, &results);
-        write_cell(cell, &summary, &results)?;
-        summaries.push(summary);
-    }
-    Ok(summaries)
+    Ok(())
 }
 
 /// Trains one learner for the cell's budget and scores its final policy.
@@ -573,11 +719,7 @@ pub fn write_cell(cell: &Cell, summary: &Summary, results: &[RunResult]) -> Resu
 /// estimated from the measured cost of finished runs of the same task and learner.
 fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
     let finished = plan.iter().filter(|r| r.done.is_some()).count();
-    let mut task_dirs: Vec<&Path> = cells.iter().filter_map(|c| c.out.parent()).collect();
-    task_dirs.sort();
-    task_dirs.dedup();
-    let costs =
-        crate::cost::CostModel::from_runs(task_dirs.into_iter().flat_map(crate::cost::runs_under));
+    let costs = cost_model(cells);
     let pending = plan.iter().filter(|r| r.done.is_none()).map(|r| {
         let s = &cells[r.cell].settings;
         (s.task.as_str(), r.learner.as_str(), s.budget)
@@ -596,6 +738,15 @@ fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
         plan.len() - finished,
         estimate.describe()
     );
+}
+
+/// The measured costs of every finished run in the grid's task directories (all their dataset
+/// sizes).
+fn cost_model(cells: &[Cell]) -> crate::cost::CostModel {
+    let mut task_dirs: Vec<&Path> = cells.iter().filter_map(|c| c.out.parent()).collect();
+    task_dirs.sort();
+    task_dirs.dedup();
+    crate::cost::CostModel::from_runs(task_dirs.into_iter().flat_map(crate::cost::runs_under))
 }
 
 /// CPU seconds this process has used so far, on every thread (user and system time).

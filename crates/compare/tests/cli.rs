@@ -130,7 +130,8 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
 }
 
 /// The grid: `--trajectories 1,4 --quick` on cart-pole writes one comparison per size,
-/// the combined summary with IQMs and intervals, the Figure-2 sheet and the aggregate plot.
+/// the combined summary with IQMs and intervals, the Figure-2 sheet and the aggregate plot; the
+/// same grid run as three concurrent shards and merged by `compare report` gives the same.
 #[test]
 fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics() {
     let out = scratch("grid");
@@ -222,9 +223,118 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     }
     let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
     assert!(sheet.contains("cartpole (50k steps)"), "{sheet}");
+    // `compare plan` on the finished grid: 16 runs, all finished, one JSON line each.
+    let plan = compare(&[
+        "plan",
+        "--task",
+        "cartpole",
+        "--trajectories",
+        "1,4",
+        "--quick",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&plan.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 17, "{}", text(&plan));
+    assert!(
+        lines[..16].iter().all(|r| r["finished"] == true),
+        "{}",
+        text(&plan)
+    );
+    assert_eq!(lines[16]["runs"], 16);
+    assert_eq!(lines[16]["estimated_cpu_hours_to_run"], 0.0);
+    let count = compare(&[
+        "plan",
+        "--task",
+        "cartpole",
+        "--trajectories",
+        "1,4,7",
+        "--quick",
+        "--format",
+        "count",
+    ]);
+    assert_eq!(String::from_utf8_lossy(&count.stdout).trim(), "24");
     let table = std::fs::read_to_string(out.join("table.md")).unwrap();
     assert!(table.contains("| `cartpole` | 4 | 50k | 2 |"), "{table}");
     assert!(table.contains("| ebgail |"), "{table}");
+
+    // The same grid as 3 shards in 3 processes at once into one directory, one of them killed
+    // after its first run and restarted, then merged: the single-process sweep's summary.
+    let sharded = scratch("grid-shards");
+    let shard_args = |k: usize| -> Vec<String> {
+        [
+            "--task",
+            "cartpole",
+            "--trajectories",
+            "1,4",
+            "--quick",
+            "--threads",
+            "1",
+            "--out",
+            sharded.to_str().unwrap(),
+            "--shard",
+            &format!("{k}/3"),
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let spawn = |k: usize| {
+        Command::new(env!("CARGO_BIN_EXE_compare"))
+            .args(shard_args(k))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    let mut victim = spawn(0);
+    let others: Vec<_> = (1..3).map(spawn).collect();
+    // Shard 0's runs are plan indices 0, 3, 6, ...: BC's seed 0 of 1 trajectory first, then
+    // GCL's seed 1; kill it once its first run file exists, mid-way through the second.
+    let first = sharded.join("trajectories-1/runs/bc-seed0.json");
+    let started = std::time::Instant::now();
+    while !first.exists() {
+        assert!(started.elapsed().as_secs() < 600, "shard 0 wrote no run");
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    victim.kill().unwrap();
+    victim.wait().unwrap();
+    let restarted = compare(&shard_args(0).iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(restarted.status.success(), "{}", text(&restarted));
+    assert!(
+        text(&restarted).contains("1 finished"),
+        "the restart skips the finished run: {}",
+        text(&restarted)
+    );
+    for mut shard in others {
+        assert!(shard.wait().unwrap().success());
+    }
+    let merged = compare(&["report", sharded.to_str().unwrap()]);
+    assert!(merged.status.success(), "{}", text(&merged));
+    let without_times = |mut v: serde_json::Value| {
+        fn strip(v: &mut serde_json::Value) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    m.remove("mean_wall_seconds");
+                    m.values_mut().for_each(strip);
+                }
+                serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+                _ => {}
+            }
+        }
+        strip(&mut v);
+        v
+    };
+    let merged_summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(sharded.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        without_times(merged_summary),
+        without_times(summary.clone()),
+        "shards merged = one process (wall times aside)"
+    );
     assert!(sheet.contains("expert trajectories"), "{sheet}");
 }
 

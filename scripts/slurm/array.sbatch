@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# One shard of a comparison grid per Slurm array task. Every run is an independent,
+# deterministic unit, and each shard writes only its own run files (atomic renames, temporary
+# names unique to the process), so the shards may share one results directory on a network
+# file system; a shard that is killed and resubmitted redoes only its unfinished runs.
+#
+# Submit through scripts/slurm/submit.sh, which sizes the array and queues the report job.
+# By hand:
+#   sbatch --array=0-63 scripts/slurm/array.sbatch --task all --seeds 10 --out results/figure2
+# (arguments after the script are the comparison's flags; --shard and --threads are added).
+#SBATCH --job-name=ebgail-grid
+#SBATCH --cpus-per-task=2
+#SBATCH --time=24:00:00
+#SBATCH --output=slurm-%A_%a.out
+set -euo pipefail
+: "${SLURM_ARRAY_TASK_ID:?run this as an array job (sbatch --array=0-N)}"
+: "${SLURM_ARRAY_TASK_COUNT:?}"
+compare="${COMPARE:-target/release/compare}"
+# SHARDS: the original array's size when only some of its indices are resubmitted.
+exec "$compare" "$@" --shard "$SLURM_ARRAY_TASK_ID/${SHARDS:-$SLURM_ARRAY_TASK_COUNT}" \
+  --threads "${SLURM_CPUS_PER_TASK:-1}"
