@@ -662,6 +662,7 @@ mod tests {
                     mean_wall_seconds: 1.0,
                     iqm: None,
                     last_fifth_change: None,
+                    mean_time_spent: None,
                 })
                 .collect(),
         }

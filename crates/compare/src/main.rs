@@ -89,6 +89,10 @@ enum Command {
         /// `json` (every run) or `count` (just their number).
         #[arg(long, value_enum, default_value = "json")]
         format: sweep::PlanFormat,
+        /// More finished runs to estimate costs from (e.g. short calibration runs of tasks the
+        /// grid has not run yet), as result directories; repeatable.
+        #[arg(long = "costs-from")]
+        costs_from: Vec<std::path::PathBuf>,
     },
     /// Summaries, tables and figures of finished runs, merged from result directories (the
     /// shards or blocks of a grid); lists missing runs and refuses conflicting ones.
@@ -238,9 +242,13 @@ fn main() -> Result<()> {
                 );
             }
         }
-        Command::Plan { sweep, format } => {
+        Command::Plan {
+            sweep,
+            format,
+            costs_from,
+        } => {
             let grid = grid_cells(&sweep)?;
-            sweep::print_runs(&grid.cells, &sweep.experts, format)?;
+            sweep::print_runs(&grid.cells, &sweep.experts, format, &costs_from)?;
         }
         Command::Report { dirs, to, experts } => {
             let to = match (to, dirs.as_slice()) {

@@ -188,7 +188,7 @@ fn same_run(a: &Found, path: &Path, b: &RunResult) -> Result<()> {
     let key = |r: &RunResult| {
         let mut v = serde_json::to_value(r).expect("a run serialises");
         let o = v.as_object_mut().expect("a run is an object");
-        for volatile in ["wall_seconds", "cpu_seconds", "threads"] {
+        for volatile in ["wall_seconds", "cpu_seconds", "threads", "time_spent"] {
             o.remove(volatile);
         }
         let settings = o["settings"]

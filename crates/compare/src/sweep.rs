@@ -144,6 +144,10 @@ pub struct RunResult {
     /// Threads of the run's pool (results do not depend on it; costs do).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
+    /// Wall seconds by part: the learner's own split of training (for learners that measure
+    /// it) and the evaluations (learning-curve points and the final 50 episodes).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub time_spent: Option<RunTime>,
     /// Learning curve: (environment steps, scaled score over `curve_episodes` episodes).
     pub curve: Vec<(u64, f64)>,
     /// The learner's whole config (its defaults with the overrides applied), so that a rerun
@@ -151,6 +155,28 @@ pub struct RunResult {
     /// existed have none and are reused as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<serde_json::Value>,
+}
+
+/// Where a run's wall time went.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RunTime {
+    /// Training, by part (zero for learners that do not measure it, such as BC).
+    #[serde(flatten)]
+    pub training: imitation::TimeSpent,
+    /// The learning-curve points and the final evaluation.
+    pub evaluation: f64,
+}
+
+impl RunTime {
+    fn add(&mut self, o: &RunTime, weight: f64) {
+        let (t, u) = (&mut self.training, &o.training);
+        t.physics += weight * u.physics;
+        t.policy += weight * u.policy;
+        t.reward_model += weight * u.reward_model;
+        t.relabel += weight * u.relabel;
+        t.trpo += weight * u.trpo;
+        self.evaluation += weight * o.evaluation;
+    }
 }
 
 /// Per-learner aggregate in `summary.json`.
@@ -168,6 +194,9 @@ pub struct LearnerSummary {
     pub returns: Vec<f64>,
     /// Mean wall seconds per run.
     pub mean_wall_seconds: f64,
+    /// Mean wall seconds per run by part, over the runs that recorded them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_time_spent: Option<RunTime>,
     /// Interquartile mean of `scores` with its 95% bootstrap interval over seeds
     /// ([`stats::Bootstrap::default`]: 10,000 resamples, seeded).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -477,13 +506,18 @@ pub enum PlanFormat {
 ///
 /// # Errors
 /// As [`run_grid`]'s checks.
-pub fn print_runs(cells: &[Cell], experts_dir: &Path, format: PlanFormat) -> Result<()> {
+pub fn print_runs(
+    cells: &[Cell],
+    experts_dir: &Path,
+    format: PlanFormat,
+    costs_from: &[PathBuf],
+) -> Result<()> {
     let (_, plan) = prepare(cells, experts_dir, false)?;
     if format == PlanFormat::Count {
         println!("{}", plan.len());
         return Ok(());
     }
-    let costs = cost_model(cells);
+    let costs = cost_model(cells, costs_from);
     let mut total = 0.0;
     let mut unknown = 0;
     for (index, run) in plan.iter().enumerate() {
@@ -657,12 +691,14 @@ fn train_and_score(
     let config = learner_config(learner_name, ready.spec.family, &ready.overrides)?;
     let mut learner = build(config, &ctx, settings.warm_start, &ready.overrides)?;
     let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
+    let mut evaluation = 0.0;
     while steps < settings.budget {
         let report = learner.train_iteration()?;
         steps += report.env_steps;
         iterations += 1;
         bar.inc(report.env_steps);
         if iterations % settings.eval_every == 0 || report.finished {
+            let evaluating = Instant::now();
             let eval = evaluate(
                 &learner.snapshot(),
                 &*make_env,
@@ -671,11 +707,13 @@ fn train_and_score(
                 ActionMode::Deterministic,
             )?;
             curve.push((steps, ready.expert.scaled_score(eval.mean_return)));
+            evaluation += evaluating.elapsed().as_secs_f64();
         }
         if report.finished {
             break;
         }
     }
+    let evaluating = Instant::now();
     let eval = evaluate(
         &learner.snapshot(),
         &*make_env,
@@ -683,6 +721,7 @@ fn train_and_score(
         EVALUATION_SEED,
         ActionMode::Deterministic,
     )?;
+    evaluation += evaluating.elapsed().as_secs_f64();
     Ok(RunResult {
         learner: learner_name.to_owned(),
         seed,
@@ -694,6 +733,10 @@ fn train_and_score(
         wall_seconds: started.elapsed().as_secs_f64(),
         cpu_seconds: Some(process_cpu_seconds() - cpu_started),
         threads: Some(rayon::current_num_threads()),
+        time_spent: Some(RunTime {
+            training: learner.time_spent().unwrap_or_default(),
+            evaluation,
+        }),
         curve,
         config: Some(config_json.clone()),
     })
@@ -719,7 +762,7 @@ pub fn write_cell(cell: &Cell, summary: &Summary, results: &[RunResult]) -> Resu
 /// estimated from the measured cost of finished runs of the same task and learner.
 fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
     let finished = plan.iter().filter(|r| r.done.is_some()).count();
-    let costs = cost_model(cells);
+    let costs = cost_model(cells, &[]);
     let pending = plan.iter().filter(|r| r.done.is_none()).map(|r| {
         let s = &cells[r.cell].settings;
         (s.task.as_str(), r.learner.as_str(), s.budget)
@@ -741,12 +784,22 @@ fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
 }
 
 /// The measured costs of every finished run in the grid's task directories (all their dataset
-/// sizes).
-fn cost_model(cells: &[Cell]) -> crate::cost::CostModel {
-    let mut task_dirs: Vec<&Path> = cells.iter().filter_map(|c| c.out.parent()).collect();
+/// sizes) and in `extra` directories (a task's, `DIR/trajectories-N/`, or a grid's,
+/// `DIR/TASK/trajectories-N/`: short calibration runs of tasks the grid has not run yet).
+fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::CostModel {
+    let mut task_dirs: Vec<PathBuf> = cells
+        .iter()
+        .filter_map(|c| c.out.parent().map(Path::to_path_buf))
+        .collect();
+    for dir in extra {
+        task_dirs.push(dir.clone());
+        if let Ok(children) = std::fs::read_dir(dir) {
+            task_dirs.extend(children.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
+        }
+    }
     task_dirs.sort();
     task_dirs.dedup();
-    crate::cost::CostModel::from_runs(task_dirs.into_iter().flat_map(crate::cost::runs_under))
+    crate::cost::CostModel::from_runs(task_dirs.iter().flat_map(|d| crate::cost::runs_under(d)))
 }
 
 /// CPU seconds this process has used so far, on every thread (user and system time).
@@ -832,6 +885,17 @@ pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResu
                     .iqm(std::slice::from_ref(&scores))
                     .ok(),
                 last_fifth_change: last_fifth_change(&runs, settings.budget),
+                mean_time_spent: {
+                    let timed: Vec<&RunTime> =
+                        runs.iter().filter_map(|r| r.time_spent.as_ref()).collect();
+                    (!timed.is_empty()).then(|| {
+                        let mut mean = RunTime::default();
+                        for t in &timed {
+                            mean.add(t, 1.0 / timed.len() as f64);
+                        }
+                        mean
+                    })
+                },
                 scores,
             }
         })
@@ -1000,6 +1064,7 @@ mod tests {
                 wall_seconds: 0.1,
                 cpu_seconds: None,
                 threads: None,
+                time_spent: None,
                 curve: Vec::new(),
                 config,
             };

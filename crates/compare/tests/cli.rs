@@ -127,6 +127,26 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
             .unwrap();
     assert_eq!(run["settings"]["overrides"][0], "ebgail.margin=10");
     assert!(run["cpu_seconds"].as_f64().unwrap() > 0.0, "{run}");
+    // Where the time went: every part of an adversarial iteration, and the evaluations, took
+    // some; together they are the run's wall time up to the learner's construction.
+    let spent = &run["time_spent"];
+    let parts = [
+        "physics",
+        "policy",
+        "reward_model",
+        "relabel",
+        "trpo",
+        "evaluation",
+    ];
+    for part in parts {
+        assert!(spent[part].as_f64().unwrap() > 0.0, "{part}: {run}");
+    }
+    let sum: f64 = parts.iter().map(|p| spent[*p].as_f64().unwrap()).sum();
+    let wall = run["wall_seconds"].as_f64().unwrap();
+    assert!(
+        sum <= wall && sum > 0.5 * wall,
+        "parts {sum} s of {wall} s: {run}"
+    );
 }
 
 /// The grid: `--trajectories 1,4 --quick` on cart-pole writes one comparison per size,
@@ -319,6 +339,7 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
             match v {
                 serde_json::Value::Object(m) => {
                     m.remove("mean_wall_seconds");
+                    m.remove("mean_time_spent");
                     m.values_mut().for_each(strip);
                 }
                 serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
@@ -442,7 +463,11 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 13] = [
+    let cases: [(&[&str], &str); 14] = [
+        (
+            &["--task", "cartpole", "--shard", "3/3"],
+            "expected K/N with 0 <= K < N",
+        ),
         (
             &["--task", "cartpole", "--learners", "bc,bc"],
             "names `bc` twice",
@@ -555,13 +580,16 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
         }
     }
     let merged = out.join("merged");
-    let report = compare(&[
-        "report",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--to",
-        merged.to_str().unwrap(),
-    ]);
+    let merge = || {
+        compare(&[
+            "report",
+            a.to_str().unwrap(),
+            b.to_str().unwrap(),
+            "--to",
+            merged.to_str().unwrap(),
+        ])
+    };
+    let report = merge();
     assert!(report.status.success(), "{}", text(&report));
     assert!(
         text(&report).contains("no runs missing"),
@@ -576,13 +604,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
 
     // A missing seed is listed.
     std::fs::remove_file(b.join("trajectories-4/runs/bc-seed1.json")).unwrap();
-    let gap = compare(&[
-        "report",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--to",
-        merged.to_str().unwrap(),
-    ]);
+    let gap = merge();
     assert!(gap.status.success(), "{}", text(&gap));
     assert!(
         text(&gap).contains("1 runs missing")
@@ -596,13 +618,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
     let mut changed = read(&dup);
     changed["final_score"] = serde_json::json!(0.123);
     std::fs::write(&dup, serde_json::to_vec(&changed).unwrap()).unwrap();
-    let conflict = compare(&[
-        "report",
-        a.to_str().unwrap(),
-        b.to_str().unwrap(),
-        "--to",
-        merged.to_str().unwrap(),
-    ]);
+    let conflict = merge();
     let log = text(&conflict);
     assert!(!conflict.status.success(), "{log}");
     assert!(

@@ -62,7 +62,7 @@ use trpo::{
 
 use crate::{
     Demonstrations, IterationReport, Learner, LearnerContext, LearnerError, Pairs, PolicySnapshot,
-    RewardModelStats,
+    RewardModelStats, TimeSpent,
 };
 
 /// A learned reward: what GAIL, EB-GAIL and GCL each supply.
@@ -265,6 +265,8 @@ pub struct Adversarial<R> {
     demo_density: Option<PolicySnapshot>,
     steps_per_env: usize,
     rng: nn::Rng,
+    /// Wall seconds per part of training so far ([`Learner::time_spent`]).
+    time_spent: TimeSpent,
 }
 
 impl<R: RewardModel> Adversarial<R> {
@@ -332,6 +334,7 @@ impl<R: RewardModel> Adversarial<R> {
             input_normalizer,
             demo_density: None,
             rng,
+            time_spent: TimeSpent::default(),
         })
     }
 
@@ -506,6 +509,12 @@ impl<R: RewardModel> Learner for Adversarial<R> {
 
     fn train_iteration(&mut self) -> Result<IterationReport, LearnerError> {
         let learner = self.reward_model.name();
+        let mut clock = std::time::Instant::now();
+        let mut lap = || {
+            let seconds = clock.elapsed().as_secs_f64();
+            clock = std::time::Instant::now();
+            seconds
+        };
         let batch = collect(
             &mut self.envs,
             &self.agent.policy,
@@ -515,9 +524,14 @@ impl<R: RewardModel> Learner for Adversarial<R> {
             &mut self.rng,
         )
         .map_err(|source| LearnerError::Env { learner, source })?;
+        let collection = lap();
+        self.time_spent.physics += batch.physics_seconds;
+        self.time_spent.policy += collection - batch.physics_seconds;
         let inputs = self.policy_inputs(&batch);
         let mut reward_stats = self.update_reward_model(&batch, inputs.as_ref());
+        self.time_spent.reward_model += lap();
         let (rewards, terminal_value) = self.relabel(inputs.as_ref(), batch.len());
+        self.time_spent.relabel += lap();
         reward_stats.mean_reward =
             rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
         let policy = trpo_step_with_terminal_value(
@@ -528,6 +542,7 @@ impl<R: RewardModel> Learner for Adversarial<R> {
             &self.config.trpo,
             &mut self.rng,
         );
+        self.time_spent.trpo += lap();
         let train_return = (!batch.finished.is_empty()).then(|| {
             batch.finished.iter().map(|e| e.episode_return).sum::<f64>()
                 / batch.finished.len() as f64
@@ -549,6 +564,10 @@ impl<R: RewardModel> Learner for Adversarial<R> {
             policy: self.agent.policy.clone(),
             obs_normalizer,
         }
+    }
+
+    fn time_spent(&self) -> Option<TimeSpent> {
+        Some(self.time_spent)
     }
 }
 
@@ -771,6 +790,7 @@ mod tests {
             ],
             cut_obs: vec![0.0; 8],
             finished: Vec::new(),
+            physics_seconds: 0.0,
         }
     }
 

@@ -135,4 +135,26 @@ pub trait Learner: Send {
 
     /// The policy to score now, with the observation statistics it expects.
     fn snapshot(&self) -> PolicySnapshot;
+
+    /// Wall seconds spent so far in each part of training, for learners that measure them
+    /// (the adversarial driver does; what it costs is recorded with every run).
+    fn time_spent(&self) -> Option<TimeSpent> {
+        None
+    }
+}
+
+/// Wall seconds of training by part, summed over the iterations so far. Kept out of
+/// [`IterationReport`], whose contents are deterministic.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct TimeSpent {
+    /// Stepping the environments during collection.
+    pub physics: f64,
+    /// The rest of collection: the policy's forward passes and sampling, bookkeeping.
+    pub policy: f64,
+    /// Reward-model (discriminator, energy model, cost) updates.
+    pub reward_model: f64,
+    /// Relabelling the batch with the learned reward.
+    pub relabel: f64,
+    /// The policy step: advantages, the value fit, conjugate gradient and the line search.
+    pub trpo: f64,
 }

@@ -28,7 +28,7 @@ pub use evaluation::{
 pub use expert::{Expert, ExpertError, ExpertMeta, ReturnSummary, TrainingRecord};
 pub use learner::{
     EnvFactory, IterationReport, Learner, LearnerContext, LearnerError, RewardModelStats,
-    SupervisedStats,
+    SupervisedStats, TimeSpent,
 };
 
 use std::path::Path;

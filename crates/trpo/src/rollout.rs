@@ -38,6 +38,9 @@ pub struct Rollouts {
     pub cut_obs: Vec<f32>,
     /// Episodes that ended inside this batch, with their true returns.
     pub finished: Vec<EpisodeSummary>,
+    /// Wall seconds spent stepping the environments (the physics), of the whole collection;
+    /// the rest is the policy's forward passes and bookkeeping.
+    pub physics_seconds: f64,
 }
 
 impl Rollouts {
@@ -100,6 +103,7 @@ pub fn collect<E: Env>(
     let mut finished = Vec::new();
     let mut cache = MlpCache::new();
     let mut actions = vec![0.0f32; n * act_dim];
+    let mut physics_seconds = 0.0;
 
     for _ in 0..steps_per_env {
         let current = envs.observations();
@@ -116,7 +120,9 @@ pub fn collect<E: Env>(
             }
         }
         acts_t.extend_from_slice(&actions);
+        let stepping = std::time::Instant::now();
         let out = envs.step(&actions)?;
+        physics_seconds += stepping.elapsed().as_secs_f64();
         rew_t.extend_from_slice(&out.rewards);
         for (i, step) in out.steps.iter().enumerate() {
             done_t.push(if step.terminated {
@@ -137,6 +143,7 @@ pub fn collect<E: Env>(
         obs_dim,
         act_dim,
         finished,
+        physics_seconds,
         ..Rollouts::default()
     };
     let last_obs = envs.observations();

@@ -326,6 +326,7 @@ mod tests {
             ],
             cut_obs: vec![0.7],
             finished: Vec::new(),
+            physics_seconds: 0.0,
         }
     }
 
