@@ -498,45 +498,35 @@ fn finish(
     Ok(meta)
 }
 
-/// Records more demonstrations from a committed expert, unchanged: the sampled episodes come
-/// from the same consecutive seeds with the same rejection, so the first ones are exactly the
-/// committed demonstrations (checked, bit for bit) and `meta.json` only gains the new
-/// episodes' returns and rejections. Returns the updated metadata.
+/// The first `episodes` demonstrations of `expert`. Beyond the committed ones (the humanoids
+/// commit 25; GAIL's protocol gives them up to 240) they are recorded here, in memory, from the
+/// committed policy with the same consecutive seeds and rejection that recorded the committed
+/// ones, so the result is what a larger committed file would hold: the re-recorded first
+/// episodes are checked bit for bit against the committed ones. Recording is deterministic
+/// (seeded episodes of a fixed policy), so every sweep and shard gets the same data; keeping it
+/// out of the repository keeps large generated files out of git (240 Humanoid episodes are 58 MB).
 ///
 /// # Errors
-/// If the expert is missing or invalid, `episodes` is not more than it has, the re-recorded
-/// episodes differ from the committed ones (the expert or the physics changed), or a file
-/// cannot be written.
-pub fn extend_demos(task: &str, experts_dir: &Path, episodes: usize) -> Result<ExpertMeta> {
-    let spec = envs::make(task)?.spec().clone();
-    let dir = experts_dir.join(spec.name);
-    let expert = imitation::Expert::load(&dir, &spec)?;
+/// If the recorded first episodes differ from the committed ones (the expert or the task's
+/// dynamics changed), or too many sampled episodes miss the task's criterion.
+pub fn demonstrations(
+    expert: &imitation::Expert,
+    spec: &EnvSpec,
+    episodes: usize,
+) -> Result<Demonstrations> {
     let have = expert.demos.num_episodes();
-    anyhow::ensure!(
-        episodes > have,
-        "--episodes {episodes}: {} already holds {have} demonstrations",
-        dir.join("demos.npz").display()
-    );
-    let recipe = recipe(&spec);
-    let make = || envs::make(spec.name).expect("task exists");
-    let (demos, rejected_demos) =
-        record_demos(&expert.snapshot, make, episodes, &recipe.criterion)?;
+    if episodes <= have {
+        return Ok(expert.demos.first_episodes(episodes)?);
+    }
+    let name = spec.name;
+    let make = || envs::make(name).expect("task exists");
+    let (demos, _) = record_demos(&expert.snapshot, make, episodes, &recipe(spec).criterion)?;
     anyhow::ensure!(
         demos.first_episodes(have)? == expert.demos,
-        "{}: the first {have} re-recorded episodes differ from the committed ones, so the \
-         expert or the task's dynamics changed; the demonstrations were left as they were",
-        dir.display()
+        "{name}: re-recording the committed expert's {have} demonstrations gave other episodes, \
+         so the expert or the task's dynamics changed; cannot extend them to {episodes}"
     );
-    let meta = ExpertMeta {
-        demo_returns: demos.episode_returns(),
-        rejected_demos,
-        ..expert.meta
-    };
-    demos.save(&dir.join("demos.npz"))?;
-    let path = dir.join("meta.json");
-    write_atomically(&path, serde_json::to_string_pretty(&meta)?.as_bytes())
-        .with_context(|| format!("writing {}", path.display()))?;
-    Ok(meta)
+    Ok(demos)
 }
 
 /// Episodes of the screening stage of a selection evaluation.
@@ -725,6 +715,24 @@ pub fn default_experts_dir() -> PathBuf {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Beyond the committed demonstrations, more are recorded from the committed policy, and
+    /// the first ones re-recorded are exactly the committed ones (the check that guards every
+    /// humanoid dataset larger than the 25 committed).
+    #[test]
+    fn demonstrations_beyond_the_committed_ones_extend_them_exactly() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let dir = default_experts_dir().join("cartpole");
+        let expert = imitation::Expert::load(&dir, &spec).unwrap();
+        let have = expert.demos.num_episodes();
+        let more = demonstrations(&expert, &spec, have + 2).unwrap();
+        assert_eq!(more.num_episodes(), have + 2);
+        assert_eq!(more.first_episodes(have).unwrap(), expert.demos);
+        assert_eq!(
+            demonstrations(&expert, &spec, 3).unwrap(),
+            expert.demos.first_episodes(3).unwrap()
+        );
+    }
 
     #[test]
     fn only_a_resumption_that_trains_on_is_recorded() {

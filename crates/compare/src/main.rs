@@ -108,19 +108,6 @@ enum Command {
         #[arg(long, default_value_os_t = expert::default_experts_dir())]
         experts: std::path::PathBuf,
     },
-    /// Record more demonstrations from a committed expert (the expert is unchanged; the
-    /// committed episodes are re-recorded, checked bit for bit, and kept first).
-    Demos {
-        /// A task name.
-        #[arg(long)]
-        task: String,
-        /// Demonstrations to hold in all (more than the committed ones).
-        #[arg(long)]
-        episodes: usize,
-        /// Directory holding one folder per expert.
-        #[arg(long, default_value_os_t = expert::default_experts_dir())]
-        experts: std::path::PathBuf,
-    },
     /// List every task with its dimensions, horizon and control step.
     Tasks,
     /// Mean return of the uniform-random policy (the 0 of the scaled score).
@@ -260,27 +247,6 @@ fn main() -> Result<()> {
             };
             report::report(&dirs, &experts, &to)?;
             println!("results: {}", to.display());
-        }
-        Command::Demos {
-            task,
-            episodes,
-            experts,
-        } => {
-            let meta = expert::extend_demos(&task, &experts, episodes)?;
-            println!(
-                "{}: {} demonstrations (return {:.1} to {:.1}), {} sampled episodes rejected",
-                meta.task,
-                meta.demo_returns.len(),
-                meta.demo_returns
-                    .iter()
-                    .copied()
-                    .fold(f64::INFINITY, f64::min),
-                meta.demo_returns
-                    .iter()
-                    .copied()
-                    .fold(f64::NEG_INFINITY, f64::max),
-                meta.rejected_demos
-            );
         }
         Command::Expert {
             task,

@@ -112,6 +112,7 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
     let several = names.len() > 1;
     let mut tasks: Vec<TaskGrid> = Vec::new();
     let mut missing = Vec::new();
+    let mut metas: BTreeMap<String, imitation::ExpertMeta> = BTreeMap::new();
     for ((t, trajectories), runs) in &cells {
         let task = &names[t];
         let first = runs.values().next().expect("a cell has a run");
@@ -141,10 +142,17 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
             overrides: Vec::new(),
             ..first.run.settings.clone()
         };
-        let spec = envs::make(task)?.spec().clone();
-        let meta = imitation::Expert::load(&experts_dir.join(task), &spec)?.meta;
+        // One load per task, not per dataset size (a humanoid's demonstrations are large).
+        let meta = match metas.get(task) {
+            Some(meta) => meta,
+            None => {
+                let spec = envs::make(task)?.spec().clone();
+                let meta = imitation::Expert::load(&experts_dir.join(task), &spec)?.meta;
+                metas.entry(task.clone()).or_insert(meta)
+            }
+        };
         let results: Vec<RunResult> = runs.values().map(|f| f.run.clone()).collect();
-        let summary = sweep::summarize(&settings, &meta, &results);
+        let summary = sweep::summarize(&settings, meta, &results);
         let task_out = if several {
             out.join(task)
         } else {

@@ -227,7 +227,7 @@ pub struct Summary {
 
 /// A learner's settings: its family's defaults (with the reward form its name selects) and the
 /// `--set` overrides for that name applied. Serialised as the inner config alone.
-#[derive(Serialize)]
+#[derive(Clone, Serialize)]
 #[serde(untagged)]
 enum LearnerConfig {
     Bc(bc::BcConfig),
@@ -398,6 +398,9 @@ struct PlannedRun {
     learner: String,
     seed: u64,
     path: PathBuf,
+    /// The learner's config, built once: it is both what a finished run must match (as
+    /// JSON) and what an unfinished one is built from.
+    learner_config: LearnerConfig,
     config: serde_json::Value,
     done: Option<RunResult>,
 }
@@ -406,7 +409,8 @@ struct PlannedRun {
 struct ReadyCell {
     spec: EnvSpec,
     expert: Arc<Expert>,
-    demos: imitation::Demonstrations,
+    /// The cell's demonstrations; only when prepared for running.
+    demos: Option<imitation::Demonstrations>,
     overrides: Vec<Override>,
 }
 
@@ -566,14 +570,16 @@ fn fingerprint(config: &serde_json::Value) -> String {
     format!("{hash:016x}")
 }
 
-/// Checks every cell (its overrides, expert, demonstrations and budget; with `create_dirs`,
-/// that its output directory can be made) and lists its runs, finished or not.
+/// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,
+/// finished or not. To run them (`for_running`), also makes each output directory and gets the
+/// demonstrations, recording those beyond the committed ones ([`crate::expert::demonstrations`]).
 fn prepare(
     cells: &[Cell],
     experts_dir: &Path,
-    create_dirs: bool,
+    for_running: bool,
 ) -> Result<(Vec<ReadyCell>, Vec<PlannedRun>)> {
-    let mut experts: Vec<(String, Arc<Expert>)> = Vec::new();
+    let mut experts: Vec<(String, Arc<Expert>, Option<Arc<imitation::Demonstrations>>)> =
+        Vec::new();
     let mut ready = Vec::with_capacity(cells.len());
     let mut plan = Vec::new();
     for (index, cell) in cells.iter().enumerate() {
@@ -583,29 +589,50 @@ fn prepare(
             .with_context(|| format!("--task {}", settings.task))?
             .spec()
             .clone();
-        let expert = match experts.iter().find(|(t, _)| *t == settings.task) {
-            Some((_, e)) => e.clone(),
+        let (expert, all_demos) = match experts.iter().find(|(t, _, _)| *t == settings.task) {
+            Some((_, e, d)) => (e.clone(), d.clone()),
             None => {
                 let e = Arc::new(Expert::load(&experts_dir.join(spec.name), &spec)?);
-                experts.push((settings.task.clone(), e.clone()));
-                e
+                // The largest dataset size any cell of this task asks for, recorded once.
+                let largest = cells
+                    .iter()
+                    .filter(|c| c.settings.task == settings.task)
+                    .map(|c| c.settings.trajectories)
+                    .max()
+                    .unwrap_or(settings.trajectories);
+                let protocol = protocol_trajectories(&spec).into_iter().max().unwrap_or(0);
+                if largest > e.demos.num_episodes().max(protocol) {
+                    // Beyond the protocol's sizes nothing is recorded: the committed count is
+                    // the limit, and the loader's error says so.
+                    e.demos
+                        .first_episodes(largest)
+                        .with_context(|| format!("{}: --trajectories {largest}", spec.name))?;
+                }
+                let d = if for_running {
+                    Some(Arc::new(crate::expert::demonstrations(&e, &spec, largest)?))
+                } else {
+                    None
+                };
+                experts.push((settings.task.clone(), e.clone(), d.clone()));
+                (e, d)
             }
         };
-        let demos = expert
-            .demos
-            .first_episodes(settings.trajectories)
+        let demos = all_demos
+            .map(|d| d.first_episodes(settings.trajectories))
+            .transpose()
             .with_context(|| format!("{}: --trajectories {}", spec.name, settings.trajectories))?;
         anyhow::ensure!(
             settings.budget > 0,
             "--budget must be a positive number of environment steps"
         );
         let runs_dir = cell.out.join("runs");
-        if create_dirs {
+        if for_running {
             std::fs::create_dir_all(&runs_dir)
                 .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
         }
         for learner in &settings.learners {
-            let config = serde_json::to_value(learner_config(learner, spec.family, &overrides)?)?;
+            let built = learner_config(learner, spec.family, &overrides)?;
+            let config = serde_json::to_value(&built)?;
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
                 let done = read_run(&path, settings, &config);
@@ -614,6 +641,7 @@ fn prepare(
                     learner: learner.clone(),
                     seed,
                     path,
+                    learner_config: built.clone(),
                     config: config.clone(),
                     done,
                 });
@@ -647,7 +675,7 @@ fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Resu
     );
     for run in plan.iter_mut().filter(|r| r.done.is_none()) {
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
-        let result = train_and_score(cell, ready, &run.learner, run.seed, &run.config, &bar)?;
+        let result = train_and_score(cell, ready, run, &bar)?;
         bar.suspend(|| {
             println!(
                 "{} ({} traj.) {} seed {}: scaled score {:.3} (return {:.1}) in {:.0} s",
@@ -672,24 +700,27 @@ fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Resu
 fn train_and_score(
     cell: &Cell,
     ready: &ReadyCell,
-    learner_name: &str,
-    seed: u64,
-    config_json: &serde_json::Value,
+    run: &PlannedRun,
     bar: &ProgressBar,
 ) -> Result<RunResult> {
+    let (learner_name, seed) = (run.learner.as_str(), run.seed);
     let settings = &cell.settings;
     let task = ready.spec.name;
     let make_env: imitation::EnvFactory =
         Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
     let ctx = LearnerContext::with_protocol(
         ready.spec.clone(),
-        ready.demos.clone(),
+        ready.demos.clone().expect("cells are prepared for running"),
         seed,
         make_env.clone(),
     );
     let (started, cpu_started) = (Instant::now(), process_cpu_seconds());
-    let config = learner_config(learner_name, ready.spec.family, &ready.overrides)?;
-    let mut learner = build(config, &ctx, settings.warm_start, &ready.overrides)?;
+    let mut learner = build(
+        run.learner_config.clone(),
+        &ctx,
+        settings.warm_start,
+        &ready.overrides,
+    )?;
     let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
     let mut evaluation = 0.0;
     while steps < settings.budget {
@@ -738,7 +769,7 @@ fn train_and_score(
             evaluation,
         }),
         curve,
-        config: Some(config_json.clone()),
+        config: Some(run.config.clone()),
     })
 }
 
