@@ -1,0 +1,476 @@
+//! The `compare` command line: its flags, subcommands and the dispatch to the modules.
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand};
+use envs::Env;
+
+use crate::{expert, grid, report, sweep};
+
+#[derive(Parser, Debug)]
+#[command(
+    version,
+    about = "Reproduce the EB-GAIL paper's comparison on rapier tasks"
+)]
+struct Cli {
+    /// Worker threads for rollouts (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    sweep: SweepArgs,
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+/// The comparison: every learner, same demonstrations, same budget, several seeds.
+#[derive(clap::Args, Debug)]
+struct SweepArgs {
+    /// A task name, a comma-separated list, or `all` (every task with an expert).
+    #[arg(long)]
+    task: Option<String>,
+    /// Comma-separated learners (default: bc,gcl,gail,ebgail; also ebgail-paper, gail-logit).
+    #[arg(long)]
+    learners: Option<String>,
+    /// Seeds per learner, `0..N` (the paper ran 10).
+    #[arg(long)]
+    seeds: Option<u64>,
+    /// Expert trajectories given to every learner: one count or a comma-separated grid, each
+    /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on
+    /// the humanoids; with `--task all`, the protocol's 1,4,7,10 / 4,11,18,25 / 80,160,240).
+    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
+    trajectories: Option<Vec<usize>>,
+    /// Environment steps per learner run, the same for every learner (default: 300,000 basic,
+    /// 1,000,000 cart-pole swing-up, 3,000,000 acrobot, 5,000,000 locomotion).
+    #[arg(long)]
+    budget: Option<i64>,
+    /// Output directory (default: results/TASK).
+    #[arg(long)]
+    out: Option<std::path::PathBuf>,
+    /// Starting policy of the adversarial learners: `bc` (behavioural cloning's policy on the
+    /// same demonstrations) or `none` (random). Default: `bc` on the cart-pole swing-up, else `none`.
+    #[arg(long, value_enum)]
+    warm_start: Option<sweep::WarmStart>,
+    /// Change one hyperparameter of one learner: `LEARNER.FIELD=VALUE`, repeatable, e.g.
+    /// `--set gail.adversarial.reward_updates=2` or `--set ebgail.margin=10` (fields as in
+    /// the learner's config struct; the value is JSON). Recorded with every run.
+    #[arg(long = "set", value_name = "LEARNER.FIELD=VALUE")]
+    overrides: Vec<String>,
+    /// Run only shard K of N of the grid (the runs whose index in `compare plan` is K mod N),
+    /// writing run files alone; `compare report OUT` merges the shards afterwards.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<sweep::Shard>,
+    /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
+    #[arg(long)]
+    quick: bool,
+    /// Directory holding one folder per expert.
+    #[arg(long, default_value_os_t = expert::default_experts_dir())]
+    experts: std::path::PathBuf,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// The runs a comparison would make, without running anything: one JSON line per run
+    /// (task, learner, seed, trajectories, budget, config fingerprint, finished, estimated CPU
+    /// seconds) and a line of totals. Takes the comparison's own flags.
+    Plan {
+        #[command(flatten)]
+        sweep: SweepArgs,
+        /// `json` (every run) or `count` (just their number).
+        #[arg(long, value_enum, default_value = "json")]
+        format: sweep::PlanFormat,
+        /// More finished runs to estimate costs from (e.g. short calibration runs of tasks the
+        /// grid has not run yet), as result directories; repeatable.
+        #[arg(long = "costs-from")]
+        costs_from: Vec<std::path::PathBuf>,
+    },
+    /// Summaries, tables and figures of finished runs, merged from result directories (the
+    /// shards or blocks of a grid); lists missing runs and refuses conflicting ones.
+    Report {
+        /// Result directories: a task's (`DIR/trajectories-N/`) or a grid's
+        /// (`DIR/TASK/trajectories-N/`).
+        #[arg(required = true)]
+        dirs: Vec<std::path::PathBuf>,
+        /// Where to write (default: the one directory given; required with several).
+        #[arg(long = "to")]
+        to: Option<std::path::PathBuf>,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        experts: std::path::PathBuf,
+    },
+    /// List every task with its dimensions, horizon and control step.
+    Tasks,
+    /// Mean return of the uniform-random policy (the 0 of the scaled score).
+    Random {
+        /// A task name, or `all`.
+        #[arg(long, default_value = "all")]
+        task: String,
+        /// Episodes per task.
+        #[arg(long, default_value_t = 50)]
+        episodes: usize,
+        /// Seed of the first episode; episode `i` uses `seed + i`.
+        #[arg(long, default_value_t = imitation::EVALUATION_SEED)]
+        seed: u64,
+    },
+    /// Train an expert with TRPO on the true reward and write `experts/TASK/` (policy,
+    /// demonstrations, measured expert and random returns). Resumes from a checkpoint.
+    Expert {
+        /// A task name, or `all`.
+        #[arg(long)]
+        task: String,
+        /// Master seed of the training run.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Upper bound on TRPO iterations (default: the task family's recipe).
+        #[arg(long)]
+        iterations: Option<usize>,
+        /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
+        #[arg(long)]
+        entropy_coef: Option<f64>,
+        /// Environment steps per TRPO iteration (default: the task's recipe).
+        #[arg(long)]
+        batch: Option<usize>,
+        /// Train with TRPO even where the task has a model-based teacher to distil (the
+        /// swing-ups, whose experts are otherwise distilled by DAgger).
+        #[arg(long)]
+        trpo: bool,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        experts: std::path::PathBuf,
+    },
+}
+
+/// Runs `compare` with these arguments (the first is the program's name), as the binary does.
+/// Rollouts run in a thread pool of `--threads` workers made for this call, so a process (the
+/// Python binding, a test) may call it many times with different thread counts.
+pub fn run<I, T>(args: I) -> Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = Cli::try_parse_from(args)?;
+    let mut pool = rayon::ThreadPoolBuilder::new();
+    if let Some(threads) = cli.threads {
+        anyhow::ensure!(threads > 0, "--threads must be at least 1");
+        pool = pool.num_threads(threads);
+    }
+    let pool = pool
+        .build()
+        .context("setting up the thread pool for --threads")?;
+    pool.install(|| run_parsed(cli))
+}
+
+fn run_parsed(cli: Cli) -> Result<()> {
+    let Some(command) = cli.command else {
+        return run_sweeps(&cli.sweep);
+    };
+    let s = &cli.sweep;
+    let sweep_flags = [
+        ("--task", s.task.is_some()),
+        ("--learners", s.learners.is_some()),
+        ("--seeds", s.seeds.is_some()),
+        ("--trajectories", s.trajectories.is_some()),
+        ("--budget", s.budget.is_some()),
+        ("--out", s.out.is_some()),
+        ("--warm-start", s.warm_start.is_some()),
+        ("--set", !s.overrides.is_empty()),
+        ("--shard", s.shard.is_some()),
+        ("--quick", s.quick),
+    ];
+    if let Some((flag, _)) = sweep_flags.iter().find(|(_, given)| *given) {
+        anyhow::bail!(
+            "{flag} is a comparison option and goes without a subcommand; a subcommand takes \
+             its own after its name: `compare expert --task NAME`"
+        );
+    }
+    match command {
+        Command::Tasks => {
+            println!(
+                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
+                "task", "family", "obs", "act", "horizon", "dt (s)"
+            );
+            for name in envs::task_names() {
+                let env = envs::make(name)?;
+                let s = env.spec();
+                println!(
+                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
+                    s.name,
+                    format!("{:?}", s.family),
+                    s.obs_dim,
+                    s.act_dim,
+                    s.horizon,
+                    s.control_dt
+                );
+            }
+        }
+        Command::Random {
+            task,
+            episodes,
+            seed,
+        } => {
+            anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
+            let names = resolve_tasks(&task)?;
+            println!(
+                "uniform-random policy, {episodes} episodes per task, seeds {seed}..{}",
+                seed + episodes as u64
+            );
+            println!(
+                "{:<18} {:>12} {:>10} {:>10}",
+                "task", "mean return", "std", "mean len"
+            );
+            for name in names {
+                let stats = imitation::evaluate_random(
+                    || envs::make(name).expect("registered"),
+                    episodes,
+                    seed,
+                )?;
+                let mean_len = stats.lengths.iter().sum::<usize>() as f64 / episodes as f64;
+                println!(
+                    "{:<18} {:>12.2} {:>10.2} {:>10.1}",
+                    name, stats.mean_return, stats.std_return, mean_len
+                );
+            }
+        }
+        Command::Plan {
+            sweep,
+            format,
+            costs_from,
+        } => {
+            let grid = grid_cells(&sweep)?;
+            sweep::print_runs(&grid.cells, &sweep.experts, format, &costs_from)?;
+        }
+        Command::Report { dirs, to, experts } => {
+            let to = match (to, dirs.as_slice()) {
+                (Some(to), _) => to,
+                (None, [one]) => one.clone(),
+                (None, _) => anyhow::bail!(
+                    "report: with several directories, say where to write the merged results: --to DIR"
+                ),
+            };
+            report::report(&dirs, &experts, &to)?;
+            println!("results: {}", to.display());
+        }
+        Command::Expert {
+            task,
+            seed,
+            iterations,
+            entropy_coef,
+            batch,
+            trpo,
+            experts,
+        } => {
+            let command = std::env::args().collect::<Vec<_>>().join(" ");
+            for name in resolve_tasks(&task)? {
+                let meta = expert::train_expert(&expert::ExpertArgs {
+                    task: name.to_owned(),
+                    seed,
+                    max_iterations: iterations,
+                    entropy_coef,
+                    steps_per_iteration: batch,
+                    force_trpo: trpo,
+                    experts_dir: experts.clone(),
+                    command: command.clone(),
+                })?;
+                println!(
+                    "{name}: expert {:.2} +- {:.2}, random {:.2} +- {:.2}, {} ({}), {} env steps, {:.0} s",
+                    meta.expert.mean,
+                    meta.expert.std,
+                    meta.random.mean,
+                    meta.random.std,
+                    if meta.solved { "solved" } else { "NOT solved" },
+                    meta.criterion,
+                    meta.training.env_steps,
+                    meta.training.wall_seconds
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `all` or one registered name; an unknown name lists the valid ones.
+fn resolve_tasks(task: &str) -> Result<Vec<&'static str>> {
+    if task == "all" {
+        return Ok(envs::task_names());
+    }
+    let env = envs::make(task).with_context(|| format!("--task {task}"))?;
+    Ok(vec![env.spec().name])
+}
+
+/// `all`, one registered name, or a comma-separated list of names (each once), in the paper's
+/// order.
+fn resolve_task_list(task: &str) -> Result<Vec<&'static str>> {
+    if task == "all" {
+        return resolve_tasks(task);
+    }
+    let mut names = Vec::new();
+    for t in task.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        let name = resolve_tasks(t)?[0];
+        anyhow::ensure!(!names.contains(&name), "--task names `{name}` twice");
+        names.push(name);
+    }
+    anyhow::ensure!(
+        !names.is_empty(),
+        "--task is empty; `compare tasks` lists the tasks"
+    );
+    // The registry's order is the paper's: results and sheets follow it whatever the order given.
+    let order = envs::task_names();
+    names.sort_by_key(|n| order.iter().position(|o| o == n));
+    Ok(names)
+}
+
+/// A comparison's grid: its cells, each task's directory, and the directory of the whole.
+struct Grid {
+    cells: Vec<sweep::Cell>,
+    task_dirs: Vec<(&'static str, std::path::PathBuf)>,
+    root: std::path::PathBuf,
+    several: bool,
+}
+
+fn run_sweeps(args: &SweepArgs) -> Result<()> {
+    let Grid {
+        cells,
+        task_dirs,
+        root,
+        several,
+    } = grid_cells(args)?;
+    if let Some(shard) = args.shard {
+        return sweep::run_shard(&cells, &args.experts, shard);
+    }
+    let summaries = sweep::run_grid(&cells, &args.experts)?;
+    let mut tasks = Vec::new();
+    for (name, task_out) in task_dirs {
+        let mut sizes: Vec<sweep::Summary> = summaries
+            .iter()
+            .filter(|s| s.task == name)
+            .cloned()
+            .collect();
+        sizes.sort_by_key(|s| s.trajectories);
+        for summary in &sizes {
+            sweep::print_table(summary);
+        }
+        let task = grid::TaskGrid {
+            task: name.to_owned(),
+            sizes,
+        };
+        if several {
+            grid::write_grid(&task_out, vec![task.clone()])?;
+        }
+        tasks.push(task);
+    }
+    let combined = grid::write_grid(&root, tasks)?;
+    grid::print_aggregate(&combined.aggregate);
+    println!(
+        "results: {} (summary.json, table.md, figure2.png, aggregate.png; one folder per dataset size)",
+        root.display()
+    );
+    Ok(())
+}
+
+/// The grid the comparison flags describe, checked (flags, task names, dataset sizes).
+fn grid_cells(args: &SweepArgs) -> Result<Grid> {
+    let Some(task) = &args.task else {
+        anyhow::bail!(
+            "say which task to compare: --task NAME (or a list, or --task all); `compare tasks` lists them"
+        );
+    };
+    let learners = match &args.learners {
+        Some(list) => Some(sweep::parse_learners(list)?),
+        None => None,
+    };
+    if let Some(b) = args.budget {
+        anyhow::ensure!(
+            b > 0,
+            "--budget must be a positive number of environment steps, got {b}"
+        );
+    }
+    if let Some(sizes) = &args.trajectories {
+        anyhow::ensure!(
+            !sizes.is_empty() && !sizes.contains(&0),
+            "--trajectories takes positive counts, e.g. --trajectories 1,4,7,10"
+        );
+        let mut sorted = sizes.clone();
+        sorted.sort_unstable();
+        sorted.dedup();
+        anyhow::ensure!(
+            sorted.len() == sizes.len(),
+            "--trajectories names a count twice: {sizes:?}"
+        );
+    }
+    let all = task == "all";
+    let names = resolve_task_list(task)?;
+    let several = names.len() > 1;
+    let root = match (&args.out, several) {
+        (Some(out), _) => out.clone(),
+        (None, true) => "results".into(),
+        (None, false) => sweep::default_out(names[0]),
+    };
+    let mut cells = Vec::new();
+    let mut task_dirs = Vec::new();
+    for name in names {
+        let spec = envs::make(name)?.spec().clone();
+        // `--task all` compares every task that has an expert and says which it skipped; a
+        // named task without one is an error (naming the file) before anything runs.
+        if all && !imitation::Expert::is_present(&args.experts.join(name)) {
+            println!(
+                "{name}: skipped, no expert in {} (train one: compare expert --task {name})",
+                args.experts.join(name).display()
+            );
+            continue;
+        }
+        let mut settings = sweep::SweepSettings::defaults(&spec);
+        if args.quick {
+            settings.seeds = 2;
+            settings.budget = if spec.family == envs::TaskFamily::Basic {
+                50_000
+            } else {
+                200_000
+            };
+            settings.eval_every = 2;
+            settings.curve_episodes = 5;
+        }
+        if let Some(l) = &learners {
+            settings.learners = l.clone();
+        }
+        if let Some(n) = args.seeds {
+            anyhow::ensure!(n > 0, "--seeds must be at least 1");
+            settings.seeds = n;
+        }
+        if let Some(b) = args.budget {
+            settings.budget = b as u64;
+        }
+        if let Some(w) = args.warm_start {
+            settings.warm_start = w;
+        }
+        settings.overrides = args.overrides.clone();
+        let sizes = match &args.trajectories {
+            Some(sizes) => sizes.clone(),
+            None if all => sweep::protocol_trajectories(&spec),
+            None => vec![settings.trajectories],
+        };
+        let task_out = if several {
+            root.join(name)
+        } else {
+            root.clone()
+        };
+        for trajectories in sizes {
+            cells.push(sweep::Cell {
+                settings: sweep::SweepSettings {
+                    trajectories,
+                    ..settings.clone()
+                },
+                out: sweep::cell_dir(&task_out, trajectories),
+            });
+        }
+        task_dirs.push((name, task_out));
+    }
+    anyhow::ensure!(
+        !cells.is_empty(),
+        "--task all: no task has an expert in {}",
+        args.experts.display()
+    );
+    Ok(Grid {
+        cells,
+        task_dirs,
+        root,
+        several,
+    })
+}
