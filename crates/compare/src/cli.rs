@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
-use crate::{expert, grid, report, sweep};
+use crate::{expert, grid, migrate, report, sweep};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -12,9 +12,9 @@ use crate::{expert, grid, report, sweep};
     about = "Reproduce the EB-GAIL paper's comparison on rapier tasks"
 )]
 struct Cli {
-    /// Worker threads for rollouts (default: all cores). Results do not depend on it.
-    #[arg(long, global = true)]
-    threads: Option<usize>,
+    /// Worker threads for rollouts (default: all cores), 1 to 1024. Results do not depend on it.
+    #[arg(long, global = true, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    threads: Option<u16>,
     #[command(flatten)]
     sweep: SweepArgs,
     #[command(subcommand)]
@@ -28,10 +28,10 @@ struct SweepArgs {
     #[arg(long)]
     task: Option<String>,
     /// Comma-separated learners (default: bc,gcl,gail,ebgail; also ebgail-paper, gail-logit).
-    #[arg(long)]
-    learners: Option<String>,
+    #[arg(long, value_enum, value_delimiter = ',')]
+    learners: Option<Vec<sweep::LearnerName>>,
     /// Seeds per learner, `0..N` (the paper ran 10).
-    #[arg(long)]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     seeds: Option<u64>,
     /// Expert trajectories given to every learner: one count or a comma-separated grid, each
     /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on
@@ -41,7 +41,8 @@ struct SweepArgs {
     /// Environment steps per learner run, the same for every learner (default: 300,000 basic,
     /// 1,000,000 cart-pole swing-up, 3,000,000 acrobot, 5,000,000 locomotion).
     #[arg(long)]
-    budget: Option<i64>,
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    budget: Option<u64>,
     /// Output directory (default: results/TASK).
     #[arg(long)]
     out: Option<std::path::PathBuf>,
@@ -96,6 +97,21 @@ enum Command {
         #[arg(long, default_value_os_t = expert::default_experts_dir())]
         experts: std::path::PathBuf,
     },
+    /// Rewrite run files of the first run-file format (before runs recorded their expert) in
+    /// the current one, where their scores check out against the current expert; lists the
+    /// files it leaves alone (a sweep reruns them).
+    Migrate {
+        /// Result directories, as `compare report` takes them.
+        #[arg(required = true)]
+        dirs: Vec<std::path::PathBuf>,
+        /// Give files that recorded no learner config the one today's defaults (and their own
+        /// `--set` flags) make: only where reruns have shown the defaults unchanged since.
+        #[arg(long)]
+        assume_current_config: bool,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        experts: std::path::PathBuf,
+    },
     /// List every task with its dimensions, horizon and control step.
     Tasks,
     /// Mean return of the uniform-random policy (the 0 of the scaled score).
@@ -146,19 +162,25 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = Cli::try_parse_from(args)?;
+    let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
+    // Recorded in an expert's meta.json as the command that made it.
+    let invocation = args
+        .iter()
+        .map(|a| a.to_string_lossy())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let cli = Cli::try_parse_from(&args)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = cli.threads {
-        anyhow::ensure!(threads > 0, "--threads must be at least 1");
-        pool = pool.num_threads(threads);
+        pool = pool.num_threads(usize::from(threads));
     }
     let pool = pool
         .build()
         .context("setting up the thread pool for --threads")?;
-    pool.install(|| run_parsed(cli))
+    pool.install(|| run_parsed(cli, &invocation))
 }
 
-fn run_parsed(cli: Cli) -> Result<()> {
+fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
     let Some(command) = cli.command else {
         return run_sweeps(&cli.sweep);
     };
@@ -207,11 +229,14 @@ fn run_parsed(cli: Cli) -> Result<()> {
             seed,
         } => {
             anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
+            let end = u64::try_from(episodes)
+                .ok()
+                .and_then(|n| seed.checked_add(n))
+                .with_context(|| {
+                    format!("--seed {seed} with --episodes {episodes}: episode seeds pass 2^64")
+                })?;
             let names = resolve_tasks(&task)?;
-            println!(
-                "uniform-random policy, {episodes} episodes per task, seeds {seed}..{}",
-                seed + episodes as u64
-            );
+            println!("uniform-random policy, {episodes} episodes per task, seeds {seed}..{end}");
             println!(
                 "{:<18} {:>12} {:>10} {:>10}",
                 "task", "mean return", "std", "mean len"
@@ -237,6 +262,23 @@ fn run_parsed(cli: Cli) -> Result<()> {
             let grid = grid_cells(&sweep)?;
             sweep::print_runs(&grid.cells, &sweep.experts, format, &costs_from)?;
         }
+        Command::Migrate {
+            dirs,
+            experts,
+            assume_current_config,
+        } => {
+            let done = migrate::migrate(&dirs, &experts, assume_current_config)?;
+            for (path, why) in &done.refused {
+                println!("left as it is: {}: {why}", path.display());
+            }
+            println!(
+                "{} run files migrated to format {}, {} already current, {} left as they are",
+                done.stamped.len(),
+                sweep::RUN_FORMAT,
+                done.current,
+                done.refused.len()
+            );
+        }
         Command::Report { dirs, to, experts } => {
             let to = match (to, dirs.as_slice()) {
                 (Some(to), _) => to,
@@ -257,7 +299,6 @@ fn run_parsed(cli: Cli) -> Result<()> {
             trpo,
             experts,
         } => {
-            let command = std::env::args().collect::<Vec<_>>().join(" ");
             for name in resolve_tasks(&task)? {
                 let meta = expert::train_expert(&expert::ExpertArgs {
                     task: name.to_owned(),
@@ -267,7 +308,7 @@ fn run_parsed(cli: Cli) -> Result<()> {
                     steps_per_iteration: batch,
                     force_trpo: trpo,
                     experts_dir: experts.clone(),
-                    command: command.clone(),
+                    command: invocation.to_owned(),
                 })?;
                 println!(
                     "{name}: expert {:.2} +- {:.2}, random {:.2} +- {:.2}, {} ({}), {} env steps, {:.0} s",
@@ -373,15 +414,9 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         );
     };
     let learners = match &args.learners {
-        Some(list) => Some(sweep::parse_learners(list)?),
+        Some(list) => Some(sweep::learner_list(list)?),
         None => None,
     };
-    if let Some(b) = args.budget {
-        anyhow::ensure!(
-            b > 0,
-            "--budget must be a positive number of environment steps, got {b}"
-        );
-    }
     if let Some(sizes) = &args.trajectories {
         anyhow::ensure!(
             !sizes.is_empty() && !sizes.contains(&0),
@@ -431,11 +466,10 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             settings.learners = l.clone();
         }
         if let Some(n) = args.seeds {
-            anyhow::ensure!(n > 0, "--seeds must be at least 1");
             settings.seeds = n;
         }
         if let Some(b) = args.budget {
-            settings.budget = b as u64;
+            settings.budget = b;
         }
         if let Some(w) = args.warm_start {
             settings.warm_start = w;

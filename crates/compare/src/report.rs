@@ -24,7 +24,7 @@ struct Found {
 }
 
 /// Every `trajectories-N/runs/` directory at most two levels below `dir`.
-fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+pub(crate) fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut found = Vec::new();
     let entries = |d: &Path| -> Result<Vec<PathBuf>> {
         let read = std::fs::read_dir(d).with_context(|| format!("reading {}", d.display()))?;
@@ -112,11 +112,23 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
     let several = names.len() > 1;
     let mut tasks: Vec<TaskGrid> = Vec::new();
     let mut missing = Vec::new();
-    let mut metas: BTreeMap<String, imitation::ExpertMeta> = BTreeMap::new();
+    let mut metas: BTreeMap<String, (imitation::ExpertMeta, String)> = BTreeMap::new();
     for ((t, trajectories), runs) in &cells {
         let task = &names[t];
+        // One load per task, not per dataset size (a humanoid's demonstrations are large).
+        let (meta, expert_id) = match metas.get(task) {
+            Some(loaded) => loaded,
+            None => {
+                let spec = envs::make(task)?.spec().clone();
+                let dir = experts_dir.join(task);
+                let meta = imitation::Expert::load(&dir, &spec)?.meta;
+                let id = sweep::expert_fingerprint(&dir)?;
+                metas.entry(task.clone()).or_insert((meta, id))
+            }
+        };
         let first = runs.values().next().expect("a cell has a run");
         for found in runs.values() {
+            check_scored_against(found, expert_id, experts_dir)?;
             check_shaped_alike(first, found)?;
         }
         let mut learners: Vec<String> = Vec::new();
@@ -141,15 +153,6 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
             seeds,
             overrides: Vec::new(),
             ..first.run.settings.clone()
-        };
-        // One load per task, not per dataset size (a humanoid's demonstrations are large).
-        let meta = match metas.get(task) {
-            Some(meta) => meta,
-            None => {
-                let spec = envs::make(task)?.spec().clone();
-                let meta = imitation::Expert::load(&experts_dir.join(task), &spec)?.meta;
-                metas.entry(task.clone()).or_insert(meta)
-            }
         };
         let results: Vec<RunResult> = runs.values().map(|f| f.run.clone()).collect();
         let summary = sweep::summarize(&settings, meta, &results);
@@ -218,6 +221,32 @@ fn same_run(a: &Found, path: &Path, b: &RunResult) -> Result<()> {
             b.settings.trajectories,
             b.learner,
             b.seed
+        );
+    }
+    Ok(())
+}
+
+/// A run is reported only if it was scored against the expert the report scores with: of
+/// this version's format, with the current expert files' fingerprint.
+fn check_scored_against(found: &Found, expert_id: &str, experts_dir: &Path) -> Result<()> {
+    let (path, run) = (found.path.display(), &found.run);
+    if run.format != sweep::RUN_FORMAT {
+        bail!(
+            "{path}: a run file of format {} (this compare reads format {}); `compare migrate \
+             DIR` brings format-1 files whose scores agree with the current expert to format \
+             {}, or delete it and rerun",
+            run.format,
+            sweep::RUN_FORMAT,
+            sweep::RUN_FORMAT
+        );
+    }
+    if run.expert != expert_id {
+        bail!(
+            "{path}: scored against another expert (fingerprint {}) than the one in {} ({}); \
+             its score would be printed beside the new expert's return: delete it and rerun",
+            run.expert,
+            experts_dir.join(&run.settings.task).display(),
+            expert_id
         );
     }
     Ok(())

@@ -118,9 +118,22 @@ pub fn protocol_trajectories(spec: &EnvSpec) -> Vec<usize> {
     }
 }
 
+/// The format of the run files this version writes. Format 2 added [`RunResult::expert`]; a
+/// file of another format is neither reused nor reported (`compare migrate` brings format-1
+/// files whose scores check out against the current expert to format 2).
+pub const RUN_FORMAT: u32 = 2;
+
 /// One (learner, seed) run, as written to `runs/LEARNER-seedK.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct RunResult {
+    /// The file's format, [`RUN_FORMAT`] when written by this version; files written before
+    /// formats were numbered are format 1.
+    #[serde(default = "first_format")]
+    pub format: u32,
+    /// What the run was scored against: [`expert_fingerprint`] of the expert's files. Empty in
+    /// format 1.
+    #[serde(default)]
+    pub expert: String,
     /// Learner name.
     pub learner: String,
     /// Seed.
@@ -155,6 +168,10 @@ pub struct RunResult {
     /// existed have none and are reused as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<serde_json::Value>,
+}
+
+fn first_format() -> u32 {
+    1
 }
 
 /// Where a run's wall time went.
@@ -279,6 +296,25 @@ fn learner_config(name: &str, family: TaskFamily, overrides: &[Override]) -> Res
     })
 }
 
+/// The config (as recorded in run files) of the learner `name` on a task of `family` with the
+/// `--set` flags `overrides` (their text, as [`SweepSettings::overrides`] holds them).
+///
+/// # Errors
+/// An unknown learner, or a flag that does not parse or fit the config.
+pub fn config_json(
+    name: &str,
+    family: TaskFamily,
+    overrides: &[String],
+) -> Result<serde_json::Value> {
+    let parsed = overrides
+        .iter()
+        .map(|t| overrides::parse(t))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(serde_json::to_value(learner_config(
+        name, family, &parsed,
+    )?)?)
+}
+
 /// Builds a learner from its config, its policy started as `warm_start` says (BC's policy with
 /// the `bc.` overrides applied).
 fn build(
@@ -350,31 +386,51 @@ fn behaviour_cloned(ctx: &LearnerContext, overrides: &[Override]) -> Result<Poli
     Ok(bc::fit(&bc_config(ctx, overrides)?, ctx)?)
 }
 
-/// Checks `--learners` before anything runs.
-pub fn parse_learners(list: &str) -> Result<Vec<String>> {
-    let names: Vec<String> = list
-        .split(',')
-        .map(|s| s.trim().to_owned())
-        .filter(|s| !s.is_empty())
-        .collect();
-    if names.is_empty() {
-        bail!(
-            "--learners is empty; valid learners: {}",
-            LEARNERS.join(", ")
-        );
+/// A learner the harness knows, as `--learners` names it (see [`LEARNERS`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum LearnerName {
+    /// Behavioural cloning.
+    Bc,
+    /// Guided cost learning.
+    Gcl,
+    /// GAIL.
+    Gail,
+    /// EB-GAIL.
+    Ebgail,
+    /// EB-GAIL with the paper's reward `-D`.
+    EbgailPaper,
+    /// GAIL with the sign-neutral logit reward.
+    GailLogit,
+}
+
+impl LearnerName {
+    /// The name, as in `--learners`, run files and [`LEARNERS`].
+    pub fn as_str(self) -> &'static str {
+        match self {
+            LearnerName::Bc => "bc",
+            LearnerName::Gcl => "gcl",
+            LearnerName::Gail => "gail",
+            LearnerName::Ebgail => "ebgail",
+            LearnerName::EbgailPaper => "ebgail-paper",
+            LearnerName::GailLogit => "gail-logit",
+        }
     }
+}
+
+/// `--learners` as the run files name them, each once.
+///
+/// # Errors
+/// A learner named twice (it would count twice in every mean).
+pub fn learner_list(names: &[LearnerName]) -> Result<Vec<String>> {
     for (k, n) in names.iter().enumerate() {
         if names[..k].contains(n) {
-            bail!("--learners names `{n}` twice; each learner runs once per seed");
-        }
-        if !LEARNERS.contains(&n.as_str()) {
             bail!(
-                "--learners: unknown learner `{n}`; valid learners: {}",
-                LEARNERS.join(", ")
+                "--learners names `{}` twice; each learner runs once per seed",
+                n.as_str()
             );
         }
     }
-    Ok(names)
+    Ok(names.iter().map(|n| n.as_str().to_owned()).collect())
 }
 
 /// One comparison of a grid: one task at one dataset size, written under `out`
@@ -403,12 +459,47 @@ struct PlannedRun {
     learner_config: LearnerConfig,
     config: serde_json::Value,
     done: Option<RunResult>,
+    /// Why the file at `path`, if there is one and it is not reusable, will be replaced.
+    replaces: Option<Stale>,
+}
+
+/// Why a run file on disk cannot stand for a planned run, which is then run again and
+/// replaces it (the plan says how many and why before anything runs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stale {
+    /// Not a run file (truncated, or not JSON of a run).
+    Unreadable,
+    /// Written by an older version, in another run-file format.
+    OlderFormat,
+    /// Scored against an expert whose files have changed since.
+    OtherExpert,
+    /// Made with another budget, warm start, evaluation schedule or dataset size.
+    OtherSettings,
+    /// Made with other `--set` flags for its learner (or BC's, when warm-started from it).
+    OtherOverrides,
+    /// Made with another learner config (a default has changed since).
+    OtherConfig,
+}
+
+impl Stale {
+    fn describe(self) -> &'static str {
+        match self {
+            Stale::Unreadable => "unreadable",
+            Stale::OlderFormat => "written by an older compare (another run-file format)",
+            Stale::OtherExpert => "scored against an expert whose files have changed",
+            Stale::OtherSettings => "made with another budget, warm start or evaluation schedule",
+            Stale::OtherOverrides => "made with other --set flags",
+            Stale::OtherConfig => "made with another learner config (a default changed)",
+        }
+    }
 }
 
 /// A cell checked and ready: its expert, demonstrations and parsed overrides.
 struct ReadyCell {
     spec: EnvSpec,
     expert: Arc<Expert>,
+    /// [`expert_fingerprint`] of the expert's files, recorded with every run.
+    expert_id: String,
     /// The cell's demonstrations; only when prepared for running.
     demos: Option<imitation::Demonstrations>,
     overrides: Vec<Override>,
@@ -544,6 +635,7 @@ pub fn print_runs(
                 "budget": s.budget,
                 "config": fingerprint(&run.config),
                 "finished": run.done.is_some(),
+                "replaces": run.replaces.map(Stale::describe),
                 "estimated_cpu_seconds": estimate,
             })
         );
@@ -563,11 +655,38 @@ pub fn print_runs(
 /// FNV-1a (64 bits) of a learner config's JSON text, as 16 hex digits: equal configs, equal
 /// fingerprints (serde_json writes an object's keys sorted).
 fn fingerprint(config: &serde_json::Value) -> String {
-    let text = config.to_string();
-    let hash = text.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+    format!("{:016x}", fnv1a(FNV_OFFSET, config.to_string().as_bytes()))
+}
+
+const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
+
+fn fnv1a(state: u64, bytes: &[u8]) -> u64 {
+    bytes.iter().fold(state, |h, &b| {
         (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    });
-    format!("{hash:016x}")
+    })
+}
+
+/// The files that make an expert what its runs are scored against: `meta.json` holds the
+/// expert's and the random policy's returns (the 1 and the 0 of every score), `demos.npz` the
+/// demonstrations, `policy.json` the policy that records any beyond them.
+const EXPERT_FILES: [&str; 3] = ["meta.json", "policy.json", "demos.npz"];
+
+/// Identifies the expert in `dir` by its files, byte for byte: FNV-1a (64 bits) over each of
+/// [`EXPERT_FILES`]' name, length and contents, as 16 hex digits. A run records it, and a run
+/// scored against other files is never reused or reported.
+///
+/// # Errors
+/// A file that cannot be read, naming it.
+pub fn expert_fingerprint(dir: &Path) -> Result<String> {
+    let mut hash = FNV_OFFSET;
+    for name in EXPERT_FILES {
+        let path = dir.join(name);
+        let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+        hash = fnv1a(hash, name.as_bytes());
+        hash = fnv1a(hash, &(bytes.len() as u64).to_le_bytes());
+        hash = fnv1a(hash, &bytes);
+    }
+    Ok(format!("{hash:016x}"))
 }
 
 /// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,
@@ -578,8 +697,13 @@ fn prepare(
     experts_dir: &Path,
     for_running: bool,
 ) -> Result<(Vec<ReadyCell>, Vec<PlannedRun>)> {
-    let mut experts: Vec<(String, Arc<Expert>, Option<Arc<imitation::Demonstrations>>)> =
-        Vec::new();
+    type Loaded = (
+        String,
+        Arc<Expert>,
+        String,
+        Option<Arc<imitation::Demonstrations>>,
+    );
+    let mut experts: Vec<Loaded> = Vec::new();
     let mut ready = Vec::with_capacity(cells.len());
     let mut plan = Vec::new();
     for (index, cell) in cells.iter().enumerate() {
@@ -589,10 +713,13 @@ fn prepare(
             .with_context(|| format!("--task {}", settings.task))?
             .spec()
             .clone();
-        let (expert, all_demos) = match experts.iter().find(|(t, _, _)| *t == settings.task) {
-            Some((_, e, d)) => (e.clone(), d.clone()),
+        let found = experts.iter().find(|(t, ..)| *t == settings.task);
+        let (expert, expert_id, all_demos) = match found {
+            Some((_, e, id, d)) => (e.clone(), id.clone(), d.clone()),
             None => {
-                let e = Arc::new(Expert::load(&experts_dir.join(spec.name), &spec)?);
+                let dir = experts_dir.join(spec.name);
+                let e = Arc::new(Expert::load(&dir, &spec)?);
+                let id = expert_fingerprint(&dir)?;
                 // The largest dataset size any cell of this task asks for, recorded once.
                 let largest = cells
                     .iter()
@@ -613,8 +740,8 @@ fn prepare(
                 } else {
                     None
                 };
-                experts.push((settings.task.clone(), e.clone(), d.clone()));
-                (e, d)
+                experts.push((settings.task.clone(), e.clone(), id.clone(), d.clone()));
+                (e, id, d)
             }
         };
         let demos = all_demos
@@ -629,13 +756,23 @@ fn prepare(
         if for_running {
             std::fs::create_dir_all(&runs_dir)
                 .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
+            // A directory that exists but takes no files would otherwise fail the first run's
+            // write, after it has trained.
+            let probe = runs_dir.join(".writable");
+            write_atomically(&probe, b"")
+                .and_then(|()| std::fs::remove_file(&probe))
+                .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
         }
         for learner in &settings.learners {
             let built = learner_config(learner, spec.family, &overrides)?;
             let config = serde_json::to_value(&built)?;
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
-                let done = read_run(&path, settings, &config);
+                let (done, replaces) = match read_run(&path, settings, &config, &expert_id) {
+                    OnDisk::Nothing => (None, None),
+                    OnDisk::Finished(run) => (Some(*run), None),
+                    OnDisk::Stale(why) => (None, Some(why)),
+                };
                 plan.push(PlannedRun {
                     cell: index,
                     learner: learner.clone(),
@@ -644,12 +781,14 @@ fn prepare(
                     learner_config: built.clone(),
                     config: config.clone(),
                     done,
+                    replaces,
                 });
             }
         }
         ready.push(ReadyCell {
             spec,
             expert,
+            expert_id,
             demos,
             overrides,
         });
@@ -754,6 +893,8 @@ fn train_and_score(
     )?;
     evaluation += evaluating.elapsed().as_secs_f64();
     Ok(RunResult {
+        format: RUN_FORMAT,
+        expert: ready.expert_id.clone(),
         learner: learner_name.to_owned(),
         seed,
         settings: settings.clone(),
@@ -812,21 +953,47 @@ fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
         plan.len() - finished,
         estimate.describe()
     );
+    for (why, count) in replacements(plan) {
+        println!(
+            "  {count} run file(s) will be run again and replaced: {}",
+            why.describe()
+        );
+    }
+}
+
+/// How many of the plan's run files will be replaced, by reason.
+fn replacements(plan: &[PlannedRun]) -> Vec<(Stale, usize)> {
+    let mut counts: std::collections::BTreeMap<Stale, usize> = Default::default();
+    for why in plan.iter().filter_map(|r| r.replaces) {
+        *counts.entry(why).or_default() += 1;
+    }
+    counts.into_iter().collect()
 }
 
 /// The measured costs of every finished run in the grid's task directories (all their dataset
-/// sizes) and in `extra` directories (a task's, `DIR/trajectories-N/`, or a grid's,
-/// `DIR/TASK/trajectories-N/`: short calibration runs of tasks the grid has not run yet).
+/// sizes) and under `extra` directories (a task's, `DIR/trajectories-N/`, a grid's,
+/// `DIR/TASK/trajectories-N/`, or one level above, such as `docs/results`: short calibration
+/// runs of tasks the grid has not run yet).
 fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::CostModel {
     let mut task_dirs: Vec<PathBuf> = cells
         .iter()
         .filter_map(|c| c.out.parent().map(Path::to_path_buf))
         .collect();
-    for dir in extra {
-        task_dirs.push(dir.clone());
-        if let Ok(children) = std::fs::read_dir(dir) {
-            task_dirs.extend(children.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
+    // Every directory down to three levels (`docs/results/calibration/TASK/`) may be a
+    // task's; those that are not hold no `trajectories-N/` and add nothing.
+    fn below(dir: &Path, depth: usize, found: &mut Vec<PathBuf>) {
+        found.push(dir.to_owned());
+        if depth == 0 {
+            return;
         }
+        if let Ok(children) = std::fs::read_dir(dir) {
+            for child in children.flatten().map(|e| e.path()).filter(|p| p.is_dir()) {
+                below(&child, depth - 1, found);
+            }
+        }
+    }
+    for dir in extra {
+        below(dir, 3, &mut task_dirs);
     }
     task_dirs.sort();
     task_dirs.dedup();
@@ -857,27 +1024,52 @@ pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
     write_atomically(&path, &png).with_context(|| format!("writing {}", path.display()))
 }
 
-/// A finished run at `path`, if it was made with the settings that shape a run (the learner
-/// list and seed count of the sweep that made it do not: a run of `--learners ebgail` counts
-/// for a later sweep of all four; nor do `--set` flags addressed to other learners) and, where
-/// it recorded one, the same learner config.
+/// What is on disk for a planned run.
+enum OnDisk {
+    Nothing,
+    Finished(Box<RunResult>),
+    Stale(Stale),
+}
+
+/// The run file at `path`, if there is one, and whether it stands for the planned run: it must
+/// be of this version's format, scored against the same expert files (`expert_id`), made with
+/// the settings that shape a run (the learner list and seed count of the sweep that made it do
+/// not: a run of `--learners ebgail` counts for a later sweep of all four; nor do `--set` flags
+/// addressed to other learners) and with the same learner config.
 fn read_run(
     path: &Path,
     settings: &SweepSettings,
     config: &serde_json::Value,
-) -> Option<RunResult> {
-    let bytes = std::fs::read(path).ok()?;
-    let run: RunResult = serde_json::from_slice(&bytes).ok()?;
+    expert_id: &str,
+) -> OnDisk {
+    let Ok(bytes) = std::fs::read(path) else {
+        return OnDisk::Nothing;
+    };
+    let Ok(run) = serde_json::from_slice::<RunResult>(&bytes) else {
+        return OnDisk::Stale(Stale::Unreadable);
+    };
     let shaped_alike = SweepSettings {
         learners: settings.learners.clone(),
         seeds: settings.seeds,
         overrides: settings.overrides.clone(),
         ..run.settings.clone()
     } == *settings;
-    let overridden_alike = relevant_overrides(&run.settings, &run.learner)
-        == relevant_overrides(settings, &run.learner);
-    let configured_alike = run.config.as_ref().is_none_or(|c| c == config);
-    (shaped_alike && overridden_alike && configured_alike).then_some(run)
+    let stale = if run.format != RUN_FORMAT {
+        Stale::OlderFormat
+    } else if run.expert != expert_id {
+        Stale::OtherExpert
+    } else if !shaped_alike {
+        Stale::OtherSettings
+    } else if relevant_overrides(&run.settings, &run.learner)
+        != relevant_overrides(settings, &run.learner)
+    {
+        Stale::OtherOverrides
+    } else if run.config.as_ref() != Some(config) {
+        Stale::OtherConfig
+    } else {
+        return OnDisk::Finished(Box::new(run));
+    };
+    OnDisk::Stale(stale)
 }
 
 /// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
@@ -1042,6 +1234,19 @@ mod tests {
     }
 
     #[test]
+    fn the_learner_names_clap_accepts_are_the_harness_s() {
+        use clap::ValueEnum;
+        let names: Vec<String> = LearnerName::value_variants()
+            .iter()
+            .map(|n| n.to_possible_value().unwrap().get_name().to_owned())
+            .collect();
+        assert_eq!(names, LEARNERS);
+        for n in LearnerName::value_variants() {
+            assert_eq!(n.to_possible_value().unwrap().get_name(), n.as_str());
+        }
+    }
+
+    #[test]
     fn a_bc_warm_start_hands_every_adversarial_learner_bc_s_policy() {
         let ctx = cartpole_context();
         let cloned = actions(&behaviour_cloned(&ctx, &[]).unwrap());
@@ -1070,7 +1275,7 @@ mod tests {
     }
 
     #[test]
-    fn a_finished_run_is_reused_only_under_the_same_learner_config() {
+    fn a_finished_run_is_reused_only_under_the_same_format_expert_settings_and_config() {
         let spec = envs::make("cartpole").unwrap().spec().clone();
         let settings = SweepSettings::defaults(&spec);
         let config = |lr: f32| {
@@ -1083,31 +1288,86 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("compare-reuse-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join("gcl-seed0.json");
-        let write = |config: Option<serde_json::Value>| {
-            let run = RunResult {
-                learner: "gcl".into(),
-                seed: 0,
-                settings: settings.clone(),
-                final_return: 1.0,
-                final_score: 0.5,
-                env_steps: 10,
-                iterations: 1,
-                wall_seconds: 0.1,
-                cpu_seconds: None,
-                threads: None,
-                time_spent: None,
-                curve: Vec::new(),
-                config,
-            };
-            std::fs::write(&path, serde_json::to_vec(&run).unwrap()).unwrap();
+        let run = RunResult {
+            format: RUN_FORMAT,
+            expert: "e1".into(),
+            learner: "gcl".into(),
+            seed: 0,
+            settings: settings.clone(),
+            final_return: 1.0,
+            final_score: 0.5,
+            env_steps: 10,
+            iterations: 1,
+            wall_seconds: 0.1,
+            cpu_seconds: None,
+            threads: None,
+            time_spent: None,
+            curve: Vec::new(),
+            config: Some(config(1e-3)),
         };
-        write(Some(config(1e-3)));
-        assert!(read_run(&path, &settings, &config(1e-3)).is_some());
-        // A changed default (here the cost's step size) makes the old run stale.
-        assert!(read_run(&path, &settings, &config(2e-3)).is_none());
-        // Runs from before configs were recorded are reused, as they always were.
-        write(None);
-        assert!(read_run(&path, &settings, &config(2e-3)).is_some());
+        let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
+        let verdict = |config: &serde_json::Value, expert: &str| match read_run(
+            &path, &settings, config, expert,
+        ) {
+            OnDisk::Nothing => "nothing".to_owned(),
+            OnDisk::Finished(_) => "finished".to_owned(),
+            OnDisk::Stale(why) => format!("{why:?}"),
+        };
+        assert_eq!(verdict(&config(1e-3), "e1"), "nothing");
+        write(&run).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
+        // A changed default (here the cost's step size) makes the old run stale, and so does a
+        // changed expert: the table would print the new expert's return beside old scores.
+        assert_eq!(verdict(&config(2e-3), "e1"), "OtherConfig");
+        assert_eq!(verdict(&config(1e-3), "e2"), "OtherExpert");
+        let other_budget = RunResult {
+            settings: SweepSettings {
+                budget: settings.budget / 2,
+                ..settings.clone()
+            },
+            ..run.clone()
+        };
+        write(&other_budget).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherSettings");
+        let with_flag = RunResult {
+            settings: SweepSettings {
+                overrides: vec!["gcl.lr=0.001".into()],
+                ..settings.clone()
+            },
+            ..run.clone()
+        };
+        write(&with_flag).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherOverrides");
+        // A file from before run-file formats (no `format`, no `expert`) is never reused, even
+        // with the same config: it was scored against an expert nobody recorded.
+        let mut old = serde_json::to_value(&run).unwrap();
+        old.as_object_mut().unwrap().remove("format");
+        old.as_object_mut().unwrap().remove("expert");
+        std::fs::write(&path, old.to_string()).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OlderFormat");
+        std::fs::write(&path, &b"{\"learner\": \"gcl\", \"se"[..]).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "Unreadable");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_expert_s_fingerprint_changes_with_any_of_its_files() {
+        let dir = std::env::temp_dir().join(format!("compare-expert-id-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for name in EXPERT_FILES {
+            std::fs::write(dir.join(name), name).unwrap();
+        }
+        let first = expert_fingerprint(&dir).unwrap();
+        assert_eq!(expert_fingerprint(&dir).unwrap(), first);
+        for name in EXPERT_FILES {
+            std::fs::write(dir.join(name), format!("{name} changed")).unwrap();
+            assert_ne!(expert_fingerprint(&dir).unwrap(), first, "{name}");
+            std::fs::write(dir.join(name), name).unwrap();
+        }
+        assert_eq!(expert_fingerprint(&dir).unwrap(), first);
+        std::fs::remove_file(dir.join("demos.npz")).unwrap();
+        let err = format!("{:#}", expert_fingerprint(&dir).unwrap_err());
+        assert!(err.contains("demos.npz"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -463,7 +463,7 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 14] = [
+    let cases: [(&[&str], &str); 18] = [
         (
             &["--task", "cartpole", "--shard", "3/3"],
             "expected K/N with 0 <= K < N",
@@ -488,11 +488,33 @@ fn bad_input_names_the_problem_and_the_fix() {
         (&["--task", "cartpol"], "valid tasks: cartpole"),
         (
             &["--task", "cartpole", "--learners", "ebgail,dagger"],
-            "unknown learner `dagger`",
+            "invalid value 'dagger' for '--learners",
         ),
         (
             &["--task", "cartpole", "--budget=0"],
-            "--budget must be a positive",
+            "invalid value '0' for '--budget",
+        ),
+        (
+            &["--task", "cartpole", "--seeds", "0"],
+            "invalid value '0' for '--seeds",
+        ),
+        (
+            &["--threads", "100000", "--task", "cartpole"],
+            "100000 is not in 1..=1024",
+        ),
+        (
+            &[
+                "random",
+                "--task",
+                "cartpole",
+                "--seed",
+                "18446744073709551615",
+            ],
+            "episode seeds pass 2^64",
+        ),
+        (
+            &["--task", "cartpole", "--quick", "--out", "Cargo.toml"],
+            "creating the output directory Cargo.toml",
         ),
         (
             &["--task", "cartpole", "--trajectories", "1,99"],
@@ -627,4 +649,104 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
             && log.contains("different settings, configs or results"),
         "{log}"
     );
+}
+
+/// A run file is reused and reported only with the fingerprint of the expert it was scored
+/// against, in this version's format; `compare migrate` brings an old file whose score checks
+/// out back, and a sweep says what it will replace before it runs.
+#[test]
+fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
+    let out = scratch("identity");
+    let dir = out.to_str().unwrap();
+    let sweep = |extra: &[&str]| {
+        let mut args = vec![
+            "--task",
+            "cartpole",
+            "--trajectories",
+            "1",
+            "--learners",
+            "bc",
+            "--seeds",
+            "2",
+            "--budget",
+            "5000",
+            "--out",
+            dir,
+        ];
+        args.extend_from_slice(extra);
+        compare(&args)
+    };
+    let run = sweep(&[]);
+    assert!(run.status.success(), "{}", text(&run));
+    let path = out.join("trajectories-1/runs/bc-seed0.json");
+    let original = std::fs::read(&path).unwrap();
+    let other_seed = out.join("trajectories-1/runs/bc-seed1.json");
+    let other_original = std::fs::read(&other_seed).unwrap();
+    let mut file: serde_json::Value = serde_json::from_slice(&original).unwrap();
+    assert_eq!(file["format"], 2);
+    assert_eq!(file["expert"].as_str().unwrap().len(), 16);
+
+    // As written before formats were numbered: the report refuses it, naming the file.
+    let object = file.as_object_mut().unwrap();
+    object.remove("format");
+    let expert = object.remove("expert").unwrap();
+    std::fs::write(&path, file.to_string()).unwrap();
+    let report = compare(&["report", dir]);
+    assert!(!report.status.success());
+    assert!(
+        text(&report).contains("bc-seed0.json: a run file of format 1"),
+        "{}",
+        text(&report)
+    );
+    let plan = sweep(&["--quick"]);
+    let plan_text = text(&plan);
+    assert!(
+        plan_text.contains("1 run file(s) will be run again and replaced: written by an older"),
+        "{plan_text}"
+    );
+    // --quick changed the budget, so the other seed is replaced too, and says why.
+    assert!(
+        plan_text.contains("will be run again and replaced: made with another budget"),
+        "{plan_text}"
+    );
+    std::fs::write(&path, file.to_string()).unwrap();
+    std::fs::write(&other_seed, &other_original).unwrap();
+
+    // Its score is the current expert's score of its return, so migrate stamps it back.
+    let migrate = compare(&["migrate", dir]);
+    assert!(migrate.status.success(), "{}", text(&migrate));
+    assert!(
+        text(&migrate).contains("1 run files migrated to format 2, 1 already current"),
+        "{}",
+        text(&migrate)
+    );
+    let migrated: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    assert_eq!(migrated["expert"], expert);
+    assert!(compare(&["report", dir]).status.success());
+
+    // A score that is not the expert's score of the return was made against another expert.
+    let mut tampered = migrated.clone();
+    tampered["format"] = 1.into();
+    tampered["final_score"] = (migrated["final_score"].as_f64().unwrap() + 1e-9).into();
+    std::fs::write(&path, tampered.to_string()).unwrap();
+    let migrate = compare(&["migrate", dir]);
+    assert!(
+        text(&migrate).contains("it was scored against another expert"),
+        "{}",
+        text(&migrate)
+    );
+
+    // And a run stamped with another expert's fingerprint is refused by the report.
+    let mut other = migrated.clone();
+    other["expert"] = "0123456789abcdef".into();
+    std::fs::write(&path, other.to_string()).unwrap();
+    let report = compare(&["report", dir]);
+    assert!(!report.status.success());
+    assert!(
+        text(&report).contains("scored against another expert (fingerprint 0123456789abcdef)"),
+        "{}",
+        text(&report)
+    );
+    std::fs::remove_dir_all(&out).unwrap();
 }

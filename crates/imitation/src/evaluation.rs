@@ -101,7 +101,7 @@ pub enum ActionMode {
 }
 
 /// Runs `episodes` full episodes of `snapshot` in environments from `make_env`; episode `i`
-/// resets with seed `first_seed + i`. Episodes run in parallel; results do not depend on the
+/// resets with seed `first_seed + i` (wrapping past `u64::MAX`). Episodes run in parallel; results do not depend on the
 /// thread count.
 ///
 /// # Errors
@@ -117,7 +117,13 @@ pub fn evaluate<E: Env>(
         .into_par_iter()
         .map(|i| {
             let mut env = make_env();
-            run_episode(snapshot, &mut env, first_seed + i, mode, |_, _, _| {})
+            run_episode(
+                snapshot,
+                &mut env,
+                first_seed.wrapping_add(i),
+                mode,
+                |_, _, _| {},
+            )
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(EvalStats::from_episodes(&runs))
@@ -182,7 +188,7 @@ pub fn run_episode<E: Env>(
 }
 
 /// Runs `episodes` episodes with actions uniform in `[-1, 1]` (the 0 of the scaled score);
-/// episode `i` resets with `first_seed + i` and draws its actions from a generator seeded from
+/// episode `i` resets with `first_seed + i` (wrapping past `u64::MAX`) and draws its actions from a generator seeded from
 /// the same number.
 ///
 /// # Errors
@@ -197,7 +203,7 @@ pub fn evaluate_random<E: Env>(
         .map(|i| {
             let mut env = make_env();
             let spec = env.spec().clone();
-            let seed = first_seed + i;
+            let seed = first_seed.wrapping_add(i);
             let mut rng = nn::Rng::seed_from_u64(seed ^ 0xA5A5_A5A5);
             let mut obs = vec![0.0f32; spec.obs_dim];
             let mut action = vec![0.0f32; spec.act_dim];
