@@ -49,57 +49,48 @@ pub fn migrate(
         BTreeMap::new();
     let mut done = Migrated::default();
     for dir in dirs {
-        for runs in crate::report::runs_dirs(dir)? {
-            let mut files: Vec<PathBuf> = std::fs::read_dir(&runs)
-                .with_context(|| format!("reading {}", runs.display()))?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| p.extension().is_some_and(|e| e == "json"))
-                .collect();
-            files.sort();
-            for path in files {
-                let bytes =
-                    std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-                let mut run: RunResult = match serde_json::from_slice(&bytes) {
-                    Ok(run) => run,
-                    Err(e) => {
-                        done.refused.push((path, format!("not a run file: {e}")));
-                        continue;
-                    }
-                };
-                if run.format == RUN_FORMAT {
-                    done.current += 1;
+        for path in crate::report::run_files(dir)? {
+            let bytes =
+                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+            let mut run: RunResult = match serde_json::from_slice(&bytes) {
+                Ok(run) => run,
+                Err(e) => {
+                    done.refused.push((path, format!("not a run file: {e}")));
                     continue;
                 }
-                let task = run.settings.task.clone();
-                if !experts.contains_key(&task) {
-                    let spec = envs::make(&task)
-                        .with_context(|| format!("{}: task {task}", path.display()))?
-                        .spec()
-                        .clone();
-                    let expert_dir = experts_dir.join(&task);
-                    let expert = imitation::Expert::load(&expert_dir, &spec)?;
-                    let id = expert_fingerprint(&expert_dir)?;
-                    experts.insert(task.clone(), (expert, id, spec.family));
-                }
-                let (expert, id, family) = &experts[&task];
-                if run.config.is_none() && assume_current_config {
-                    run.config = Some(crate::sweep::config_json(
-                        &run.learner,
-                        *family,
-                        &run.settings.overrides,
-                    )?);
-                }
-                if let Some(why) = why_not(&run, expert) {
-                    done.refused.push((path, why));
-                    continue;
-                }
-                run.format = RUN_FORMAT;
-                run.expert = id.clone();
-                write_atomically(&path, serde_json::to_string_pretty(&run)?.as_bytes())
-                    .with_context(|| format!("writing {}", path.display()))?;
-                done.stamped.push(path);
+            };
+            if run.format == RUN_FORMAT {
+                done.current += 1;
+                continue;
             }
+            let task = run.settings.task.clone();
+            if !experts.contains_key(&task) {
+                let spec = envs::make(&task)
+                    .with_context(|| format!("{}: task {task}", path.display()))?
+                    .spec()
+                    .clone();
+                let expert_dir = experts_dir.join(&task);
+                let expert = imitation::Expert::load(&expert_dir, &spec)?;
+                let id = expert_fingerprint(&expert_dir)?;
+                experts.insert(task.clone(), (expert, id, spec.family));
+            }
+            let (expert, id, family) = &experts[&task];
+            if run.config.is_none() && assume_current_config {
+                run.config = Some(crate::sweep::config_json(
+                    &run.learner,
+                    *family,
+                    &run.settings.overrides,
+                )?);
+            }
+            if let Some(why) = why_not(&run, expert) {
+                done.refused.push((path, why));
+                continue;
+            }
+            run.format = RUN_FORMAT;
+            run.expert = id.clone();
+            write_atomically(&path, serde_json::to_string_pretty(&run)?.as_bytes())
+                .with_context(|| format!("writing {}", path.display()))?;
+            done.stamped.push(path);
         }
     }
     Ok(done)

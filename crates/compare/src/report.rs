@@ -24,7 +24,7 @@ struct Found {
 }
 
 /// Every `trajectories-N/runs/` directory at most two levels below `dir`.
-pub(crate) fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut found = Vec::new();
     let entries = |d: &Path| -> Result<Vec<PathBuf>> {
         let read = std::fs::read_dir(d).with_context(|| format!("reading {}", d.display()))?;
@@ -51,6 +51,22 @@ pub(crate) fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(found)
 }
 
+/// Every run file (`runs/*.json`) under `dir`, laid out as [`runs_dirs`] finds them, in order.
+pub(crate) fn run_files(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut all = Vec::new();
+    for runs in runs_dirs(dir)? {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&runs)
+            .with_context(|| format!("reading {}", runs.display()))?
+            .flatten()
+            .map(|e| e.path())
+            .filter(|p| p.extension().is_some_and(|e| e == "json"))
+            .collect();
+        files.sort();
+        all.extend(files);
+    }
+    Ok(all)
+}
+
 /// Merges the run files under `dirs` and writes every comparison's summary and figures, each
 /// task's grid and the combined grid under `out` (in the layout a sweep writes: `out/TASK/`
 /// for several tasks, `out/` itself for one). Returns the combined summary.
@@ -72,29 +88,20 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
     let mut names: BTreeMap<usize, String> = BTreeMap::new();
     let mut learner_names: BTreeMap<usize, String> = BTreeMap::new();
     for dir in dirs {
-        for runs in runs_dirs(dir)? {
-            let mut files: Vec<PathBuf> = std::fs::read_dir(&runs)
-                .with_context(|| format!("reading {}", runs.display()))?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| p.extension().is_some_and(|e| e == "json"))
-                .collect();
-            files.sort();
-            for path in files {
-                let bytes =
-                    std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-                let run: RunResult = serde_json::from_slice(&bytes)
-                    .with_context(|| format!("{}: not a run file", path.display()))?;
-                let t = task_index(&run.settings.task);
-                names.insert(t, run.settings.task.clone());
-                let l = learner_index(&run.learner);
-                learner_names.insert(l, run.learner.clone());
-                let cell = cells.entry((t, run.settings.trajectories)).or_default();
-                match cell.get(&(l, run.seed)) {
-                    Some(other) => same_run(other, &path, &run)?,
-                    None => {
-                        cell.insert((l, run.seed), Found { path, run });
-                    }
+        for path in run_files(dir)? {
+            let bytes =
+                std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
+            let run: RunResult = serde_json::from_slice(&bytes)
+                .with_context(|| format!("{}: not a run file", path.display()))?;
+            let t = task_index(&run.settings.task);
+            names.insert(t, run.settings.task.clone());
+            let l = learner_index(&run.learner);
+            learner_names.insert(l, run.learner.clone());
+            let cell = cells.entry((t, run.settings.trajectories)).or_default();
+            match cell.get(&(l, run.seed)) {
+                Some(other) => same_run(other, &path, &run)?,
+                None => {
+                    cell.insert((l, run.seed), Found { path, run });
                 }
             }
         }
