@@ -798,23 +798,51 @@ fn prepare(
 
 /// Runs every unfinished run of `plan`, one at a time, writing each as it finishes.
 fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Result<()> {
-    // The bar counts the environment steps still to run; BC takes none.
-    let to_run = |r: &&PlannedRun| r.done.is_none() && r.learner != "bc";
-    let steps_left: u64 = plan
+    // The bar counts estimated CPU milliseconds, from the measured cost of each task and
+    // learner (per step; BC per run), so that its ETA weighs an Ant step above a cart-pole
+    // step and a BC run at its own few seconds.
+    let costs = cost_model(cells, &[]);
+    let work: Vec<RunWork> = plan
         .iter()
-        .filter(to_run)
-        .map(|r| cells[r.cell].settings.budget)
+        .map(|r| RunWork::of(&costs, &cells[r.cell].settings, &r.learner))
+        .collect();
+    let fallback = RunWork::fallback(&work);
+    let work: Vec<RunWork> = work
+        .iter()
+        .zip(plan.iter())
+        .map(|(w, r)| match (w.measured, r.learner.as_str()) {
+            (true, _) => *w,
+            // An unmeasured BC run: no steps, a second or so.
+            (false, "bc") => RunWork {
+                ms_per_step: 0.0,
+                ms_per_run: 1e3,
+                measured: false,
+            },
+            (false, _) => fallback,
+        })
+        .collect();
+    let work_of = |k: usize| work[k];
+    let total: f64 = (0..plan.len())
+        .filter(|&k| plan[k].done.is_none())
+        .map(|k| work_of(k).total_ms(cells[plan[k].cell].settings.budget))
         .sum();
-    let bar = ProgressBar::new(steps_left.max(1));
+    let bar = ProgressBar::new((total as u64).max(1));
     bar.set_style(
         ProgressStyle::with_template(
-            "[{elapsed_precise}] {wide_bar} {pos}/{len} env steps, ETA {eta}",
+            "[{elapsed_precise}] {wide_bar} {percent}% of the estimated CPU time, ETA {eta}",
         )
         .expect("valid template"),
     );
-    for run in plan.iter_mut().filter(|r| r.done.is_none()) {
+    let mut finished_ms = 0.0;
+    for (k, run) in plan.iter_mut().enumerate() {
+        if run.done.is_some() {
+            continue;
+        }
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
-        let result = train_and_score(cell, ready, run, &bar)?;
+        let per_step = work_of(k).ms_per_step;
+        let result = train_and_score(cell, ready, run, &bar, per_step)?;
+        finished_ms += work_of(k).total_ms(cell.settings.budget);
+        bar.set_position(finished_ms as u64);
         bar.suspend(|| {
             println!(
                 "{} ({} traj.) {} seed {}: scaled score {:.3} (return {:.1}) in {:.0} s",
@@ -835,12 +863,69 @@ fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Resu
     Ok(())
 }
 
+/// A run's estimated CPU milliseconds: per environment step, plus once per run (BC, which
+/// takes no steps); `measured` is false for a task and learner with no finished run yet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RunWork {
+    ms_per_step: f64,
+    ms_per_run: f64,
+    measured: bool,
+}
+
+impl RunWork {
+    fn of(costs: &crate::cost::CostModel, settings: &SweepSettings, learner: &str) -> Self {
+        let budget = settings.budget.max(1);
+        match (learner, costs.run_seconds(&settings.task, learner, budget)) {
+            ("bc", Some(s)) => RunWork {
+                ms_per_step: 0.0,
+                ms_per_run: 1e3 * s,
+                measured: true,
+            },
+            (_, Some(s)) => RunWork {
+                ms_per_step: 1e3 * s / budget as f64,
+                ms_per_run: 0.0,
+                measured: true,
+            },
+            (_, None) => RunWork {
+                ms_per_step: 0.0,
+                ms_per_run: 0.0,
+                measured: false,
+            },
+        }
+    }
+
+    /// For runs of tasks not yet measured: the mean per-step cost of the measured ones, or a
+    /// millisecond per step if none is.
+    fn fallback(all: &[RunWork]) -> RunWork {
+        let stepped: Vec<f64> = all
+            .iter()
+            .filter(|w| w.measured && w.ms_per_step > 0.0)
+            .map(|w| w.ms_per_step)
+            .collect();
+        let ms_per_step = if stepped.is_empty() {
+            1.0
+        } else {
+            stepped.iter().sum::<f64>() / stepped.len() as f64
+        };
+        RunWork {
+            ms_per_step,
+            ms_per_run: 0.0,
+            measured: false,
+        }
+    }
+
+    fn total_ms(self, budget: u64) -> f64 {
+        self.ms_per_run + self.ms_per_step * budget as f64
+    }
+}
+
 /// Trains one learner for the cell's budget and scores its final policy.
 fn train_and_score(
     cell: &Cell,
     ready: &ReadyCell,
     run: &PlannedRun,
     bar: &ProgressBar,
+    bar_ms_per_step: f64,
 ) -> Result<RunResult> {
     let (learner_name, seed) = (run.learner.as_str(), run.seed);
     let settings = &cell.settings;
@@ -866,7 +951,7 @@ fn train_and_score(
         let report = learner.train_iteration()?;
         steps += report.env_steps;
         iterations += 1;
-        bar.inc(report.env_steps);
+        bar.inc((report.env_steps as f64 * bar_ms_per_step) as u64);
         if iterations % settings.eval_every == 0 || report.finished {
             let evaluating = Instant::now();
             let eval = evaluate(
@@ -1231,6 +1316,46 @@ mod tests {
         snapshot.obs_normalizer.normalize(normalized.as_mut());
         let mean = snapshot.policy.mean_action(normalized.as_ref());
         (0..mean.nrows()).map(|i| mean[(i, 0)]).collect()
+    }
+
+    #[test]
+    fn the_progress_bar_weighs_each_run_by_its_measured_cost() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let settings = SweepSettings::defaults(&spec);
+        let run = |learner: &str, cpu: f64, steps: u64| RunResult {
+            format: RUN_FORMAT,
+            expert: String::new(),
+            learner: learner.into(),
+            seed: 0,
+            settings: SweepSettings {
+                budget: steps,
+                ..settings.clone()
+            },
+            final_return: 0.0,
+            final_score: 0.0,
+            env_steps: steps,
+            iterations: 1,
+            wall_seconds: cpu,
+            cpu_seconds: Some(cpu),
+            threads: None,
+            time_spent: None,
+            curve: Vec::new(),
+            config: None,
+        };
+        let costs =
+            crate::cost::CostModel::from_runs([run("bc", 2.0, 0), run("gail", 30.0, 300_000)]);
+        let gail = RunWork::of(&costs, &settings, "gail");
+        assert!((gail.ms_per_step - 0.1).abs() < 1e-12, "{gail:?}");
+        assert!((gail.total_ms(settings.budget) - 30_000.0).abs() < 1e-6);
+        // BC takes no steps: its bar share is its own measured time, whatever the budget.
+        let bc = RunWork::of(&costs, &settings, "bc");
+        assert_eq!((bc.ms_per_step, bc.ms_per_run), (0.0, 2_000.0));
+        // A learner with no run of its own is priced at its task's other learners' cost.
+        assert_eq!(RunWork::of(&costs, &settings, "ebgail"), gail);
+        let unmeasured = RunWork::of(&crate::cost::CostModel::default(), &settings, "gail");
+        assert!(!unmeasured.measured);
+        let fallback = RunWork::fallback(&[gail, bc, unmeasured]);
+        assert_eq!(fallback.ms_per_step, gail.ms_per_step);
     }
 
     #[test]
