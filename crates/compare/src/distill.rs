@@ -176,7 +176,8 @@ fn labelled_episode(
                 }
                 let step = env.step(&action, &mut obs)?;
                 data.rews.push(step.reward);
-                if step.done() {
+                // The horizon ends an episode even for an env without `Checked`'s time limit.
+                if step.done() || data.rews.len() - start >= env.spec().horizon {
                     break step.terminated;
                 }
             }

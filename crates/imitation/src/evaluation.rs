@@ -176,7 +176,9 @@ pub fn run_episode<E: Env>(
         total += f64::from(step.reward);
         length += 1;
         std::mem::swap(&mut obs, &mut next);
-        if step.done() {
+        // The horizon ends the episode even for an env without the time limit of `Checked`,
+        // which would otherwise loop forever on a task that never terminates (the swimmer).
+        if step.done() || length >= spec.horizon {
             return Ok(Episode {
                 ret: total,
                 length,
@@ -216,7 +218,7 @@ pub fn evaluate_random<E: Env>(
                 let step = env.step(&action, &mut obs)?;
                 ret += f64::from(step.reward);
                 length += 1;
-                if step.done() {
+                if step.done() || length >= spec.horizon {
                     return Ok(Episode {
                         ret,
                         length,
@@ -234,4 +236,47 @@ pub fn evaluate_random<E: Env>(
 /// and the uniform-random policy 0.
 pub fn scaled_score(ret: f64, random_return: f64, expert_return: f64) -> f64 {
     (ret - random_return) / (expert_return - random_return)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use envs_core::{EnvSpec, Step, TaskFamily};
+
+    /// A raw task that never ends on its own (no `Checked` time limit around it).
+    struct Endless(EnvSpec);
+
+    impl Env for Endless {
+        fn spec(&self) -> &EnvSpec {
+            &self.0
+        }
+        fn reset(&mut self, _seed: u64, obs: &mut [f32]) {
+            obs.fill(0.0);
+        }
+        fn step(&mut self, _action: &[f32], obs: &mut [f32]) -> Result<Step, envs_core::EnvError> {
+            obs.fill(0.0);
+            Ok(Step {
+                reward: 1.0,
+                terminated: false,
+                truncated: false,
+                diverged: false,
+            })
+        }
+    }
+
+    #[test]
+    fn an_env_without_a_time_limit_still_ends_at_its_horizon() {
+        let spec = EnvSpec {
+            name: "endless",
+            family: TaskFamily::Basic,
+            obs_dim: 2,
+            act_dim: 1,
+            action_scale: vec![1.0],
+            horizon: 37,
+            control_dt: 0.05,
+        };
+        let stats = evaluate_random(|| Endless(spec.clone()), 3, 0).unwrap();
+        assert_eq!(stats.lengths, vec![37; 3]);
+        assert_eq!(stats.mean_return, 37.0);
+    }
 }
