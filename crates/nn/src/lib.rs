@@ -11,11 +11,20 @@
 //! * [`Adam`], [`Sgd`], [`Normalizer`].
 //! * [`io`]: the `{ "format": "ebgail-nn", "version": 1, "kind", "data" }` envelope and
 //!   [`NnError`].
+//! * [`check`]: range checks of config fields and [`ConfigError`], which names the field; the
+//!   `try_new` constructors ([`Mlp::try_new`], [`GaussianPolicy::try_new`],
+//!   [`MlpTrainer::try_new`]) return it for settings that come from a file or a flag, and the
+//!   panicking `new`s are for sizes the program itself chose.
 //!
-//! Everything is `f32`, single-threaded (faer with `Par::Seq`), and deterministic for a given
-//! seed and batch size. Batches are matrices with one row per sample.
+//! Everything is `f32` and deterministic for a given seed and batch size, whatever the number
+//! of threads. Each matrix product runs on one thread (faer with `Par::Seq`); a batch of at
+//! least [`mlp::PARALLEL_MIN_ROWS`] rows in [`Mlp::predict`] (which the policy's log-probabilities
+//! of a whole TRPO batch use) or in [`MlpTrainer`] is split into row blocks
+//! ([`mlp::row_blocks`], a function of the row count alone) that run on rayon's current pool.
+//! Batches are matrices with one row per sample.
 
 pub mod activation;
+pub mod check;
 pub mod io;
 pub mod mlp;
 pub mod normalizer;
@@ -24,6 +33,7 @@ pub mod policy;
 pub mod trainer;
 
 pub use activation::{Activation, TANH_APPROX_MAX_ABS_ERROR, tanh_approx, tanh_in_place};
+pub use check::ConfigError;
 pub use io::{NnError, Persist};
 pub use mlp::{Mlp, MlpCache, MlpConfig};
 pub use normalizer::{Normalizer, NormalizerConfig};

@@ -56,6 +56,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::activation::Activation;
+use crate::check::{self, ConfigError};
 use crate::io::{self, NnError, Persist};
 
 /// `out = alpha * a * b` (or `out += ...`) by faer on this thread, then
@@ -284,11 +285,26 @@ impl Mlp {
     /// network.
     ///
     /// # Panics
-    /// If `config.sizes` has fewer than two entries or a zero entry.
+    /// If `config` is unusable ([`Mlp::try_new`] says why); for sizes that come from a file or
+    /// a flag, call [`Mlp::try_new`].
     pub fn new(config: &MlpConfig, rng: &mut crate::Rng) -> Self {
-        if let Err(what) = check_sizes(&config.sizes) {
-            panic!("Mlp::new: {what}");
+        Self::try_new(config, rng).unwrap_or_else(|e| panic!("Mlp::new: {e}"))
+    }
+
+    /// [`Mlp::new`] for a config that may be unusable. Draws nothing from `rng` when it is.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `sizes` if there are fewer than two or one is 0, or `scale_last`
+    /// if it is not finite.
+    pub fn try_new(config: &MlpConfig, rng: &mut crate::Rng) -> Result<Self, ConfigError> {
+        if let Some(rule) = size_rule_broken(&config.sizes) {
+            return Err(ConfigError::new(
+                "sizes",
+                rule,
+                format_args!("{:?}", config.sizes),
+            ));
         }
+        check::finite("scale_last", config.scale_last)?;
         let sizes = config.sizes.clone();
         let mut params = Vec::with_capacity(count_params(&sizes));
         let layers = sizes.len() - 1;
@@ -306,11 +322,11 @@ impl Mlp {
             }
             params.extend(std::iter::repeat_n(0.0, fan_out));
         }
-        Self {
+        Ok(Self {
             sizes,
             activation: config.activation,
             params,
-        }
+        })
     }
 
     /// A network from its parts, e.g. weights computed elsewhere.
@@ -672,16 +688,22 @@ impl Mlp {
     }
 }
 
-fn check_sizes(sizes: &[usize]) -> Result<(), String> {
+/// What `sizes` must be, if it is not.
+fn size_rule_broken(sizes: &[usize]) -> Option<&'static str> {
     if sizes.len() < 2 {
-        return Err(format!(
-            "need at least an input and an output size, got {sizes:?}"
-        ));
+        Some("at least an input and an output width")
+    } else if sizes.contains(&0) {
+        Some("positive layer widths")
+    } else {
+        None
     }
-    if sizes.contains(&0) {
-        return Err(format!("layer sizes must be positive, got {sizes:?}"));
+}
+
+fn check_sizes(sizes: &[usize]) -> Result<(), String> {
+    match size_rule_broken(sizes) {
+        Some(rule) => Err(format!("layer sizes must be {rule}, got {sizes:?}")),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn count_params(sizes: &[usize]) -> usize {

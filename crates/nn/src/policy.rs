@@ -10,6 +10,7 @@ use rand_distr::{Distribution, StandardNormal};
 use serde::{Deserialize, Serialize};
 
 use crate::activation::Activation;
+use crate::check::{self, ConfigError};
 use crate::io::{self, NnError, Persist};
 use crate::mlp::{Mlp, MlpCache, MlpConfig, PARALLEL_MIN_ROWS, check_finite};
 
@@ -63,7 +64,28 @@ pub struct GaussianPolicy {
 
 impl GaussianPolicy {
     /// A seeded policy (mean network initialised as in [`Mlp::new`]).
+    ///
+    /// # Panics
+    /// If `config` is unusable ([`GaussianPolicy::try_new`] says why).
     pub fn new(config: &GaussianPolicyConfig, rng: &mut crate::Rng) -> Self {
+        Self::try_new(config, rng).unwrap_or_else(|e| panic!("GaussianPolicy::new: {e}"))
+    }
+
+    /// [`GaussianPolicy::new`] for a config that may be unusable. Draws nothing from `rng`
+    /// when it is.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field: `obs_dim`, `act_dim` or a `hidden` width of 0, or a
+    /// non-finite `init_log_std` or `scale_last`.
+    pub fn try_new(
+        config: &GaussianPolicyConfig,
+        rng: &mut crate::Rng,
+    ) -> Result<Self, ConfigError> {
+        check::at_least_one("obs_dim", config.obs_dim)?;
+        check::at_least_one("act_dim", config.act_dim)?;
+        check::widths("hidden", &config.hidden)?;
+        check::finite("init_log_std", config.init_log_std)?;
+        check::finite("scale_last", config.scale_last)?;
         let mut sizes = vec![config.obs_dim];
         sizes.extend_from_slice(&config.hidden);
         sizes.push(config.act_dim);
@@ -72,10 +94,10 @@ impl GaussianPolicy {
             activation: config.activation,
             scale_last: config.scale_last,
         };
-        Self {
-            mean: Mlp::new(&mlp_config, rng),
+        Ok(Self {
+            mean: Mlp::try_new(&mlp_config, rng)?,
             log_std: vec![config.init_log_std; config.act_dim],
-        }
+        })
     }
 
     /// A policy from a mean network and a log-std vector.

@@ -12,6 +12,7 @@
 use faer::{Mat, MatRef};
 use rayon::prelude::*;
 
+use crate::check::{self, ConfigError};
 pub use crate::mlp::{CHUNKS, PARALLEL_MIN_ROWS, row_blocks};
 use crate::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
 
@@ -31,8 +32,35 @@ pub struct MlpTrainer {
 
 impl MlpTrainer {
     /// A fresh network of `sizes` (hidden `activation`, linear output) trained with step `lr`.
+    ///
+    /// # Panics
+    /// If the sizes or `lr` are unusable ([`MlpTrainer::try_new`] says why).
     pub fn new(sizes: Vec<usize>, activation: Activation, lr: f32, rng: &mut crate::Rng) -> Self {
-        let net = Mlp::new(&MlpConfig::new(sizes, activation), rng);
+        Self::try_new(sizes, activation, lr, rng).unwrap_or_else(|e| panic!("MlpTrainer::new: {e}"))
+    }
+
+    /// [`MlpTrainer::new`] for settings that may be unusable. Draws nothing from `rng` when
+    /// they are.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `lr` if it is not positive and finite, or the network's `sizes`
+    /// ([`Mlp::try_new`]).
+    pub fn try_new(
+        sizes: Vec<usize>,
+        activation: Activation,
+        lr: f32,
+        rng: &mut crate::Rng,
+    ) -> Result<Self, ConfigError> {
+        check::positive("lr", lr)?;
+        Self::from_net(Mlp::try_new(&MlpConfig::new(sizes, activation), rng)?, lr)
+    }
+
+    /// Trains `net` as it is (weights from a file, or set by hand in a test) with step `lr`.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `lr` if it is not positive and finite.
+    pub fn from_net(net: Mlp, lr: f32) -> Result<Self, ConfigError> {
+        check::positive("lr", lr)?;
         let optimizer = Adam::new(
             AdamConfig {
                 lr,
@@ -40,14 +68,14 @@ impl MlpTrainer {
             },
             net.num_params(),
         );
-        Self {
+        Ok(Self {
             grads: vec![vec![0.0; net.num_params()]],
             caches: vec![MlpCache::new()],
             blocks: Vec::new(),
             output: Mat::new(),
             net,
             optimizer,
-        }
+        })
     }
 
     /// The network, e.g. to `predict` without touching the training cache.
