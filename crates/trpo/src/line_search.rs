@@ -17,8 +17,12 @@ pub struct LineSearchOutcome {
 
 /// Tries `params + f * full_step` for `f = 1, shrink, shrink^2, ...` (at most `max_candidates`),
 /// accepting the first candidate whose mean KL is at most `max_kl` **and** whose surrogate is
-/// strictly better than `surrogate_before` (the rule of Schulman et al. 2015, App. C, as in
-/// spinningup's TRPO). `evaluate(candidate)` returns `(surrogate, kl)` of a candidate.
+/// strictly better than `surrogate_before` (Schulman et al. 2015, App. C: shrink until the KL
+/// bound holds and the surrogate improves). The references accept a step that leaves the
+/// surrogate unchanged: spinningup's TRPO takes `kl <= delta and pi_l_new <= pi_l_old` (its
+/// loss is minus the surrogate), OpenAI baselines' `kl <= 1.5 max_kl` and `improve >= 0`; here
+/// a zero gain is refused. [`crate::TrpoConfig::kl_slack`] scales `max_kl` as baselines does.
+/// `evaluate(candidate)` returns `(surrogate, kl)` of a candidate.
 ///
 /// On success `params` holds the accepted candidate; otherwise it is restored bit for bit.
 pub fn backtracking_line_search(

@@ -177,3 +177,163 @@ pub fn collect<E: Env>(
     }
     Ok(batch)
 }
+
+#[cfg(test)]
+mod tests {
+    use envs_core::{EnvError, EnvSpec, Step, TaskFamily};
+    use nn::{GaussianPolicyConfig, NormalizerConfig};
+    use rand::SeedableRng;
+
+    use super::*;
+    use crate::{StepEnd, gae};
+
+    /// Copy `id` observes `(id, t)` at step `t` of its episode and earns `10 id + t` for
+    /// stepping from it; its episodes last `length` steps and end by termination or, if not
+    /// `terminates`, by truncation (a time limit).
+    struct Counter {
+        spec: EnvSpec,
+        id: usize,
+        t: usize,
+        length: usize,
+        terminates: bool,
+    }
+
+    impl Env for Counter {
+        fn spec(&self) -> &EnvSpec {
+            &self.spec
+        }
+        fn reset(&mut self, _seed: u64, obs: &mut [f32]) {
+            self.t = 0;
+            obs.copy_from_slice(&[self.id as f32, 0.0]);
+        }
+        fn step(&mut self, _action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+            let reward = (10 * self.id + self.t) as f32;
+            self.t += 1;
+            obs.copy_from_slice(&[self.id as f32, self.t as f32]);
+            let over = self.t == self.length;
+            Ok(Step {
+                reward,
+                terminated: over && self.terminates,
+                truncated: over && !self.terminates,
+                diverged: false,
+            })
+        }
+    }
+
+    /// Two copies for five steps each: copy 0's episodes terminate after 2 steps, copy 1's are
+    /// truncated after 3. Time-major, the copies' steps interleave; the batch must hold copy
+    /// 0's five steps, then copy 1's, each with its own boundary and bootstrap row.
+    fn rollouts() -> (Rollouts, GaussianPolicy, Normalizer) {
+        let spec = EnvSpec {
+            name: "counter",
+            family: TaskFamily::Basic,
+            obs_dim: 2,
+            act_dim: 1,
+            action_scale: vec![1.0],
+            horizon: 100,
+            control_dt: 1.0,
+        };
+        let mut next_id = 0;
+        let mut envs = VecEnv::new(2, 0, || {
+            let id = next_id;
+            next_id += 1;
+            Counter {
+                spec: spec.clone(),
+                id,
+                t: 0,
+                length: [2, 3][id],
+                terminates: id == 0,
+            }
+        });
+        let mut rng = nn::Rng::seed_from_u64(1);
+        let policy = GaussianPolicy::new(&GaussianPolicyConfig::new(2, 1), &mut rng);
+        let normalizer = Normalizer::new(2, NormalizerConfig::default());
+        let batch = collect(&mut envs, &policy, &normalizer, 5, true, &mut rng).unwrap();
+        (batch, policy, normalizer)
+    }
+
+    #[test]
+    fn collect_reorders_by_copy_and_marks_every_boundary_and_bootstrap_row() {
+        use Boundary::{Continues, Cut, Terminated};
+        let (batch, policy, normalizer) = rollouts();
+        let obs: Vec<[f32; 2]> = batch.obs.chunks(2).map(|o| o.try_into().unwrap()).collect();
+        #[rustfmt::skip]
+        assert_eq!(obs, [
+            [0.0, 0.0], [0.0, 1.0], [0.0, 0.0], [0.0, 1.0], [0.0, 0.0],
+            [1.0, 0.0], [1.0, 1.0], [1.0, 2.0], [1.0, 0.0], [1.0, 1.0],
+        ]);
+        assert_eq!(
+            batch.rewards,
+            [0.0, 1.0, 0.0, 1.0, 0.0, 10.0, 11.0, 12.0, 10.0, 11.0]
+        );
+        // Copy 0's window ends mid-episode in (0, 1): bootstrap row 0. Copy 1 is truncated in
+        // (1, 3), row 1, and its window ends in (1, 2), row 2.
+        #[rustfmt::skip]
+        assert_eq!(batch.boundaries, [
+            Continues, Terminated, Continues, Terminated, Cut(0),
+            Continues, Continues, Cut(1), Continues, Cut(2),
+        ]);
+        assert_eq!(batch.cut_obs, [0.0, 1.0, 1.0, 3.0, 1.0, 2.0]);
+        let summary = |env_index, episode_return, length| EpisodeSummary {
+            env_index,
+            episode_return,
+            length,
+            diverged: false,
+        };
+        assert_eq!(
+            batch.finished,
+            [summary(0, 1.0, 2), summary(1, 33.0, 3), summary(0, 1.0, 2)]
+        );
+        // Each action is the policy's mean at its own row's observation, as evaluated at its
+        // time step for both copies together (one forward pass per step).
+        for t in 0..5 {
+            let mut x = Mat::from_fn(2, 2, |i, j| obs[5 * i + t][j]);
+            normalizer.normalize(x.as_mut());
+            let mean = policy.mean_action(x.as_ref());
+            assert_eq!(
+                batch.acts[t].to_bits(),
+                mean[(0, 0)].to_bits(),
+                "copy 0, t {t}"
+            );
+            assert_eq!(
+                batch.acts[5 + t].to_bits(),
+                mean[(1, 0)].to_bits(),
+                "copy 1, t {t}"
+            );
+        }
+        assert_ne!(batch.acts[0], batch.acts[5]);
+    }
+
+    /// The batch's boundaries as GAE sees them, with `V(s) = t` (the second observation):
+    /// with lambda 1 the value targets are the discounted returns, worked by hand (gamma 0.5).
+    /// Copy 0: G = 0 + 0.5 * 1 = 0.5 and 1 per terminated episode; its last step bootstraps
+    /// from V(0, 1) = 1: 0 + 0.5 * 1. Copy 1: G_2 = 12 + 0.5 * V(1, 3) = 13.5, G_1 = 11 + 0.5 *
+    /// 13.5 = 17.75, G_0 = 10 + 0.5 * 17.75 = 18.875; then 11 + 0.5 * V(1, 2) = 12 and 10 + 0.5
+    /// * 12 = 16.
+    #[test]
+    fn the_boundaries_give_the_returns_worked_by_hand() {
+        let (batch, _, _) = rollouts();
+        let value = |o: &[f32]| o[1];
+        let values: Vec<f32> = batch.obs.chunks(2).map(value).collect();
+        let cut_values: Vec<f32> = batch.cut_obs.chunks(2).map(value).collect();
+        let ends: Vec<StepEnd> = batch
+            .boundaries
+            .iter()
+            .map(|b| match *b {
+                Boundary::Continues => StepEnd::Continues,
+                Boundary::Terminated => StepEnd::Terminated,
+                Boundary::Cut(k) => StepEnd::Cut {
+                    next_value: cut_values[k],
+                },
+            })
+            .collect();
+        let adv = gae(&batch.rewards, &values, &ends, 0.5, 1.0);
+        assert_eq!(
+            adv.returns,
+            [0.5, 1.0, 0.5, 1.0, 0.5, 18.875, 17.75, 13.5, 16.0, 12.0]
+        );
+        for ((&a, &g), &v) in adv.advantages.iter().zip(&adv.returns).zip(&values) {
+            assert_eq!(a, g - v);
+        }
+    }
+}

@@ -1,6 +1,7 @@
 //! One TRPO iteration (Schulman et al. 2015, Algorithm "single path", with GAE).
 
 use faer::{Mat, MatRef};
+use nn::check::{self, ConfigError};
 use nn::{
     FisherOperator, GaussianPolicy, GaussianPolicyConfig, MlpCache, Normalizer, NormalizerConfig,
 };
@@ -41,7 +42,7 @@ pub struct TrpoConfig {
     pub lambda: f64,
     /// Weight of the policy's entropy in the objective (the paper's `lambda H(pi)`, Algorithm 1
     /// step 5, entering with the sign that rewards exploration). Default 0.0, as in GAIL's
-    /// TRPO; adversarial learners set their own.
+    /// TRPO, and every learner keeps it: `docs/defaults.md` measures 0.01 against it.
     pub entropy_coef: f64,
     /// Step shrink factor of the line search. Default 0.5.
     pub line_search_shrink: f64,
@@ -55,6 +56,29 @@ pub struct TrpoConfig {
     pub init_log_std: f32,
     /// The value function.
     pub value: ValueConfig,
+}
+
+impl TrpoConfig {
+    /// Checks every field, naming the first one outside its range.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field (`value.*` for the value function's).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::positive("max_kl", self.max_kl)?;
+        check::positive("kl_slack", self.kl_slack)?;
+        check::at_least_one("cg_iterations", self.cg_iterations)?;
+        check::non_negative("cg_residual_tol", self.cg_residual_tol)?;
+        check::non_negative("damping", self.damping)?;
+        check::fraction("fisher_fraction", self.fisher_fraction)?;
+        check::unit_interval("gamma", self.gamma)?;
+        check::unit_interval("lambda", self.lambda)?;
+        check::non_negative("entropy_coef", self.entropy_coef)?;
+        check::open_unit_interval("line_search_shrink", self.line_search_shrink)?;
+        check::at_least_one("line_search_steps", self.line_search_steps)?;
+        check::widths("policy_hidden", &self.policy_hidden)?;
+        check::finite("init_log_std", self.init_log_std)?;
+        self.value.validate().map_err(|e| e.within("value"))
+    }
 }
 
 impl Default for TrpoConfig {
@@ -115,16 +139,37 @@ pub struct Agent {
 
 impl Agent {
     /// A fresh agent for a task with these dimensions.
+    ///
+    /// # Panics
+    /// If `config` is unusable ([`Agent::try_new`] says why).
     pub fn new(obs_dim: usize, act_dim: usize, config: &TrpoConfig, seed: u64) -> Self {
+        Self::try_new(obs_dim, act_dim, config, seed).unwrap_or_else(|e| panic!("Agent::new: {e}"))
+    }
+
+    /// [`Agent::new`] for a config that may be unusable: the agent is trained by [`trpo_step`]
+    /// with `config`, so the whole config is checked ([`TrpoConfig::validate`]).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field of `config`, or `obs_dim` or `act_dim` if 0.
+    pub fn try_new(
+        obs_dim: usize,
+        act_dim: usize,
+        config: &TrpoConfig,
+        seed: u64,
+    ) -> Result<Self, ConfigError> {
+        check::at_least_one("obs_dim", obs_dim)?;
+        check::at_least_one("act_dim", act_dim)?;
+        config.validate()?;
         let mut rng = nn::Rng::seed_from_u64(seed);
         let mut pc = GaussianPolicyConfig::new(obs_dim, act_dim);
         pc.hidden = config.policy_hidden.clone();
         pc.init_log_std = config.init_log_std;
-        Self {
-            policy: GaussianPolicy::new(&pc, &mut rng),
+        Ok(Self {
+            policy: GaussianPolicy::try_new(&pc, &mut rng)?,
             obs_normalizer: Normalizer::new(obs_dim, NormalizerConfig::default()),
-            value: ValueFunction::new(obs_dim, &config.value, &mut rng),
-        }
+            value: ValueFunction::try_new(obs_dim, &config.value, &mut rng)
+                .map_err(|e| e.within("value"))?,
+        })
     }
 }
 

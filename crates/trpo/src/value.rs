@@ -8,6 +8,7 @@
 //! Adam tens of thousands of steps to reach).
 
 use faer::{Mat, MatRef};
+use nn::check::{self, ConfigError};
 use nn::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig, Normalizer, NormalizerConfig};
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
@@ -23,6 +24,19 @@ pub struct ValueConfig {
     pub epochs: usize,
     /// Minibatch size. Default 64, the paper's minibatch for every network (Appendix A.2).
     pub minibatch: usize,
+}
+
+impl ValueConfig {
+    /// Checks every field, naming the first one outside its range.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::widths("hidden", &self.hidden)?;
+        check::positive("lr", self.lr)?;
+        check::at_least_one("epochs", self.epochs)?;
+        check::at_least_one("minibatch", self.minibatch)
+    }
 }
 
 impl Default for ValueConfig {
@@ -47,11 +61,29 @@ pub struct ValueFunction {
 
 impl ValueFunction {
     /// A fresh value function for `obs_dim` inputs.
+    ///
+    /// # Panics
+    /// If `config` is unusable ([`ValueFunction::try_new`] says why).
     pub fn new(obs_dim: usize, config: &ValueConfig, rng: &mut nn::Rng) -> Self {
+        Self::try_new(obs_dim, config, rng).unwrap_or_else(|e| panic!("ValueFunction::new: {e}"))
+    }
+
+    /// [`ValueFunction::new`] for a config that may be unusable. Draws nothing from `rng`
+    /// when it is.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field ([`ValueConfig::validate`]), or `obs_dim` if 0.
+    pub fn try_new(
+        obs_dim: usize,
+        config: &ValueConfig,
+        rng: &mut nn::Rng,
+    ) -> Result<Self, ConfigError> {
+        check::at_least_one("obs_dim", obs_dim)?;
+        config.validate()?;
         let mut sizes = vec![obs_dim];
         sizes.extend_from_slice(&config.hidden);
         sizes.push(1);
-        let net = Mlp::new(&MlpConfig::new(sizes, Activation::Tanh), rng);
+        let net = Mlp::try_new(&MlpConfig::new(sizes, Activation::Tanh), rng)?;
         let optimizer = Adam::new(
             AdamConfig {
                 lr: config.lr,
@@ -67,12 +99,12 @@ impl ValueFunction {
                 min_std: 1e-2,
             },
         );
-        Self {
+        Ok(Self {
             net,
             targets,
             optimizer,
             config: config.clone(),
-        }
+        })
     }
 
     /// Values of the (already normalised) observations `obs`, one per row.
