@@ -25,6 +25,7 @@ use faer::{Mat, MatRef};
 use imitation::{
     IterationReport, Learner, LearnerContext, LearnerError, Pairs, PolicySnapshot, SupervisedStats,
 };
+use nn::check::{self, ConfigError};
 use nn::{
     Adam, AdamConfig, GaussianPolicy, GaussianPolicyConfig, MlpCache, Normalizer, NormalizerConfig,
 };
@@ -71,39 +72,18 @@ impl BcConfig {
         Self::default()
     }
 
-    /// Checks every field, naming the first unusable one.
+    /// Checks every field, naming the first one outside its range. [`bc`] calls it; a harness
+    /// can call it for every run before a sweep starts.
     ///
     /// # Errors
-    /// [`LearnerError::Config`] naming the field and the fix.
-    pub fn validate(&self) -> Result<(), LearnerError> {
-        let bad = |reason: String| {
-            Err(LearnerError::Config {
-                learner: "bc",
-                reason,
-            })
-        };
-        if !(self.lr.is_finite() && self.lr > 0.0) {
-            return bad(format!("lr must be positive and finite, got {}", self.lr));
-        }
-        if self.minibatch == 0 {
-            return bad("minibatch must be at least 1 (the paper: 64)".into());
-        }
-        if !(self.train_fraction > 0.0 && self.train_fraction < 1.0) {
-            return bad(format!(
-                "train_fraction must lie strictly between 0 and 1 (the paper: 0.7), got {}",
-                self.train_fraction
-            ));
-        }
-        if self.patience == 0 || self.max_epochs == 0 {
-            return bad("patience and max_epochs must be at least 1 (defaults 10, 500)".into());
-        }
-        if self.hidden.contains(&0) {
-            return bad(format!(
-                "hidden layer widths must be positive, got {:?}",
-                self.hidden
-            ));
-        }
-        Ok(())
+    /// [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::widths("hidden", &self.hidden)?;
+        check::positive("lr", self.lr)?;
+        check::at_least_one("minibatch", self.minibatch)?;
+        check::open_unit_interval("train_fraction", self.train_fraction)?;
+        check::at_least_one("patience", self.patience)?;
+        check::at_least_one("max_epochs", self.max_epochs)
     }
 }
 
@@ -144,9 +124,14 @@ struct Split {
 /// Builds BC for a task.
 ///
 /// # Errors
-/// [`LearnerError::Config`] for an unusable setting, or demonstrations too small to split.
+/// [`LearnerError::Config`] for a setting out of range ([`BcConfig::validate`] names it), or
+/// demonstrations too small to split.
 pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
-    config.validate()?;
+    let bad = |e: ConfigError| LearnerError::Config {
+        learner: "bc",
+        reason: e.to_string(),
+    };
+    config.validate().map_err(bad)?;
     let mut rng = nn::Rng::seed_from_u64(derive_seed(ctx.seed, 1));
     let (train, valid) = ctx.demos.pairs().split(config.train_fraction, &mut rng);
     if train.is_empty() || valid.is_empty() {
@@ -177,7 +162,7 @@ pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
     let mut policy_config = GaussianPolicyConfig::new(ctx.spec.obs_dim, ctx.spec.act_dim);
     policy_config.hidden = config.hidden.clone();
     let mut init_rng = nn::Rng::seed_from_u64(derive_seed(ctx.seed, 3));
-    let policy = GaussianPolicy::new(&policy_config, &mut init_rng);
+    let policy = GaussianPolicy::try_new(&policy_config, &mut init_rng).map_err(bad)?;
     let num_params = policy.mean_net().num_params();
     let optimizer = Adam::new(
         AdamConfig {
@@ -390,25 +375,31 @@ mod tests {
 
     #[test]
     fn validation_error_falls_and_training_stops() {
-        let mut learner = bc(&BcConfig::default(), &context(5)).unwrap();
+        let config = BcConfig::default();
+        let mut learner = bc(&config, &context(5)).unwrap();
         let initial = learner.validation_loss();
         let mut last = None;
-        for _ in 0..100 {
+        for _ in 0..=config.max_epochs {
             let report = learner.train_iteration().unwrap();
             assert_eq!(report.env_steps, 0);
-            last = report.supervised;
-            if report.finished {
+            let finished = report.finished;
+            last = Some(report);
+            if finished {
                 break;
             }
         }
-        let stats = last.unwrap();
+        let report = last.unwrap();
+        let stats = report.supervised.unwrap();
         eprintln!(
             "validation MSE {initial} -> {stats:?} after {} epochs",
             learner.epochs()
         );
-        // Measured: 0.17 -> 7.5e-5 after 100 epochs (x 4e-4; still improving, so no early stop).
+        // Measured: 0.17 -> 2.6e-5, and stopped by patience after 191 of the 500 epochs allowed.
+        assert!(report.finished);
+        assert!(learner.epochs() < config.max_epochs);
+        assert_eq!(learner.epochs_since_best, config.patience);
         assert!(
-            stats.best_validation_loss < 0.05 * initial,
+            stats.best_validation_loss < 1e-3 * initial,
             "validation MSE {initial} -> {}",
             stats.best_validation_loss
         );
@@ -435,14 +426,17 @@ mod tests {
             ..BcConfig::default()
         };
         let mut learner = bc(&config, &ctx).unwrap();
-        let mut epochs = 0;
-        while !learner.train_iteration().unwrap().finished {
-            epochs += 1;
-        }
-        assert!(epochs < 30, "stopped after {epochs} epochs");
+        while !learner.train_iteration().unwrap().finished {}
+        let epochs = learner.epochs();
+        assert!(
+            epochs < config.max_epochs,
+            "the cap stopped it ({epochs} epochs)"
+        );
+        assert_eq!(learner.epochs_since_best, config.patience);
+        // Finished stays finished, without training another epoch.
         let report = learner.train_iteration().unwrap();
         assert!(report.finished);
-        assert_eq!(learner.epochs(), epochs + 1);
+        assert_eq!(learner.epochs(), epochs);
     }
 
     #[test]
@@ -459,35 +453,26 @@ mod tests {
 
     #[test]
     fn bad_configs_name_the_field() {
-        let ok = BcConfig::default();
-        let cases = [
-            (
-                BcConfig {
-                    minibatch: 0,
-                    ..ok.clone()
-                },
-                "minibatch",
-            ),
-            (
-                BcConfig {
-                    lr: f32::NAN,
-                    ..ok.clone()
-                },
-                "lr",
-            ),
-            (
-                BcConfig {
-                    train_fraction: 1.0,
-                    ..ok.clone()
-                },
-                "train_fraction",
-            ),
+        type Edit = fn(&mut BcConfig);
+        let cases: [(Edit, &str); 8] = [
+            (|c| c.minibatch = 0, "minibatch"),
+            (|c| c.lr = f32::NAN, "lr"),
+            (|c| c.train_fraction = 1.0, "train_fraction"),
+            (|c| c.train_fraction = f64::NAN, "train_fraction"),
+            (|c| c.patience = 0, "patience"),
+            (|c| c.max_epochs = 0, "max_epochs"),
+            (|c| c.hidden = vec![100, 0], "hidden"),
+            (|c| c.hidden = vec![0], "hidden"),
         ];
-        for (config, field) in cases {
+        assert!(BcConfig::default().validate().is_ok());
+        for (edit, field) in cases {
+            let mut config = BcConfig::default();
+            edit(&mut config);
+            assert_eq!(config.validate().unwrap_err().field, field);
             match bc(&config, &context(1)) {
                 Err(LearnerError::Config { learner, reason }) => {
                     assert_eq!(learner, "bc");
-                    assert!(reason.contains(field), "{reason}");
+                    assert!(reason.starts_with(&format!("{field} must be")), "{reason}");
                 }
                 Err(other) => panic!("expected a config error naming {field}, got {other}"),
                 Ok(_) => panic!("expected a config error naming {field}"),

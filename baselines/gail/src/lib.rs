@@ -27,22 +27,23 @@
 //! - [`RewardForm::Logit`]: `r = log(1 - D) - log D = -z`, zero where the discriminator cannot
 //!   tell: no sign bias either way (AIRL's reward; `compare --learners gail-logit`).
 //! - [`RewardForm::Auto`] (default) picks `LogOneMinusD` when most demonstrations end by
-//!   termination and `PositiveNegLogD` otherwise, as GAIL's code chose the sign per task. With
-//!   absorbing states (`adversarial.absorbing`, see the `imitation` driver) a terminated
-//!   episode goes on to the horizon in the absorbing state, whose own `-log D` decides whether
-//!   ending pays, so every episode is one that does not terminate and `Auto` picks
-//!   `PositiveNegLogD` whatever the demonstrations do.
+//!   termination and `PositiveNegLogD` otherwise ([`AdversarialConfig::resolve_auto`]), as
+//!   GAIL's code chose the sign per task. With absorbing states (`adversarial.absorbing`, see
+//!   [`imitation::Adversarial`]) the absorbing state's own `-log D` decides whether ending pays,
+//!   and `Auto` picks `PositiveNegLogD` whatever the demonstrations do.
 //!
-//! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
-//! reached scaled score 1.0 after 8 iterations; `LogOneMinusD` stayed at or below 0.006 for 15
-//! iterations, its policy falling as fast as it could. On cart-pole the sign of the reward does
-//! most of the work: any positive reward rewards survival, which is the task.
+//! On cart-pole the sign does most of the work (any positive reward rewards survival, which is
+//! the task); the measurements are in `docs/defaults.md`.
+//!
+//! The policy step is TRPO's with the entropy weight `adversarial.trpo.entropy_coef` = 0, as in
+//! GAIL's code.
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
-    RewardModelStats,
+    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
+    RewardModel, RewardModelStats,
 };
+use nn::check::{self, ConfigError};
 use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -61,6 +62,12 @@ pub enum RewardForm {
     /// `r = log(1 - D) - log D = -z`, the logit (AIRL's form): zero where the discriminator
     /// cannot tell, so neither surviving nor ending is paid for itself.
     Logit,
+}
+
+impl AutoRewardForm for RewardForm {
+    const AUTO: Self = RewardForm::Auto;
+    const PAYS_FOR_ENDING: Self = RewardForm::LogOneMinusD;
+    const PAYS_FOR_LIVING: Self = RewardForm::PositiveNegLogD;
 }
 
 /// GAIL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
@@ -89,12 +96,23 @@ impl GailConfig {
         }
     }
 
-    /// Checks every field, naming the first unusable one.
+    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
+    /// loop's and `adversarial.trpo.*` for the policy step's). [`gail`] calls it; a harness can
+    /// call it for every run before a sweep starts.
     ///
     /// # Errors
-    /// [`LearnerError::Config`] naming the field and the fix.
-    pub fn validate(&self) -> Result<(), LearnerError> {
-        imitation::validate_reward_network("gail", &self.hidden, self.lr, &self.adversarial)
+    /// [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_discriminator()?;
+        self.adversarial
+            .validate()
+            .map_err(|e| e.within("adversarial"))
+    }
+
+    /// The fields [`Discriminator`] uses.
+    fn validate_discriminator(&self) -> Result<(), ConfigError> {
+        check::widths("hidden", &self.hidden)?;
+        check::positive("lr", self.lr)
     }
 }
 
@@ -108,18 +126,33 @@ pub struct Discriminator {
 }
 
 impl Discriminator {
-    /// A fresh discriminator for normalised `(s, a)` rows of width `dim`.
+    /// A fresh discriminator for normalised `(s, a)` rows of width `dim`. `config.reward` must
+    /// be resolved ([`RewardForm::Auto`] is treated as [`RewardForm::PositiveNegLogD`]; [`gail`]
+    /// resolves it).
+    ///
+    /// # Panics
+    /// If `config` is unusable ([`Discriminator::try_new`] says why).
     pub fn new(dim: usize, config: &GailConfig, seed: u64) -> Self {
+        Self::try_new(dim, config, seed).unwrap_or_else(|e| panic!("Discriminator::new: {e}"))
+    }
+
+    /// [`Discriminator::new`] for a config that may be unusable.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `hidden` or `lr`, or `dim` if it is 0.
+    pub fn try_new(dim: usize, config: &GailConfig, seed: u64) -> Result<Self, ConfigError> {
+        check::at_least_one("dim", dim)?;
+        config.validate_discriminator()?;
         let mut sizes = vec![dim];
         sizes.extend_from_slice(&config.hidden);
         sizes.push(1);
         let mut rng = nn::Rng::seed_from_u64(seed);
-        Self {
-            net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
+        Ok(Self {
+            net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
             form: config.reward,
             x: Mat::new(),
             d_z: Mat::new(),
-        }
+        })
     }
 
     /// The logit `z` of every row: high means "this pair came from the policy".
@@ -160,29 +193,7 @@ impl RewardModel for Discriminator {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
         batch.stack_into(&mut self.x);
         let z = self.net.forward(self.x.as_ref());
-        // Per row, one exp serves D = sigmoid(z) and the loss term softplus(-z) (policy, label
-        // 1) or softplus(z) (expert, label 0): the same bits as calling `sigmoid` and
-        // `softplus`, a third of the calls.
-        self.d_z.resize_with(ne + np, 1, |_, _| 0.0);
-        let (mut loss_sum, mut d_sum) = ([0.0f64; 2], [0.0f64; 2]);
-        for i in 0..ne + np {
-            let z = z[(i, 0)];
-            let e = (-z.abs()).exp();
-            let d = if z >= 0.0 {
-                1.0 / (1.0 + e)
-            } else {
-                e / (1.0 + e)
-            };
-            let (side, label, n, x) = if i < ne {
-                (0, 0.0, ne, z)
-            } else {
-                (1, 1.0, np, -z)
-            };
-            loss_sum[side] += f64::from(x.max(0.0) + e.ln_1p());
-            d_sum[side] += f64::from(d);
-            // dL/dz = ½ (D - label) / side size.
-            self.d_z[(i, 0)] = 0.5 * (d - label) / n as f32;
-        }
+        let (loss_sum, d_sum) = logistic_loss_gradient(z, ne, &mut self.d_z);
         self.net.descend(self.d_z.as_ref());
         let (ne, np) = (ne.max(1) as f64, np.max(1) as f64);
         RewardModelStats {
@@ -209,26 +220,62 @@ impl RewardModel for Discriminator {
 /// The GAIL learner: the shared adversarial loop around a [`Discriminator`].
 pub type Gail = Adversarial<Discriminator>;
 
-/// Builds GAIL for a task.
+/// Builds GAIL for a task, resolving [`RewardForm::Auto`] from the demonstrations.
 ///
 /// # Errors
-/// [`LearnerError::Config`] naming an unusable setting.
+/// [`LearnerError::Config`] for a setting out of range ([`GailConfig::validate`] names it) or
+/// demonstrations without pairs.
 pub fn gail(config: &GailConfig, ctx: &LearnerContext) -> Result<Gail, LearnerError> {
-    config.validate()?;
+    let bad = |e: ConfigError| LearnerError::Config {
+        learner: "gail",
+        reason: e.to_string(),
+    };
+    config.validate().map_err(bad)?;
     let mut config = config.clone();
-    if config.reward == RewardForm::Auto {
-        config.reward = if config.adversarial.auto_reward_pays_for_ending(&ctx.demos) {
-            RewardForm::LogOneMinusD
-        } else {
-            RewardForm::PositiveNegLogD
-        };
-    }
+    config.reward = config.adversarial.resolve_auto(config.reward, &ctx.demos);
     let dim = config.adversarial.reward_input_dim(&ctx.spec);
-    let model = Discriminator::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
+    let model =
+        Discriminator::try_new(dim, &config, envs_core::derive_seed(ctx.seed, 10)).map_err(bad)?;
     Adversarial::new(model, config.adversarial, ctx)
 }
 
 // ---- math helpers ----------------------------------------------------------------------------
+
+/// `dL_D/dz = ½ (D - label) / side size` of every logit of a stacked batch (expert rows first,
+/// `ne` of them; label 1 for the policy, 0 for the expert) into `d_z`, and per side (expert,
+/// policy) the sums of the loss terms and of `D`.
+///
+/// Per row, one exp serves `D = sigmoid(z)` and the loss term `softplus(-z)` (policy) or
+/// `softplus(z)` (expert): the same bits as calling [`sigmoid`] and [`softplus`], a third of
+/// the calls.
+fn logistic_loss_gradient(
+    z: MatRef<'_, f32>,
+    ne: usize,
+    d_z: &mut Mat<f32>,
+) -> ([f64; 2], [f64; 2]) {
+    let rows = z.nrows();
+    let np = rows - ne;
+    d_z.resize_with(rows, 1, |_, _| 0.0);
+    let (mut loss_sum, mut d_sum) = ([0.0f64; 2], [0.0f64; 2]);
+    for i in 0..rows {
+        let z = z[(i, 0)];
+        let e = (-z.abs()).exp();
+        let d = if z >= 0.0 {
+            1.0 / (1.0 + e)
+        } else {
+            e / (1.0 + e)
+        };
+        let (side, label, n, x) = if i < ne {
+            (0, 0.0, ne, z)
+        } else {
+            (1, 1.0, np, -z)
+        };
+        loss_sum[side] += f64::from(x.max(0.0) + e.ln_1p());
+        d_sum[side] += f64::from(d);
+        d_z[(i, 0)] = 0.5 * (d - label) / n as f32;
+    }
+    (loss_sum, d_sum)
+}
 
 /// `log(1 + e^x)` without overflow: `max(x, 0) + log1p(e^-|x|)`.
 pub fn softplus(x: f32) -> f32 {
@@ -277,7 +324,10 @@ mod tests {
         assert_eq!(softplus(100.0), 100.0);
         assert!((softplus(-30.0) - (-30.0f32).exp()).abs() < 1e-18);
         assert!((sigmoid(0.0) - 0.5).abs() < 1e-7);
-        assert!(sigmoid(-200.0) >= 0.0 && sigmoid(200.0) <= 1.0);
+        assert!((sigmoid(2.0) - 0.880_797_1).abs() < 1e-7);
+        // Far out in either tail: exactly 1 and 0, never inf / inf (NaN) or a log of 0 below.
+        assert_eq!((sigmoid(200.0), sigmoid(-200.0)), (1.0, 0.0));
+        assert!((sigmoid(-30.0) - (-30.0f32).exp()).abs() < 1e-6 * (-30.0f32).exp());
         // -log sigmoid(z) = softplus(-z) and log(1 - sigmoid(z)) = -softplus(z).
         for z in [-3.0f32, -0.5, 0.0, 0.7, 4.0] {
             assert!((-sigmoid(z).ln() - softplus(-z)).abs() < 1e-5);
@@ -339,22 +389,92 @@ mod tests {
             stats.expert_score < 0.1 && stats.policy_score > 0.9,
             "{stats:?}"
         );
-        // Both rewards rank expert-like pairs above policy-like pairs; the default is positive.
-        let r_e = d.reward(expert.as_ref());
-        let r_p = d.reward(policy.as_ref());
-        assert!(mean(&r_e) > mean(&r_p));
-        assert!(r_e.iter().chain(&r_p).all(|&r| r > 0.0));
+        // Every reward form ranks expert-like pairs above policy-like pairs.
+        for form in [
+            RewardForm::PositiveNegLogD,
+            RewardForm::LogOneMinusD,
+            RewardForm::Logit,
+        ] {
+            d.form = form;
+            let r_e = mean(&d.reward(expert.as_ref()));
+            let r_p = mean(&d.reward(policy.as_ref()));
+            assert!(r_e > r_p, "{form:?}: expert {r_e}, policy {r_p}");
+        }
     }
 
+    /// A linear discriminator `z = x_0` gives the rows below the logits -3, 0 and 2; each
+    /// form's reward and `D` are worked from them in f64.
     #[test]
-    fn log_one_minus_d_is_negative() {
-        let config = GailConfig {
-            reward: RewardForm::LogOneMinusD,
-            ..GailConfig::for_family(TaskFamily::Basic)
+    fn each_reward_form_maps_known_logits_to_its_reward() {
+        let config = GailConfig::for_family(TaskFamily::Basic);
+        let net = nn::Mlp::from_parts(vec![2, 1], Activation::Tanh, vec![1.0, 0.0, 0.0]).unwrap();
+        let mut d = Discriminator::new(2, &config, 0);
+        d.net = MlpTrainer::from_net(net, config.lr).unwrap();
+        let x = Mat::from_fn(3, 2, |i, j| if j == 0 { [-3.0, 0.0, 2.0][i] } else { 5.0 });
+        let z = [-3.0f64, 0.0, 2.0];
+        let softplus = |v: f64| v.exp().ln_1p();
+        let close = |got: Vec<f32>, want: [f64; 3], what: &str| {
+            for (g, w) in got.iter().zip(want) {
+                assert!(
+                    (f64::from(*g) - w).abs() < 1e-6,
+                    "{what}: {got:?} vs {want:?}"
+                );
+            }
         };
-        let (expert, _) = batches(16, 3, 3);
-        let d = Discriminator::new(3, &config, 4);
-        assert!(d.reward(expert.as_ref()).iter().all(|&r| r < 0.0));
+        assert_eq!(d.logits_policy_is_high(x.as_ref()), [-3.0, 0.0, 2.0]);
+        close(
+            d.prob_policy(x.as_ref()),
+            z.map(|z| 1.0 / (1.0 + (-z).exp())),
+            "D",
+        );
+        for (form, want) in [
+            (RewardForm::PositiveNegLogD, z.map(|z| softplus(-z))),
+            (RewardForm::Auto, z.map(|z| softplus(-z))),
+            (RewardForm::LogOneMinusD, z.map(|z| -softplus(z))),
+            (RewardForm::Logit, z.map(|z| -z)),
+        ] {
+            d.form = form;
+            close(d.reward(x.as_ref()), want, &format!("{form:?}"));
+        }
+    }
+
+    /// `L_D = ½ [mean_pi softplus(-z) + mean_E softplus(z)]` in f64, from its definition.
+    fn bce(z: &[f64], ne: usize) -> f64 {
+        let softplus = |v: f64| v.max(0.0) + (-v.abs()).exp().ln_1p();
+        let expert = z[..ne].iter().map(|&z| softplus(z)).sum::<f64>() / ne as f64;
+        let policy = z[ne..].iter().map(|&z| softplus(-z)).sum::<f64>() / (z.len() - ne) as f64;
+        0.5 * (expert + policy)
+    }
+
+    /// The hand-derived `dL_D/dz` against central differences of `L_D`, on unequal sides (3
+    /// expert rows, 5 policy rows) and logits in both tails and near 0. A sign error or a
+    /// missing ½ gives a relative error of 1 or more; the bound is 1e-4. The per-side sums are
+    /// those of the loss and of `D`.
+    #[test]
+    fn the_logit_gradient_matches_finite_differences() {
+        let z32 = [-4.0f32, 0.3, 2.5, -1.2, 0.0, 0.8, 6.0, -7.5];
+        let ne = 3;
+        let z = Mat::from_fn(8, 1, |i, _| z32[i]);
+        let mut d_z = Mat::new();
+        let (loss_sum, d_sum) = logistic_loss_gradient(z.as_ref(), ne, &mut d_z);
+        let z64 = z32.map(f64::from);
+        let loss = 0.5 * (loss_sum[0] / 3.0 + loss_sum[1] / 5.0);
+        assert!((loss - bce(&z64, ne)).abs() < 1e-6);
+        let sigmoid = |z: f64| 1.0 / (1.0 + (-z).exp());
+        assert!((d_sum[0] - z64[..3].iter().map(|&z| sigmoid(z)).sum::<f64>()).abs() < 1e-6);
+        assert!((d_sum[1] - z64[3..].iter().map(|&z| sigmoid(z)).sum::<f64>()).abs() < 1e-6);
+        let h = 1e-4;
+        let (mut err, mut norm) = (0.0f64, 0.0f64);
+        for i in 0..8 {
+            let (mut plus, mut minus) = (z64, z64);
+            plus[i] += h;
+            minus[i] -= h;
+            let numeric = (bce(&plus, ne) - bce(&minus, ne)) / (2.0 * h);
+            err += (f64::from(d_z[(i, 0)]) - numeric).powi(2);
+            norm += numeric.powi(2);
+        }
+        let relative = (err / norm).sqrt();
+        assert!(relative < 1e-4, "relative error {relative}");
     }
 
     /// The logit reward is the sum of the other two, `-log D + log(1 - D)`, on the same
@@ -396,42 +516,60 @@ mod tests {
 
     #[test]
     fn bad_configs_name_the_field() {
-        let ok = GailConfig::for_family(TaskFamily::Basic);
-        let cases = [
+        type Edit = fn(&mut GailConfig);
+        let cases: [(Edit, &str); 6] = [
+            (|c| c.lr = f32::NAN, "lr"),
+            (|c| c.lr = -1e-3, "lr"),
+            (|c| c.hidden = vec![100, 0], "hidden"),
+            (|c| c.adversarial.minibatch = 0, "adversarial.minibatch"),
             (
-                GailConfig {
-                    lr: f32::NAN,
-                    ..ok.clone()
-                },
-                "lr",
+                |c| c.adversarial.trpo.policy_hidden = vec![0],
+                "adversarial.trpo.policy_hidden",
             ),
             (
-                GailConfig {
-                    hidden: vec![100, 0],
-                    ..ok.clone()
-                },
-                "hidden",
-            ),
-            (
-                GailConfig {
-                    adversarial: AdversarialConfig {
-                        minibatch: 0,
-                        ..ok.adversarial.clone()
-                    },
-                    ..ok.clone()
-                },
-                "minibatch",
+                |c| c.adversarial.trpo.lambda = 2.0,
+                "adversarial.trpo.lambda",
             ),
         ];
-        for (config, field) in cases {
-            match config.validate() {
-                Err(LearnerError::Config { learner, reason }) => {
-                    assert_eq!(learner, "gail");
-                    assert!(reason.contains(field), "{reason}");
-                }
-                other => panic!("expected a config error naming {field}, got {other:?}"),
-            }
-        }
+        let ok = GailConfig::for_family(TaskFamily::Basic);
         assert!(ok.validate().is_ok());
+        assert!(
+            GailConfig::for_family(TaskFamily::Locomotion)
+                .validate()
+                .is_ok()
+        );
+        for (edit, field) in cases {
+            let mut config = ok.clone();
+            edit(&mut config);
+            assert_eq!(config.validate().unwrap_err().field, field);
+            assert_eq!(
+                Discriminator::try_new(5, &config, 0).is_err(),
+                !field.contains('.')
+            );
+        }
+    }
+
+    /// Demonstrations of three one-step episodes, `terminated` of which ended by termination.
+    fn demos(terminated: [bool; 3]) -> imitation::Demonstrations {
+        imitation::Demonstrations {
+            obs_dim: 1,
+            act_dim: 1,
+            obs: vec![0.0; 3],
+            acts: vec![0.0; 3],
+            rews: vec![0.0; 3],
+            episode_starts: vec![0, 1, 2],
+            episode_terminated: terminated.to_vec(),
+        }
+    }
+
+    /// `Auto` takes the never-positive `log(1 - D)` where most demonstrations terminate and
+    /// the never-negative `-log D` where they are cut by the time limit.
+    #[test]
+    fn auto_pays_for_ending_only_where_the_demonstrations_terminate() {
+        let config = AdversarialConfig::for_family(TaskFamily::Basic);
+        let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
+        assert_eq!(resolve([true, true, false]), RewardForm::LogOneMinusD);
+        assert_eq!(resolve([true, false, false]), RewardForm::PositiveNegLogD);
+        assert_eq!(resolve([false; 3]), RewardForm::PositiveNegLogD);
     }
 }

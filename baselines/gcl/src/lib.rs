@@ -14,12 +14,9 @@
 //! same demonstrations before training starts (its standard deviation is the cloning error).
 //! The simpler choice, `q_demo = π` ([`DemoDensity::Policy`], so `q = π`), breaks down once
 //! actions have a few dimensions: the expert's actions are rare under the policy, so the
-//! expert rows' `exp(-c) / q` dwarf the policy rows'. Measured on Hopper (seed 0, weights
-//! logged by a scratch edit of [`CostModel::update`]): the expert rows held 65-97% of the
-//! importance weight, a single row up to 73%, the policy rows got almost no gradient, and the
-//! scaled score fell from 0.81 at 3M steps to 0.05 at 5M (`compare --task hopper --learners
-//! gcl --set gcl.demo_density=Policy`); with BC's density the same run ends at 0.94. Including the expert batch in the sum bounds the
-//! loss from below (without it the cost of the few policy samples could run to infinity).
+//! expert rows' `exp(-c) / q` dwarf the policy rows' and the policy rows get almost no gradient
+//! (measured on Hopper in `docs/lab-notes.md`). Including the expert batch in the sum bounds
+//! the loss from below (without it the cost of the few policy samples could run to infinity).
 //!
 //! The gradient with respect to each cost is exact: `+1/B` for each of the `B` expert rows
 //! (first term) and `-w_j` for every row of the union (the `log Z` term), with the normalised
@@ -27,7 +24,8 @@
 //!
 //! The policy maximises `-c` with TRPO through the shared adversarial driver (Finn et al. use
 //! guided policy search; the EB-GAIL paper's comparison trains every learner's policy the same
-//! way). Finn et al.'s cost regularisers (lcr, mono) are not used.
+//! way), with the entropy weight `adversarial.trpo.entropy_coef` = 0. Finn et al.'s cost
+//! regularisers (lcr, mono) are not used.
 //!
 //! ## The reward's offset
 //! `L_cost` does not change when a constant is added to `c`, so the cost's level is arbitrary
@@ -39,26 +37,19 @@
 //! costs (like GAIL's `log(1 - D)`). [`RewardForm::NegCost`] pays the raw `-c`. Because the
 //! shifts are per batch, [`RewardModel::reward`] of a batch depends on the whole batch, not on
 //! each row alone. The default [`RewardForm::Auto`] uses `BatchShiftedDown` when most
-//! demonstrations end by termination and `BatchShifted` otherwise. With absorbing states
-//! (`adversarial.absorbing`, see the `imitation` driver) a terminated episode goes on to the
-//! horizon in the absorbing state, whose learned cost decides whether ending pays, so every
-//! episode is one that does not terminate and `Auto` takes `BatchShifted` whatever the
-//! demonstrations do (the absorbing pair is relabelled with the batch and shares its shift).
-//!
-//! Measured on cart-pole (seed 7, 4 trajectories, 5,000 steps per iteration): the default
-//! reached scaled score 1.0 after 9 iterations; `NegCost` stayed below 0.05 for 9 iterations
-//! (its costs were mostly positive, so dying early paid) and reached 0.20 after 14, 0.77 after
-//! 15, once the cost's level had drifted below zero. On mountain car (10 trajectories,
-//! 300,000 steps, 5 seeds; `compare --task mountain-car --learners gcl --set
-//! gcl.reward=NegCost`) `NegCost` scored 0.012 ± 0.015 (wherever the cost's arbitrary level
-//! makes `-c` positive, staying away from the flag pays); `BatchShiftedDown` scored 0.800 ± 0.408 (four seeds
-//! at the expert's 0.99-1.02, seed 0 at -0.02).
+//! demonstrations end by termination and `BatchShifted` otherwise
+//! ([`AdversarialConfig::resolve_auto`]). With absorbing states (`adversarial.absorbing`, see
+//! [`imitation::Adversarial`]) the absorbing state's learned cost decides whether ending pays,
+//! and `Auto` takes `BatchShifted` whatever the demonstrations do (the absorbing pair is
+//! relabelled with the batch and shares its shift). The measurements behind the default are in
+//! `docs/defaults.md` and `docs/lab-notes.md`.
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
-    RewardModelStats,
+    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
+    RewardModel, RewardModelStats,
 };
+use nn::check::{self, ConfigError};
 use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -78,6 +69,12 @@ pub enum RewardForm {
     BatchShiftedDown,
     /// `r = -c`, at whatever level the cost network has drifted to.
     NegCost,
+}
+
+impl AutoRewardForm for RewardForm {
+    const AUTO: Self = RewardForm::Auto;
+    const PAYS_FOR_ENDING: Self = RewardForm::BatchShiftedDown;
+    const PAYS_FOR_LIVING: Self = RewardForm::BatchShifted;
 }
 
 /// What stands for the demonstrations' own density `q_demo(a|s)` in the sampling density
@@ -121,12 +118,24 @@ impl GclConfig {
         }
     }
 
-    /// Checks every field, naming the first unusable one.
+    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
+    /// loop's and `adversarial.trpo.*` for the policy step's). [`gcl`] calls it; a harness can
+    /// call it for every run before a sweep starts. BC's density
+    /// ([`DemoDensity::BehaviouralCloning`]) is fitted with BC's defaults, which need no check.
     ///
     /// # Errors
-    /// [`LearnerError::Config`] naming the field and the fix.
-    pub fn validate(&self) -> Result<(), LearnerError> {
-        imitation::validate_reward_network("gcl", &self.hidden, self.lr, &self.adversarial)
+    /// [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_cost()?;
+        self.adversarial
+            .validate()
+            .map_err(|e| e.within("adversarial"))
+    }
+
+    /// The fields [`CostModel`] uses.
+    fn validate_cost(&self) -> Result<(), ConfigError> {
+        check::widths("hidden", &self.hidden)?;
+        check::positive("lr", self.lr)
     }
 }
 
@@ -139,17 +148,32 @@ pub struct CostModel {
 }
 
 impl CostModel {
-    /// A fresh cost network for normalised `(s, a)` rows of width `dim`.
+    /// A fresh cost network for normalised `(s, a)` rows of width `dim`. `config.reward` must
+    /// be resolved ([`RewardForm::Auto`] is treated as [`RewardForm::BatchShifted`]; [`gcl`]
+    /// resolves it).
+    ///
+    /// # Panics
+    /// If `config` is unusable ([`CostModel::try_new`] says why).
     pub fn new(dim: usize, config: &GclConfig, seed: u64) -> Self {
+        Self::try_new(dim, config, seed).unwrap_or_else(|e| panic!("CostModel::new: {e}"))
+    }
+
+    /// [`CostModel::new`] for a config that may be unusable.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `hidden` or `lr`, or `dim` if it is 0.
+    pub fn try_new(dim: usize, config: &GclConfig, seed: u64) -> Result<Self, ConfigError> {
+        check::at_least_one("dim", dim)?;
+        config.validate_cost()?;
         let mut sizes = vec![dim];
         sizes.extend_from_slice(&config.hidden);
         sizes.push(1);
         let mut rng = nn::Rng::seed_from_u64(seed);
-        Self {
-            net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
+        Ok(Self {
+            net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
             form: config.reward,
             x: Mat::new(),
-        }
+        })
     }
 
     /// The cost of every row (low means expert-like).
@@ -217,22 +241,23 @@ impl RewardModel for CostModel {
 /// The GCL learner: the shared adversarial loop around a [`CostModel`].
 pub type Gcl = Adversarial<CostModel>;
 
-/// Builds GCL for a task.
+/// Builds GCL for a task, resolving [`RewardForm::Auto`] from the demonstrations and, by
+/// default, fitting BC's density to them.
 ///
 /// # Errors
-/// [`LearnerError::Config`] naming an unusable setting.
+/// [`LearnerError::Config`] for a setting out of range ([`GclConfig::validate`] names it) or
+/// demonstrations without pairs (or too few to fit BC's density).
 pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError> {
-    config.validate()?;
+    let bad = |e: ConfigError| LearnerError::Config {
+        learner: "gcl",
+        reason: e.to_string(),
+    };
+    config.validate().map_err(bad)?;
     let mut config = config.clone();
-    if config.reward == RewardForm::Auto {
-        config.reward = if config.adversarial.auto_reward_pays_for_ending(&ctx.demos) {
-            RewardForm::BatchShiftedDown
-        } else {
-            RewardForm::BatchShifted
-        };
-    }
+    config.reward = config.adversarial.resolve_auto(config.reward, &ctx.demos);
     let dim = config.adversarial.reward_input_dim(&ctx.spec);
-    let model = CostModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
+    let model =
+        CostModel::try_new(dim, &config, envs_core::derive_seed(ctx.seed, 10)).map_err(bad)?;
     let mut learner = Adversarial::new(model, config.adversarial, ctx)?;
     if config.demo_density == DemoDensity::BehaviouralCloning {
         let cloned = bc::fit(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
@@ -285,7 +310,7 @@ pub fn log_sum_exp(x: &[f64]) -> f64 {
     top + x.iter().map(|&v| (v - top).exp()).sum::<f64>().ln()
 }
 
-/// Expert rows on top of policy rows, one forward pass for both.
+/// The mean, 0 for no values.
 fn mean(x: &[f32]) -> f64 {
     x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
 }
@@ -363,47 +388,50 @@ mod tests {
             stats.expert_score,
             stats.policy_score
         );
-        // The shift is per relabelled batch, so relabel both sides together.
-        let r = model.reward(batch.stacked().as_ref());
-        let (r_e, r_p) = r.split_at(64);
-        assert!(mean(r_e) > mean(r_p));
-        assert!(r.iter().all(|&r| r >= 0.0));
-    }
-
-    #[test]
-    fn each_reward_form_is_minus_the_cost_up_to_its_shift() {
-        let config = GclConfig::for_family(TaskFamily::Basic);
-        let (expert, policy) = batches(32, 5, 5);
-        let rows = RewardBatch {
-            policy: policy.as_ref(),
-            expert: expert.as_ref(),
-            policy_log_prob: &[],
-            expert_log_prob: &[],
-            demo_log_prob: None,
-        }
-        .stacked();
-        let mut model = CostModel::new(5, &config, 6);
-        let costs = model.cost(rows.as_ref());
-        let (low, high) = costs
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(l, h), &c| {
-                (l.min(c), h.max(c))
-            });
-        for (form, shift, sign_ok) in [
-            (RewardForm::NegCost, 0.0, None),
-            (RewardForm::BatchShifted, high, Some(true)),
-            (RewardForm::BatchShiftedDown, low, Some(false)),
+        // Every reward form ranks expert-like pairs above policy-like pairs. The shift is per
+        // relabelled batch, so relabel both sides together.
+        for form in [
+            RewardForm::NegCost,
+            RewardForm::BatchShifted,
+            RewardForm::BatchShiftedDown,
         ] {
             model.form = form;
-            let r = model.reward(rows.as_ref());
-            for (&r, &c) in r.iter().zip(&costs) {
-                assert_eq!(r, shift - c, "{form:?}");
-                match sign_ok {
-                    Some(true) => assert!(r >= 0.0, "{form:?} paid {r}"),
-                    Some(false) => assert!(r <= 0.0, "{form:?} paid {r}"),
-                    None => {}
-                }
-            }
+            let r = model.reward(batch.stacked().as_ref());
+            let (r_e, r_p) = r.split_at(64);
+            assert!(mean(r_e) > mean(r_p), "{form:?}");
+        }
+    }
+
+    /// A linear cost `c = x_0` gives the rows below the costs -1, 0.5 and 2: `-c` is 1, -0.5,
+    /// -2; shifted up by the batch's largest cost (2) it is 3, 1.5, 0; shifted down by the
+    /// smallest (-1) 0, -1.5, -3. The shift belongs to the batch: the first two rows alone
+    /// shift by 0.5 and -1.
+    #[test]
+    fn each_reward_form_maps_known_costs_to_its_reward() {
+        let config = GclConfig::for_family(TaskFamily::Basic);
+        let net = nn::Mlp::from_parts(vec![2, 1], Activation::Tanh, vec![1.0, 0.0, 0.0]).unwrap();
+        let mut model = CostModel::new(2, &config, 0);
+        model.net = MlpTrainer::from_net(net, config.lr).unwrap();
+        let x = Mat::from_fn(3, 2, |i, j| if j == 0 { [-1.0, 0.5, 2.0][i] } else { 3.0 });
+        assert_eq!(model.cost(x.as_ref()), [-1.0, 0.5, 2.0]);
+        let first_two = x.as_ref().subrows(0, 2);
+        for (form, all, two) in [
+            (RewardForm::NegCost, vec![1.0, -0.5, -2.0], vec![1.0, -0.5]),
+            (
+                RewardForm::BatchShifted,
+                vec![3.0, 1.5, 0.0],
+                vec![1.5, 0.0],
+            ),
+            (RewardForm::Auto, vec![3.0, 1.5, 0.0], vec![1.5, 0.0]),
+            (
+                RewardForm::BatchShiftedDown,
+                vec![0.0, -1.5, -3.0],
+                vec![0.0, -1.5],
+            ),
+        ] {
+            model.form = form;
+            assert_eq!(model.reward(x.as_ref()), all, "{form:?}");
+            assert_eq!(model.reward(first_two), two, "{form:?}");
         }
     }
 
@@ -461,45 +489,63 @@ mod tests {
 
     #[test]
     fn bad_configs_name_the_field() {
-        let ok = GclConfig::for_family(TaskFamily::Basic);
-        let cases = [
+        type Edit = fn(&mut GclConfig);
+        let cases: [(Edit, &str); 6] = [
+            (|c| c.lr = f32::INFINITY, "lr"),
+            (|c| c.hidden = vec![0], "hidden"),
+            (|c| c.adversarial.minibatch = 0, "adversarial.minibatch"),
             (
-                GclConfig {
-                    lr: f32::INFINITY,
-                    ..ok.clone()
-                },
-                "lr",
+                |c| c.adversarial.reward_updates = 0,
+                "adversarial.reward_updates",
             ),
             (
-                GclConfig {
-                    adversarial: AdversarialConfig {
-                        minibatch: 0,
-                        ..ok.adversarial.clone()
-                    },
-                    ..ok.clone()
-                },
-                "minibatch",
+                |c| c.adversarial.trpo.max_kl = -0.01,
+                "adversarial.trpo.max_kl",
             ),
             (
-                GclConfig {
-                    adversarial: AdversarialConfig {
-                        reward_updates: 0,
-                        ..ok.adversarial.clone()
-                    },
-                    ..ok.clone()
-                },
-                "reward_updates",
+                |c| c.adversarial.trpo.value.minibatch = 0,
+                "adversarial.trpo.value.minibatch",
             ),
         ];
-        for (config, field) in cases {
-            match config.validate() {
-                Err(LearnerError::Config { learner, reason }) => {
-                    assert_eq!(learner, "gcl");
-                    assert!(reason.contains(field), "{reason}");
-                }
-                other => panic!("expected a config error naming {field}, got {other:?}"),
-            }
-        }
+        let ok = GclConfig::for_family(TaskFamily::Basic);
         assert!(ok.validate().is_ok());
+        assert!(
+            GclConfig::for_family(TaskFamily::Locomotion)
+                .validate()
+                .is_ok()
+        );
+        for (edit, field) in cases {
+            let mut config = ok.clone();
+            edit(&mut config);
+            assert_eq!(config.validate().unwrap_err().field, field);
+            assert_eq!(
+                CostModel::try_new(5, &config, 0).is_err(),
+                !field.contains('.')
+            );
+        }
+    }
+
+    /// Demonstrations of three one-step episodes, `terminated` of which ended by termination.
+    fn demos(terminated: [bool; 3]) -> imitation::Demonstrations {
+        imitation::Demonstrations {
+            obs_dim: 1,
+            act_dim: 1,
+            obs: vec![0.0; 3],
+            acts: vec![0.0; 3],
+            rews: vec![0.0; 3],
+            episode_starts: vec![0, 1, 2],
+            episode_terminated: terminated.to_vec(),
+        }
+    }
+
+    /// `Auto` shifts the cost down (every step costs) where most demonstrations terminate and
+    /// up (every step pays) where they are cut by the time limit.
+    #[test]
+    fn auto_pays_for_ending_only_where_the_demonstrations_terminate() {
+        let config = AdversarialConfig::for_family(TaskFamily::Basic);
+        let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
+        assert_eq!(resolve([true, true, false]), RewardForm::BatchShiftedDown);
+        assert_eq!(resolve([true, false, false]), RewardForm::BatchShifted);
+        assert_eq!(resolve([false; 3]), RewardForm::BatchShifted);
     }
 }

@@ -3,30 +3,54 @@
 //! The discriminator is an auto-encoder whose reconstruction error is an energy (eq. 4):
 //! `D(x) = ||Dec(Enc(x)) - x||` on normalised state-action pairs `x = (s, a)`. It is trained to
 //! give expert pairs low energy and to push policy pairs above a margin `m` (eq. 2):
-//! `L_D = D(x_E) + [m - D(x_pi)]^+`. The policy maximises the reward `r = -D` (eq. 3) with TRPO
-//! and an entropy bonus (Algorithm 1, step 5), through the shared adversarial driver of the
-//! `imitation` crate: this crate only supplies the energy model.
+//! `L_D = D(x_E) + [m - D(x_pi)]^+`. The policy maximises a reward that falls with `D` (eq. 3's
+//! `r = -D`, or a shifted form, below) with TRPO. This crate supplies only the energy model,
+//! [`EnergyModel`]; the loop is the adversarial driver of the `imitation` crate, shared with GAIL
+//! and GCL.
+//!
+//! ## Algorithm 1 in code
+//! 1. *For `i = 0..N`*: the harness calls
+//!    [`Learner::train_iteration`](imitation::Learner::train_iteration) of an [`EbGail`] (built
+//!    by [`ebgail`]) until the environment budget is spent.
+//! 2. *Sample trajectories `tau_i ~ pi_theta_i`*: [`trpo::collect`], `steps_per_iteration`
+//!    steps over the environment copies, inside `train_iteration`.
+//! 3. *Sample `chi_i ~ tau_i` and `chi_E ~ pi_E` with the same batch size*: the driver draws
+//!    [`AdversarialConfig::minibatch`] rows per side, from the batch and from the thinned expert
+//!    pairs ([`AdversarialConfig::expert_thinning`]), into a [`RewardBatch`];
+//!    [`AdversarialConfig::reward_updates`] times per iteration, each followed by step 4.
+//! 4. *Update `w` along the gradient of the margin loss*: [`RewardModel::update`] of the
+//!    [`EnergyModel`], one Adam step on `L_D` along the gradient derived by hand in
+//!    [`EnergyModel::margin_loss_gradient`].
+//! 5. *A TRPO step on the reward `-D`, objective `E[-D] - lambda H(pi)`*: the batch is
+//!    relabelled by [`RewardModel::reward`] (the [`RewardForm`]), then
+//!    [`trpo::trpo_step_with_terminal_value`] takes the step. `lambda` is
+//!    [`trpo::TrpoConfig::entropy_coef`] (`adversarial.trpo.entropy_coef`), 0 for every
+//!    learner.
+//!
+//! Step 4 of Algorithm 1 writes the two expectations with `chi_i` and `chi_E` exchanged relative
+//! to eq. 2; the code follows eq. 2 (expert energy down, policy energy up to the margin), the
+//! reading under which the expert's pairs get low energy as section 3.1 says.
 //!
 //! ## The sign of the reward
 //! The paper's `r = -D` is never positive, so on a task that ends on failure (cart-pole, Hopper,
-//! ...) every extra step of life costs reward and the policy learns to end episodes early.
-//! [`RewardForm::Shifted`] pays `m - D` instead: the same ranking of pairs, shifted by the margin
-//! so that a pair the discriminator cannot tell from the expert's (`D < m` at the equilibrium of
-//! Theorem 2) earns a positive reward. But a positive reward is wrong where ending the episode is
-//! the goal (mountain car: the expert terminates at the flag), since it pays the policy to stay
-//! out. The default [`RewardForm::Auto`] reads the answer from the demonstrations: if most expert
-//! episodes terminate, termination is what the expert does and the paper's `-D` is kept;
-//! otherwise the smooth hinge is used. [`RewardForm::Paper`] always keeps `-D`. With absorbing
-//! states (`adversarial.absorbing`, see the `imitation` driver) a terminated episode goes on to
-//! the horizon in the absorbing state, whose learned energy decides whether ending pays, so
-//! every episode is one that does not terminate and `Auto` takes the smooth hinge whatever the
-//! demonstrations do.
+//! ...) every extra step of life costs reward and the policy learns to end episodes early. A
+//! positive reward is wrong the other way where ending the episode is the goal (mountain car:
+//! the expert terminates at the flag), since it pays the policy to stay out. The default
+//! [`RewardForm::Auto`] reads the answer from the demonstrations
+//! ([`AdversarialConfig::resolve_auto`]): if most expert episodes terminate, termination is what
+//! the expert does and the paper's `-D` is kept ([`RewardForm::Paper`]); otherwise the smooth
+//! hinge `softplus(m - D)` ([`RewardForm::SoftHinge`]), never negative and still decreasing in
+//! `D`. With absorbing states (`adversarial.absorbing`, see [`imitation::Adversarial`]) the
+//! learned energy of the absorbing state decides whether ending pays, and `Auto` takes the
+//! smooth hinge whatever the demonstrations do. The measurements behind this are in
+//! `docs/defaults.md` and `docs/lab-notes.md`.
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardModel,
-    RewardModelStats,
+    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
+    RewardModel, RewardModelStats,
 };
+use nn::check::{self, ConfigError};
 use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
@@ -39,15 +63,22 @@ pub enum RewardForm {
     Auto,
     /// `r = -D`, eq. 3 of the paper.
     Paper,
-    /// `r = m - D`: eq. 3 shifted by the margin, positive where the policy passes for the expert.
+    /// `r = m - D`: eq. 3 shifted by the margin, positive where the policy passes for the expert
+    /// (`D < m`). Used by no default.
     Shifted,
     /// `r = [m - D]^+`: the hinge of eq. 2's second term, never negative, so staying alive never
-    /// costs reward; but flat (no signal) wherever `D >= m`.
+    /// costs reward; but flat (no signal) wherever `D >= m`. Used by no default.
     Hinge,
     /// `r = softplus(m - D) = ln(1 + e^(m - D))`: a smooth hinge. Never negative (alive never
     /// costs reward), about `m - D` near the expert, and still decreasing in `D` far from it,
     /// so the policy is told which of two unlike-the-expert states is less unlike.
     SoftHinge,
+}
+
+impl AutoRewardForm for RewardForm {
+    const AUTO: Self = RewardForm::Auto;
+    const PAYS_FOR_ENDING: Self = RewardForm::Paper;
+    const PAYS_FOR_LIVING: Self = RewardForm::SoftHinge;
 }
 
 /// EB-GAIL's hyperparameters; defaults from the paper's Appendix A.2 unless stated.
@@ -61,7 +92,8 @@ pub struct EbGailConfig {
     pub margin: f32,
     /// Reward given to the policy. Default [`RewardForm::Auto`] (see the crate docs).
     pub reward: RewardForm,
-    /// The adversarial loop (minibatch 64 per side, TRPO settings, entropy bonus).
+    /// The adversarial loop (minibatch 64 per side, reward-model updates per iteration, expert
+    /// thinning, the TRPO step, whose entropy weight is 0).
     pub adversarial: AdversarialConfig,
 }
 
@@ -76,6 +108,26 @@ impl EbGailConfig {
             adversarial: AdversarialConfig::for_family(family),
         }
     }
+
+    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
+    /// loop's and `adversarial.trpo.*` for the policy step's). [`ebgail`] calls it; a harness can
+    /// call it for every run before a sweep starts.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_energy_model()?;
+        self.adversarial
+            .validate()
+            .map_err(|e| e.within("adversarial"))
+    }
+
+    /// The fields [`EnergyModel`] uses.
+    fn validate_energy_model(&self) -> Result<(), ConfigError> {
+        check::widths("hidden", &self.hidden)?;
+        check::positive("lr", self.lr)?;
+        check::positive("margin", self.margin)
+    }
 }
 
 /// The auto-encoder energy `D(x) = ||Dec(Enc(x)) - x||` and its margin-loss training.
@@ -86,13 +138,19 @@ pub struct EnergyModel {
     scratch: Scratch,
 }
 
-/// Buffers of [`EnergyModel::update`], kept so that a step on same-sized batches allocates
+/// Buffers of [`RewardModel::update`], kept so that a step on same-sized batches allocates
 /// nothing.
 struct Scratch {
+    /// The stacked inputs, expert rows first.
     x: Mat<f32>,
+    /// `dL_D/dy`, the gradient at the auto-encoder's output.
     d_out: Mat<f32>,
+    /// `D` of every row.
     energies: Vec<f32>,
+    /// `D^2` of every row, summed in f64.
     sums: Vec<f64>,
+    /// `dL_D/dD` of every row.
+    weights: Vec<f32>,
 }
 
 impl Default for Scratch {
@@ -102,6 +160,7 @@ impl Default for Scratch {
             d_out: Mat::new(),
             energies: Vec::new(),
             sums: Vec::new(),
+            weights: Vec::new(),
         }
     }
 }
@@ -109,17 +168,30 @@ impl Default for Scratch {
 impl EnergyModel {
     /// A fresh auto-encoder for inputs of width `dim`. `config.reward` must be resolved
     /// ([`RewardForm::Auto`] is treated as [`RewardForm::SoftHinge`]; [`ebgail`] resolves it).
+    ///
+    /// # Panics
+    /// If `config` is unusable ([`EnergyModel::try_new`] says why).
     pub fn new(dim: usize, config: &EbGailConfig, seed: u64) -> Self {
+        Self::try_new(dim, config, seed).unwrap_or_else(|e| panic!("EnergyModel::new: {e}"))
+    }
+
+    /// [`EnergyModel::new`] for a config that may be unusable.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `hidden`, `lr` or `margin`, or `dim` if it is 0.
+    pub fn try_new(dim: usize, config: &EbGailConfig, seed: u64) -> Result<Self, ConfigError> {
+        check::at_least_one("dim", dim)?;
+        config.validate_energy_model()?;
         let mut sizes = vec![dim];
         sizes.extend_from_slice(&config.hidden);
         sizes.push(dim);
         let mut rng = nn::Rng::seed_from_u64(seed);
-        Self {
-            net: MlpTrainer::new(sizes, Activation::Tanh, config.lr, &mut rng),
+        Ok(Self {
+            net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
             margin: config.margin,
             form: config.reward,
             scratch: Scratch::default(),
-        }
+        })
     }
 
     /// The energy of every row of `x` (eq. 4).
@@ -133,6 +205,36 @@ impl EnergyModel {
     /// How the energy becomes the reward ([`ebgail`] resolves [`RewardForm::Auto`]).
     pub fn reward_form(&self) -> RewardForm {
         self.form
+    }
+
+    /// The margin loss `L_D` of eq. 2 on the rows of `x` (expert rows first, `n_expert` of
+    /// them) whose reconstructions are `y`, and its gradient with respect to `y` into `d_out`.
+    ///
+    /// With `D_i = ||y_i - x_i||`, `dD_i/dy_i = (y_i - x_i) / D_i`, and `dL_D/dD_i` is `+1/n_E`
+    /// for an expert row, `-1/n_pi` for a policy row below the margin, 0 for one above it (and
+    /// 0 where `D_i = 0`, where the norm has no gradient). Also leaves each row's energy in
+    /// `energies`.
+    pub fn margin_loss_gradient(
+        &self,
+        x: MatRef<'_, f32>,
+        y: MatRef<'_, f32>,
+        n_expert: usize,
+        energies: &mut Vec<f32>,
+        d_out: &mut Mat<f32>,
+    ) -> f64 {
+        let (mut sums, mut weights) = (Vec::new(), Vec::new());
+        // The helper reads whole columns as slices.
+        let (x, y) = (x.to_owned(), y.to_owned());
+        margin_loss_gradient(
+            x.as_ref(),
+            y.as_ref(),
+            n_expert,
+            self.margin,
+            energies,
+            &mut sums,
+            &mut weights,
+            d_out,
+        )
     }
 
     /// The margin loss of eq. 2 on a pair of batches, without updating (for tests and logs).
@@ -152,56 +254,30 @@ impl RewardModel for EnergyModel {
         "ebgail"
     }
 
-    /// One Adam step on `L_D = mean D(x_E) + mean [m - D(x_pi)]^+` (Algorithm 1, step 4).
+    /// One Adam step on `L_D = mean D(x_E) + mean [m - D(x_pi)]^+` (eq. 2; Algorithm 1, step
+    /// 4), along the gradient of [`EnergyModel::margin_loss_gradient`].
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
-        let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
-        let width = batch.expert.ncols();
+        let ne = batch.expert.nrows();
         let Scratch {
             x,
             d_out,
             energies,
             sums,
+            weights,
         } = &mut self.scratch;
         // Both sides in one forward pass: expert rows first.
         batch.stack_into(x);
         let y = self.net.forward(x.as_ref());
-        reconstruction_errors(x.as_ref(), y, energies, sums);
-        // dD/dy = (y - x) / D. Expert rows descend D; policy rows below the margin ascend it.
-        // The per-row factor weight / D goes in `sums`, now free.
-        let mut loss = 0.0f64;
-        for (i, (&d, factor)) in energies.iter().zip(sums.iter_mut()).enumerate() {
-            let weight = if i < ne {
-                loss += f64::from(d) / ne as f64;
-                1.0 / ne as f32
-            } else if d < self.margin {
-                loss += f64::from(self.margin - d) / np as f64;
-                -1.0 / np as f32
-            } else {
-                0.0
-            };
-            *factor = f64::from(if weight != 0.0 && d > 0.0 {
-                weight
-            } else {
-                0.0
-            });
-        }
-        d_out.resize_with(ne + np, width, |_, _| 0.0);
-        for j in 0..width {
-            let (xj, yj) = (column(x.as_ref(), j), column(y, j));
-            let dj = d_out
-                .col_mut(j)
-                .try_as_col_major_mut()
-                .expect("a Mat's columns are contiguous")
-                .as_slice_mut();
-            for i in 0..ne + np {
-                let weight = sums[i] as f32;
-                dj[i] = if weight == 0.0 {
-                    0.0
-                } else {
-                    weight * (yj[i] - xj[i]) / energies[i]
-                };
-            }
-        }
+        let loss = margin_loss_gradient(
+            x.as_ref(),
+            y,
+            ne,
+            self.margin,
+            energies,
+            sums,
+            weights,
+            d_out,
+        );
         self.net.descend(d_out.as_ref());
         RewardModelStats {
             loss,
@@ -231,30 +307,77 @@ impl RewardModel for EnergyModel {
 /// The EB-GAIL learner: the shared adversarial loop around an [`EnergyModel`].
 pub type EbGail = Adversarial<EnergyModel>;
 
-/// Builds EB-GAIL for a task.
+/// Builds EB-GAIL for a task, resolving [`RewardForm::Auto`] from the demonstrations.
 ///
 /// # Errors
-/// [`LearnerError::Config`] for unusable settings (e.g. a non-positive margin).
+/// [`LearnerError::Config`] for a setting out of range ([`EbGailConfig::validate`] names it) or
+/// demonstrations without pairs.
 pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, LearnerError> {
-    if !(config.margin > 0.0 && config.margin.is_finite()) {
-        return Err(LearnerError::Config {
-            learner: "ebgail",
-            reason: format!("margin must be positive, got {}", config.margin),
-        });
-    }
+    let bad = |e: ConfigError| LearnerError::Config {
+        learner: "ebgail",
+        reason: e.to_string(),
+    };
+    config.validate().map_err(bad)?;
     let mut config = config.clone();
-    if config.reward == RewardForm::Auto {
-        config.reward = if config.adversarial.auto_reward_pays_for_ending(&ctx.demos) {
-            RewardForm::Paper
-        } else {
-            RewardForm::SoftHinge
-        };
-    }
+    config.reward = config.adversarial.resolve_auto(config.reward, &ctx.demos);
     let dim = config.adversarial.reward_input_dim(&ctx.spec);
-    let model = EnergyModel::new(dim, &config, envs_core::derive_seed(ctx.seed, 10));
+    let model =
+        EnergyModel::try_new(dim, &config, envs_core::derive_seed(ctx.seed, 10)).map_err(bad)?;
     Adversarial::new(model, config.adversarial, ctx)
 }
 
+/// [`EnergyModel::margin_loss_gradient`] with the buffers of [`Scratch`].
+#[allow(clippy::too_many_arguments)]
+fn margin_loss_gradient(
+    x: MatRef<'_, f32>,
+    y: MatRef<'_, f32>,
+    ne: usize,
+    margin: f32,
+    energies: &mut Vec<f32>,
+    sums: &mut Vec<f64>,
+    weights: &mut Vec<f32>,
+    d_out: &mut Mat<f32>,
+) -> f64 {
+    let (rows, width) = (x.nrows(), x.ncols());
+    let np = rows - ne;
+    reconstruction_errors(x, y, energies, sums);
+    // dL_D/dD per row, and L_D itself.
+    let mut loss = 0.0f64;
+    weights.clear();
+    for (i, &d) in energies.iter().enumerate() {
+        let weight = if i < ne {
+            loss += f64::from(d) / ne as f64;
+            1.0 / ne as f32
+        } else if d < margin {
+            loss += f64::from(margin - d) / np as f64;
+            -1.0 / np as f32
+        } else {
+            0.0
+        };
+        weights.push(if d > 0.0 { weight } else { 0.0 });
+    }
+    // dL_D/dy = dL_D/dD * (y - x) / D, column by column (faer stores columns contiguously).
+    d_out.resize_with(rows, width, |_, _| 0.0);
+    for j in 0..width {
+        let (xj, yj) = (column(x, j), column(y, j));
+        let dj = d_out
+            .col_mut(j)
+            .try_as_col_major_mut()
+            .expect("a Mat's columns are contiguous")
+            .as_slice_mut();
+        for i in 0..rows {
+            let weight = weights[i];
+            dj[i] = if weight == 0.0 {
+                0.0
+            } else {
+                weight * (yj[i] - xj[i]) / energies[i]
+            };
+        }
+    }
+    loss
+}
+
+/// `D = ||y - x||` of every row into `out` (`sums` holds `D^2`, summed in f64).
 fn reconstruction_errors(
     x: MatRef<'_, f32>,
     y: MatRef<'_, f32>,
@@ -262,7 +385,9 @@ fn reconstruction_errors(
     sums: &mut Vec<f64>,
 ) {
     if x.row_stride() != 1 || y.row_stride() != 1 {
-        return reconstruction_errors(x.to_owned().as_ref(), y.to_owned().as_ref(), out, sums);
+        // Views with strided columns (a transpose, say) are copied into contiguous ones.
+        let (x, y) = (x.to_owned(), y.to_owned());
+        return reconstruction_errors(x.as_ref(), y.as_ref(), out, sums);
     }
     // Column by column: faer stores columns contiguously.
     sums.clear();
@@ -298,11 +423,23 @@ fn mean(x: &[f32]) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use imitation::Demonstrations;
     use rand::Rng;
 
     fn batch(rows: usize, dim: usize, shift: f32, seed: u64) -> Mat<f32> {
         let mut rng = nn::Rng::seed_from_u64(seed);
         Mat::from_fn(rows, dim, |_, _| shift + rng.random_range(-1.0f32..1.0))
+    }
+
+    fn update(model: &mut EnergyModel, expert: &Mat<f32>, policy: &Mat<f32>) -> RewardModelStats {
+        let lp = vec![0.0f32; expert.nrows()];
+        model.update(&RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &lp,
+            expert_log_prob: &lp,
+            demo_log_prob: None,
+        })
     }
 
     #[test]
@@ -312,15 +449,8 @@ mod tests {
         let expert = batch(64, 6, 0.0, 1);
         let policy = batch(64, 6, 2.0, 2);
         let before = model.loss(expert.as_ref(), policy.as_ref());
-        let lp = vec![0.0f32; 64];
         for _ in 0..300 {
-            model.update(&RewardBatch {
-                policy: policy.as_ref(),
-                expert: expert.as_ref(),
-                policy_log_prob: &lp,
-                expert_log_prob: &lp,
-                demo_log_prob: None,
-            });
+            update(&mut model, &expert, &policy);
         }
         let after = model.loss(expert.as_ref(), policy.as_ref());
         assert!(after < 0.5 * before, "loss {before} -> {after}");
@@ -330,27 +460,176 @@ mod tests {
             e < 1.0 && p > 4.0,
             "expert energy {e}, policy energy {p} (margin 5)"
         );
-        // Rewards rank the pairs the other way round, in either form.
-        let r_e = mean(&model.reward(expert.as_ref()));
-        let r_p = mean(&model.reward(policy.as_ref()));
-        assert!(r_e > r_p);
+        // Every reward form ranks the pairs the other way round.
+        for form in [
+            RewardForm::Paper,
+            RewardForm::Shifted,
+            RewardForm::Hinge,
+            RewardForm::SoftHinge,
+        ] {
+            model.form = form;
+            let r_e = mean(&model.reward(expert.as_ref()));
+            let r_p = mean(&model.reward(policy.as_ref()));
+            assert!(r_e > r_p, "{form:?}: expert {r_e}, policy {r_p}");
+        }
+    }
+
+    /// An auto-encoder whose weights are all zero reconstructs every row as 0, so its energy is
+    /// the norm of the row (eq. 4): 5, 1 and 10 for the rows below. With the margin 5 each
+    /// form's reward is worked by hand.
+    #[test]
+    fn each_reward_form_maps_known_energies_to_its_reward() {
+        let mut config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
+        config.hidden = vec![3];
+        let zero = nn::Mlp::from_parts(vec![4, 3, 4], Activation::Tanh, vec![0.0; 31]).unwrap();
+        let mut model = EnergyModel::new(4, &config, 0);
+        model.net = MlpTrainer::from_net(zero, config.lr).unwrap();
+        let x = Mat::from_fn(3, 4, |i, j| {
+            [
+                [3.0, 4.0, 0.0, 0.0],
+                [0.0, 0.0, 0.0, -1.0],
+                [0.0, 6.0, 8.0, 0.0],
+            ][i][j]
+        });
+        assert_eq!(model.energy(x.as_ref()), [5.0, 1.0, 10.0]);
+        let soft = |v: f64| (1.0 + v.exp()).ln() as f32;
+        for (form, want) in [
+            (RewardForm::Paper, [-5.0, -1.0, -10.0]),
+            (RewardForm::Shifted, [0.0, 4.0, -5.0]),
+            (RewardForm::Hinge, [0.0, 4.0, 0.0]),
+            (RewardForm::SoftHinge, [soft(0.0), soft(4.0), soft(-5.0)]),
+            (RewardForm::Auto, [soft(0.0), soft(4.0), soft(-5.0)]),
+        ] {
+            model.form = form;
+            let got = model.reward(x.as_ref());
+            for (g, w) in got.iter().zip(want) {
+                assert!(
+                    (g - w).abs() <= 1e-6 * w.abs().max(1.0),
+                    "{form:?}: {got:?}"
+                );
+            }
+        }
+    }
+
+    /// The loss of eq. 2 in f64, straight from its definition, for the finite differences.
+    fn margin_loss(x: &Mat<f32>, y: &Mat<f64>, ne: usize, margin: f64) -> f64 {
+        let n = x.nrows();
+        let energy = |i: usize| {
+            (0..x.ncols())
+                .map(|j| (y[(i, j)] - f64::from(x[(i, j)])).powi(2))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let expert = (0..ne).map(energy).sum::<f64>() / ne as f64;
+        let policy = (ne..n).map(|i| (margin - energy(i)).max(0.0)).sum::<f64>() / (n - ne) as f64;
+        expert + policy
+    }
+
+    /// The hand-derived `dL_D/dy` against central differences of `L_D` itself, over every
+    /// output of three expert rows and four policy rows: two below the margin, one above it
+    /// (no gradient) and one reconstructed exactly (`D = 0`: the norm has no gradient there,
+    /// and central differences of the symmetric `[m - |h|]^+` are 0 too). A sign or a factor of
+    /// 2 wrong would give a relative error of 1 or more; the bound is 1e-4.
+    #[test]
+    fn the_margin_loss_gradient_matches_finite_differences() {
+        let config = EbGailConfig {
+            margin: 1.0,
+            ..EbGailConfig::for_family(envs_core::TaskFamily::Basic)
+        };
+        let model = EnergyModel::new(4, &config, 0);
+        let x = batch(7, 4, 0.0, 5);
+        // Reconstruction errors of about 0.2, 0.5 (below the margin) and 2 (above it).
+        let scale = [0.2, 0.3, 0.25, 0.2, 0.15, 1.5, 0.0];
+        let noise = batch(7, 4, 0.0, 6);
+        let y = Mat::from_fn(7, 4, |i, j| x[(i, j)] + scale[i] * noise[(i, j)]);
+        let (mut energies, mut d_out) = (Vec::new(), Mat::new());
+        let loss = model.margin_loss_gradient(x.as_ref(), y.as_ref(), 3, &mut energies, &mut d_out);
         assert!(
-            r_e > 0.0,
-            "the shifted reward is positive where the energy is below the margin"
+            energies[3] < 1.0 && energies[4] < 1.0 && energies[5] > 1.5,
+            "{energies:?}"
         );
+        assert_eq!(energies[6], 0.0);
+        let y64 = Mat::from_fn(7, 4, |i, j| f64::from(y[(i, j)]));
+        assert!((loss - margin_loss(&x, &y64, 3, 1.0)).abs() < 1e-6);
+        let h = 1e-4;
+        let (mut err, mut norm) = (0.0f64, 0.0f64);
+        for i in 0..7 {
+            for j in 0..4 {
+                let mut plus = y64.clone();
+                plus[(i, j)] += h;
+                let mut minus = y64.clone();
+                minus[(i, j)] -= h;
+                let numeric =
+                    (margin_loss(&x, &plus, 3, 1.0) - margin_loss(&x, &minus, 3, 1.0)) / (2.0 * h);
+                let exact = f64::from(d_out[(i, j)]);
+                err += (exact - numeric).powi(2);
+                norm += numeric.powi(2);
+                if i >= 5 {
+                    assert_eq!(exact, 0.0, "row {i} has no gradient");
+                }
+            }
+        }
+        let relative = (err / norm).sqrt();
+        assert!(relative < 1e-4, "relative error {relative}");
+    }
+
+    /// Demonstrations of three one-step episodes, `terminated` of which ended by termination.
+    fn demos(terminated: [bool; 3]) -> Demonstrations {
+        Demonstrations {
+            obs_dim: 1,
+            act_dim: 1,
+            obs: vec![0.0; 3],
+            acts: vec![0.0; 3],
+            rews: vec![0.0; 3],
+            episode_starts: vec![0, 1, 2],
+            episode_terminated: terminated.to_vec(),
+        }
+    }
+
+    /// `Auto` keeps the paper's `-D` where most demonstrations terminate (ending is what the
+    /// expert does) and takes the smooth hinge where they are cut by the time limit.
+    #[test]
+    fn auto_is_the_paper_form_for_terminating_and_the_soft_hinge_for_time_limited_demos() {
+        let config = AdversarialConfig::for_family(envs_core::TaskFamily::Basic);
+        let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
+        assert_eq!(resolve([true, true, false]), RewardForm::Paper);
+        assert_eq!(resolve([true, false, false]), RewardForm::SoftHinge);
+        assert_eq!(resolve([false; 3]), RewardForm::SoftHinge);
     }
 
     #[test]
-    fn the_paper_reward_is_minus_the_energy() {
-        let mut config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
-        config.reward = RewardForm::Paper;
-        let model = EnergyModel::new(4, &config, 0);
-        let x = batch(5, 4, 0.5, 9);
-        let energy = model.energy(x.as_ref());
-        let reward = model.reward(x.as_ref());
-        for (d, r) in energy.iter().zip(&reward) {
-            assert!(*d >= 0.0);
-            assert_eq!(*r, -*d);
+    fn every_field_out_of_range_is_named() {
+        type Edit = fn(&mut EbGailConfig);
+        let cases: [(Edit, &str); 7] = [
+            (|c| c.hidden = vec![100, 0], "hidden"),
+            (|c| c.lr = 0.0, "lr"),
+            (|c| c.lr = f32::NAN, "lr"),
+            (|c| c.margin = -1.0, "margin"),
+            (|c| c.margin = f32::INFINITY, "margin"),
+            (
+                |c| c.adversarial.reward_updates = 0,
+                "adversarial.reward_updates",
+            ),
+            (
+                |c| c.adversarial.trpo.value.hidden = vec![0],
+                "adversarial.trpo.value.hidden",
+            ),
+        ];
+        let ok = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
+        assert!(ok.validate().is_ok());
+        assert!(
+            EbGailConfig::for_family(envs_core::TaskFamily::Locomotion)
+                .validate()
+                .is_ok()
+        );
+        for (edit, field) in cases {
+            let mut config = ok.clone();
+            edit(&mut config);
+            assert_eq!(config.validate().unwrap_err().field, field);
+            assert_eq!(
+                EnergyModel::try_new(4, &config, 0).is_err(),
+                !field.contains('.')
+            );
         }
     }
 }

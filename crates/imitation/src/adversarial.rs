@@ -10,10 +10,14 @@
 //! trpo_step(policy, rollouts, rewards)                          // step 5
 //! ```
 //! Reward models see state-action pairs normalised by running statistics that start from the
-//! expert data and fold in every policy batch ([`InputNormalization::Running`], the default);
-//! frozen expert statistics ([`InputNormalization::Expert`]) made every off-expert state of the
-//! double pendulum a clipped outlier, and EB-GAIL reached a scaled score of 0.07 there instead of
-//! 1.0 (60 iterations, seed 0, 10 trajectories).
+//! expert data and fold in every policy batch ([`InputNormalization::Running`], the default):
+//! frozen expert statistics ([`InputNormalization::Expert`]) make every off-expert state of a
+//! task whose expert states are tightly bunched a clipped outlier, which flattens the reward
+//! (measured on the double pendulum in `docs/lab-notes.md`).
+//!
+//! The policy step is [`trpo`]'s, with the config's `trpo.entropy_coef`: 0 by default, so the
+//! paper's entropy term `lambda H(pi)` of Algorithm 1 step 5 is off for every learner (GAIL's
+//! code has none either; `docs/defaults.md` measures 0.01 against it).
 //!
 //! ## Absorbing states
 //! On a task that can terminate, a learned reward's sign is a bias of its own: positive
@@ -49,10 +53,11 @@
 //!   neither pay nor cost (`trpo`'s test
 //!   `with_one_reward_everywhere_termination_neither_pays_nor_costs`).
 //! - With absorbing states, `Auto` reward forms resolve as for demonstrations that do not
-//!   terminate ([`AdversarialConfig::auto_reward_pays_for_ending`]).
+//!   terminate ([`AdversarialConfig::resolve_auto`]).
 
 use envs_core::{Env, EnvSpec, TaskFamily, VecEnv};
 use faer::{Mat, MatRef};
+use nn::check::{self, ConfigError};
 use nn::{Normalizer, NormalizerConfig};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
@@ -213,35 +218,50 @@ impl AdversarialConfig {
     pub fn auto_reward_pays_for_ending(&self, demos: &Demonstrations) -> bool {
         !self.absorbing && demos.mostly_terminated()
     }
+
+    /// `form`, or if it is `Auto` the form [`AdversarialConfig::auto_reward_pays_for_ending`]
+    /// picks for these demonstrations: the one rule GAIL, EB-GAIL and GCL resolve `Auto` by.
+    pub fn resolve_auto<F: AutoRewardForm>(&self, form: F, demos: &Demonstrations) -> F {
+        if form != F::AUTO {
+            form
+        } else if self.auto_reward_pays_for_ending(demos) {
+            F::PAYS_FOR_ENDING
+        } else {
+            F::PAYS_FOR_LIVING
+        }
+    }
+
+    /// Checks every field, naming the first one outside its range (`trpo.*` for the policy
+    /// step's).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::at_least_one("minibatch", self.minibatch)?;
+        check::at_least_one("reward_updates", self.reward_updates)?;
+        check::at_least_one("expert_thinning", self.expert_thinning)?;
+        self.trpo.validate().map_err(|e| e.within("trpo"))?;
+        // The absorbing state's value is r_abs / (1 - gamma).
+        if self.absorbing && self.trpo.gamma >= 1.0 {
+            return Err(ConfigError::new(
+                "trpo.gamma",
+                "below 1 with absorbing states (the absorbing state is worth r / (1 - gamma))",
+                self.trpo.gamma,
+            ));
+        }
+        Ok(())
+    }
 }
 
-/// Checks the settings GAIL's and GCL's reward networks share (step size, hidden widths, the
-/// adversarial loop), naming the first unusable one.
-///
-/// # Errors
-/// [`LearnerError::Config`] for `learner`, naming the field and the fix.
-pub fn validate_reward_network(
-    learner: &'static str,
-    hidden: &[usize],
-    lr: f32,
-    adversarial: &AdversarialConfig,
-) -> Result<(), LearnerError> {
-    let bad = |reason: String| Err(LearnerError::Config { learner, reason });
-    if !(lr.is_finite() && lr > 0.0) {
-        return bad(format!("lr must be positive and finite, got {lr}"));
-    }
-    if hidden.contains(&0) {
-        return bad(format!(
-            "hidden layer widths must be positive, got {hidden:?}"
-        ));
-    }
-    if adversarial.minibatch == 0 {
-        return bad("adversarial.minibatch must be at least 1 (the paper: 64)".into());
-    }
-    if adversarial.reward_updates == 0 {
-        return bad("adversarial.reward_updates must be at least 1 (default 10)".into());
-    }
-    Ok(())
+/// A reward model's choice of reward form, whose `Auto` variant
+/// [`AdversarialConfig::resolve_auto`] resolves from the demonstrations.
+pub trait AutoRewardForm: Copy + PartialEq {
+    /// The variant to resolve.
+    const AUTO: Self;
+    /// What `Auto` becomes where ending episodes should pay: a never-positive reward.
+    const PAYS_FOR_ENDING: Self;
+    /// What `Auto` becomes elsewhere: a never-negative reward, so staying alive never costs.
+    const PAYS_FOR_LIVING: Self;
 }
 
 /// An adversarial imitation learner: the shared loop around one [`RewardModel`].
@@ -273,7 +293,9 @@ impl<R: RewardModel> Adversarial<R> {
     /// Builds the learner for `ctx` around `reward_model`.
     ///
     /// # Errors
-    /// [`LearnerError::Config`] if the demonstrations are empty or a setting is zero.
+    /// [`LearnerError::Config`] if the demonstrations are empty or a setting is out of range
+    /// ([`AdversarialConfig::validate`]; the field is named as in the learner's config,
+    /// `adversarial.*`).
     pub fn new(
         reward_model: R,
         config: AdversarialConfig,
@@ -284,11 +306,9 @@ impl<R: RewardModel> Adversarial<R> {
             learner: name,
             reason,
         };
-        if config.minibatch == 0 || config.expert_thinning == 0 {
-            return Err(bad(
-                "minibatch and expert_thinning must be at least 1".into()
-            ));
-        }
+        config
+            .validate()
+            .map_err(|e| bad(e.within("adversarial").to_string()))?;
         let mut rng = nn::Rng::seed_from_u64(envs_core::derive_seed(ctx.seed, 1));
         let mut expert = ctx.demos.thinned_pairs(config.expert_thinning, &mut rng);
         if expert.is_empty() {
@@ -317,12 +337,14 @@ impl<R: RewardModel> Adversarial<R> {
             envs_core::derive_seed(ctx.seed, 2),
             move || make(),
         );
-        let agent = Agent::new(
+        let agent = Agent::try_new(
             ctx.spec.obs_dim,
             ctx.spec.act_dim,
             &config.trpo,
             envs_core::derive_seed(ctx.seed, 3),
-        );
+        )
+        // The config is valid by now, so only the task's dimensions can be refused here.
+        .map_err(|e| bad(e.to_string()))?;
         Ok(Self {
             steps_per_env: steps_per_env(&envs, ctx.steps_per_iteration),
             reward_model,
@@ -675,21 +697,29 @@ mod tests {
 
     const SEED: u64 = 11;
 
-    fn probe_learner(terminated: [bool; 3], absorbing: bool) -> Adversarial<Probe> {
+    /// Cart-pole with `demos(terminated)`, 40 steps per iteration on 2 copies.
+    fn context(terminated: [bool; 3]) -> LearnerContext {
         let spec = envs::make("cartpole").unwrap().spec().clone();
-        let ctx = LearnerContext {
+        LearnerContext {
             spec,
             demos: demos(terminated),
             seed: SEED,
             steps_per_iteration: 40,
             num_envs: 2,
             make_env: Arc::new(|| Box::new(envs::make("cartpole").unwrap()) as Box<dyn Env>),
-        };
+        }
+    }
+
+    fn learner<R: RewardModel>(model: R, terminated: [bool; 3], absorbing: bool) -> Adversarial<R> {
         let config = AdversarialConfig {
             absorbing,
             ..AdversarialConfig::for_family(TaskFamily::Basic)
         };
-        Adversarial::new(Probe, config, &ctx).unwrap()
+        Adversarial::new(model, config, &context(terminated)).unwrap()
+    }
+
+    fn probe_learner(terminated: [bool; 3], absorbing: bool) -> Adversarial<Probe> {
+        learner(Probe, terminated, absorbing)
     }
 
     /// The expert pairs the driver thins from `demos(terminated)` (its first draws).
@@ -874,6 +904,259 @@ mod tests {
         assert_eq!(
             (config.reward_input_dim(&spec), on.reward_input_dim(&spec)),
             (5, 6)
+        );
+    }
+
+    /// A stand-in for a reward model's form enum.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Form {
+        Auto,
+        Ending,
+        Living,
+        Other,
+    }
+
+    impl AutoRewardForm for Form {
+        const AUTO: Self = Form::Auto;
+        const PAYS_FOR_ENDING: Self = Form::Ending;
+        const PAYS_FOR_LIVING: Self = Form::Living;
+    }
+
+    /// `Auto` takes the form that pays for ending where most demonstrations terminate (2 of 3)
+    /// and the one that pays for living where most are cut by the time limit (1 of 3, or none);
+    /// with absorbing states always the latter; any other form is kept as it is.
+    #[test]
+    fn auto_resolves_from_how_the_demonstrations_end() {
+        let off = AdversarialConfig::for_family(TaskFamily::Basic);
+        let on = AdversarialConfig {
+            absorbing: true,
+            ..off.clone()
+        };
+        let terminating = demos([true, true, false]);
+        let time_limited = demos([true, false, false]);
+        let never = demos([false; 3]);
+        assert_eq!(off.resolve_auto(Form::Auto, &terminating), Form::Ending);
+        assert_eq!(off.resolve_auto(Form::Auto, &time_limited), Form::Living);
+        assert_eq!(off.resolve_auto(Form::Auto, &never), Form::Living);
+        assert_eq!(on.resolve_auto(Form::Auto, &terminating), Form::Living);
+        for form in [Form::Ending, Form::Living, Form::Other] {
+            for demos in [&terminating, &never] {
+                assert_eq!(off.resolve_auto(form, demos), form);
+                assert_eq!(on.resolve_auto(form, demos), form);
+            }
+        }
+    }
+
+    /// Each setting outside its range is refused by `Adversarial::new` with a config error that
+    /// names it as the learner's config spells it (what `--set LEARNER.FIELD=...` takes),
+    /// before any network is built: zero widths in the policy or value network no longer reach
+    /// nn's panic.
+    #[test]
+    fn a_setting_out_of_range_is_a_config_error_naming_its_path() {
+        type Edit = fn(&mut AdversarialConfig);
+        let cases: [(Edit, &str); 16] = [
+            (|c| c.minibatch = 0, "adversarial.minibatch"),
+            (|c| c.reward_updates = 0, "adversarial.reward_updates"),
+            (|c| c.expert_thinning = 0, "adversarial.expert_thinning"),
+            (
+                |c| c.trpo.policy_hidden = vec![0],
+                "adversarial.trpo.policy_hidden",
+            ),
+            (
+                |c| c.trpo.value.hidden = vec![0],
+                "adversarial.trpo.value.hidden",
+            ),
+            (|c| c.trpo.value.epochs = 0, "adversarial.trpo.value.epochs"),
+            (|c| c.trpo.value.lr = f32::NAN, "adversarial.trpo.value.lr"),
+            (|c| c.trpo.max_kl = 0.0, "adversarial.trpo.max_kl"),
+            (|c| c.trpo.max_kl = f64::INFINITY, "adversarial.trpo.max_kl"),
+            (|c| c.trpo.gamma = 1.5, "adversarial.trpo.gamma"),
+            (|c| c.trpo.lambda = -0.1, "adversarial.trpo.lambda"),
+            (
+                |c| c.trpo.cg_iterations = 0,
+                "adversarial.trpo.cg_iterations",
+            ),
+            (
+                |c| c.trpo.fisher_fraction = 0.0,
+                "adversarial.trpo.fisher_fraction",
+            ),
+            (
+                |c| c.trpo.fisher_fraction = 1.5,
+                "adversarial.trpo.fisher_fraction",
+            ),
+            (
+                |c| c.trpo.entropy_coef = f64::NAN,
+                "adversarial.trpo.entropy_coef",
+            ),
+            (
+                |c| {
+                    c.absorbing = true;
+                    c.trpo.gamma = 1.0;
+                },
+                "adversarial.trpo.gamma",
+            ),
+        ];
+        let ctx = context([true, false, true]);
+        let ok = AdversarialConfig::for_family(TaskFamily::Basic);
+        assert!(ok.validate().is_ok());
+        assert!(
+            AdversarialConfig::for_family(TaskFamily::Locomotion)
+                .validate()
+                .is_ok()
+        );
+        for (edit, field) in cases {
+            let mut config = ok.clone();
+            edit(&mut config);
+            let direct = config.validate().unwrap_err();
+            assert_eq!(format!("adversarial.{}", direct.field), field);
+            match Adversarial::new(Probe, config, &ctx) {
+                Err(LearnerError::Config { learner, reason }) => {
+                    assert_eq!(learner, "probe");
+                    assert!(reason.starts_with(&format!("{field} must be")), "{reason}");
+                }
+                Err(other) => panic!("{field}: expected a config error, got {other}"),
+                Ok(_) => panic!("{field}: accepted"),
+            }
+        }
+        // gamma = 1 is a valid discount without absorbing states.
+        let mut undiscounted = ok;
+        undiscounted.trpo.gamma = 1.0;
+        assert!(undiscounted.validate().is_ok());
+    }
+
+    /// What one reward-model update was handed.
+    struct Seen {
+        policy: Mat<f32>,
+        expert: Mat<f32>,
+        policy_log_prob: Vec<f32>,
+        expert_log_prob: Vec<f32>,
+        demo_log_prob: Option<(Vec<f32>, Vec<f32>)>,
+    }
+
+    /// Records every update; its loss is the number of updates so far.
+    #[derive(Default)]
+    struct Recorder {
+        seen: Vec<Seen>,
+    }
+
+    impl RewardModel for Recorder {
+        fn name(&self) -> &'static str {
+            "recorder"
+        }
+        fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
+            self.seen.push(Seen {
+                policy: batch.policy.to_owned(),
+                expert: batch.expert.to_owned(),
+                policy_log_prob: batch.policy_log_prob.to_vec(),
+                expert_log_prob: batch.expert_log_prob.to_vec(),
+                demo_log_prob: batch
+                    .demo_log_prob
+                    .map(|d| (d.policy.to_vec(), d.expert.to_vec())),
+            });
+            RewardModelStats {
+                loss: self.seen.len() as f64,
+                ..RewardModelStats::default()
+            }
+        }
+        fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+            vec![0.0; inputs.nrows()]
+        }
+    }
+
+    /// The index of the row of `m` that is bitwise `row`.
+    fn find_row(m: MatRef<'_, f32>, row: &[f32]) -> Option<usize> {
+        (0..m.nrows()).find(|&i| (0..m.ncols()).all(|j| m[(i, j)].to_bits() == row[j].to_bits()))
+    }
+
+    /// Raw `(s, a)` of the pairs `rows` picked from `obs` and `acts`; a row past the pairs (an
+    /// absorbing one) is the zero state and action.
+    fn gathered(obs: &[f32], acts: &[f32], rows: &[usize], od: usize) -> (Mat<f32>, Mat<f32>) {
+        let n = acts.len();
+        let o = Mat::from_fn(rows.len(), od, |r, j| {
+            if rows[r] < n {
+                obs[rows[r] * od + j]
+            } else {
+                0.0
+            }
+        });
+        let a = Mat::from_fn(
+            rows.len(),
+            1,
+            |r, _| if rows[r] < n { acts[rows[r]] } else { 0.0 },
+        );
+        (o, a)
+    }
+
+    /// `reward_updates` updates, each of `minibatch` rows per side: policy rows drawn from the
+    /// batch's normalised inputs (absorbing rows included), expert rows from the normalised
+    /// expert pairs, and beside every row its log-probability under the current policy and
+    /// under the demonstrations' density, of that row's own raw state and action (the zero
+    /// pair for an absorbing row) under each one's own observation statistics. The update
+    /// returns the last update's statistics.
+    #[test]
+    fn every_reward_update_gets_matching_rows_and_log_probabilities() {
+        let mut learner = learner(Recorder::default(), [true, false, true], true);
+        // A density unlike the policy, with observation statistics of its own.
+        let mut density = learner.snapshot();
+        density.policy.log_std_mut()[0] = -1.0;
+        density.obs_normalizer = Normalizer::new(4, NormalizerConfig::default());
+        density
+            .obs_normalizer
+            .update(Mat::from_fn(3, 4, |i, j| (i * 4 + j) as f32).as_ref());
+        learner.set_demo_density(density.clone()).unwrap();
+        let batch = batch();
+        let inputs = learner.policy_inputs(&batch);
+        let stats = learner.update_reward_model(&batch, inputs.as_ref());
+        let (mb, updates) = (learner.config.minibatch, learner.config.reward_updates);
+        assert_eq!(stats.loss, updates as f64);
+        let seen = &learner.reward_model().seen;
+        assert_eq!(seen.len(), updates);
+        let mut expert_raw = learner.expert_raw.clone();
+        learner
+            .input_normalizer
+            .normalize(expert_raw.as_mut().subcols_mut(0, 5));
+        let log_prob = |snapshot: &PolicySnapshot, (obs, act): (Mat<f32>, Mat<f32>)| {
+            let mut obs = obs;
+            snapshot.obs_normalizer.normalize(obs.as_mut());
+            snapshot.policy.log_prob(obs.as_ref(), act.as_ref())
+        };
+        let policy = PolicySnapshot {
+            policy: learner.agent.policy.clone(),
+            obs_normalizer: learner.agent.obs_normalizer.clone(),
+        };
+        let mut absorbing_rows = 0;
+        for update in seen {
+            assert_eq!((update.policy.nrows(), update.expert.nrows()), (mb, mb));
+            let rows_of = |side: &Mat<f32>, from: MatRef<'_, f32>| -> Vec<usize> {
+                (0..mb)
+                    .map(|r| {
+                        let row: Vec<f32> = (0..6).map(|j| side[(r, j)]).collect();
+                        find_row(from, &row).expect("a row of the batch")
+                    })
+                    .collect()
+            };
+            let p = rows_of(&update.policy, inputs.as_ref());
+            let e = rows_of(&update.expert, expert_raw.as_ref());
+            absorbing_rows += p.iter().filter(|&&i| i >= batch.len()).count();
+            let p_pairs = || gathered(&batch.obs, &batch.acts, &p, 4);
+            let e_pairs = || gathered(&learner.expert.obs, &learner.expert.acts, &e, 4);
+            let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(
+                bits(&update.policy_log_prob),
+                bits(&log_prob(&policy, p_pairs()))
+            );
+            assert_eq!(
+                bits(&update.expert_log_prob),
+                bits(&log_prob(&policy, e_pairs()))
+            );
+            let (demo_p, demo_e) = update.demo_log_prob.as_ref().expect("a density was set");
+            assert_eq!(bits(demo_p), bits(&log_prob(&density, p_pairs())));
+            assert_eq!(bits(demo_e), bits(&log_prob(&density, e_pairs())));
+            assert_ne!(demo_p, &update.policy_log_prob);
+        }
+        assert!(
+            absorbing_rows > 0,
+            "no absorbing row drawn in {updates} updates"
         );
     }
 }

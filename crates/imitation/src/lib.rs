@@ -17,8 +17,8 @@ mod learner;
 pub mod npz;
 
 pub use adversarial::{
-    Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch, RewardModel,
-    absorbing_pairs_matrix, absorbing_state_value, pairs_matrix, validate_reward_network,
+    Adversarial, AdversarialConfig, AutoRewardForm, DemoLogProb, InputNormalization, RewardBatch,
+    RewardModel, absorbing_pairs_matrix, absorbing_state_value, pairs_matrix,
 };
 pub use demonstrations::{DemoError, Demonstrations, Pairs};
 pub use evaluation::{
