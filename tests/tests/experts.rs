@@ -12,8 +12,61 @@ fn experts_dir() -> PathBuf {
 /// Episodes re-run per expert: the first seeds of its recorded 50-episode evaluation.
 const EPISODES: usize = 5;
 
+/// Whether this CPU takes the floating-point paths of the machine on which every committed
+/// expert was checked to reproduce its recorded returns bit for bit (an x86-64 Sapphire
+/// Rapids Xeon). An evaluation runs one observation at a time, which never reaches faer's
+/// kernels (`nn::mlp::SMALL_BATCH`), nn's activation kernels give the same bits at every SIMD
+/// level (tested in nn), and rapier runs with `enhanced-determinism`; what is left is the C
+/// library's `exp`/`sin`/`cos`, whose x86-64 variants glibc picks by AVX2 and FMA.
+fn same_float_paths_as_the_recording() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// The episodes whose return is not bitwise the recorded one: `(episode, now, then)`.
+fn mismatches(now: &[f64], recorded: &[f64]) -> Vec<(usize, f64, f64)> {
+    now.iter()
+        .zip(recorded)
+        .enumerate()
+        .filter(|(_, (a, b))| a.to_bits() != b.to_bits())
+        .map(|(i, (&a, &b))| (i, a, b))
+        .collect()
+}
+
+fn evaluate_expert(expert: &Expert, snapshot: &imitation::PolicySnapshot, task: &str) -> Vec<f64> {
+    evaluate(
+        snapshot,
+        || envs::make(task).unwrap(),
+        EPISODES,
+        expert.meta.expert.first_seed,
+        ActionMode::Deterministic,
+    )
+    .unwrap()
+    .returns
+}
+
+/// Every committed expert reproduces the first episodes of its recorded evaluation bit for bit
+/// (where this CPU takes the recording's floating-point paths). Nothing looser discriminates:
+/// measured, the cart-pole expert with every weight scaled by `1 +- 1e-2` changes its returns
+/// by at most 3e-4 of 5,000 (a relative tolerance of 1e-7 would pass it), while a change of
+/// `1 +- 1e-7`, the size of a rounding difference, moves a Hopper or Walker return by 13-26%
+/// (the gait is chaotic). So elsewhere the check falls back to "still an expert": each return
+/// within 3 standard deviations of the recorded mean (at least 1% of it).
 #[test]
 fn committed_experts_load_and_reproduce_their_recorded_returns() {
+    let bitwise = same_float_paths_as_the_recording();
+    if !bitwise {
+        eprintln!(
+            "this CPU lacks AVX2 or FMA: returns are checked against the recorded spread, not bit \
+             for bit"
+        );
+    }
     let mut checked = Vec::new();
     for task in envs::task_names() {
         let dir = experts_dir().join(task);
@@ -38,30 +91,56 @@ fn committed_experts_load_and_reproduce_their_recorded_returns() {
             "{task}: demonstrations hold {stored} trajectories"
         );
 
-        let first_seed = expert.meta.expert.first_seed;
-        let eval = evaluate(
-            &expert.snapshot,
-            || envs::make(task).unwrap(),
-            EPISODES,
-            first_seed,
-            ActionMode::Deterministic,
-        )
-        .unwrap();
+        let now = evaluate_expert(&expert, &expert.snapshot, task);
         let recorded = &expert.meta.expert.returns[..EPISODES];
-        let scale = expert.meta.expert.mean.abs().max(1.0);
-        for (i, (&now, &then)) in eval.returns.iter().zip(recorded).enumerate() {
-            // Bitwise on the machine that recorded them; the tolerance only allows for another
-            // CPU's floating-point paths in faer's kernels.
+        if bitwise {
+            let wrong = mismatches(&now, recorded);
             assert!(
-                (now - then).abs() <= 0.02 * scale,
-                "{task}: episode {i} returned {now}, the recorded evaluation {then}"
+                wrong.is_empty(),
+                "{task}: (episode, return now, recorded return) {wrong:?}: the policy, the task \
+                 or the evaluation changed (or the C library did: then re-record the experts)"
             );
+        } else {
+            let (mean, std) = (expert.meta.expert.mean, expert.meta.expert.std);
+            let band = (3.0 * std).max(0.01 * mean.abs());
+            for (i, &r) in now.iter().enumerate() {
+                assert!(
+                    (r - mean).abs() <= band,
+                    "{task}: episode {i} returned {r}, the recorded evaluation {mean} +- {std}"
+                );
+            }
         }
         checked.push(task);
     }
     assert!(
         checked.contains(&"cartpole"),
         "the cart-pole expert must be committed (checked: {checked:?})"
+    );
+}
+
+/// The bitwise check tells the committed cart-pole expert from a slightly different policy
+/// that balances just as well: every weight scaled by `1 +- 1e-4` (alternating) moves the
+/// returns of 4 of the 5 episodes by about 1e-6, invisible at the old 2% tolerance (+-100).
+#[test]
+fn a_slightly_perturbed_expert_does_not_reproduce_the_recorded_returns() {
+    if !same_float_paths_as_the_recording() {
+        return;
+    }
+    let spec = envs::make("cartpole").unwrap().spec().clone();
+    let expert = Expert::load(&experts_dir().join("cartpole"), &spec).unwrap();
+    let mut perturbed = expert.snapshot.clone();
+    let mut params = perturbed.policy.params();
+    for (i, p) in params.iter_mut().enumerate() {
+        *p *= if i % 2 == 0 { 1.0 + 1e-4 } else { 1.0 - 1e-4 };
+    }
+    perturbed.policy.set_params(&params);
+    let now = evaluate_expert(&expert, &perturbed, "cartpole");
+    let recorded = &expert.meta.expert.returns[..EPISODES];
+    let wrong = mismatches(&now, recorded);
+    assert!(wrong.len() >= 3, "only {wrong:?} differ");
+    assert!(
+        wrong.iter().all(|&(_, a, b)| (a - b).abs() < 1e-3),
+        "{wrong:?}: still balancing"
     );
 }
 
