@@ -70,12 +70,9 @@ fn product(out: MatMut<'_, f32>, accum: Accum, a: MatRef<'_, f32>, b: MatRef<'_,
 ///
 /// faer's x86 GEMM kernels return with them dirty, and until something clears them every
 /// legacy-SSE instruction that follows pays for the mixed state: all code compiled for the
-/// baseline target, rapier's physics and libm's callers among it. Measured on this project's
-/// machine (a Sapphire Rapids Xeon; `cargo run --release -p nn --example upper_state`): a loop
-/// of `f32::exp` calls took about 140 ns per call after one product and 2.6-2.8 ns before it or
-/// after a `vzeroupper` with the machine idle; 166 ns against 3.5-4.8 ns with the other core
-/// busy. Clearing takes a few cycles and
-/// changes no value.
+/// baseline target, rapier's physics and libm's callers among it (a `f32::exp` about 50 times
+/// slower; measured in `docs/performance.md`, `cargo run --release -p nn --example
+/// upper_state`). Clearing takes a few cycles and changes no value.
 #[inline]
 pub fn clear_upper_vector_state() {
     #[cfg(target_arch = "x86_64")]

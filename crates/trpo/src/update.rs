@@ -22,9 +22,8 @@ pub struct TrpoConfig {
     pub max_kl: f64,
     /// The line search accepts a step whose measured KL is at most `kl_slack * max_kl`.
     /// Default 1.5, as OpenAI baselines' TRPO: the full step is scaled so that the *quadratic*
-    /// model of the KL equals `max_kl`, and on cart-pole the measured KL of that step came out
-    /// 0.0105-0.0108 for `max_kl` 0.01; a strict bound then always halved the step, learning
-    /// half as fast for no gain in stability.
+    /// model of the KL equals `max_kl`, its measured KL often comes out a few percent above it,
+    /// and a strict bound then halves those steps (`ARCHITECTURE.md`, "Decisions and why").
     pub kl_slack: f64,
     /// Conjugate-gradient iterations for the natural gradient. Default 10.
     pub cg_iterations: usize,
