@@ -56,6 +56,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::activation::Activation;
+use crate::check::{self, ConfigError};
 use crate::io::{self, NnError, Persist};
 
 /// `out = alpha * a * b` (or `out += ...`) by faer on this thread, then
@@ -69,12 +70,9 @@ fn product(out: MatMut<'_, f32>, accum: Accum, a: MatRef<'_, f32>, b: MatRef<'_,
 ///
 /// faer's x86 GEMM kernels return with them dirty, and until something clears them every
 /// legacy-SSE instruction that follows pays for the mixed state: all code compiled for the
-/// baseline target, rapier's physics and libm's callers among it. Measured on this project's
-/// machine (a Sapphire Rapids Xeon; `cargo run --release -p nn --example upper_state`): a loop
-/// of `f32::exp` calls took about 140 ns per call after one product and 2.6-2.8 ns before it or
-/// after a `vzeroupper` with the machine idle; 166 ns against 3.5-4.8 ns with the other core
-/// busy. Clearing takes a few cycles and
-/// changes no value.
+/// baseline target, rapier's physics and libm's callers among it (a `f32::exp` about 50 times
+/// slower; measured in `docs/performance.md`, `cargo run --release -p nn --example
+/// upper_state`). Clearing takes a few cycles and changes no value.
 #[inline]
 pub fn clear_upper_vector_state() {
     #[cfg(target_arch = "x86_64")]
@@ -284,11 +282,26 @@ impl Mlp {
     /// network.
     ///
     /// # Panics
-    /// If `config.sizes` has fewer than two entries or a zero entry.
+    /// If `config` is unusable ([`Mlp::try_new`] says why); for sizes that come from a file or
+    /// a flag, call [`Mlp::try_new`].
     pub fn new(config: &MlpConfig, rng: &mut crate::Rng) -> Self {
-        if let Err(what) = check_sizes(&config.sizes) {
-            panic!("Mlp::new: {what}");
+        Self::try_new(config, rng).unwrap_or_else(|e| panic!("Mlp::new: {e}"))
+    }
+
+    /// [`Mlp::new`] for a config that may be unusable. Draws nothing from `rng` when it is.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming `sizes` if there are fewer than two or one is 0, or `scale_last`
+    /// if it is not finite.
+    pub fn try_new(config: &MlpConfig, rng: &mut crate::Rng) -> Result<Self, ConfigError> {
+        if let Some(rule) = size_rule_broken(&config.sizes) {
+            return Err(ConfigError::new(
+                "sizes",
+                rule,
+                format_args!("{:?}", config.sizes),
+            ));
         }
+        check::finite("scale_last", config.scale_last)?;
         let sizes = config.sizes.clone();
         let mut params = Vec::with_capacity(count_params(&sizes));
         let layers = sizes.len() - 1;
@@ -306,11 +319,11 @@ impl Mlp {
             }
             params.extend(std::iter::repeat_n(0.0, fan_out));
         }
-        Self {
+        Ok(Self {
             sizes,
             activation: config.activation,
             params,
-        }
+        })
     }
 
     /// A network from its parts, e.g. weights computed elsewhere.
@@ -672,16 +685,22 @@ impl Mlp {
     }
 }
 
-fn check_sizes(sizes: &[usize]) -> Result<(), String> {
+/// What `sizes` must be, if it is not.
+fn size_rule_broken(sizes: &[usize]) -> Option<&'static str> {
     if sizes.len() < 2 {
-        return Err(format!(
-            "need at least an input and an output size, got {sizes:?}"
-        ));
+        Some("at least an input and an output width")
+    } else if sizes.contains(&0) {
+        Some("positive layer widths")
+    } else {
+        None
     }
-    if sizes.contains(&0) {
-        return Err(format!("layer sizes must be positive, got {sizes:?}"));
+}
+
+fn check_sizes(sizes: &[usize]) -> Result<(), String> {
+    match size_rule_broken(sizes) {
+        Some(rule) => Err(format!("layer sizes must be {rule}, got {sizes:?}")),
+        None => Ok(()),
     }
-    Ok(())
 }
 
 fn count_params(sizes: &[usize]) -> usize {
