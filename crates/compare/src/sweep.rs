@@ -253,6 +253,18 @@ enum LearnerConfig {
     EbGail(ebgail::EbGailConfig),
 }
 
+impl LearnerConfig {
+    /// The learner's own range checks (its fields and the TRPO config inside it).
+    fn validate(&self) -> Result<(), nn::ConfigError> {
+        match self {
+            LearnerConfig::Bc(c) => c.validate(),
+            LearnerConfig::Gcl(c) => c.validate(),
+            LearnerConfig::Gail(c) => c.validate(),
+            LearnerConfig::EbGail(c) => c.validate(),
+        }
+    }
+}
+
 /// The config of the learner called `name` (see [`LEARNERS`]).
 ///
 /// # Errors
@@ -365,7 +377,20 @@ pub fn check_overrides(settings: &SweepSettings) -> Result<Vec<Override>> {
         .spec()
         .family;
     for learner in &settings.learners {
-        learner_config(learner, family, &parsed)?;
+        let config = learner_config(learner, family, &parsed)?;
+        // The learners' own range checks, run here so that a bad `--set` fails in the first
+        // second, not when its first run starts an hour into the sweep.
+        if let Err(e) = config.validate() {
+            let flagged = parsed.iter().find(|o| {
+                &o.learner == learner
+                    && (e.field == o.path.join(".")
+                        || e.field.starts_with(&format!("{}.", o.path.join("."))))
+            });
+            if let Some(o) = flagged {
+                bail!("--set {}: {learner}.{e}", o.text);
+            }
+            bail!("{learner}'s config (its defaults and any --set flags): {e}");
+        }
     }
     Ok(parsed)
 }

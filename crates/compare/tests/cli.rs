@@ -463,7 +463,7 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 18] = [
+    let cases: [(&[&str], &str); 23] = [
         (
             &["--task", "cartpole", "--shard", "3/3"],
             "expected K/N with 0 <= K < N",
@@ -493,6 +493,41 @@ fn bad_input_names_the_problem_and_the_fix() {
         (
             &["--task", "cartpole", "--budget=0"],
             "invalid value '0' for '--budget",
+        ),
+        (
+            &["--task", "cartpole", "--set", "ebgail.hidden=[100,0]"],
+            "ebgail.hidden must be a list of positive layer widths, got [100, 0]",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--set",
+                "gail.adversarial.trpo.value.hidden=[0]",
+            ],
+            "gail.adversarial.trpo.value.hidden must be a list of positive layer widths",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--set",
+                "gcl.adversarial.trpo.max_kl=0",
+            ],
+            "gcl.adversarial.trpo.max_kl must be positive and finite, got 0",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--set",
+                "ebgail.adversarial.trpo.gamma=1.5",
+            ],
+            "ebgail.adversarial.trpo.gamma must be in [0, 1], got 1.5",
+        ),
+        (
+            &["--task", "cartpole", "--set", "bc.lr=-1"],
+            "bc.lr must be positive and finite, got -1",
         ),
         (
             &["--task", "cartpole", "--seeds", "0"],
