@@ -192,6 +192,11 @@ impl RunTime {
         t.reward_model += weight * u.reward_model;
         t.relabel += weight * u.relabel;
         t.trpo += weight * u.trpo;
+        let (p, q) = (&mut t.trpo_parts, &u.trpo_parts);
+        p.advantages += weight * q.advantages;
+        p.natural_gradient += weight * q.natural_gradient;
+        p.line_search += weight * q.line_search;
+        p.value_fit += weight * q.value_fit;
         self.evaluation += weight * o.evaluation;
     }
 }

@@ -61,9 +61,7 @@ use nn::check::{self, ConfigError};
 use nn::{Normalizer, NormalizerConfig};
 use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
-use trpo::{
-    Agent, Boundary, Rollouts, TrpoConfig, collect, steps_per_env, trpo_step_with_terminal_value,
-};
+use trpo::{Agent, Boundary, Rollouts, TrpoConfig, collect, steps_per_env, trpo_step_timed};
 
 use crate::{
     Demonstrations, IterationReport, Learner, LearnerContext, LearnerError, Pairs, PolicySnapshot,
@@ -556,7 +554,7 @@ impl<R: RewardModel> Learner for Adversarial<R> {
         self.time_spent.relabel += lap();
         reward_stats.mean_reward =
             rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / rewards.len().max(1) as f64;
-        let policy = trpo_step_with_terminal_value(
+        let (policy, trpo_parts) = trpo_step_timed(
             &mut self.agent,
             &batch,
             &rewards,
@@ -565,6 +563,7 @@ impl<R: RewardModel> Learner for Adversarial<R> {
             &mut self.rng,
         );
         self.time_spent.trpo += lap();
+        self.time_spent.trpo_parts.add(&trpo_parts);
         let train_return = (!batch.finished.is_empty()).then(|| {
             batch.finished.iter().map(|e| e.episode_return).sum::<f64>()
                 / batch.finished.len() as f64

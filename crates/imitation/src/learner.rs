@@ -157,4 +157,7 @@ pub struct TimeSpent {
     pub relabel: f64,
     /// The policy step: advantages, the value fit, conjugate gradient and the line search.
     pub trpo: f64,
+    /// `trpo` by part (absent from runs recorded before it was split).
+    #[serde(default)]
+    pub trpo_parts: trpo::TrpoSeconds,
 }

@@ -19,7 +19,10 @@ pub use cg::{CgSolution, conjugate_gradient, dot};
 pub use gae::{Advantages, StepEnd, gae, standardize};
 pub use line_search::{LineSearchOutcome, backtracking_line_search};
 pub use rollout::{Boundary, Rollouts, collect, rows_to_mat};
-pub use update::{Agent, TrpoConfig, TrpoStats, trpo_step, trpo_step_with_terminal_value};
+pub use update::{
+    Agent, TrpoConfig, TrpoSeconds, TrpoStats, trpo_step, trpo_step_timed,
+    trpo_step_with_terminal_value,
+};
 pub use value::{ValueConfig, ValueFunction};
 
 use envs_core::{Env, EnvError, VecEnv};

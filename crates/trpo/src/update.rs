@@ -125,6 +125,30 @@ pub struct TrpoStats {
     pub mean_reward: f64,
 }
 
+/// Wall seconds of one TRPO iteration by part, kept apart from [`TrpoStats`], whose contents
+/// are deterministic.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrpoSeconds {
+    /// The baseline's values of the batch and GAE.
+    pub advantages: f64,
+    /// The surrogate's gradient and the conjugate-gradient solve (its Fisher-vector products).
+    pub natural_gradient: f64,
+    /// The line search: a surrogate and a KL per candidate step.
+    pub line_search: f64,
+    /// The value function's refit and the observation statistics' update.
+    pub value_fit: f64,
+}
+
+impl TrpoSeconds {
+    /// Adds `other` part by part.
+    pub fn add(&mut self, other: &TrpoSeconds) {
+        self.advantages += other.advantages;
+        self.natural_gradient += other.natural_gradient;
+        self.line_search += other.line_search;
+        self.value_fit += other.value_fit;
+    }
+}
+
 /// A policy with its observation normaliser and value baseline: everything TRPO updates.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Agent {
@@ -207,6 +231,29 @@ pub fn trpo_step_with_terminal_value(
     config: &TrpoConfig,
     rng: &mut nn::Rng,
 ) -> TrpoStats {
+    trpo_step_timed(agent, batch, rewards, terminal_value, config, rng).0
+}
+
+/// [`trpo_step_with_terminal_value`], also returning where its time went.
+///
+/// # Panics
+/// If `rewards` does not have one entry per step.
+pub fn trpo_step_timed(
+    agent: &mut Agent,
+    batch: &Rollouts,
+    rewards: &[f32],
+    terminal_value: Option<f32>,
+    config: &TrpoConfig,
+    rng: &mut nn::Rng,
+) -> (TrpoStats, TrpoSeconds) {
+    let mut seconds = TrpoSeconds::default();
+    let mut clock = std::time::Instant::now();
+    let mut lap = || {
+        let now = std::time::Instant::now();
+        let elapsed = (now - clock).as_secs_f64();
+        clock = now;
+        elapsed
+    };
     assert_eq!(rewards.len(), batch.len(), "trpo_step: one reward per step");
     let n = batch.len();
     let obs = batch.normalized_obs(&agent.obs_normalizer);
@@ -218,6 +265,7 @@ pub fn trpo_step_with_terminal_value(
     if config.standardize_advantages {
         standardize(&mut advantages);
     }
+    seconds.advantages = lap();
 
     // 2. Gradient of the surrogate at the old policy (ratio = 1 there).
     let old = agent.policy.clone();
@@ -256,6 +304,7 @@ pub fn trpo_step_with_terminal_value(
     let mut fx = vec![0.0f32; g.len()];
     fisher.apply(&cg.x, &mut fx);
     let x_f_x = dot(&cg.x, &fx);
+    seconds.natural_gradient = lap();
 
     // 4. Scale to the trust region and search along the step.
     let mut stats = TrpoStats {
@@ -292,12 +341,14 @@ pub fn trpo_step_with_terminal_value(
         stats.line_search_steps = outcome.candidates;
     }
     stats.entropy = f64::from(agent.policy.entropy());
+    seconds.line_search = lap();
 
     // 5. Baseline and observation statistics for the next iteration.
     stats.value_loss = agent.value.fit(obs.as_ref(), &adv.returns, rng);
     let raw = crate::rollout::rows_to_mat(&batch.obs, batch.obs_dim, None);
     agent.obs_normalizer.update(raw.as_ref());
-    stats
+    seconds.value_fit = lap();
+    (stats, seconds)
 }
 
 /// GAE over `batch` (observations `obs`, already normalised) with the values of `agent`'s
