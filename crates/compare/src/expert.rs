@@ -24,8 +24,10 @@ use trpo::{Agent, TrpoConfig, true_reward_iteration};
 /// Seeds of the evaluations that pick the best policy during training; distinct from the final
 /// evaluation's, so the reported return is not the maximum of noisy estimates.
 const SELECTION_SEED: u64 = 3_000_000;
-/// Seeds of the demonstration episodes.
-const DEMO_SEED: u64 = 2_000_000;
+/// Seeds of the demonstration episodes: the `k`-th sampled episode (rejected ones included) resets
+/// with `DEMO_SEED + k`, so a recorded episode can be replayed (the Python binding does, for the
+/// final observations `demos.npz` does not store).
+pub const DEMO_SEED: u64 = 2_000_000;
 
 /// What "solved" means for a task (issue: experts must be good, not merely better than random).
 #[derive(Clone, Copy, Debug)]

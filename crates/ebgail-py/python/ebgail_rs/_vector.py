@@ -1,0 +1,124 @@
+"""N copies of a task as a ``gymnasium.vector.VectorEnv``, stepped on Rust threads."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from . import _core
+
+try:  # Gymnasium 1.1+
+    from gymnasium.vector import AutoresetMode, VectorEnv
+    from gymnasium.vector.utils import batch_space
+except ImportError:  # Gymnasium 0.29 (what `imitation` 1.0 pins): the single envs still work
+    AutoresetMode = None
+    VectorEnv = object
+
+
+class RustVectorEnv(VectorEnv):
+    """``num_envs`` copies of a task in one Rust ``VecEnv``: each ``step`` moves every copy
+    with the GIL released, on ``threads`` Rust threads (default: every core), reading the
+    actions and writing the observations as whole arrays.
+
+    Autoreset is Gymnasium's same-step mode (``metadata["autoreset_mode"]`` is
+    ``AutoresetMode.SAME_STEP``): a copy whose episode ends is reset within the same ``step``;
+    the returned observation is the new episode's first, and the last one of the episode that
+    ended is in ``infos["final_obs"][i]`` (masked by ``infos["_final_obs"]``) with its info in
+    ``infos["final_info"]``, exactly as Gymnasium's ``SyncVectorEnv(...,
+    autoreset_mode=AutoresetMode.SAME_STEP)`` reports them. This is the mode the Rust learners
+    use; next-step autoreset would need a step that leaves some copies still, which ``VecEnv``
+    does not have.
+
+    Seeding: ``reset(seed=s)`` starts copy ``i``'s ``k``-th episode with
+    ``derive_seed(derive_seed(s, i), k)`` (``ebgail_rs.derive_seed``), so results never depend
+    on the thread count; ``reset()`` draws ``s`` from ``self.np_random``.
+    """
+
+    def __init__(
+        self,
+        task: str,
+        num_envs: int,
+        threads: int | None = None,
+        render_mode: str | None = None,
+    ):
+        if AutoresetMode is None:
+            raise ImportError(
+                "RustVectorEnv follows Gymnasium 1.1+'s VectorEnv API (its autoreset modes); "
+                f"this is gymnasium {gym.__version__}: pip install 'gymnasium>=1.1'"
+            )
+        if render_mode is not None:
+            raise ValueError(
+                f"task `{task}`: render_mode={render_mode!r}; the tasks have no renderer"
+            )
+        single = _core.Task(task)
+        self.task = single.name
+        # Reset properly by the first `reset`; until then the copies are at seed 0.
+        self._vec = _core.VecTask(self.task, num_envs, 0, threads)
+        self.num_envs = num_envs
+        self.single_observation_space = gym.spaces.Box(
+            -np.inf, np.inf, shape=(single.obs_dim,), dtype=np.float32
+        )
+        self.single_action_space = gym.spaces.Box(
+            -1.0, 1.0, shape=(single.act_dim,), dtype=np.float32
+        )
+        self.observation_space = batch_space(self.single_observation_space, num_envs)
+        self.action_space = batch_space(self.single_action_space, num_envs)
+        self.metadata = {
+            "render_modes": [],
+            "render_fps": round(1.0 / single.control_dt),
+            "autoreset_mode": AutoresetMode.SAME_STEP,
+        }
+        self.render_mode = None
+        self.horizon = single.horizon
+
+    @property
+    def threads(self) -> int:
+        """Rust threads the copies are stepped on."""
+        return self._vec.threads
+
+    def reset(
+        self,
+        *,
+        seed: int | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None and not isinstance(seed, (int, np.integer)):
+            raise ValueError(
+                f"seed={seed!r}: RustVectorEnv takes one master seed (an int); copy i's "
+                "episodes are seeded from it by derive_seed, not one seed per copy"
+            )
+        if options:
+            raise ValueError(f"task `{self.task}`: reset takes no options, got {sorted(options)}")
+        super().reset(seed=None if seed is None else int(seed))
+        if seed is None:
+            seed = int(self.np_random.integers(0, 2**64, dtype=np.uint64))
+        return self._vec.reset(int(seed)), {}
+
+    def step(self, actions):
+        actions = np.asarray(actions, dtype=np.float32)
+        obs, rewards, terminated, truncated, final_obs, diverged = self._vec.step(actions)
+        infos: dict[str, Any] = {}
+        done = terminated | truncated
+        if done.any():
+            finished = np.flatnonzero(done)
+            last = np.full(self.num_envs, None, dtype=object)
+            for i in finished:
+                last[i] = final_obs[i]
+            final_info: dict[str, Any] = {}
+            if diverged.any():
+                final_info = {"diverged": diverged.copy(), "_diverged": diverged.copy()}
+            infos = {
+                "final_obs": last,
+                "_final_obs": done.copy(),
+                "final_info": final_info,
+                "_final_info": done,
+            }
+        return obs, rewards, terminated, truncated, infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._vec = None
+
+    def __repr__(self) -> str:
+        return f"RustVectorEnv({self.task!r}, num_envs={self.num_envs}, threads={self.threads})"

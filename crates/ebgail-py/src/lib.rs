@@ -1,0 +1,69 @@
+//! The Python binding of ebgail-rs: the extension module `ebgail_rs._core`.
+//!
+//! The Rust crates stay free of Python; this crate is the only one that knows it. What Python
+//! users import is the package in `python/ebgail_rs/`, which wraps these pieces in Gymnasium's
+//! classes:
+//!
+//! | here | Python |
+//! |---|---|
+//! | [`env::Task`] (one `Checked` task) | `ebgail_rs.RustEnv`, a `gymnasium.Env` |
+//! | [`vector::VecTask`] (`envs::VecEnv` on a rayon pool, GIL released) | `ebgail_rs.RustVectorEnv`, a `gymnasium.vector.VectorEnv` |
+//! | [`demos::demonstrations`] | `ebgail_rs.demonstrations(...)`, numpy arrays and `imitation` trajectories |
+//! | [`compare::run_compare`] (`compare::cli::run`) | `ebgail_rs.compare(...)` |
+//! | [`tasks::TASKS`] (ids, versions, fingerprints) | the Gymnasium registrations `ebgail_rs/Hopper-v1`, ... |
+//! | [`reference`] (loops with no Python inside) | the bitwise tests |
+
+pub mod compare;
+pub mod demos;
+pub mod env;
+pub mod reference;
+pub mod tasks;
+pub mod vector;
+
+use pyo3::prelude::*;
+
+/// The extension module; see the crate's doc.
+#[pymodule]
+mod _core {
+    #[pymodule_export]
+    use super::compare::{default_experts_dir, default_out, learners, run_compare};
+    #[pymodule_export]
+    use super::demos::demonstrations;
+    #[pymodule_export]
+    use super::env::Task;
+    #[pymodule_export]
+    use super::reference::{rollout, vec_rollout};
+    #[pymodule_export]
+    use super::vector::VecTask;
+
+    use super::*;
+
+    /// The seed of sub-stream `stream` of `master` (`envs::derive_seed`): copy `i` of a vector
+    /// env seeded `s` starts its `k`-th episode with `derive_seed(derive_seed(s, i), k)`.
+    #[pyfunction]
+    fn derive_seed(master: u64, stream: u64) -> u64 {
+        envs::derive_seed(master, stream)
+    }
+
+    /// The fingerprint of a task's dynamics as `tasks::fingerprint` computes it in Rust.
+    #[pyfunction]
+    fn fingerprint(task: &str) -> PyResult<u64> {
+        tasks::fingerprint(task).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+    }
+
+    #[pymodule_init]
+    fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
+        let table: Vec<(&str, &str, u32, String, u64)> = tasks::TASKS
+            .iter()
+            .map(|t| (t.task, t.gym_name, t.version, t.gym_id(), t.fingerprint))
+            .collect();
+        m.add("TASKS", table)?;
+        m.add("NAMESPACE", tasks::NAMESPACE)?;
+        m.add("FINGERPRINT_SEED", tasks::FINGERPRINT_SEED)?;
+        m.add("FINGERPRINT_EPISODES", tasks::FINGERPRINT_EPISODES)?;
+        m.add("FINGERPRINT_STEPS", tasks::FINGERPRINT_STEPS)?;
+        m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
+        m.add("DEMO_SEED", ::compare::expert::DEMO_SEED)?;
+        Ok(())
+    }
+}
