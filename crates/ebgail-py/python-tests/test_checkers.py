@@ -9,19 +9,20 @@ from gymnasium.utils.env_checker import check_env
 
 import ebgail_rs
 
-# What check_env says about any unbounded Box observation space (Gymnasium's MuJoCo tasks
-# get the same two lines); every other warning fails the test.
-UNBOUNDED = (
-    "A Box observation space minimum value is -infinity",
-    "A Box observation space maximum value is infinity",
-)
+
+
+def unbounded(message: str) -> bool:
+    """What check_env says about any unbounded Box observation space ("A Box observation
+    space minimum value is -infinity...", and the same of the maximum; Gymnasium's MuJoCo
+    tasks get both). Every other warning fails the tests."""
+    return "A Box observation space m" in message and "infinity" in message
 
 
 def checked(env) -> list[str]:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         check_env(env)
-    return [str(w.message) for w in caught if not any(u in str(w.message) for u in UNBOUNDED)]
+    return [str(w.message) for w in caught if not unbounded(str(w.message))]
 
 
 def test_gymnasium_check_env_passes(task):
