@@ -34,7 +34,7 @@ venv() { # NAME PACKAGES...: a virtual environment with these packages and the w
 echo "== release wheel"
 [[ -x "$venvs/build/bin/maturin" ]] || { python3 -m venv "$venvs/build" && "$venvs/build/bin/pip" install -q maturin==1.16.0; }
 rm -rf "$venvs/wheels"
-"$venvs/build/bin/maturin" build --release -m crates/ebgail-py/Cargo.toml -o "$venvs/wheels"
+"$venvs/build/bin/maturin" build --release -m crates/ebgail-py/Cargo.toml -i python3 -o "$venvs/wheels"
 
 if [[ "$what" != imitation ]]; then
     py=$(venv checks "gymnasium[mujoco]==1.4.0" stable-baselines3==2.9.2 pytest==9.2.0)

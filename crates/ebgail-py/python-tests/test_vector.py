@@ -42,6 +42,8 @@ def test_spaces_metadata_and_make_vec():
     assert terminated.dtype == np.bool_ and truncated.dtype == np.bool_
     envs.close()
     assert envs.closed
+    with pytest.raises(gym.error.ClosedEnvironmentError, match="closed"):
+        envs.step(envs.action_space.sample())
 
 
 def test_same_step_autoreset_reports_what_gymnasiums_sync_vector_env_reports():

@@ -56,6 +56,7 @@ class RustVectorEnv(VectorEnv):
         self.task = single.name
         # Reset properly by the first `reset`; until then the copies are at seed 0.
         self._vec = _core.VecTask(self.task, num_envs, 0, threads)
+        self._threads = self._vec.threads
         self.num_envs = num_envs
         self.single_observation_space = gym.spaces.Box(
             -np.inf, np.inf, shape=(single.obs_dim,), dtype=np.float32
@@ -76,7 +77,7 @@ class RustVectorEnv(VectorEnv):
     @property
     def threads(self) -> int:
         """Rust threads the copies are stepped on."""
-        return self._vec.threads
+        return self._threads
 
     def reset(
         self,
@@ -94,11 +95,16 @@ class RustVectorEnv(VectorEnv):
         super().reset(seed=None if seed is None else int(seed))
         if seed is None:
             seed = int(self.np_random.integers(0, 2**64, dtype=np.uint64))
-        return self._vec.reset(int(seed)), {}
+        return self._open().reset(int(seed)), {}
+
+    def _open(self):
+        if self._vec is None:
+            raise gym.error.ClosedEnvironmentError(f"RustVectorEnv({self.task!r}) is closed")
+        return self._vec
 
     def step(self, actions):
         actions = np.asarray(actions, dtype=np.float32)
-        obs, rewards, terminated, truncated, final_obs, diverged = self._vec.step(actions)
+        obs, rewards, terminated, truncated, final_obs, diverged = self._open().step(actions)
         infos: dict[str, Any] = {}
         done = terminated | truncated
         if done.any():
