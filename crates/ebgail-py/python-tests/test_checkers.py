@@ -99,3 +99,5 @@ def test_unseeded_resets_follow_the_seeded_generator():
     second_again, _ = env.reset()
     assert np.array_equal(first, again) and np.array_equal(second, second_again)
     assert not np.array_equal(first, second)
+    with pytest.raises(ValueError, match="2\\*\\*64"):
+        env.reset(seed=2**64)

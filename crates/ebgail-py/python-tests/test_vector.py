@@ -86,6 +86,8 @@ def test_seeding():
     assert not np.array_equal(a, b)
     with pytest.raises(ValueError, match="one master seed"):
         envs.reset(seed=[1, 2, 3])
+    with pytest.raises(ValueError, match="2\\*\\*64"):
+        envs.reset(seed=-1)
 
 
 def test_bad_actions_move_no_copy():

@@ -52,6 +52,8 @@ class RustEnv(gym.Env):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
+        if seed is not None and not 0 <= seed < 2**64:
+            raise ValueError(f"seed={seed}: reset seeds are in [0, 2**64)")
         super().reset(seed=seed)
         if options:
             raise ValueError(

@@ -90,6 +90,8 @@ class RustVectorEnv(VectorEnv):
                 f"seed={seed!r}: RustVectorEnv takes one master seed (an int); copy i's "
                 "episodes are seeded from it by derive_seed, not one seed per copy"
             )
+        if seed is not None and not 0 <= seed < 2**64:
+            raise ValueError(f"seed={seed}: master seeds are in [0, 2**64)")
         if options:
             raise ValueError(f"task `{self.task}`: reset takes no options, got {sorted(options)}")
         super().reset(seed=None if seed is None else int(seed))
