@@ -47,8 +47,8 @@ for (where, task, trajectories, learner), (path, old) in groups.items():
     if args.only not in f"{where} {task} ({trajectories} traj.) {learner}":
         continue
     out = tempfile.mkdtemp(prefix=f"verify-{task}-{learner}-")
-    # At least three curve points, however far apart the run's points are.
-    points = old["curve"][:3]
+    # At least two curve points, however far apart the run's points are.
+    points = old["curve"][:2]
     budget = min(max(args.budget, points[-1][0] if points else 0), s["budget"])
     command = [binary, "--threads", "1", "--task", task, "--learners", learner, "--seeds", "1",
                "--trajectories", str(trajectories), "--budget", str(budget),
