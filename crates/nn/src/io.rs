@@ -202,3 +202,136 @@ pub fn load<T: Persist>(path: impl AsRef<Path>) -> Result<T, NnError> {
         })?;
     Ok(envelope.data)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Activation, Adam, AdamConfig, Mlp, MlpConfig, Normalizer, NormalizerConfig};
+    use rand::SeedableRng;
+
+    fn temp(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("nn-io-unit-{}", std::process::id()));
+        fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    /// Writes `text` to `name` and loads it as a `T`.
+    fn load_text<T: Persist>(name: &str, text: &str) -> (PathBuf, Result<T, NnError>) {
+        let path = temp(name);
+        fs::write(&path, text).unwrap();
+        let loaded = load(&path);
+        (path, loaded)
+    }
+
+    fn saved_text<T: Persist>(name: &str, value: &T) -> String {
+        let path = temp(name);
+        save(value, &path).unwrap();
+        fs::read_to_string(&path).unwrap()
+    }
+
+    fn mlp_text() -> String {
+        saved_text(
+            "mlp.json",
+            &Mlp::new(
+                &MlpConfig::new(vec![2, 3, 1], Activation::Tanh),
+                &mut crate::Rng::seed_from_u64(0),
+            ),
+        )
+    }
+
+    #[test]
+    fn layer_sizes_whose_parameter_count_overflows_are_inconsistent() {
+        // Counting the parameters of these sizes overflowed (a panic in debug builds).
+        for sizes in [
+            "[18446744073709551615,2]",
+            "[2,18446744073709551615]",
+            "[4294967296,4294967296,1]",
+        ] {
+            let text = mlp_text().replacen("\"sizes\":[2,3,1]", &format!("\"sizes\":{sizes}"), 1);
+            let (path, loaded) = load_text::<Mlp>("huge-sizes.json", &text);
+            let e = loaded.unwrap_err();
+            assert!(matches!(e, NnError::Inconsistent { .. }), "{sizes}: {e}");
+            assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+        }
+    }
+
+    #[test]
+    fn normalisers_that_would_panic_or_give_nan_are_inconsistent() {
+        let mut norm = Normalizer::new(2, NormalizerConfig::default());
+        norm.update(faer::Mat::from_fn(4, 2, |i, j| (i + j) as f32).as_ref());
+        let saved: serde_json::Value =
+            serde_json::from_str(&saved_text("norm.json", &norm)).unwrap();
+        let edits: [(&str, &str, f64, &str); 5] = [
+            // `f32::clamp` panics when its bounds cross.
+            ("config", "clip", -1.0, "clip"),
+            // A constant dimension divided by a zero std: (x - mean) * inf is NaN at the mean.
+            ("config", "min_std", 0.0, "min_std"),
+            ("config", "min_std", -1.0, "min_std"),
+            // The mean is applied in f32, where this is infinite: x - inf is -inf, and times a
+            // 1 / std that rounds to 0 in f32, NaN.
+            ("mean", "0", 1e300, "f32"),
+            // A std beyond f32 divides to 0, and (x - mean) * 0 is NaN for an infinite x - mean.
+            ("m2", "0", 1e300, "f32"),
+        ];
+        for (parent, field, value, why) in edits {
+            let mut edited = saved.clone();
+            let slot = &mut edited["data"][parent];
+            match field.parse::<usize>() {
+                Ok(i) => slot[i] = value.into(),
+                Err(_) => slot[field] = value.into(),
+            }
+            let (path, loaded) = load_text::<Normalizer>("bad-norm.json", &edited.to_string());
+            let e = loaded
+                .err()
+                .unwrap_or_else(|| panic!("{parent}.{field} = {value} loaded"));
+            assert!(matches!(e, NnError::Inconsistent { .. }), "{field}: {e}");
+            assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+            assert!(e.to_string().contains(why), "{field} = {value}: {e}");
+        }
+        // A tiny positive floor is fine while the data vary, not on a constant dimension, where
+        // 1 / std overflows f32.
+        let mut tiny_floor = saved.clone();
+        tiny_floor["data"]["config"]["min_std"] = 1e-300.into();
+        let (_, loaded) = load_text::<Normalizer>("tiny-floor.json", &tiny_floor.to_string());
+        assert!(loaded.is_ok());
+        tiny_floor["data"]["m2"][1] = 0.0.into();
+        let (_, loaded) = load_text::<Normalizer>("constant.json", &tiny_floor.to_string());
+        assert!(loaded.unwrap_err().to_string().contains("dimension 1"));
+    }
+
+    #[test]
+    fn adam_states_that_give_nan_or_overflow_are_inconsistent() {
+        let mut adam = Adam::new(AdamConfig::default(), 3);
+        let mut params = [0.5f32, -1.0, 2.0];
+        adam.step(&mut params, &[0.1, -0.2, 0.3]);
+        let saved: serde_json::Value =
+            serde_json::from_str(&saved_text("adam.json", &adam)).unwrap();
+        let edits: [(&str, serde_json::Value, &str); 7] = [
+            // sqrt of a negative second moment is NaN.
+            ("v", serde_json::json!([0.1, -2.5, 0.3]), "second moment"),
+            // Bias correction 1 / (1 - beta^t) divides by 0 at beta = 1.
+            ("beta1", 1.0.into(), "beta1"),
+            ("beta2", (-0.5).into(), "beta2"),
+            ("eps", 0.0.into(), "eps"),
+            ("lr", (-1e-3).into(), "lr"),
+            // `t += 1` overflows (a panic in debug builds), and `t as i32` wraps long before.
+            ("t", u64::MAX.into(), "steps"),
+            ("t", (1u64 << 31).into(), "steps"),
+        ];
+        for (field, value, why) in edits {
+            let mut edited = saved.clone();
+            let data = &mut edited["data"];
+            match field {
+                "beta1" | "beta2" | "eps" | "lr" => data["config"][field] = value.clone(),
+                _ => data[field] = value.clone(),
+            }
+            let (path, loaded) = load_text::<Adam>("bad-adam.json", &edited.to_string());
+            let e = loaded
+                .err()
+                .unwrap_or_else(|| panic!("{field} = {value} loaded"));
+            assert!(matches!(e, NnError::Inconsistent { .. }), "{field}: {e}");
+            assert!(e.to_string().contains(&path.display().to_string()), "{e}");
+            assert!(e.to_string().contains(why), "{field} = {value}: {e}");
+        }
+    }
+}

@@ -685,7 +685,14 @@ fn check_sizes(sizes: &[usize]) -> Result<(), String> {
 }
 
 fn count_params(sizes: &[usize]) -> usize {
-    sizes.windows(2).map(|w| (w[0] + 1) * w[1]).sum()
+    checked_count_params(sizes).expect("Mlp: parameter count overflows usize")
+}
+
+/// `None` when the count overflows: sizes read from a file may be anything.
+fn checked_count_params(sizes: &[usize]) -> Option<usize> {
+    sizes.windows(2).try_fold(0usize, |total, w| {
+        w[0].checked_add(1)?.checked_mul(w[1])?.checked_add(total)
+    })
 }
 
 pub(crate) fn check_finite(name: &str, xs: &[f32]) -> Result<(), String> {
@@ -700,7 +707,12 @@ impl Persist for Mlp {
 
     fn validate(&self) -> Result<(), String> {
         check_sizes(&self.sizes)?;
-        let expected = count_params(&self.sizes);
+        let expected = checked_count_params(&self.sizes).ok_or_else(|| {
+            format!(
+                "layer sizes {:?} need more parameters than can be addressed",
+                self.sizes
+            )
+        })?;
         if self.params.len() != expected {
             return Err(format!(
                 "{} parameters, but layer sizes {:?} need {expected}",

@@ -228,6 +228,32 @@ impl Persist for Normalizer {
         if self.m2.iter().any(|&m| m < 0.0) {
             return Err("negative sum of squared deviations".into());
         }
+        // `normalize` clamps to [-clip, clip] (which panics if they cross) and multiplies by
+        // 1 / std in f32: a mean beyond f32's range, or a 1 / std that is 0 or infinite in f32,
+        // would turn a finite observation into inf * 0 = NaN.
+        let NormalizerConfig { clip, min_std } = self.config;
+        if clip.is_nan() || clip < 0.0 {
+            return Err(format!("clip is {clip}, must be at least 0"));
+        }
+        if !(min_std > 0.0 && min_std.is_finite()) {
+            return Err(format!("min_std is {min_std}, must be positive"));
+        }
+        if let Some(j) = self.mean.iter().position(|m| !(*m as f32).is_finite()) {
+            return Err(format!(
+                "mean[{j}] = {} is beyond the f32 range",
+                self.mean[j]
+            ));
+        }
+        let std = self.std();
+        if let Some(j) = std.iter().position(|s| {
+            let inv = (1.0 / s) as f32;
+            !(inv.is_finite() && inv > 0.0)
+        }) {
+            return Err(format!(
+                "the standard deviation of dimension {j}, {}, is beyond the f32 range of 1 / std",
+                std[j]
+            ));
+        }
         Ok(())
     }
 }

@@ -134,7 +134,30 @@ impl Persist for Adam {
         check_finite("m", &self.m)?;
         check_finite("v", &self.v)?;
         let c = &self.config;
-        check_finite("config", &[c.lr, c.beta1, c.beta2, c.eps])
+        check_finite("config", &[c.lr, c.beta1, c.beta2, c.eps])?;
+        // Where `step`'s arithmetic is defined: sqrt(v) of a negative second moment, and the
+        // bias correction 1 / (1 - beta^t) at beta = 1, are NaN; `t` is raised to as an i32.
+        if let Some(i) = self.v.iter().position(|&v| v < 0.0) {
+            return Err(format!("second moment v[{i}] is negative"));
+        }
+        for (name, beta) in [("beta1", c.beta1), ("beta2", c.beta2)] {
+            if !(0.0..1.0).contains(&beta) {
+                return Err(format!("{name} is {beta}, must be in [0, 1)"));
+            }
+        }
+        if c.eps <= 0.0 {
+            return Err(format!("eps is {}, must be positive", c.eps));
+        }
+        if c.lr < 0.0 {
+            return Err(format!("lr is {}, must be at least 0", c.lr));
+        }
+        if self.t >= i32::MAX as u64 {
+            return Err(format!(
+                "{} steps taken, more than the bias correction counts",
+                self.t
+            ));
+        }
+        Ok(())
     }
 }
 
