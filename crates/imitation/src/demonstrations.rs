@@ -21,6 +21,14 @@ use rand::seq::SliceRandom;
 
 use crate::npz::{Array, ArrayData, read_npz, write_npz};
 
+/// Largest action magnitude a demonstrations file may hold: ten times the action space's bound.
+///
+/// Actions are stored in the task's `[-1, 1]` units as the expert sampled them, before the task
+/// clips them, so a Gaussian expert's actions step outside `[-1, 1]` (by a few of its standard
+/// deviations at most). An action beyond ten times the bound is no sample of a policy acting in
+/// that space: the file holds other units (e.g. the task's own, before scaling), or is corrupt.
+pub const ACTION_LIMIT: f32 = 10.0;
+
 /// Why demonstrations could not be read, written or used.
 #[derive(Debug, thiserror::Error)]
 pub enum DemoError {
@@ -317,7 +325,15 @@ impl Demonstrations {
         let (acts_shape, acts) = f32s("acts", acts)?;
         let (rews_shape, rews) = f32s("rews", rews)?;
         let episode_starts: Vec<usize> = match starts.data {
-            ArrayData::I64(v) => v.into_iter().map(|s| s.max(0) as usize).collect(),
+            ArrayData::I64(v) => v
+                .iter()
+                .enumerate()
+                .map(|(e, &s)| {
+                    usize::try_from(s).map_err(|_| {
+                        format(format!("`episode_starts`[{e}] is {s}, a negative row"))
+                    })
+                })
+                .collect::<Result<_, _>>()?,
             other => return Err(wrong_type("episode_starts", "int64", &other)),
         };
         let episode_terminated = match terminated.data {
@@ -370,14 +386,25 @@ impl Demonstrations {
                 episode_starts.len()
             )));
         }
-        if let Some(i) = obs
-            .iter()
-            .chain(&acts)
-            .chain(&rews)
-            .position(|x| !x.is_finite())
-        {
+        for (name, values, width) in [
+            ("obs", &obs, Some(spec.obs_dim)),
+            ("acts", &acts, Some(spec.act_dim)),
+            ("rews", &rews, None),
+        ] {
+            if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+                return Err(format(format!(
+                    "{} is {}: demonstrations must be finite",
+                    element(name, i, width),
+                    values[i]
+                )));
+            }
+        }
+        if let Some(i) = acts.iter().position(|a| a.abs() > ACTION_LIMIT) {
             return Err(format(format!(
-                "holds a non-finite value (flat index {i} of obs, acts, rews)"
+                "{} is {}, beyond ±{ACTION_LIMIT} (ten times the action space's bound of 1): \
+                 actions must be in the task's [-1, 1] units",
+                element("acts", i, Some(spec.act_dim)),
+                acts[i]
             )));
         }
         Ok(Demonstrations {
@@ -389,6 +416,14 @@ impl Demonstrations {
             episode_starts,
             episode_terminated,
         })
+    }
+}
+
+/// Names element `i` of a row-major array, of `columns` columns or one-dimensional (`None`).
+fn element(name: &str, i: usize, columns: Option<usize>) -> String {
+    match columns {
+        Some(width) => format!("`{name}` row {}, column {}", i / width, i % width),
+        None => format!("`{name}` row {i}"),
     }
 }
 
@@ -474,6 +509,76 @@ mod tests {
             e.contains("cut.npz") && (e.contains("truncated") || e.contains("zip")),
             "{e}"
         );
+    }
+
+    /// Saves `d` under `name` and returns the loader's error message.
+    fn load_error(name: &str, d: &Demonstrations) -> String {
+        let path = temp(name);
+        d.save(&path).unwrap();
+        Demonstrations::load(&path, &spec())
+            .unwrap_err()
+            .to_string()
+    }
+
+    #[test]
+    fn a_non_finite_value_is_named_by_file_array_row_and_column() {
+        let mut d = demos();
+        d.obs[2 * 5 + 1] = f32::NAN;
+        let e = load_error("nan-obs.npz", &d);
+        assert!(e.contains("nan-obs.npz"), "{e}");
+        assert!(e.contains("`obs` row 5, column 1 is NaN"), "{e}");
+        let mut d = demos();
+        d.acts[7] = f32::NEG_INFINITY;
+        let e = load_error("inf-acts.npz", &d);
+        assert!(e.contains("`acts` row 7, column 0 is -inf"), "{e}");
+        let mut d = demos();
+        d.rews[11] = f32::INFINITY;
+        let e = load_error("inf-rews.npz", &d);
+        assert!(e.contains("`rews` row 11 is inf"), "{e}");
+    }
+
+    #[test]
+    fn actions_far_outside_the_action_space_are_refused() {
+        // A Gaussian expert's samples step slightly outside [-1, 1] (the task clips them);
+        // those load.
+        let mut d = demos();
+        d.acts[3] = -4.0;
+        d.acts[4] = ACTION_LIMIT;
+        let path = temp("slightly-outside.npz");
+        d.save(&path).unwrap();
+        assert_eq!(Demonstrations::load(&path, &spec()).unwrap(), d);
+        // Ten times the bound is no sample of a policy acting in [-1, 1].
+        let mut d = demos();
+        d.acts[6] = 10.5;
+        let e = load_error("far-outside.npz", &d);
+        assert!(e.contains("far-outside.npz"), "{e}");
+        assert!(
+            e.contains("`acts` row 6, column 0 is 10.5") && e.contains("beyond ±10"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_negative_episode_start_is_refused() {
+        // It used to be read as 0, silently merging or moving episodes.
+        let path = temp("negative-start.npz");
+        demos().save(&path).unwrap();
+        let mut arrays = read_npz(&std::fs::read(&path).unwrap()).unwrap();
+        arrays.get_mut("episode_starts").unwrap().data = ArrayData::I64(vec![-4, 4, 7]);
+        let order = [
+            "obs",
+            "acts",
+            "rews",
+            "episode_starts",
+            "episode_terminated",
+        ];
+        let named: Vec<(&str, &Array)> = order.iter().map(|&n| (n, &arrays[n])).collect();
+        std::fs::write(&path, write_npz(&named)).unwrap();
+        let e = Demonstrations::load(&path, &spec())
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("negative-start.npz"), "{e}");
+        assert!(e.contains("`episode_starts`[0] is -4"), "{e}");
     }
 
     #[test]

@@ -100,6 +100,26 @@ pub struct ExpertMeta {
     pub training: TrainingRecord,
 }
 
+/// Relative gap below which the expert's and the random policy's mean returns are the same
+/// number up to rounding. Rewards are `f32` (a relative rounding of 6e-8 each), so returns that
+/// agree to 1e-6 of their size (or of 1, for returns near 0) are not told apart.
+const ROUNDING: f64 = 1e-6;
+
+/// What is wrong with an expert's and the random policy's mean returns as the 1 and the 0 of the
+/// scaled score, if anything.
+fn returns_problem(expert: f64, random: f64) -> Option<&'static str> {
+    let gap = expert - random;
+    if !gap.is_finite() {
+        Some("minus the random return overflows")
+    } else if gap <= 0.0 {
+        Some("is not above the random return")
+    } else if gap <= ROUNDING * expert.abs().max(random.abs()).max(1.0) {
+        Some("is within rounding of the random return")
+    } else {
+        None
+    }
+}
+
 /// Why an expert could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum ExpertError {
@@ -178,10 +198,13 @@ impl Expert {
                 spec.name
             )));
         }
-        if meta.expert.mean.partial_cmp(&meta.random.mean) != Some(std::cmp::Ordering::Greater) {
+        let (expert, random) = (meta.expert.mean, meta.random.mean);
+        if let Some(problem) = returns_problem(expert, random) {
             return Err(meta_err(format!(
-                "expert return {} is not above the random return {}: the scaled score would be meaningless",
-                meta.expert.mean, meta.random.mean
+                "expert return {expert:?} {problem} {random:?}: the scaled score \
+                 (return - random) / (expert - random) would be meaningless; retrain with \
+                 `cargo run --release -p compare -- expert --task {}`",
+                spec.name
             )));
         }
         let policy_path = dir.join("policy.json");
@@ -210,5 +233,106 @@ impl Expert {
     /// The scaled score of a return on this expert's task.
     pub fn scaled_score(&self, ret: f64) -> f64 {
         crate::scaled_score(ret, self.meta.random.mean, self.meta.expert.mean)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use envs_core::TaskFamily;
+
+    fn cartpole() -> EnvSpec {
+        EnvSpec {
+            name: "cartpole",
+            family: TaskFamily::Basic,
+            obs_dim: 4,
+            act_dim: 1,
+            action_scale: vec![10.0],
+            horizon: 5000,
+            control_dt: 0.02,
+        }
+    }
+
+    /// A copy of the committed cart-pole expert under `name`, with `edit` applied to its
+    /// `meta.json`.
+    fn edited_expert(name: &str, edit: impl FnOnce(&mut serde_json::Value)) -> PathBuf {
+        let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experts/cartpole");
+        let dir = std::env::temp_dir().join(format!("ebgail-expert-{}-{name}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        for file in ["policy.json", "demos.npz"] {
+            std::fs::copy(committed.join(file), dir.join(file)).unwrap();
+        }
+        let text = std::fs::read_to_string(committed.join("meta.json")).unwrap();
+        let mut meta: serde_json::Value = serde_json::from_str(&text).unwrap();
+        edit(&mut meta);
+        std::fs::write(dir.join("meta.json"), meta.to_string()).unwrap();
+        dir
+    }
+
+    #[test]
+    fn the_committed_copy_loads() {
+        let dir = edited_expert("unchanged", |_| {});
+        let expert = Expert::load(&dir, &cartpole()).unwrap();
+        assert_eq!(expert.meta.expert.mean, 4999.993942565918);
+    }
+
+    #[test]
+    fn an_expert_within_rounding_of_the_random_policy_is_refused() {
+        // The scaled score divides by expert - random: a gap of rounding error turns every
+        // learner's return into a score in the millions.
+        let dir = edited_expert("rounding", |m| {
+            m["expert"]["mean"] = 78.36370004653931.into();
+            m["random"]["mean"] = 78.3637.into();
+        });
+        let e = Expert::load(&dir, &cartpole()).unwrap_err().to_string();
+        assert!(
+            e.contains(&dir.join("meta.json").display().to_string()),
+            "{e}"
+        );
+        assert!(
+            e.contains(
+                "expert return 78.36370004653931 is within rounding of the random return 78.3637"
+            ),
+            "{e}"
+        );
+        // A real gap, however small a fraction of the returns, is kept.
+        let dir = edited_expert("small-gap", |m| {
+            m["expert"]["mean"] = 1000.01.into();
+            m["random"]["mean"] = 1000.0.into();
+        });
+        assert!(Expert::load(&dir, &cartpole()).is_ok());
+    }
+
+    #[test]
+    fn returns_whose_gap_overflows_are_refused() {
+        // Both finite, but expert - random is infinite: every scaled score would be 0.
+        let dir = edited_expert("overflow", |m| {
+            m["expert"]["mean"] = 1.5e308.into();
+            m["random"]["mean"] = (-1.5e308).into();
+        });
+        let e = Expert::load(&dir, &cartpole()).unwrap_err().to_string();
+        assert!(e.contains("meta.json") && e.contains("1.5e308"), "{e}");
+    }
+
+    #[test]
+    fn a_return_beyond_f64_is_a_parse_error_naming_the_file() {
+        let dir = edited_expert("huge", |_| {});
+        let path = dir.join("meta.json");
+        let text = std::fs::read_to_string(&path).unwrap();
+        let text = text.replacen("\"mean\":4999.993942565918", "\"mean\":1e400", 1);
+        assert!(text.contains("1e400"));
+        std::fs::write(&path, text).unwrap();
+        let e = Expert::load(&dir, &cartpole()).unwrap_err().to_string();
+        assert!(e.contains(&path.display().to_string()), "{e}");
+        assert!(e.contains("not valid expert metadata"), "{e}");
+    }
+
+    #[test]
+    fn an_unreadable_meta_json_names_the_file() {
+        let dir = edited_expert("unreadable", |_| {});
+        let path = dir.join("meta.json");
+        std::fs::write(&path, [0xFF, 0xFE, b'{']).unwrap();
+        let e = Expert::load(&dir, &cartpole()).unwrap_err().to_string();
+        assert!(e.contains(&path.display().to_string()), "{e}");
     }
 }

@@ -20,7 +20,7 @@ pub use adversarial::{
     Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch, RewardModel,
     absorbing_pairs_matrix, absorbing_state_value, pairs_matrix, validate_reward_network,
 };
-pub use demonstrations::{DemoError, Demonstrations, Pairs};
+pub use demonstrations::{ACTION_LIMIT, DemoError, Demonstrations, Pairs};
 pub use evaluation::{
     ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, Episode, EvalStats, PolicySnapshot, evaluate,
     evaluate_random, run_episode, scaled_score,

@@ -130,6 +130,9 @@ pub fn read_npz(bytes: &[u8]) -> Result<BTreeMap<String, Array>, String> {
     let entries = u16_at(bytes, eocd + 10)? as usize;
     let mut at = u32_at(bytes, eocd + 16)? as usize;
     let mut arrays = BTreeMap::new();
+    // Members occupy disjoint bytes; a directory that lists more than the archive holds (the
+    // same member over and over) would otherwise cost a CRC pass over it per entry.
+    let mut member_bytes = 0usize;
     for _ in 0..entries {
         if u32_at(bytes, at)? != 0x0201_4b50 {
             return Err("corrupt zip central directory".into());
@@ -153,6 +156,13 @@ pub fn read_npz(bytes: &[u8]) -> Result<BTreeMap<String, Array>, String> {
         }
         let start =
             local + 30 + u16_at(bytes, local + 26)? as usize + u16_at(bytes, local + 28)? as usize;
+        member_bytes += size;
+        if member_bytes > bytes.len() {
+            return Err(format!(
+                "the central directory lists more bytes than the archive holds ({} entries): corrupt",
+                entries
+            ));
+        }
         let body = slice(bytes, start, size)?;
         if crc32(body) != crc {
             return Err(format!(
@@ -224,8 +234,15 @@ fn parse_npy(bytes: &[u8]) -> Result<Array, String> {
     if field("fortran_order")?.starts_with("True") {
         return Err("Fortran-order arrays are not supported; save a C-order array".into());
     }
-    let shape_text = field("shape")?;
-    let shape_text = &shape_text[1..shape_text.find(')').ok_or("malformed shape")?];
+    let shape_field = field("shape")?;
+    let shape_text = shape_field
+        .strip_prefix('(')
+        .and_then(|rest| rest.split_once(')'))
+        .map(|(inside, _)| inside)
+        .ok_or_else(|| {
+            let start: String = shape_field.chars().take(24).collect();
+            format!("malformed shape `{start}`: expected a tuple such as `(12, 3)`")
+        })?;
     let shape = shape_text
         .split(',')
         .map(str::trim)
@@ -235,13 +252,18 @@ fn parse_npy(bytes: &[u8]) -> Result<Array, String> {
                 .map_err(|_| format!("malformed shape `({shape_text})`"))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    let count: usize = shape.iter().product();
+    // A crafted shape's product may exceed any length; such an array cannot be in the file.
+    let too_large = || format!("shape {shape:?} holds more elements than can be addressed");
+    let count = shape
+        .iter()
+        .try_fold(1usize, |n, &d| n.checked_mul(d))
+        .ok_or_else(too_large)?;
     let body = &bytes[header_start + header_len..];
     let need = |width: usize| -> Result<&[u8], String> {
-        body.get(..count * width).ok_or(format!(
-            "holds {} bytes of data but shape {shape:?} needs {}: truncated",
+        let len = count.checked_mul(width).ok_or_else(too_large)?;
+        body.get(..len).ok_or(format!(
+            "holds {} bytes of data but shape {shape:?} needs {len}: truncated",
             body.len(),
-            count * width
         ))
     };
     let data = match descr {
@@ -354,6 +376,76 @@ mod tests {
                 .unwrap()
                 .contains("'shape': (3,), }")
         );
+    }
+
+    /// An `.npy` file with this header text (padded as NumPy pads it) and `body` after it.
+    fn npy_with_header(header: &str, body: &[u8]) -> Vec<u8> {
+        let mut header = header.to_owned();
+        while !(10 + header.len() + 1).is_multiple_of(64) {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut out = b"\x93NUMPY\x01\x00".to_vec();
+        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        out.extend_from_slice(header.as_bytes());
+        out.extend_from_slice(body);
+        out
+    }
+
+    #[test]
+    fn malformed_shapes_are_errors_not_panics() {
+        // Each of these panicked in the slicing `&shape[1..find(')')]` or in the shape product.
+        for (shape, why) in [
+            (")", "no opening parenthesis: the slice 1..0"),
+            (
+                "é(3,)",
+                "a multi-byte character where the parenthesis belongs",
+            ),
+            ("(é)", "a multi-byte character inside"),
+            ("(3,", "no closing parenthesis"),
+            ("", "nothing at all"),
+            ("(-1,)", "a negative dimension"),
+            ("(4294967296, 4294967296, 16)", "a product beyond usize"),
+        ] {
+            let header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape}, }}");
+            let e = parse_npy(&npy_with_header(&header, &[0; 16])).unwrap_err();
+            assert!(e.contains("shape"), "{why}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_byte_count_beyond_usize_is_an_error_not_a_panic() {
+        // 2^62 elements fit a usize; their 2^65 bytes do not.
+        let header = "{'descr': '<f8', 'fortran_order': False, 'shape': (4611686018427387904,), }";
+        let e = parse_npy(&npy_with_header(header, &[0; 16])).unwrap_err();
+        assert!(e.contains("4611686018427387904"), "{e}");
+    }
+
+    #[test]
+    fn members_larger_than_the_archive_together_are_refused() {
+        // A central directory that lists the one member many times would have the reader check
+        // the same bytes again for every entry: quadratic work on a crafted file. The members
+        // of a real archive occupy disjoint bytes, so their sizes add up to at most its length.
+        let a = Array {
+            shape: vec![1000],
+            data: ArrayData::F32(vec![0.5; 1000]),
+        };
+        let bytes = write_npz(&[("a", &a)]);
+        let eocd = bytes.len() - 22;
+        let cd_offset = u32_at(&bytes, eocd + 16).unwrap() as usize;
+        let record = bytes[cd_offset..eocd].to_vec();
+        let copies = 50u16;
+        let mut crafted = bytes[..cd_offset].to_vec();
+        for _ in 0..copies {
+            crafted.extend_from_slice(&record);
+        }
+        let mut end = bytes[eocd..].to_vec();
+        end[8..10].copy_from_slice(&copies.to_le_bytes());
+        end[10..12].copy_from_slice(&copies.to_le_bytes());
+        end[12..16].copy_from_slice(&((record.len() * copies as usize) as u32).to_le_bytes());
+        crafted.extend_from_slice(&end);
+        let e = read_npz(&crafted).unwrap_err();
+        assert!(e.contains("more bytes than the archive"), "{e}");
     }
 
     #[test]
