@@ -254,6 +254,167 @@ impl Checkpoint {
     }
 }
 
+/// Reads the checkpoint at `path`, if there is one, and checks it as `nn::io::load` checks its
+/// files: every network's weights fit its layer sizes, every value is finite and in its domain,
+/// and the networks fit `spec`'s task. Without this a corrupted checkpoint loads and then panics
+/// in nn's shape asserts at the first forward pass.
+///
+/// # Errors
+/// If the file exists but cannot be read, is not a checkpoint, or is inconsistent; the message
+/// names the file.
+fn read_checkpoint(path: &Path, spec: &EnvSpec) -> Result<Option<Checkpoint>> {
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => {
+            return Err(e)
+                .with_context(|| format!("{}: cannot read the checkpoint", path.display()));
+        }
+    };
+    let c: Checkpoint = serde_json::from_slice(&bytes).with_context(|| {
+        format!(
+            "{}: unreadable checkpoint; delete it to start over",
+            path.display()
+        )
+    })?;
+    c.validate(spec).map_err(|what| {
+        anyhow::anyhow!(
+            "{}: inconsistent checkpoint: {what}; delete it to start over",
+            path.display()
+        )
+    })?;
+    Ok(Some(c))
+}
+
+/// More steps than any run takes (a million a second for 285 years); a larger count is
+/// corruption, and would overflow as training adds to it.
+const MAX_ENV_STEPS: u64 = 1 << 53;
+
+/// The value function's parts as `trpo::ValueFunction` serialises them; its fields are private
+/// to trpo, so the checkpoint's JSON is read a second time into this to check them.
+#[derive(Deserialize)]
+struct ValueParts {
+    net: nn::Mlp,
+    targets: nn::Normalizer,
+    optimizer: nn::Adam,
+}
+
+impl Checkpoint {
+    fn validate(&self, spec: &EnvSpec) -> Result<(), String> {
+        if self.wall_seconds.is_nan() || self.wall_seconds < 0.0 {
+            return Err(format!(
+                "wall_seconds is {}, expected a non-negative number of seconds",
+                self.wall_seconds
+            ));
+        }
+        if self.env_steps > MAX_ENV_STEPS {
+            return Err(format!(
+                "env_steps is {}, more than any run takes (2^53)",
+                self.env_steps
+            ));
+        }
+        if self.solved_streak > self.iteration {
+            return Err(format!(
+                "solved_streak {} is longer than the {} iterations run",
+                self.solved_streak, self.iteration
+            ));
+        }
+        let snapshot = PolicySnapshot {
+            policy: self.agent.policy.clone(),
+            obs_normalizer: self.agent.obs_normalizer.clone(),
+        };
+        check_snapshot(&snapshot, spec).map_err(|e| format!("agent: {e}"))?;
+        check_value(&self.agent.value, spec.obs_dim).map_err(|e| format!("agent: {e}"))?;
+        if let Some((_, _, best)) = &self.best {
+            check_snapshot(best, spec).map_err(|e| format!("selection-best policy: {e}"))?;
+        }
+        Ok(())
+    }
+}
+
+/// Checks a policy with its normaliser as `PolicySnapshot`'s file loader does, and its sizes
+/// against the task's.
+fn check_snapshot(s: &PolicySnapshot, spec: &EnvSpec) -> Result<(), String> {
+    use nn::Persist;
+    s.policy.validate().map_err(|e| format!("policy: {e}"))?;
+    s.obs_normalizer
+        .validate()
+        .map_err(|e| format!("observation normaliser: {e}"))?;
+    let (obs, act, norm) = (
+        s.policy.obs_dim(),
+        s.policy.act_dim(),
+        s.obs_normalizer.dim(),
+    );
+    if (obs, act, norm) != (spec.obs_dim, spec.act_dim, spec.obs_dim) {
+        return Err(format!(
+            "policy maps {obs} observations to {act} actions (normaliser: {norm}), task `{}` has {} and {}",
+            spec.name, spec.obs_dim, spec.act_dim
+        ));
+    }
+    Ok(())
+}
+
+fn check_value(value: &trpo::ValueFunction, obs_dim: usize) -> Result<(), String> {
+    use nn::Persist;
+    let parts: ValueParts = serde_json::to_value(value)
+        .and_then(serde_json::from_value)
+        .map_err(|e| format!("value function: {e}"))?;
+    parts
+        .net
+        .validate()
+        .map_err(|e| format!("value network: {e}"))?;
+    let (inputs, outputs) = (parts.net.input_dim(), parts.net.output_dim());
+    if (inputs, outputs) != (obs_dim, 1) {
+        return Err(format!(
+            "value network maps {inputs} inputs to {outputs}, expected {obs_dim} to 1"
+        ));
+    }
+    parts
+        .targets
+        .validate()
+        .map_err(|e| format!("value targets' normaliser: {e}"))?;
+    if parts.targets.dim() != 1 {
+        return Err(format!(
+            "value targets' normaliser has {} dimensions, expected 1",
+            parts.targets.dim()
+        ));
+    }
+    let adam = &parts.optimizer;
+    adam.validate()
+        .map_err(|e| format!("value optimiser: {e}"))?;
+    if adam.num_params() != parts.net.num_params() {
+        return Err(format!(
+            "value optimiser holds moments of {} parameters, the value network has {}",
+            adam.num_params(),
+            parts.net.num_params()
+        ));
+    }
+    Ok(())
+}
+
+/// Wall-clock seconds of a training run that may span several processes: what the checkpoint
+/// recorded plus this process's time. Not an `Instant` back-dated by the recorded seconds:
+/// `Duration::from_secs_f64` panics on a negative count, and some platforms' `Instant` on one
+/// longer than the uptime (a long run resumed on a freshly booted machine).
+struct RunClock {
+    before: f64,
+    started: Instant,
+}
+
+impl RunClock {
+    /// A clock that reads `before` seconds now.
+    fn resume(before: f64) -> Self {
+        Self {
+            before,
+            started: Instant::now(),
+        }
+    }
+
+    fn seconds(&self) -> f64 {
+        self.before + self.started.elapsed().as_secs_f64()
+    }
+}
+
 /// Options of `compare expert`.
 pub struct ExpertArgs {
     /// Task name.
@@ -302,19 +463,13 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
     let make = || envs::make(spec.name).expect("task exists");
     let checkpoint_path = dir.join("checkpoint.json");
 
-    let mut state = match std::fs::read(&checkpoint_path) {
-        Ok(bytes) => {
-            let mut c: Checkpoint = serde_json::from_slice(&bytes).with_context(|| {
-                format!(
-                    "{}: unreadable checkpoint; delete it to start over",
-                    checkpoint_path.display()
-                )
-            })?;
+    let mut state = match read_checkpoint(&checkpoint_path, &spec)? {
+        Some(mut c) => {
             eprintln!("{}: resuming at iteration {}", spec.name, c.iteration);
             c.note_resumption(recipe.max_iterations);
             c
         }
-        Err(_) => {
+        None => {
             let mut start = Checkpoint {
                 iteration: 0,
                 env_steps: 0,
@@ -362,7 +517,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
             start
         }
     };
-    let started = Instant::now() - std::time::Duration::from_secs_f64(state.wall_seconds);
+    let clock = RunClock::resume(state.wall_seconds);
     let env_seed = derive_seed(args.seed, state.iteration as u64);
     let mut envs = VecEnv::new(recipe.num_envs, env_seed, make);
     let mut rng = nn::Rng::seed_from_u64(env_seed);
@@ -417,7 +572,7 @@ pub fn train_expert(args: &ExpertArgs) -> Result<ExpertMeta> {
             }
         }
         eprintln!("{line}");
-        state.wall_seconds = started.elapsed().as_secs_f64();
+        state.wall_seconds = clock.seconds();
         write_atomically(&checkpoint_path, &serde_json::to_vec(&state)?)
             .with_context(|| format!("writing {}", checkpoint_path.display()))?;
         if recipe
@@ -732,6 +887,147 @@ mod tests {
             demonstrations(&expert, &spec, 3).unwrap(),
             expert.demos.first_episodes(3).unwrap()
         );
+    }
+
+    fn cartpole_spec() -> EnvSpec {
+        envs::make("cartpole").unwrap().spec().clone()
+    }
+
+    /// A fresh cart-pole checkpoint as JSON, with a selection-best snapshot.
+    fn checkpoint_json() -> serde_json::Value {
+        let agent = Agent::new(4, 1, &TrpoConfig::default(), 0);
+        let best = Some((true, 12.5, snapshot_of(&agent)));
+        let c = Checkpoint {
+            iteration: 3,
+            env_steps: 15_000,
+            wall_seconds: 2.5,
+            agent,
+            best,
+            solved_streak: 1,
+            method: None,
+            resumed_at: Vec::new(),
+        };
+        serde_json::to_value(&c).unwrap()
+    }
+
+    /// Writes `json` under `name` and reads it back as a checkpoint for the cart-pole.
+    fn read_back(name: &str, json: &serde_json::Value) -> (PathBuf, Result<Option<Checkpoint>>) {
+        let dir = std::env::temp_dir().join(format!("compare-checkpoint-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        std::fs::write(&path, serde_json::to_vec(json).unwrap()).unwrap();
+        let read = read_checkpoint(&path, &cartpole_spec());
+        (path, read)
+    }
+
+    /// Asserts that reading the checkpoint edited by `edit` fails naming the file and `what`.
+    fn assert_refused(name: &str, what: &str, edit: impl FnOnce(&mut serde_json::Value)) {
+        let mut json = checkpoint_json();
+        edit(&mut json);
+        let (path, read) = read_back(name, &json);
+        let e = format!(
+            "{:#}",
+            read.err().expect("the checkpoint should be refused")
+        );
+        assert!(e.contains(&path.display().to_string()), "{e}");
+        assert!(e.contains(what), "expected {what:?} in: {e}");
+    }
+
+    fn drop_last(v: &mut serde_json::Value) {
+        v.as_array_mut().unwrap().pop();
+    }
+
+    #[test]
+    fn a_valid_checkpoint_reads_back() {
+        let (_, read) = read_back("valid.json", &checkpoint_json());
+        let c = read.unwrap().unwrap();
+        assert_eq!((c.iteration, c.env_steps, c.solved_streak), (3, 15_000, 1));
+        assert_eq!(c.wall_seconds, 2.5);
+    }
+
+    #[test]
+    fn a_checkpoint_whose_weights_do_not_fit_is_refused_when_read() {
+        // Each of these used to load and then panic in nn's shape asserts at the first forward
+        // pass or optimiser step.
+        assert_refused("policy-params.json", "policy: mean network", |j| {
+            drop_last(&mut j["agent"]["policy"]["mean"]["params"])
+        });
+        assert_refused("policy-log-std.json", "policy: 0 log-std entries", |j| {
+            drop_last(&mut j["agent"]["policy"]["log_std"])
+        });
+        assert_refused("normaliser.json", "observation normaliser", |j| {
+            drop_last(&mut j["agent"]["obs_normalizer"]["m2"])
+        });
+        assert_refused("value-net.json", "value network", |j| {
+            drop_last(&mut j["agent"]["value"]["net"]["params"])
+        });
+        assert_refused("value-optimiser.json", "value optimiser", |j| {
+            drop_last(&mut j["agent"]["value"]["optimizer"]["m"]);
+            drop_last(&mut j["agent"]["value"]["optimizer"]["v"]);
+        });
+        assert_refused("best.json", "selection-best policy", |j| {
+            drop_last(&mut j["best"][2]["policy"]["mean"]["params"])
+        });
+    }
+
+    #[test]
+    fn a_checkpoint_of_another_task_is_refused() {
+        let other = Agent::new(3, 1, &TrpoConfig::default(), 0);
+        assert_refused("other-task.json", "3 observations", |j| {
+            j["agent"] = serde_json::to_value(&other).unwrap()
+        });
+    }
+
+    #[test]
+    fn a_negative_wall_time_is_refused() {
+        assert_refused("negative-wall.json", "wall_seconds", |j| {
+            j["wall_seconds"] = (-5.0).into()
+        });
+    }
+
+    #[test]
+    fn counters_that_cannot_be_are_refused() {
+        // Adding an iteration's steps to this overflowed (a panic in debug builds).
+        assert_refused("env-steps.json", "env_steps", |j| {
+            j["env_steps"] = u64::MAX.into()
+        });
+        assert_refused("streak.json", "solved_streak 4", |j| {
+            j["solved_streak"] = 4.into()
+        });
+    }
+
+    #[test]
+    fn a_checkpoint_that_exists_but_cannot_be_read_is_an_error() {
+        // A directory in its place used to be taken for "no checkpoint": training restarted
+        // from scratch and then failed to write its own checkpoint.
+        let path = std::env::temp_dir()
+            .join(format!("compare-checkpoint-dir-{}", std::process::id()))
+            .join("checkpoint.json");
+        std::fs::create_dir_all(&path).unwrap();
+        let e = format!(
+            "{:#}",
+            read_checkpoint(&path, &cartpole_spec()).err().unwrap()
+        );
+        assert!(e.contains(&path.display().to_string()), "{e}");
+        let absent = path.with_file_name("absent.json");
+        assert!(
+            read_checkpoint(&absent, &cartpole_spec())
+                .unwrap()
+                .is_none()
+        );
+    }
+
+    #[test]
+    fn the_run_clock_adds_to_any_recorded_time_without_panicking() {
+        // Back-dating an `Instant` by the seconds already trained panicked on a negative or NaN
+        // count (`Duration::from_secs_f64`), and on some platforms on one longer than the
+        // machine's uptime. `read_checkpoint` refuses the first two; the clock does not rely
+        // on it.
+        for before in [0.0, 2.5, 1e12, -5.0] {
+            let s = RunClock::resume(before).seconds();
+            assert!((before..before + 60.0).contains(&s), "{before}: {s}");
+        }
+        assert!(RunClock::resume(f64::NAN).seconds().is_nan());
     }
 
     #[test]
