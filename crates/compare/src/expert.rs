@@ -867,6 +867,11 @@ pub fn default_experts_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experts")
 }
 
+/// The file mutations of imitation's loader properties (one file, two crates).
+#[cfg(test)]
+#[path = "../../imitation/tests/common/mutations.rs"]
+mod mutations;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1055,5 +1060,136 @@ mod tests {
         old.as_object_mut().unwrap().remove("resumed_at");
         let read: Checkpoint = serde_json::from_value(old).unwrap();
         assert!(read.resumed_at.is_empty());
+    }
+}
+
+/// Property tests of [`read_checkpoint`]: arbitrary bytes, and mutations of a valid checkpoint,
+/// give an error naming the file or a checkpoint that the training loop can use. Cases:
+/// `PROPTEST_CASES` (see `crates/imitation/tests/common/mutations.rs`).
+#[cfg(test)]
+mod checkpoint_proptests {
+    use std::sync::OnceLock;
+
+    use faer::Mat;
+    use proptest::prelude::*;
+
+    use super::mutations::*;
+    use super::*;
+
+    fn spec() -> EnvSpec {
+        envs::make("cartpole").unwrap().spec().clone()
+    }
+
+    /// A small cart-pole checkpoint (narrow networks keep each case fast), as written.
+    fn valid_bytes() -> &'static [u8] {
+        static BYTES: OnceLock<Vec<u8>> = OnceLock::new();
+        BYTES.get_or_init(|| {
+            let config = TrpoConfig {
+                policy_hidden: vec![4],
+                value: trpo::ValueConfig {
+                    hidden: vec![3],
+                    ..trpo::ValueConfig::default()
+                },
+                ..TrpoConfig::default()
+            };
+            let mut agent = Agent::new(4, 1, &config, 0);
+            // Statistics and optimiser state as after some training.
+            let obs = Mat::from_fn(8, 4, |i, j| ((i * 4 + j) as f32 * 0.3).sin());
+            agent.obs_normalizer.update(obs.as_ref());
+            let targets: Vec<f32> = (0..8).map(|i| i as f32 - 2.0).collect();
+            agent
+                .value
+                .fit(obs.as_ref(), &targets, &mut nn::Rng::seed_from_u64(0));
+            let best = Some((true, 12.5, snapshot_of(&agent)));
+            let c = Checkpoint {
+                iteration: 3,
+                env_steps: 15_000,
+                wall_seconds: 2.5,
+                agent,
+                best,
+                solved_streak: 1,
+                method: Some("DAgger".into()),
+                resumed_at: vec![2],
+            };
+            serde_json::to_vec(&c).unwrap()
+        })
+    }
+
+    fn path(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!(
+            "compare-checkpoint-proptest-{}",
+            std::process::id()
+        ));
+        std::fs::create_dir_all(&dir).unwrap();
+        dir.join(name)
+    }
+
+    /// Uses a loaded checkpoint as training does: acts, predicts values, takes an optimiser
+    /// step; every stored number must be finite and every shape must fit.
+    fn check(c: &Checkpoint) {
+        let spec = spec();
+        assert!(c.wall_seconds >= 0.0 && c.solved_streak <= c.iteration);
+        let snapshots =
+            std::iter::once(snapshot_of(&c.agent)).chain(c.best.iter().map(|b| b.2.clone()));
+        for s in snapshots {
+            assert_eq!((s.policy.obs_dim(), s.policy.act_dim()), (4, 1));
+            assert!(s.policy.params().iter().all(|x| x.is_finite()));
+            let mut x = Mat::from_fn(2, 4, |i, j| [0.0, 1e30, -3.5, 7.0][(i + j) % 4]);
+            s.obs_normalizer.normalize(x.as_mut());
+            assert!((0..2).all(|i| (0..4).all(|j| x[(i, j)].is_finite())));
+            let mu = s.policy.mean_action(x.as_ref());
+            assert_eq!((mu.nrows(), mu.ncols()), (2, spec.act_dim));
+            let values = c.agent.value.predict(x.as_ref());
+            assert_eq!(values.len(), 2);
+        }
+        let ValueParts {
+            mut net,
+            mut optimizer,
+            ..
+        } = serde_json::to_value(&c.agent.value)
+            .and_then(serde_json::from_value)
+            .unwrap();
+        let grads = vec![0.5f32; net.num_params()];
+        optimizer.step(net.params_mut(), &grads);
+        assert!(net.params_slice().iter().all(|p| p.is_finite()));
+    }
+
+    fn read(path: &Path, bytes: &[u8]) {
+        std::fs::write(path, bytes).unwrap();
+        match read_checkpoint(path, &spec()) {
+            Ok(Some(c)) => check(&c),
+            Ok(None) => panic!("an existing file read as no checkpoint"),
+            Err(e) => {
+                let msg = format!("{e:#}");
+                assert!(msg.contains(&path.display().to_string()), "{msg}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_valid_checkpoint_reads_back_and_is_usable() {
+        let p = path("valid.json");
+        std::fs::write(&p, valid_bytes()).unwrap();
+        let c = read_checkpoint(&p, &spec()).unwrap().unwrap();
+        assert_eq!(serde_json::to_vec(&c).unwrap(), valid_bytes());
+        check(&c);
+    }
+
+    proptest! {
+        #![proptest_config(config())]
+
+        #[test]
+        fn arbitrary_bytes_are_no_checkpoint(
+            bytes in proptest::collection::vec(any::<u8>(), 0..1024),
+        ) {
+            read(&path("arbitrary.json"), &bytes);
+        }
+
+        /// Bytes damaged, numbers swapped for hostile ones (huge, negative, out of range, not
+        /// numbers), arrays (weights, moments, statistics) lengthened or shortened.
+        #[test]
+        fn damaged_checkpoints_are_refused_or_usable(mutations in json_file_mutations()) {
+            read(&path("damaged.json"), &apply_all(valid_bytes(), &mutations));
+        }
     }
 }
