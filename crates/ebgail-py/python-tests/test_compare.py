@@ -31,5 +31,5 @@ def test_bad_arguments_are_value_errors_with_the_commands_message(tmp_path):
         ebgail_rs.compare(task="cartpol", out=tmp_path)
     with pytest.raises(ValueError, match="unknown learner `gial`"):
         ebgail_rs.compare(task="cartpole", learners=["gial"], out=tmp_path)
-    with pytest.raises(RuntimeError, match="--budget"):
+    with pytest.raises(ValueError, match="invalid value '-5' for '--budget"):
         ebgail_rs.compare(task="cartpole", budget=-5, out=tmp_path)
