@@ -6,7 +6,7 @@
 //! | array | shape | type | meaning |
 //! |---|---|---|---|
 //! | `obs` | (N, obs_dim) | float32 | observation before each action |
-//! | `acts` | (N, act_dim) | float32 | the expert's action, in the task's `[-1, 1]` units |
+//! | `acts` | (N, act_dim) | float32 | the expert's action, in the task's `[-1, 1]` units, as sampled (before the task clips it; at most [`ACTION_LIMIT`] in magnitude) |
 //! | `rews` | (N,) | float32 | the true reward of each step |
 //! | `episode_starts` | (E,) | int64 | index of each episode's first step |
 //! | `episode_terminated` | (E,) | bool | the episode ended inside the MDP (not by the time limit) |
@@ -290,8 +290,10 @@ impl Demonstrations {
     /// arrays) and checks it against `spec`.
     ///
     /// # Errors
-    /// [`DemoError::Io`] if unreadable, [`DemoError::Format`] if an array is missing, of the
-    /// wrong type or inconsistent, [`DemoError::Mismatch`] if its dimensions are not the task's.
+    /// [`DemoError::Io`] if unreadable; [`DemoError::Format`] if an array is missing, of the
+    /// wrong type or inconsistent, holds a non-finite value, or an action beyond
+    /// [`ACTION_LIMIT`] (the message names the array, row and column);
+    /// [`DemoError::Mismatch`] if its dimensions are not the task's.
     pub fn load(path: &Path, spec: &EnvSpec) -> Result<Demonstrations, DemoError> {
         let bytes = std::fs::read(path).map_err(|source| DemoError::Io {
             path: path.to_owned(),
