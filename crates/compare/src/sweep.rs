@@ -788,7 +788,8 @@ fn prepare(
                 .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
             // A directory that exists but takes no files would otherwise fail the first run's
             // write, after it has trained.
-            let probe = runs_dir.join(".writable");
+            // One name per process: shards of a grid probe the same directory at once.
+            let probe = runs_dir.join(format!(".writable-{}", std::process::id()));
             write_atomically(&probe, b"")
                 .and_then(|()| std::fs::remove_file(&probe))
                 .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
