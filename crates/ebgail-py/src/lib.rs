@@ -18,6 +18,7 @@ pub mod demos;
 pub mod env;
 pub mod reference;
 pub mod tasks;
+mod team;
 pub mod vector;
 
 use pyo3::prelude::*;

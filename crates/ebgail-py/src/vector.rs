@@ -2,32 +2,26 @@
 
 use std::sync::Mutex;
 
-use envs::{BoxedEnv, Env, VecEnv};
-use numpy::ndarray::ArrayView2;
-use numpy::{PyArray1, PyArray2, PyReadonlyArray2, PyUntypedArrayMethods, ToPyArray};
-use pyo3::exceptions::PyValueError;
+use envs::{Autoreset, Env, EnvError, EnvSpec, VecEnv};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 
 use crate::env::{env_error, make};
+use crate::team::{Outcome, Part, Team};
 
-/// `envs::VecEnv` over `Checked` tasks with its own rayon pool. Copy `i` starts its `k`-th
-/// episode with seed `derive_seed(derive_seed(seed, i), k)` and is reset in the step its
-/// episode ends (Gymnasium's same-step autoreset); the thread count never changes a number.
+/// `num_envs` copies of a `Checked` task, split into one contiguous part per thread
+/// ([`Team`]). Copy `i` starts its `k`-th episode with seed `derive_seed(derive_seed(seed, i),
+/// k)` whatever the split, so the thread count never changes a number.
 #[pyclass(module = "ebgail_rs._core")]
 pub struct VecTask {
-    envs: Mutex<Batch>,
-    pool: rayon::ThreadPool,
-    name: &'static str,
+    team: Team,
+    /// Held for a whole step or reset, taken with the GIL released (a Python thread waiting
+    /// for it must not hold the GIL that the stepping thread needs to return).
+    stepping: Mutex<()>,
+    spec: EnvSpec,
     num_envs: usize,
-    obs_dim: usize,
-    act_dim: usize,
-}
-
-struct Batch {
-    envs: VecEnv<BoxedEnv>,
-    /// The actions of the step under way, copied out of the caller's array before the GIL is
-    /// released (another Python thread may write the array meanwhile).
-    actions: Vec<f32>,
+    autoreset: Autoreset,
 }
 
 /// What one vectorised step returns to Python.
@@ -40,38 +34,94 @@ type StepArrays<'py> = (
     Bound<'py, PyArray1<bool>>,
 );
 
+/// One step's outputs gathered from the parts, copy order.
+#[derive(Default)]
+struct Gathered {
+    obs: Vec<f32>,
+    rewards: Vec<f64>,
+    terminated: Vec<bool>,
+    truncated: Vec<bool>,
+    final_obs: Vec<f32>,
+    diverged: Vec<bool>,
+}
+
+enum StepError {
+    Env(EnvError),
+    Panic(String),
+}
+
+/// The contiguous ranges of copies the threads take: as even as possible, none empty.
+fn split(num_envs: usize, threads: usize) -> Vec<std::ops::Range<usize>> {
+    let parts = threads.clamp(1, num_envs);
+    let block = num_envs.div_ceil(parts);
+    (0..num_envs)
+        .step_by(block)
+        .map(|start| start..(start + block).min(num_envs))
+        .collect()
+}
+
+fn build_parts(
+    name: &'static str,
+    ranges: &[std::ops::Range<usize>],
+    seed: u64,
+    autoreset: Autoreset,
+) -> Vec<Part> {
+    ranges
+        .iter()
+        .map(|r| {
+            let envs = VecEnv::copies(r.clone(), seed, || envs::make(name).expect("registered"))
+                .with_autoreset(autoreset)
+                .on_calling_thread();
+            Part::new(envs)
+        })
+        .collect()
+}
+
 #[pymethods]
 impl VecTask {
     /// `num_envs` copies of `task` reset from `seed`, stepped on `threads` threads (default:
-    /// every core).
+    /// every core), with `autoreset` `"same-step"` or `"next-step"` (Gymnasium's modes).
     #[new]
-    #[pyo3(signature = (task, num_envs, seed, threads=None))]
-    fn new(task: &str, num_envs: usize, seed: u64, threads: Option<usize>) -> PyResult<Self> {
+    #[pyo3(signature = (task, num_envs, seed, threads=None, autoreset="same-step"))]
+    fn new(
+        task: &str,
+        num_envs: usize,
+        seed: u64,
+        threads: Option<usize>,
+        autoreset: &str,
+    ) -> PyResult<Self> {
         if num_envs == 0 {
             return Err(PyValueError::new_err("num_envs must be at least 1"));
         }
-        if threads == Some(0) {
-            return Err(PyValueError::new_err("threads must be at least 1"));
-        }
+        let threads = match threads {
+            Some(0) => return Err(PyValueError::new_err("threads must be at least 1")),
+            Some(n) if n > 1024 => {
+                return Err(PyValueError::new_err(format!(
+                    "threads={n}: at most 1024 (one per copy is the most that helps)"
+                )));
+            }
+            Some(n) => n,
+            None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+        };
+        let autoreset = match autoreset {
+            "same-step" => Autoreset::SameStep,
+            "next-step" => Autoreset::NextStep,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "autoreset={other:?}: \"same-step\" or \"next-step\""
+                )));
+            }
+        };
         let spec = make(task)?.spec().clone();
-        let mut pool = rayon::ThreadPoolBuilder::new();
-        if let Some(n) = threads {
-            pool = pool.num_threads(n);
-        }
-        let pool = pool
-            .build()
-            .map_err(|e| PyValueError::new_err(format!("starting {threads:?} threads: {e}")))?;
-        let name = spec.name;
+        let parts = build_parts(spec.name, &split(num_envs, threads), seed, autoreset);
+        let team = Team::new(parts)
+            .map_err(|e| PyRuntimeError::new_err(format!("starting {threads} threads: {e}")))?;
         Ok(Self {
-            envs: Mutex::new(Batch {
-                envs: VecEnv::new(num_envs, seed, || envs::make(name).expect("registered")),
-                actions: vec![0.0; num_envs * spec.act_dim],
-            }),
-            pool,
-            name,
+            team,
+            stepping: Mutex::new(()),
+            spec,
             num_envs,
-            obs_dim: spec.obs_dim,
-            act_dim: spec.act_dim,
+            autoreset,
         })
     }
 
@@ -81,84 +131,171 @@ impl VecTask {
         self.num_envs
     }
 
-    /// Threads of the pool the copies are stepped on.
+    /// Threads the copies are stepped on (the caller's included; at most one per copy).
     #[getter]
     fn threads(&self) -> usize {
-        self.pool.current_num_threads()
+        self.team.len()
+    }
+
+    /// `"same-step"` or `"next-step"`.
+    #[getter]
+    fn autoreset(&self) -> &'static str {
+        match self.autoreset {
+            Autoreset::SameStep => "same-step",
+            Autoreset::NextStep => "next-step",
+        }
     }
 
     /// Rebuilds every copy from a new master `seed`; returns the first observations
     /// `(num_envs, obs_dim)`.
-    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> Bound<'py, PyArray2<f32>> {
-        let name = self.name;
-        let n = self.num_envs;
-        let mut batch = self.lock();
-        batch.envs = py.detach(|| {
-            self.pool
-                .install(|| VecEnv::new(n, seed, || envs::make(name).expect("registered")))
+    fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let obs = py.detach(|| {
+            let _stepping = self.lock();
+            let ranges: Vec<_> = (0..self.team.len())
+                .map(|k| {
+                    let part = self.team.part(k);
+                    let first = self.first_copy(k);
+                    first..first + part.envs.num_envs()
+                })
+                .collect();
+            let parts = build_parts(self.spec.name, &ranges, seed, self.autoreset);
+            let mut obs = Vec::with_capacity(self.num_envs * self.spec.obs_dim);
+            for (k, fresh) in parts.into_iter().enumerate() {
+                obs.extend_from_slice(fresh.envs.observations());
+                *self.team.part(k) = fresh;
+            }
+            obs
         });
-        self.rows(py, batch.envs.observations())
+        self.rows(py, obs)
     }
 
     /// Steps every copy with its row of `actions` `(num_envs, act_dim)`, with the GIL released.
     ///
-    /// Returns `(obs, rewards, terminated, truncated, final_obs, diverged)`: `obs` holds the
-    /// first observation of the next episode for a copy that just finished, whose last
-    /// observation is its row of `final_obs` (other rows of `final_obs` are stale).
+    /// Returns `(obs, rewards, terminated, truncated, final_obs, diverged)`. Same-step
+    /// autoreset: `obs` holds the first observation of the next episode for a copy that just
+    /// finished, whose last observation is its row of `final_obs` (other rows are stale).
+    /// Next-step autoreset: `obs` holds the last observation, and the copy's next step only
+    /// resets it (reward 0, no end flag, its action ignored).
     fn step<'py>(
         &self,
         py: Python<'py>,
         actions: PyReadonlyArray2<'py, f32>,
     ) -> PyResult<StepArrays<'py>> {
         let shape = actions.shape();
-        if shape != [self.num_envs, self.act_dim] {
+        let act_dim = self.spec.act_dim;
+        if shape != [self.num_envs, act_dim] {
             return Err(PyValueError::new_err(format!(
-                "task `{}`: actions have shape {shape:?}, the vector env takes ({}, {})",
-                self.name, self.num_envs, self.act_dim
+                "task `{}`: actions have shape {shape:?}, the vector env takes ({}, {act_dim})",
+                self.spec.name, self.num_envs
             )));
         }
-        let mut batch = self.lock();
-        let Batch { envs, actions: a } = &mut *batch;
-        match actions.as_slice() {
-            Ok(slice) => a.copy_from_slice(slice),
-            Err(_) => {
-                for (o, &x) in a.iter_mut().zip(actions.as_array().iter()) {
-                    *o = x;
-                }
-            }
-        }
-        let pool = &self.pool;
-        let out = py
-            .detach(|| pool.install(|| envs.step(a)))
-            .map_err(|e| env_error(py, &e))?;
-        let rewards: Vec<f64> = out.rewards.iter().map(|&r| f64::from(r)).collect();
-        let flag = |f: fn(&envs::Step) -> bool| out.steps.iter().map(f).collect::<Vec<bool>>();
-        let (terminated, truncated, diverged) = (
-            flag(|s| s.terminated),
-            flag(|s| s.truncated),
-            flag(|s| s.diverged),
-        );
-        let final_obs = self.rows(py, &out.final_obs);
+        // Copied while the GIL is held: another Python thread may write the array later.
+        let flat: Vec<f32> = match actions.as_slice() {
+            Ok(slice) => slice.to_vec(),
+            Err(_) => actions.as_array().iter().copied().collect(),
+        };
+        let gathered = py
+            .detach(|| self.step_released(&flat))
+            .map_err(|e| match e {
+                StepError::Env(e) => env_error(py, &e),
+                StepError::Panic(msg) => PyRuntimeError::new_err(format!(
+                    "task `{}`: a copy panicked while stepping: {msg}",
+                    self.spec.name
+                )),
+            })?;
+        let Gathered {
+            obs,
+            rewards,
+            terminated,
+            truncated,
+            final_obs,
+            diverged,
+        } = gathered;
         Ok((
-            self.rows(py, envs.observations()),
+            self.rows(py, obs)?,
             PyArray1::from_vec(py, rewards),
             PyArray1::from_vec(py, terminated),
             PyArray1::from_vec(py, truncated),
-            final_obs,
+            self.rows(py, final_obs)?,
             PyArray1::from_vec(py, diverged),
         ))
     }
 }
 
 impl VecTask {
-    fn lock(&self) -> std::sync::MutexGuard<'_, Batch> {
-        self.envs.lock().unwrap_or_else(|e| e.into_inner())
+    fn lock(&self) -> std::sync::MutexGuard<'_, ()> {
+        self.stepping.lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// A `(num_envs, obs_dim)` array copied from a row-major buffer in one pass.
-    fn rows<'py>(&self, py: Python<'py>, flat: &[f32]) -> Bound<'py, PyArray2<f32>> {
-        ArrayView2::from_shape((self.num_envs, self.obs_dim), flat)
-            .expect("VecEnv buffers are num_envs x obs_dim")
-            .to_pyarray(py)
+    /// Index of part `k`'s first copy.
+    fn first_copy(&self, k: usize) -> usize {
+        (0..k).map(|j| self.team.part(j).envs.num_envs()).sum()
+    }
+
+    /// The step itself, without the GIL: every action checked before any copy moves, the
+    /// parts stepped together, their outputs gathered in copy order.
+    fn step_released(&self, flat: &[f32]) -> Result<Gathered, StepError> {
+        let _stepping = self.lock();
+        let act_dim = self.spec.act_dim;
+        for row in flat.chunks(act_dim) {
+            self.spec.validate_action(row).map_err(StepError::Env)?;
+        }
+        let mut offset = 0;
+        for k in 0..self.team.len() {
+            let mut part = self.team.part(k);
+            let len = part.actions.len();
+            part.actions.copy_from_slice(&flat[offset..offset + len]);
+            offset += len;
+        }
+        self.team.step();
+        let (n, obs_dim) = (self.num_envs, self.spec.obs_dim);
+        let mut out = Gathered {
+            obs: Vec::with_capacity(n * obs_dim),
+            rewards: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            final_obs: Vec::with_capacity(n * obs_dim),
+            diverged: Vec::with_capacity(n),
+        };
+        for k in 0..self.team.len() {
+            let mut part = self.team.part(k);
+            match std::mem::replace(&mut part.outcome, Outcome::Stepped) {
+                Outcome::Stepped => {}
+                Outcome::Failed(e) => return Err(StepError::Env(e)),
+                Outcome::Panicked(msg) => return Err(StepError::Panic(msg)),
+            }
+            out.obs.extend_from_slice(part.envs.observations());
+            let last = part.envs.last_step();
+            out.rewards
+                .extend(last.rewards.iter().map(|&r| f64::from(r)));
+            out.terminated
+                .extend(last.steps.iter().map(|s| s.terminated));
+            out.truncated.extend(last.steps.iter().map(|s| s.truncated));
+            out.diverged.extend(last.steps.iter().map(|s| s.diverged));
+            out.final_obs.extend_from_slice(&last.final_obs);
+        }
+        Ok(out)
+    }
+
+    /// A `(num_envs, obs_dim)` array that takes over a row-major buffer without a copy.
+    fn rows<'py>(&self, py: Python<'py>, flat: Vec<f32>) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        PyArray1::from_vec(py, flat).reshape([self.num_envs, self.spec.obs_dim])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::split;
+
+    #[test]
+    fn the_split_covers_every_copy_once_in_order() {
+        for (n, threads, want) in [
+            (16, 2, vec![0..8, 8..16]),
+            (5, 2, vec![0..3, 3..5]),
+            (3, 8, vec![0..1, 1..2, 2..3]),
+        ] {
+            assert_eq!(split(n, threads), want, "{n} copies on {threads} threads");
+        }
+        assert_eq!(split(7, 1), std::iter::once(0..7).collect::<Vec<_>>());
     }
 }

@@ -23,7 +23,7 @@ pub use checked::Checked;
 pub use error::EnvError;
 pub use seed::{EnvRng, derive_seed};
 pub use spec::{EnvSpec, TaskFamily};
-pub use vec_env::{EpisodeSummary, VecEnv, VecStep};
+pub use vec_env::{Autoreset, EpisodeSummary, VecEnv, VecStep};
 
 /// The outcome of one control step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

@@ -30,7 +30,7 @@ pub struct EnvSpec {
 
 impl EnvSpec {
     /// Checks `action` against the spec, naming the task in the error.
-    pub(crate) fn validate_action(&self, action: &[f32]) -> Result<(), crate::EnvError> {
+    pub fn validate_action(&self, action: &[f32]) -> Result<(), crate::EnvError> {
         if action.len() != self.act_dim {
             return Err(crate::EnvError::ActionLength {
                 task: self.name,

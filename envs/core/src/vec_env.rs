@@ -20,6 +20,26 @@ pub struct VecEnv<E> {
     calls: u64,
     /// Whether the last timed step was worth spreading over the pool.
     parallel: bool,
+    /// Whether steps may use the rayon pool at all (see [`VecEnv::on_calling_thread`]).
+    may_spread: bool,
+    autoreset: Autoreset,
+}
+
+/// When a copy whose episode ended starts its next one: the two modes of Gymnasium 1.x's
+/// vector environments that need no call from the user (its third, "disabled", leaves resets
+/// to the caller). The trajectories are the same in both; only when the first observation of
+/// the next episode is reported differs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Autoreset {
+    /// Reset within the step that ended the episode: the observation returned is the next
+    /// episode's first, the last one of the ended episode is in [`VecStep::final_obs`]. What
+    /// the learners use.
+    #[default]
+    SameStep,
+    /// The step that ends an episode returns its last observation; the copy's next step
+    /// ignores its action and only resets, returning the first observation with reward 0 and
+    /// no end flag (Gymnasium's default mode).
+    NextStep,
 }
 
 struct Slot<E> {
@@ -31,6 +51,8 @@ struct Slot<E> {
     /// Return and length of the episode that ended last, kept for [`EpisodeSummary`].
     last_return: f64,
     last_len: usize,
+    /// Next-step autoreset: the episode ended in the last step and the next step resets it.
+    reset_pending: bool,
 }
 
 /// What one vectorised step produced, for every copy (index `i` is copy `i`).
@@ -67,9 +89,25 @@ impl<E: Env> VecEnv<E> {
     ///
     /// # Panics
     /// If `num_envs` is zero.
-    pub fn new(num_envs: usize, master_seed: u64, mut make: impl FnMut() -> E) -> Self {
-        assert!(num_envs > 0, "VecEnv needs at least one environment");
-        let slots: Vec<Slot<E>> = (0..num_envs)
+    pub fn new(num_envs: usize, master_seed: u64, make: impl FnMut() -> E) -> Self {
+        Self::copies(0..num_envs, master_seed, make)
+    }
+
+    /// Builds copies `indices` (a contiguous part) of the batch that [`VecEnv::new`] would
+    /// build from `master_seed`: copy `i` here is bitwise copy `i` there, so a batch split into
+    /// parts stepped on separate threads gives the numbers of the whole. Index `j` of this
+    /// `VecEnv` is copy `indices.start + j`.
+    ///
+    /// # Panics
+    /// If `indices` is empty.
+    pub fn copies(
+        indices: std::ops::Range<usize>,
+        master_seed: u64,
+        mut make: impl FnMut() -> E,
+    ) -> Self {
+        assert!(!indices.is_empty(), "VecEnv needs at least one environment");
+        let num_envs = indices.len();
+        let slots: Vec<Slot<E>> = indices
             .map(|i| Slot {
                 env: make(),
                 seed_stream: derive_seed(master_seed, i as u64),
@@ -78,6 +116,7 @@ impl<E: Env> VecEnv<E> {
                 episode_len: 0,
                 last_return: 0.0,
                 last_len: 0,
+                reset_pending: false,
             })
             .collect();
         let spec = slots[0].env.spec().clone();
@@ -93,12 +132,29 @@ impl<E: Env> VecEnv<E> {
             spec,
             calls: 0,
             parallel: false,
+            may_spread: true,
+            autoreset: Autoreset::SameStep,
         };
         let obs_dim = this.spec.obs_dim;
         for (slot, obs) in this.slots.iter_mut().zip(this.obs.chunks_mut(obs_dim)) {
             slot.start_episode(obs);
         }
         this
+    }
+
+    /// The same copies with another [`Autoreset`] mode (build it so, before the first step).
+    pub fn with_autoreset(mut self, autoreset: Autoreset) -> Self {
+        self.autoreset = autoreset;
+        self
+    }
+
+    /// The same copies, always stepped on the calling thread, never spread over the rayon
+    /// pool: for a caller that runs several parts of a batch on threads of its own (the
+    /// Python binding), where a part spreading over the pool as well would oversubscribe
+    /// the cores.
+    pub fn on_calling_thread(mut self) -> Self {
+        self.may_spread = false;
+        self
     }
 
     /// The task's spec.
@@ -114,6 +170,17 @@ impl<E: Env> VecEnv<E> {
     /// Current observations, row-major (`num_envs` rows of `obs_dim`).
     pub fn observations(&self) -> &[f32] {
         &self.obs
+    }
+
+    /// What the last [`VecEnv::step`] produced (all zeros before the first).
+    pub fn last_step(&self) -> &VecStep {
+        &self.out
+    }
+
+    /// Whether the copies are currently spread over the rayon pool (decided by timing, see
+    /// [`VecEnv::step`]); for diagnostics.
+    pub fn spreads_over_threads(&self) -> bool {
+        self.parallel
     }
 
     /// The copies, e.g. to read a counter of the underlying wrapper.
@@ -142,7 +209,11 @@ impl<E: Env> VecEnv<E> {
             self.spec.validate_action(row)?;
         }
 
-        let threads = rayon::current_num_threads().max(1);
+        let threads = if self.may_spread {
+            rayon::current_num_threads().max(1)
+        } else {
+            1
+        };
         // Every `RETIME_EVERY` steps, one step runs on this thread alone and is timed; the
         // copies are spread over the pool only when that step's work is worth waking threads
         // for. Which thread steps a copy never changes what it computes, so the choice is
@@ -151,7 +222,7 @@ impl<E: Env> VecEnv<E> {
         if threads > 1 && self.parallel && !retime {
             let block = n.div_ceil(threads);
             let out = &mut self.out;
-            let spec = &self.spec;
+            let (spec, autoreset) = (&self.spec, self.autoreset);
             self.slots
                 .par_chunks_mut(block)
                 .zip(self.obs.par_chunks_mut(block * obs_dim))
@@ -160,7 +231,7 @@ impl<E: Env> VecEnv<E> {
                 .zip(out.steps.par_chunks_mut(block))
                 .zip(out.final_obs.par_chunks_mut(block * obs_dim))
                 .try_for_each(|(((((slots, obs), acts), rewards), steps), finals)| {
-                    step_slots(slots, obs, acts, rewards, steps, finals, spec)
+                    step_slots(slots, obs, acts, rewards, steps, finals, spec, autoreset)
                 })?;
         } else {
             let started = std::time::Instant::now();
@@ -173,6 +244,7 @@ impl<E: Env> VecEnv<E> {
                 &mut out.steps,
                 &mut out.final_obs,
                 &self.spec,
+                self.autoreset,
             )?;
             if retime {
                 self.parallel = started.elapsed() >= MIN_PARALLEL_STEP;
@@ -206,6 +278,7 @@ const MIN_PARALLEL_STEP: std::time::Duration = std::time::Duration::from_micros(
 const RETIME_EVERY: u64 = 1024;
 
 /// Steps a contiguous block of copies with their rows of the batch's buffers.
+#[allow(clippy::too_many_arguments)] // the rows of one batch, split the same way
 fn step_slots<E: Env>(
     slots: &mut [Slot<E>],
     obs: &mut [f32],
@@ -214,10 +287,18 @@ fn step_slots<E: Env>(
     steps: &mut [Step],
     finals: &mut [f32],
     spec: &EnvSpec,
+    autoreset: Autoreset,
 ) -> Result<(), EnvError> {
     let (obs_dim, act_dim) = (spec.obs_dim, spec.act_dim);
     for (i, slot) in slots.iter_mut().enumerate() {
         let o = &mut obs[i * obs_dim..(i + 1) * obs_dim];
+        if slot.reset_pending {
+            slot.reset_pending = false;
+            slot.start_episode(o);
+            rewards[i] = 0.0;
+            steps[i] = Step::default();
+            continue;
+        }
         let step = slot.env.step(&acts[i * act_dim..(i + 1) * act_dim], o)?;
         slot.episode_return += f64::from(step.reward);
         slot.episode_len += 1;
@@ -225,16 +306,23 @@ fn step_slots<E: Env>(
         steps[i] = step;
         if step.done() {
             finals[i * obs_dim..(i + 1) * obs_dim].copy_from_slice(o);
-            slot.start_episode(o);
+            slot.end_episode();
+            match autoreset {
+                Autoreset::SameStep => slot.start_episode(o),
+                Autoreset::NextStep => slot.reset_pending = true,
+            }
         }
     }
     Ok(())
 }
 
 impl<E: Env> Slot<E> {
-    fn start_episode(&mut self, obs: &mut [f32]) {
+    fn end_episode(&mut self) {
         self.last_return = self.episode_return;
         self.last_len = self.episode_len;
+    }
+
+    fn start_episode(&mut self, obs: &mut [f32]) {
         self.env
             .reset(derive_seed(self.seed_stream, self.episodes), obs);
         self.episodes += 1;
@@ -389,5 +477,97 @@ mod tests {
         let e = envs.step(&[0.0]).unwrap_err();
         assert!(e.to_string().contains("2 envs x 1"), "{e}");
         assert_eq!(envs.observations(), &before[..]);
+    }
+
+    /// Copies 0..3 and 3..7 built as two parts step exactly as copies 0..7 of one batch.
+    #[test]
+    fn parts_of_a_batch_are_bitwise_its_copies() {
+        let mut whole = VecEnv::new(7, 42, || Checked::new(Walk::new()));
+        let mut low = VecEnv::copies(0..3, 42, || Checked::new(Walk::new()));
+        let mut high = VecEnv::copies(3..7, 42, || Checked::new(Walk::new()));
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let joined = |a: &[f32], b: &[f32]| [a, b].concat();
+        for t in 0..60 {
+            let actions: Vec<f32> = (0..7).map(|i| ((i + t) % 3) as f32 - 1.0).collect();
+            let w = whole.step(&actions).unwrap().clone();
+            let l = low.step(&actions[..3]).unwrap().clone();
+            let h = high.step(&actions[3..]).unwrap().clone();
+            assert_eq!(bits(&w.rewards), bits(&joined(&l.rewards, &h.rewards)));
+            assert_eq!(
+                bits(&w.final_obs),
+                bits(&joined(&l.final_obs, &h.final_obs))
+            );
+            let parts = joined(low.observations(), high.observations());
+            assert_eq!(bits(whole.observations()), bits(&parts));
+        }
+    }
+
+    /// Per copy, next-step autoreset reports the same transitions as same-step autoreset, each
+    /// episode followed by one step that only resets (reward 0, no end flag) and returns the
+    /// first observation that same-step autoreset returned with the end.
+    #[test]
+    fn next_step_autoreset_is_same_step_with_the_reset_one_step_later() {
+        // (reward, done, observation after the transition), per copy, as same-step reports it.
+        type Trace = Vec<Vec<(u32, bool, Vec<u32>)>>;
+        let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let action = |copy: usize, k: usize| ((copy * 7 + k * 3) % 5) as f32 * 0.5 - 1.0;
+        let n = 3;
+        let (mut same_trace, mut first_obs): (Trace, Vec<Vec<Vec<u32>>>) =
+            (vec![Vec::new(); n], vec![Vec::new(); n]);
+        let mut same = VecEnv::new(n, 9, || Checked::new(Walk::new()));
+        for k in 0..150 {
+            let actions: Vec<f32> = (0..n).map(|i| action(i, k)).collect();
+            let out = same.step(&actions).unwrap().clone();
+            for i in 0..n {
+                let done = out.steps[i].done();
+                let row = |v: &[f32]| bits(&v[i * 2..i * 2 + 2]);
+                let after = if done {
+                    row(&out.final_obs)
+                } else {
+                    row(same.observations())
+                };
+                same_trace[i].push((out.rewards[i].to_bits(), done, after));
+                if done {
+                    first_obs[i].push(row(same.observations()));
+                }
+            }
+        }
+        let mut next =
+            VecEnv::new(n, 9, || Checked::new(Walk::new())).with_autoreset(Autoreset::NextStep);
+        let mut next_trace: Trace = vec![Vec::new(); n];
+        let mut resets = vec![0usize; n];
+        let mut pending = vec![false; n];
+        let mut taken = vec![0usize; n];
+        for _ in 0..120 {
+            let actions: Vec<f32> = (0..n).map(|i| action(i, taken[i])).collect();
+            let out = next.step(&actions).unwrap().clone();
+            for i in 0..n {
+                let obs = bits(&next.observations()[i * 2..i * 2 + 2]);
+                if pending[i] {
+                    assert_eq!((out.rewards[i], out.steps[i].done()), (0.0, false));
+                    assert_eq!(
+                        obs, first_obs[i][resets[i]],
+                        "copy {i}, reset {}",
+                        resets[i]
+                    );
+                    resets[i] += 1;
+                    pending[i] = false;
+                    continue;
+                }
+                let done = out.steps[i].done();
+                next_trace[i].push((out.rewards[i].to_bits(), done, obs));
+                taken[i] += 1;
+                pending[i] = done;
+            }
+        }
+        for i in 0..n {
+            let common = same_trace[i].len().min(next_trace[i].len());
+            assert!(
+                common >= 60 && resets[i] >= 2,
+                "copy {i}: {common} steps, {} resets",
+                resets[i]
+            );
+            assert_eq!(same_trace[i][..common], next_trace[i][..common], "copy {i}");
+        }
     }
 }

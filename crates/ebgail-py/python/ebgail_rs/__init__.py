@@ -12,6 +12,8 @@ version changes whenever the task's dynamics do.
 
 from __future__ import annotations
 
+from typing import Any
+
 import gymnasium as gym
 
 from . import _core
@@ -68,12 +70,15 @@ def make(task: str, render_mode: str | None = None) -> RustEnv:
     return env
 
 
-def make_vec(task: str, num_envs: int, threads: int | None = None) -> RustVectorEnv:
+def make_vec(
+    task: str, num_envs: int, threads: int | None = None, autoreset_mode: Any = None
+) -> RustVectorEnv:
     """``num_envs`` copies of the task as one ``gymnasium.vector.VectorEnv`` stepped on
-    ``threads`` Rust threads (default: every core); what
+    ``threads`` Rust threads (default: every core), with Gymnasium's same-step autoreset unless
+    ``autoreset_mode`` says otherwise (see ``RustVectorEnv``); what
     ``gymnasium.make_vec(gym_id(task), num_envs, vectorization_mode="vector_entry_point")``
     returns."""
-    envs = RustVectorEnv(task, num_envs, threads=threads)
+    envs = RustVectorEnv(task, num_envs, threads=threads, autoreset_mode=autoreset_mode)
     envs.spec = gym.spec(gym_id(envs.task))
     return envs
 

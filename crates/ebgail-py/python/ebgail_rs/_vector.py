@@ -22,14 +22,26 @@ class RustVectorEnv(VectorEnv):
     with the GIL released, on ``threads`` Rust threads (default: every core), reading the
     actions and writing the observations as whole arrays.
 
-    Autoreset is Gymnasium's same-step mode (``metadata["autoreset_mode"]`` is
-    ``AutoresetMode.SAME_STEP``): a copy whose episode ends is reset within the same ``step``;
-    the returned observation is the new episode's first, and the last one of the episode that
-    ended is in ``infos["final_obs"][i]`` (masked by ``infos["_final_obs"]``) with its info in
-    ``infos["final_info"]``, exactly as Gymnasium's ``SyncVectorEnv(...,
-    autoreset_mode=AutoresetMode.SAME_STEP)`` reports them. This is the mode the Rust learners
-    use; next-step autoreset would need a step that leaves some copies still, which ``VecEnv``
-    does not have.
+    Autoreset (``autoreset_mode``, recorded in ``metadata["autoreset_mode"]``) is one of
+    Gymnasium's two automatic modes, reported exactly as Gymnasium's ``SyncVectorEnv`` with
+    that mode reports them:
+
+    - ``AutoresetMode.SAME_STEP`` (the default, and what the Rust learners use): a copy whose
+      episode ends is reset within the same ``step``; the returned observation is the new
+      episode's first, and the last one of the episode that ended is in
+      ``infos["final_obs"][i]`` (masked by ``infos["_final_obs"]``) with its info in
+      ``infos["final_info"]``.
+    - ``AutoresetMode.NEXT_STEP`` (Gymnasium's default): the step that ends an episode returns
+      its last observation; the copy's next ``step`` ignores its action and only resets it,
+      returning the first observation with reward 0 and neither flag set. A blow-up is
+      ``infos["diverged"]`` (masked by ``infos["_diverged"]``) in the step it happens.
+
+    ``AutoresetMode.DISABLED`` (resets left to the caller) is refused.
+
+    The copies are split into one contiguous part per thread; the threads other than the
+    caller's wait for the next step for up to 2 ms (spinning briefly, then yielding the core)
+    before they sleep, so a loop that steps again within that time does not pay for waking
+    them (about 100 us on a virtual machine).
 
     Seeding: ``reset(seed=s)`` starts copy ``i``'s ``k``-th episode with
     ``derive_seed(derive_seed(s, i), k)`` (``ebgail_rs.derive_seed``), so results never depend
@@ -42,6 +54,7 @@ class RustVectorEnv(VectorEnv):
         num_envs: int,
         threads: int | None = None,
         render_mode: str | None = None,
+        autoreset_mode: Any = None,
     ):
         if AutoresetMode is None:
             raise ImportError(
@@ -52,10 +65,26 @@ class RustVectorEnv(VectorEnv):
             raise ValueError(
                 f"task `{task}`: render_mode={render_mode!r}; the tasks have no renderer"
             )
+        mode = AutoresetMode.SAME_STEP if autoreset_mode is None else autoreset_mode
+        try:
+            mode = AutoresetMode(mode)
+        except ValueError:
+            raise ValueError(
+                f"autoreset_mode={autoreset_mode!r}: one of AutoresetMode.SAME_STEP, "
+                "AutoresetMode.NEXT_STEP"
+            ) from None
+        if mode == AutoresetMode.DISABLED:
+            raise ValueError(
+                f"task `{task}`: AutoresetMode.DISABLED is not supported (it needs resets of "
+                "single copies); use SAME_STEP or NEXT_STEP"
+            )
+        self._next_step = mode == AutoresetMode.NEXT_STEP
         single = _core.Task(task)
         self.task = single.name
         # Reset properly by the first `reset`; until then the copies are at seed 0.
-        self._vec = _core.VecTask(self.task, num_envs, 0, threads)
+        self._vec = _core.VecTask(
+            self.task, num_envs, 0, threads, "next-step" if self._next_step else "same-step"
+        )
         self._threads = self._vec.threads
         self.num_envs = num_envs
         self.single_observation_space = gym.spaces.Box(
@@ -69,7 +98,7 @@ class RustVectorEnv(VectorEnv):
         self.metadata = {
             "render_modes": [],
             "render_fps": round(1.0 / single.control_dt),
-            "autoreset_mode": AutoresetMode.SAME_STEP,
+            "autoreset_mode": mode,
         }
         self.render_mode = None
         self.horizon = single.horizon
@@ -109,7 +138,10 @@ class RustVectorEnv(VectorEnv):
         obs, rewards, terminated, truncated, final_obs, diverged = self._open().step(actions)
         infos: dict[str, Any] = {}
         done = terminated | truncated
-        if done.any():
+        if self._next_step:
+            if diverged.any():
+                infos = {"diverged": diverged.copy(), "_diverged": diverged.copy()}
+        elif done.any():
             finished = np.flatnonzero(done)
             last = np.full(self.num_envs, None, dtype=object)
             for i in finished:
@@ -129,4 +161,8 @@ class RustVectorEnv(VectorEnv):
         self._vec = None
 
     def __repr__(self) -> str:
-        return f"RustVectorEnv({self.task!r}, num_envs={self.num_envs}, threads={self.threads})"
+        mode = self.metadata["autoreset_mode"]
+        return (
+            f"RustVectorEnv({self.task!r}, num_envs={self.num_envs}, threads={self.threads}, "
+            f"autoreset_mode={mode})"
+        )
