@@ -27,6 +27,18 @@
 //! way), with the entropy weight `adversarial.trpo.entropy_coef` = 0. Finn et al.'s cost
 //! regularisers (lcr, mono) are not used.
 //!
+//! ## The logistic form (GAN-GCL)
+//! [`CostObjective::Logistic`] trains the same cost network as GAN-GCL does (Finn, Christiano,
+//! Abbeel & Levine 2016, "A connection between generative adversarial networks, inverse
+//! reinforcement learning, and energy-based models"): as a classifier of expert against policy
+//! pairs whose discriminator is `D(x) = exp(-c(x)) / (exp(-c(x)) + π(a|s))`, the cost's model
+//! of the expert's density (`exp(-c) / Z`, with `log Z` absorbed into the cost's output bias)
+//! against the sampler's. Its logit is `z = -c(x) - log π(a|s)` and the loss is the logistic
+//! one, `mean_E softplus(-z) + mean_P softplus(z)`, whose optimum is the max-ent model's but
+//! whose gradient needs no partition estimate: `dL/dc = (1 - σ(z)) / B` on expert rows and
+//! `-σ(z) / B` on policy rows. The policy's reward is the same map of `c` as above. Off by
+//! default (the EB-GAIL paper's GCL is the sample-based form).
+//!
 //! ## The reward's offset
 //! `L_cost` does not change when a constant is added to `c`, so the cost's level is arbitrary
 //! and drifts during training. On a task that ends on failure that level decides whether living
@@ -88,6 +100,25 @@ pub enum DemoDensity {
     BehaviouralCloning,
 }
 
+/// What the cost network minimises (see the crate docs).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum CostObjective {
+    /// The sample-based maximum-entropy negative log-likelihood with its importance-sampled
+    /// partition estimate (Finn, Levine & Abbeel 2016, eq. 2): the EB-GAIL paper's GCL.
+    #[default]
+    MaxEnt,
+    /// GAN-GCL's logistic loss with the discriminator `exp(-c) / (exp(-c) + π)`.
+    Logistic,
+}
+
+impl CostObjective {
+    /// Whether this is the default, which run files leave out of a config (so that the
+    /// configs recorded before the field existed still describe their runs).
+    fn is_max_ent(&self) -> bool {
+        *self == CostObjective::MaxEnt
+    }
+}
+
 /// GCL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GclConfig {
@@ -101,6 +132,9 @@ pub struct GclConfig {
     /// The demonstrations' density in the importance weights. Default
     /// [`DemoDensity::BehaviouralCloning`] (see the crate docs for why not the policy).
     pub demo_density: DemoDensity,
+    /// What the cost minimises. Default [`CostObjective::MaxEnt`].
+    #[serde(default, skip_serializing_if = "CostObjective::is_max_ent")]
+    pub objective: CostObjective,
     /// The adversarial loop (minibatch 64 per side, cost updates per iteration, expert
     /// thinning, TRPO settings).
     pub adversarial: AdversarialConfig,
@@ -114,6 +148,7 @@ impl GclConfig {
             lr: 1e-3,
             reward: RewardForm::Auto,
             demo_density: DemoDensity::BehaviouralCloning,
+            objective: CostObjective::MaxEnt,
             adversarial: AdversarialConfig::for_family(family),
         }
     }
@@ -143,6 +178,7 @@ impl GclConfig {
 pub struct CostModel {
     net: MlpTrainer,
     form: RewardForm,
+    objective: CostObjective,
     /// Both sides of the last update, stacked; kept so that same-sized updates do not allocate.
     x: Mat<f32>,
 }
@@ -172,6 +208,7 @@ impl CostModel {
         Ok(Self {
             net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
             form: config.reward,
+            objective: config.objective,
             x: Mat::new(),
         })
     }
@@ -187,11 +224,39 @@ impl CostModel {
         self.form
     }
 
-    /// `L_cost` on a batch, without updating (for tests and logs).
+    /// The objective's loss on a batch, without updating (for tests and logs).
     pub fn loss(&self, batch: &RewardBatch<'_>) -> f64 {
         let costs = [self.cost(batch.expert), self.cost(batch.policy)].concat();
-        let log_q = fused_log_density(batch);
-        max_ent_loss(&costs, &log_q, batch.expert.nrows()).0
+        self.loss_and_gradient(&costs, batch).0
+    }
+
+    /// The loss and `dL/dc` of every row (expert rows first) under the configured objective.
+    fn loss_and_gradient(&self, costs: &[f32], batch: &RewardBatch<'_>) -> (f64, Vec<f64>) {
+        let ne = batch.expert.nrows();
+        match self.objective {
+            CostObjective::MaxEnt => {
+                let (loss, weights) = max_ent_loss(costs, &fused_log_density(batch), ne);
+                // dL/dc_j = [j is expert] / B - w_j.
+                let d_c = weights
+                    .iter()
+                    .enumerate()
+                    .map(|(j, &w)| {
+                        let first = if j < ne { 1.0 / ne as f64 } else { 0.0 };
+                        first - w
+                    })
+                    .collect();
+                (loss, d_c)
+            }
+            CostObjective::Logistic => {
+                let log_pi: Vec<f64> = batch
+                    .expert_log_prob
+                    .iter()
+                    .chain(batch.policy_log_prob)
+                    .map(|&l| f64::from(l))
+                    .collect();
+                logistic_loss(costs, &log_pi, ne)
+            }
+        }
     }
 }
 
@@ -200,19 +265,15 @@ impl RewardModel for CostModel {
         "gcl"
     }
 
-    /// One Adam step on `L_cost = mean_E c + log Z` (see the crate docs).
+    /// One Adam step on the objective's loss (`L_cost = mean_E c + log Z` by default; see the
+    /// crate docs).
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
         batch.stack_into(&mut self.x);
         let out = self.net.forward(self.x.as_ref());
         let costs: Vec<f32> = (0..ne + np).map(|i| out[(i, 0)]).collect();
-        let log_q = fused_log_density(batch);
-        let (loss, weights) = max_ent_loss(&costs, &log_q, ne);
-        // dL/dc_j = [j is expert] / B - w_j.
-        let d_c = Mat::from_fn(ne + np, 1, |j, _| {
-            let first = if j < ne { 1.0 / ne as f64 } else { 0.0 };
-            (first - weights[j]) as f32
-        });
+        let (loss, gradient) = self.loss_and_gradient(&costs, batch);
+        let d_c = Mat::from_fn(ne + np, 1, |j, _| gradient[j] as f32);
         self.net.descend(d_c.as_ref());
         RewardModelStats {
             loss,
@@ -301,6 +362,47 @@ pub fn max_ent_loss(costs: &[f32], log_q: &[f64], n_expert: usize) -> (f64, Vec<
     (expert_mean + lse - (m as f64).ln(), weights)
 }
 
+/// GAN-GCL's logistic loss `mean_E softplus(-z) + mean_P softplus(z)` with the logit
+/// `z_j = -c_j - log π_j`, and `dL/dc_j`: `(1 - σ(z_j)) / n_E` on the `n_expert` expert rows
+/// (first), `-σ(z_j) / n_P` on the policy rows. In f64.
+pub fn logistic_loss(costs: &[f32], log_pi: &[f64], n_expert: usize) -> (f64, Vec<f64>) {
+    assert_eq!(
+        costs.len(),
+        log_pi.len(),
+        "logistic_loss: one log pi per cost"
+    );
+    let (ne, np) = (
+        n_expert.max(1) as f64,
+        (costs.len() - n_expert).max(1) as f64,
+    );
+    let softplus = |x: f64| x.max(0.0) + (-x.abs()).exp().ln_1p();
+    let sigmoid = |x: f64| {
+        if x >= 0.0 {
+            1.0 / (1.0 + (-x).exp())
+        } else {
+            let e = x.exp();
+            e / (1.0 + e)
+        }
+    };
+    let mut loss = 0.0;
+    let gradient = costs
+        .iter()
+        .zip(log_pi)
+        .enumerate()
+        .map(|(j, (&c, &lp))| {
+            let z = -f64::from(c) - lp;
+            if j < n_expert {
+                loss += softplus(-z) / ne;
+                (1.0 - sigmoid(z)) / ne
+            } else {
+                loss += softplus(z) / np;
+                -sigmoid(z) / np
+            }
+        })
+        .collect();
+    (loss, gradient)
+}
+
 /// `log Σ exp(x_i)`, shifted by the maximum so that nothing overflows.
 pub fn log_sum_exp(x: &[f64]) -> f64 {
     let top = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -357,6 +459,80 @@ mod tests {
             let exact = if j < 2 { 0.5 } else { 0.0 } - w[j];
             assert!((numeric - exact).abs() < 1e-3, "{j}: {numeric} vs {exact}");
         }
+    }
+
+    #[test]
+    fn the_logistic_loss_matches_hand_values_and_its_gradient_finite_differences() {
+        // One expert row with z = 0 (c = 0, log pi = 0): softplus(0) = ln 2, gradient 1/2;
+        // one policy row with z = ln 3 (c = -ln 3, log pi = 0): softplus(ln 3) = ln 4,
+        // gradient -sigmoid(ln 3) = -3/4.
+        let ln3 = 3f64.ln();
+        let (loss, g) = logistic_loss(&[0.0, -ln3 as f32], &[0.0, 0.0], 1);
+        assert!((loss - (2f64.ln() + 4f64.ln())).abs() < 1e-6, "{loss}");
+        assert!(
+            (g[0] - 0.5).abs() < 1e-9 && (g[1] + 0.75).abs() < 1e-6,
+            "{g:?}"
+        );
+        let costs = [0.3f32, -0.2, 0.5, 1.1, -40.0, 40.0];
+        let log_pi = [-1.0, -0.4, -2.0, 0.3, -3.0, 2.0];
+        let (l0, exact) = logistic_loss(&costs, &log_pi, 3);
+        assert!(l0.is_finite());
+        for j in 0..costs.len() {
+            let mut c = costs;
+            c[j] += 1e-3;
+            let numeric = (logistic_loss(&c, &log_pi, 3).0 - l0) / 1e-3;
+            assert!(
+                (numeric - exact[j]).abs() < 1e-3,
+                "{j}: {numeric} vs {}",
+                exact[j]
+            );
+        }
+    }
+
+    #[test]
+    fn the_logistic_objective_trains_the_cost_to_separate_the_sides() {
+        let config = GclConfig {
+            objective: CostObjective::Logistic,
+            ..GclConfig::for_family(TaskFamily::Basic)
+        };
+        let mut model = CostModel::new(3, &config, 4);
+        let (expert, policy) = batches(64, 3, 9);
+        let log_pi = vec![-1.0f32; 64];
+        let batch = RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &log_pi,
+            expert_log_prob: &log_pi,
+            demo_log_prob: None,
+        };
+        let before = model.loss(&batch);
+        for _ in 0..200 {
+            model.update(&batch);
+        }
+        let after = model.loss(&batch);
+        let mean = |x: &[f32]| x.iter().sum::<f32>() / x.len() as f32;
+        let (ce, cp) = (
+            mean(&model.cost(expert.as_ref())),
+            mean(&model.cost(policy.as_ref())),
+        );
+        // Chance is 2 ln 2 = 1.386; a separating cost goes well below it.
+        assert!(before > 1.0 && after < 0.5 * before, "{before} -> {after}");
+        assert!(ce + 1.0 < cp, "expert cost {ce}, policy cost {cp}");
+    }
+
+    #[test]
+    fn the_default_objective_is_left_out_of_a_recorded_config() {
+        let default = GclConfig::for_family(TaskFamily::Basic);
+        let json = serde_json::to_value(&default).unwrap();
+        assert!(json.get("objective").is_none(), "{json}");
+        let back: GclConfig = serde_json::from_value(json).unwrap();
+        assert_eq!(back, default);
+        let logistic = GclConfig {
+            objective: CostObjective::Logistic,
+            ..default
+        };
+        let json = serde_json::to_value(&logistic).unwrap();
+        assert_eq!(json["objective"], "Logistic");
     }
 
     #[test]

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# GCL on Ant in the forms of the literature that keep its cost learnable (issue on the
+# learners' shortfalls), each against the committed default runs in docs/results/figure2/ant/:
+#
+#   scripts/gcl-forms.sh logistic   # GAN-GCL's logistic discriminator exp(-c)/(exp(-c)+pi)
+#                                   # (gcl.objective=Logistic), 5 seeds, 25 trajectories
+#   scripts/gcl-forms.sh one-update # the sample-based form with one cost update per policy
+#                                   # step instead of 10 (gcl.adversarial.reward_updates=1)
+#
+# Writes docs/results/experiments/gcl-ant-FORM/. Two processes of one thread each (seeds 0-2
+# and 3-4 go to different run files); resumable: finished runs are skipped. About 15 minutes
+# of one core per run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+form="${1:?usage: scripts/gcl-forms.sh logistic|one-update}"
+case "$form" in
+  logistic) set_flag="gcl.objective=Logistic" ;;
+  one-update) set_flag="gcl.adversarial.reward_updates=1" ;;
+  *) echo "unknown form $form: logistic or one-update" >&2; exit 2 ;;
+esac
+bin="${BIN:-}"
+if [ -z "$bin" ]; then
+  cargo build --release -p compare
+  bin="$(mktemp -d)/compare"
+  cp target/release/compare "$bin" # a rebuild during the runs must not replace this binary
+fi
+out="docs/results/experiments/gcl-ant-$form"
+"$bin" --threads 1 --task ant --learners gcl --seeds 5 --set "$set_flag" --out "$out" \
+  --shard 0/2 &
+"$bin" --threads 1 --task ant --learners gcl --seeds 5 --set "$set_flag" --out "$out" \
+  --shard 1/2 &
+wait
+"$bin" report "$out"
