@@ -122,6 +122,48 @@ mod tests {
         assert!(true_res < 1e-5, "true residual {true_res}");
     }
 
+    /// A 2x2 system worked by hand: A = [[4, 1], [1, 3]], b = (1, 2). The first step is along
+    /// b with alpha = |b|^2 / b^T A b = 5 / 20 = 1/4, so x_1 = (1/4, 1/2) with residual
+    /// r_1 = b - A x_1 = (-1/2, 1/4); CG then ends at the exact solution A^-1 b = (1, 7) / 11
+    /// after 2 products.
+    #[test]
+    fn matches_a_two_by_two_system_worked_by_hand() {
+        let apply = |v: &[f32], out: &mut [f32]| {
+            out[0] = 4.0 * v[0] + v[1];
+            out[1] = v[0] + 3.0 * v[1];
+        };
+        let one = conjugate_gradient(apply, &[1.0, 2.0], 1, 0.0);
+        assert_eq!(one.x, vec![0.25, 0.5]);
+        assert!((one.residual_norm - (0.25f64 + 0.0625).sqrt()).abs() < 1e-7);
+        assert_eq!(one.iterations, 1);
+        let two = conjugate_gradient(apply, &[1.0, 2.0], 10, 1e-12);
+        assert!((two.x[0] - 1.0 / 11.0).abs() < 1e-6 && (two.x[1] - 7.0 / 11.0).abs() < 1e-6);
+        assert!(two.residual_norm < 1e-6 && two.iterations == 2, "{two:?}");
+    }
+
+    /// The tolerance bounds the squared residual, inclusively: a right-hand side whose squared
+    /// norm is the tolerance is already solved by x = 0, with no product spent.
+    #[test]
+    fn a_residual_at_the_tolerance_needs_no_iteration() {
+        let sol = conjugate_gradient(|v, out| out.copy_from_slice(v), &[0.5, 0.5], 10, 0.5);
+        assert_eq!((sol.x, sol.iterations), (vec![0.0, 0.0], 0));
+        assert!((sol.residual_norm - 0.5f64.sqrt()).abs() < 1e-12);
+    }
+
+    /// An operator that is not positive definite along the search direction (here 0) stops the
+    /// solve at once, with the last finite iterate (x = 0), not a division by zero.
+    #[test]
+    fn a_direction_without_curvature_stops_the_solve() {
+        let sol = conjugate_gradient(|_, out| out.fill(0.0), &[1.0, -1.0], 10, 0.0);
+        assert_eq!((sol.x, sol.iterations), (vec![0.0, 0.0], 1));
+        assert!((sol.residual_norm - 2.0f64.sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn dot_accumulates_the_products() {
+        assert_eq!(dot(&[1.0, -2.0, 0.5], &[3.0, 4.0, 8.0]), -1.0);
+    }
+
     #[test]
     fn stops_at_the_iteration_limit_and_reports_the_residual() {
         let n = 6;

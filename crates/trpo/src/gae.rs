@@ -145,6 +145,24 @@ mod tests {
     }
 
     #[test]
+    fn an_empty_batch_has_no_advantages() {
+        let out = gae(&[], &[], &[], 0.9, 0.5);
+        assert!(out.advantages.is_empty() && out.returns.is_empty());
+    }
+
+    #[test]
+    #[should_panic(expected = "must end its episode or be a cut")]
+    fn a_batch_must_not_end_in_the_middle_of_an_episode() {
+        gae(
+            &[1.0, 1.0],
+            &[0.0, 0.0],
+            &[StepEnd::Terminated, StepEnd::Continues],
+            0.9,
+            0.5,
+        );
+    }
+
+    #[test]
     fn standardize_gives_zero_mean_unit_std() {
         let mut x = [1.0, 2.0, 3.0, 4.0];
         standardize(&mut x);
@@ -154,5 +172,14 @@ mod tests {
         let mut c = [5.0; 3];
         standardize(&mut c);
         assert_eq!(c, [0.0; 3]);
+        // A spread below the guard is shrunk, not blown up: std 1e-8 over std + 1e-8 = 1/2.
+        let mut tiny = [0.0, 2e-8];
+        standardize(&mut tiny);
+        assert!(
+            (tiny[0] + 0.5).abs() < 1e-6 && (tiny[1] - 0.5).abs() < 1e-6,
+            "{tiny:?}"
+        );
+        let mut empty: [f32; 0] = [];
+        standardize(&mut empty);
     }
 }

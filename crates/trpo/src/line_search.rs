@@ -99,15 +99,57 @@ mod tests {
         assert_eq!(out.candidates, 5);
         assert_eq!(out.step_fraction, 0.0625);
         assert_eq!(params, vec![0.0625]);
-        assert!(out.kl <= 0.01 && out.surrogate_gain > 0.0);
+        assert_eq!((out.kl, out.surrogate_gain), (0.0625 * 0.0625, 0.0625));
     }
 
+    /// The gain is measured from `surrogate_before`, and the bounds are as documented: a KL
+    /// equal to `max_kl` is accepted, a gain of exactly 0 is not.
     #[test]
-    fn a_nan_kl_is_never_accepted() {
-        let mut params = vec![1.0f32];
-        let out =
-            backtracking_line_search(&mut params, &[1.0], 0.0, 0.01, 0.5, 3, |_| (1.0, f64::NAN));
-        assert!(!out.accepted);
-        assert_eq!(params, vec![1.0]);
+    fn accepts_a_kl_at_the_bound_and_refuses_a_zero_gain() {
+        let mut params = vec![2.0f32];
+        // The full step (by 2, to 4) leaves the surrogate at its old value 1.5; half of it (to
+        // 3) gains 0.25 with a KL of exactly the bound.
+        let out = backtracking_line_search(&mut params, &[2.0], 1.5, 0.25, 0.5, 4, |p| {
+            let d = (f64::from(p[0]) - 2.0) / 4.0;
+            if d == 0.5 {
+                (1.5, 0.0)
+            } else {
+                (1.5 + d, d * d * 4.0)
+            }
+        });
+        assert!(out.accepted, "{out:?}");
+        assert_eq!((out.candidates, out.step_fraction), (2, 0.5));
+        assert_eq!((out.surrogate_gain, out.kl), (0.25, 0.25));
+        assert_eq!(params, vec![3.0]);
+    }
+
+    /// A rejected search reports nothing taken.
+    #[test]
+    fn a_rejected_search_reports_no_step() {
+        let mut params = vec![0.0f32];
+        let out = backtracking_line_search(&mut params, &[1.0], 0.0, 0.01, 0.5, 3, |_| (-1.0, 0.0));
+        assert_eq!(
+            out,
+            LineSearchOutcome {
+                accepted: false,
+                candidates: 3,
+                step_fraction: 0.0,
+                surrogate_gain: 0.0,
+                kl: 0.0,
+            }
+        );
+    }
+
+    /// A KL that is not a number (NaN, or an infinity of either sign from a broken policy) is
+    /// never accepted, however good the surrogate looks.
+    #[test]
+    fn a_non_finite_kl_is_never_accepted() {
+        for kl in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            let mut params = vec![1.0f32];
+            let out =
+                backtracking_line_search(&mut params, &[1.0], 0.0, 0.01, 0.5, 3, |_| (1.0, kl));
+            assert!(!out.accepted, "{kl}");
+            assert_eq!(params, vec![1.0]);
+        }
     }
 }

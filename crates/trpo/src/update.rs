@@ -470,6 +470,324 @@ mod tests {
         assert_eq!(with[3..], without[3..]);
     }
 
+    /// A batch of 256 one-step episodes of a 2-d task whose reward `-(a - s_0)^2` asks the mean
+    /// action to follow the first observation, with actions sampled from `agent`'s policy.
+    fn one_step_batch(agent: &Agent, seed: u64) -> Rollouts {
+        let n = 256;
+        let mut rng = nn::Rng::seed_from_u64(seed);
+        let obs: Vec<f32> = (0..2 * n)
+            .map(|k| ((k * 37 + 11) % 101) as f32 / 50.0 - 1.0)
+            .collect();
+        let m = rows_to_mat(&obs, 2, Some(&agent.obs_normalizer));
+        let acts = agent.policy.sample(m.as_ref(), &mut rng);
+        let acts: Vec<f32> = (0..n).map(|i| acts[(i, 0)]).collect();
+        let rewards = (0..n).map(|i| -(acts[i] - obs[2 * i]).powi(2)).collect();
+        Rollouts {
+            obs_dim: 2,
+            act_dim: 1,
+            obs,
+            acts,
+            rewards,
+            boundaries: vec![Boundary::Terminated; n],
+            ..Rollouts::default()
+        }
+    }
+
+    fn small() -> TrpoConfig {
+        TrpoConfig {
+            max_kl: 1e-3,
+            policy_hidden: vec![8],
+            value: ValueConfig {
+                hidden: vec![8],
+                epochs: 1,
+                ..ValueConfig::default()
+            },
+            ..TrpoConfig::default()
+        }
+    }
+
+    /// One step on a batch: the full step's measured KL is the quadratic model's `max_kl` and
+    /// its gain the linear model's (small steps of a smooth policy: within 10%), the step is
+    /// taken at once, and the stats describe the new policy and the batch.
+    #[test]
+    fn a_step_moves_the_policy_by_max_kl_and_gains_what_the_linear_model_predicts() {
+        let config = small();
+        let mut agent = Agent::new(2, 1, &config, 7);
+        let batch = one_step_batch(&agent, 8);
+        let before = agent.policy.clone();
+        let stats = trpo_step(
+            &mut agent,
+            &batch,
+            &batch.rewards,
+            &config,
+            &mut nn::Rng::seed_from_u64(9),
+        );
+        assert!(stats.accepted && stats.line_search_steps == 1, "{stats:?}");
+        let kl = stats.kl / config.max_kl;
+        let gain = stats.surrogate_gain / stats.expected_gain;
+        assert!(
+            (0.9..1.1).contains(&kl) && (0.9..1.1).contains(&gain),
+            "{stats:?}"
+        );
+        // The KL reported is the new policy's from the old one on the batch's states.
+        let obs = batch.normalized_obs(&Normalizer::new(2, NormalizerConfig::default()));
+        let measured = f64::from(before.kl(&agent.policy, obs.as_ref()));
+        assert!(
+            (measured - stats.kl).abs() < 1e-9,
+            "{measured} vs {}",
+            stats.kl
+        );
+        assert_eq!(stats.entropy, f64::from(agent.policy.entropy()));
+        let mean_reward = batch.rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / 256.0;
+        assert!((stats.mean_reward - mean_reward).abs() < 1e-12);
+        assert!(stats.value_loss > 0.0 && stats.cg_residual.is_finite());
+        // The observation statistics took in the batch.
+        assert_eq!(agent.obs_normalizer.count(), 256.0);
+    }
+
+    /// A KL allowance below the full step's (`kl_slack` 0.5: a measured KL of at most half of
+    /// `max_kl`) halves the step once: a quarter of the KL, about `max_kl / 4`.
+    #[test]
+    fn the_line_search_bound_is_max_kl_times_the_slack() {
+        let config = TrpoConfig {
+            kl_slack: 0.5,
+            ..small()
+        };
+        let mut agent = Agent::new(2, 1, &config, 7);
+        let batch = one_step_batch(&agent, 8);
+        let stats = trpo_step(
+            &mut agent,
+            &batch,
+            &batch.rewards,
+            &config,
+            &mut nn::Rng::seed_from_u64(9),
+        );
+        assert!(stats.accepted && stats.line_search_steps == 2, "{stats:?}");
+        let kl = stats.kl / config.max_kl;
+        assert!((0.22..0.28).contains(&kl), "{stats:?}");
+    }
+
+    /// With every reward equal the standardised advantages are 0: there is no direction to step
+    /// in, so none is searched and the policy stays as it was, bit for bit. An entropy bonus is
+    /// then the whole objective: the step raises the entropy, by about the step the KL allows.
+    #[test]
+    fn without_advantages_only_the_entropy_bonus_moves_the_policy() {
+        let config = small();
+        let mut agent = Agent::new(2, 1, &config, 7);
+        let mut batch = one_step_batch(&agent, 8);
+        // One state and one reward: the baseline's value, and so the advantage, is the same
+        // for every step.
+        for row in batch.obs.chunks_mut(2) {
+            row.copy_from_slice(&[0.3, -0.2]);
+        }
+        batch.rewards = vec![0.5; batch.len()];
+        let params = agent.policy.params();
+        let entropy = agent.policy.entropy();
+        let stats = trpo_step(
+            &mut agent,
+            &batch,
+            &batch.rewards,
+            &config,
+            &mut nn::Rng::seed_from_u64(9),
+        );
+        assert!(!stats.accepted, "{stats:?}");
+        assert_eq!((stats.line_search_steps, stats.expected_gain), (0, 0.0));
+        assert_eq!(agent.policy.params(), params);
+
+        let config = TrpoConfig {
+            entropy_coef: 0.01,
+            ..small()
+        };
+        let mut agent = Agent::new(2, 1, &config, 7);
+        let stats = trpo_step(
+            &mut agent,
+            &batch,
+            &batch.rewards,
+            &config,
+            &mut nn::Rng::seed_from_u64(9),
+        );
+        assert!(stats.accepted, "{stats:?}");
+        // Only the log std moves (the gradient of the mean's parameters is 0, and a Gaussian's
+        // Fisher matrix has no mean-log-std block): its Fisher entry is 2, so the step `dl`
+        // whose damped quadratic model `(2 + damping) dl^2` is `2 max_kl` raises the entropy
+        // (the log std plus a constant) by `dl`.
+        let rise = f64::from(agent.policy.entropy() - entropy);
+        let dl = (2.0 * config.max_kl / (2.0 + f64::from(config.damping))).sqrt();
+        assert!((rise / dl - 1.0).abs() < 1e-3, "rise {rise}, step {dl}");
+        assert!(
+            (stats.surrogate_gain - 0.01 * rise).abs() < 1e-7,
+            "{stats:?}"
+        );
+    }
+
+    /// Every field out of range is refused with its name.
+    #[test]
+    fn every_setting_out_of_range_is_refused_naming_it() {
+        let cases: Vec<(&str, TrpoConfig)> = vec![
+            (
+                "max_kl",
+                TrpoConfig {
+                    max_kl: 0.0,
+                    ..small()
+                },
+            ),
+            (
+                "kl_slack",
+                TrpoConfig {
+                    kl_slack: -1.0,
+                    ..small()
+                },
+            ),
+            (
+                "cg_iterations",
+                TrpoConfig {
+                    cg_iterations: 0,
+                    ..small()
+                },
+            ),
+            (
+                "cg_residual_tol",
+                TrpoConfig {
+                    cg_residual_tol: -1e-10,
+                    ..small()
+                },
+            ),
+            (
+                "damping",
+                TrpoConfig {
+                    damping: -0.1,
+                    ..small()
+                },
+            ),
+            (
+                "fisher_fraction",
+                TrpoConfig {
+                    fisher_fraction: 1.5,
+                    ..small()
+                },
+            ),
+            (
+                "gamma",
+                TrpoConfig {
+                    gamma: 1.01,
+                    ..small()
+                },
+            ),
+            (
+                "lambda",
+                TrpoConfig {
+                    lambda: -0.1,
+                    ..small()
+                },
+            ),
+            (
+                "entropy_coef",
+                TrpoConfig {
+                    entropy_coef: -0.01,
+                    ..small()
+                },
+            ),
+            (
+                "line_search_shrink",
+                TrpoConfig {
+                    line_search_shrink: 1.0,
+                    ..small()
+                },
+            ),
+            (
+                "line_search_steps",
+                TrpoConfig {
+                    line_search_steps: 0,
+                    ..small()
+                },
+            ),
+            (
+                "policy_hidden",
+                TrpoConfig {
+                    policy_hidden: vec![8, 0],
+                    ..small()
+                },
+            ),
+            (
+                "init_log_std",
+                TrpoConfig {
+                    init_log_std: f32::NAN,
+                    ..small()
+                },
+            ),
+            (
+                "value.epochs",
+                TrpoConfig {
+                    value: ValueConfig {
+                        epochs: 0,
+                        ..ValueConfig::default()
+                    },
+                    ..small()
+                },
+            ),
+        ];
+        assert_eq!(small().validate(), Ok(()));
+        for (field, config) in cases {
+            let err = config.validate().unwrap_err();
+            assert_eq!(err.field, field);
+            let err = Agent::try_new(2, 1, &config, 1).err().unwrap();
+            assert_eq!(err.field, field);
+        }
+        assert_eq!(
+            Agent::try_new(0, 1, &small(), 1).err().unwrap().field,
+            "obs_dim"
+        );
+        assert_eq!(
+            Agent::try_new(2, 0, &small(), 1).err().unwrap().field,
+            "act_dim"
+        );
+    }
+
+    /// The Fisher subsample: every `round(1 / fraction)`-th row from the first.
+    #[test]
+    fn the_fisher_subsample_takes_evenly_spaced_rows() {
+        let m = Mat::from_fn(10, 2, |i, j| (10 * i + j) as f32);
+        let rows = |fraction: f64| {
+            let s = subsample_rows(m.as_ref(), fraction);
+            (0..s.nrows())
+                .map(|i| s[(i, 0)] as usize / 10)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(rows(1.0), (0..10).collect::<Vec<_>>());
+        assert_eq!(rows(0.3), vec![0, 3, 6, 9]);
+        assert_eq!(rows(0.5), vec![0, 2, 4, 6, 8]);
+        assert_eq!(rows(0.01), vec![0]);
+        let two = Mat::from_fn(2, 1, |i, _| i as f32);
+        assert_eq!(subsample_rows(two.as_ref(), 0.5).nrows(), 1);
+        let one = Mat::from_fn(1, 1, |_, _| 3.0f32);
+        assert_eq!(subsample_rows(one.as_ref(), 0.5).nrows(), 1);
+    }
+
+    #[test]
+    fn the_seconds_of_two_iterations_add_part_by_part() {
+        let mut a = TrpoSeconds {
+            advantages: 1.0,
+            natural_gradient: 2.0,
+            line_search: 3.0,
+            value_fit: 4.0,
+        };
+        a.add(&TrpoSeconds {
+            advantages: 0.5,
+            natural_gradient: 0.25,
+            line_search: 2.0,
+            value_fit: 3.0,
+        });
+        assert_eq!(
+            a,
+            TrpoSeconds {
+                advantages: 1.5,
+                natural_gradient: 2.25,
+                line_search: 5.0,
+                value_fit: 7.0,
+            }
+        );
+    }
+
     /// Why the absorbing tail is infinite (the driver's `r_abs / (1 - gamma)`): a time limit
     /// bootstraps from the value of the state it cuts, so a surviving episode is valued as if it
     /// went on forever. When every pair, the absorbing one included, earns the same reward r,
