@@ -540,7 +540,12 @@ mod tests {
         assert_eq!(stats.entropy, f64::from(agent.policy.entropy()));
         let mean_reward = batch.rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / 256.0;
         assert!((stats.mean_reward - mean_reward).abs() < 1e-12);
-        assert!(stats.value_loss > 0.0 && stats.cg_residual.is_finite());
+        // Ten CG iterations leave a residual on the 34-parameter system (0 would mean the
+        // field was never filled in).
+        assert!(
+            stats.value_loss > 0.0 && stats.cg_residual > 0.0,
+            "{stats:?}"
+        );
         // The observation statistics took in the batch.
         assert_eq!(agent.obs_normalizer.count(), 256.0);
     }
