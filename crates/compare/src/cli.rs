@@ -30,8 +30,8 @@ struct SweepArgs {
     /// Comma-separated learners (default: bc,gcl,gail,ebgail; also ebgail-paper, gail-logit).
     #[arg(long, value_enum, value_delimiter = ',')]
     learners: Option<Vec<sweep::LearnerName>>,
-    /// Seeds per learner, `0..N` (the paper ran 10).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Seeds per learner, `0..N` (the paper ran 10; at most 100,000).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=sweep::MAX_SEEDS))]
     seeds: Option<u64>,
     /// Expert trajectories given to every learner: one count or a comma-separated grid, each
     /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on

@@ -34,7 +34,7 @@ pub fn runs_under(task_out: &Path) -> Vec<RunResult> {
             let path = file.path();
             if path.extension().is_some_and(|e| e == "json")
                 && let Ok(bytes) = std::fs::read(&path)
-                && let Ok(run) = serde_json::from_slice::<RunResult>(&bytes)
+                && let Ok(run) = RunResult::from_json(&bytes)
             {
                 runs.push(run);
             }
@@ -109,7 +109,7 @@ impl CostModel {
                 .entry((run.settings.task.clone(), run.learner.clone()))
                 .or_default();
             m.cpu_seconds += cost.unwrap_or(run.wall_seconds);
-            m.env_steps += run.env_steps;
+            m.env_steps = m.env_steps.saturating_add(run.env_steps);
             m.runs += 1;
             m.wall_only += usize::from(cost.is_none());
         }

@@ -77,7 +77,7 @@ impl Panel {
     fn y_axis(&self, out: &mut String, range: (f64, f64)) {
         let (lo, hi) = range;
         let (x0, x1) = (self.x + LEFT, self.x + WIDTH - RIGHT);
-        let step = if hi - lo > 3.0 { 0.5 } else { 0.2 };
+        let step = tick_step(if hi - lo > 3.0 { 0.5 } else { 0.2 }, range);
         let mut v = (lo / step).ceil() * step;
         while v <= hi + 1e-9 {
             // Avoid a "-0.0" label from accumulated rounding.
@@ -107,6 +107,17 @@ impl Panel {
             self.y + TOP + self.plot_height() / 2.0
         );
     }
+}
+
+/// The spacing of a y axis's grid lines: `base`, widened tenfold until at most 40 lines span
+/// `[lo, hi]`, so that scores of any size draw a bounded number of lines (the loop over them
+/// never ended on a score of 1e300).
+fn tick_step(base: f64, (lo, hi): (f64, f64)) -> f64 {
+    let mut step = base;
+    while step.is_finite() && (hi - lo) / step > 40.0 {
+        step *= 10.0;
+    }
+    step
 }
 
 /// The y range shown: at least [0, 1.1], widened to every score and whisker.
@@ -363,7 +374,7 @@ fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
         steps_label(budget)
     );
     // Grid lines every 0.5 (every 0.2 on narrow ranges), then expert and random.
-    let step = if hi - lo > 2.0 { 0.5 } else { 0.2 };
+    let step = tick_step(if hi - lo > 2.0 { 0.5 } else { 0.2 }, range);
     let (x0, x1) = (px + LEFT, px + W - RIGHT);
     let mut v = (lo / step).ceil() * step;
     while v <= hi + 1e-9 {

@@ -52,10 +52,10 @@ pub fn migrate(
         for path in crate::report::run_files(dir)? {
             let bytes =
                 std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-            let mut run: RunResult = match serde_json::from_slice(&bytes) {
+            let mut run = match RunResult::from_json(&bytes) {
                 Ok(run) => run,
                 Err(e) => {
-                    done.refused.push((path, format!("not a run file: {e}")));
+                    done.refused.push((path, format!("{e:#}")));
                     continue;
                 }
             };

@@ -91,8 +91,8 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
         for path in run_files(dir)? {
             let bytes =
                 std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-            let run: RunResult = serde_json::from_slice(&bytes)
-                .with_context(|| format!("{}: not a run file", path.display()))?;
+            let run = RunResult::from_json(&bytes)
+                .with_context(|| format!("run file {}", path.display()))?;
             let t = task_index(&run.settings.task);
             names.insert(t, run.settings.task.clone());
             let l = learner_index(&run.learner);

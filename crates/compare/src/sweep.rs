@@ -174,6 +174,130 @@ fn first_format() -> u32 {
     1
 }
 
+/// The most seeds a sweep runs (`--seeds`), and so the bound on a run file's seed count: a
+/// report lists the missing seeds of every learner, so a corrupt count must not ask for 2^64.
+pub const MAX_SEEDS: u64 = 100_000;
+
+/// The largest magnitude a run file's returns, scores and times may have. No task reaches it
+/// (a return is a sum of f32 rewards, below 1e46 over any horizon, and `meta.json` keeps the
+/// expert-random gap that divides it from being a rounding error), and below it every sum, mean
+/// and square the summaries and figures take over any number of runs stays finite.
+const MAX_MAGNITUDE: f64 = 1e100;
+
+/// The largest step count a run file may record (budget, steps used, curve points): exact in an
+/// f64, and far from overflowing the products the summaries and figures take (`5 * steps`).
+const MAX_STEPS: u64 = 1 << 53;
+
+impl RunResult {
+    /// Parses a run file's bytes and checks what they hold: a sweep resuming, `compare report`,
+    /// `compare migrate` and the cost estimate all read run files through it.
+    ///
+    /// # Errors
+    /// Not JSON of a run, or a field outside its range (naming it): an unknown task or learner,
+    /// a seed outside `0..settings.seeds`, a count of 0 where a run needs one, a step count
+    /// above 2^53 or a curve point past the steps used, a return, score or time that is not a
+    /// finite number of magnitude at most 1e100, a negative time.
+    pub fn from_json(bytes: &[u8]) -> Result<RunResult> {
+        let run: RunResult = serde_json::from_slice(bytes).context("not JSON of a run")?;
+        run.check()?;
+        Ok(run)
+    }
+
+    fn check(&self) -> Result<()> {
+        let s = &self.settings;
+        if !envs::task_names().contains(&s.task.as_str()) {
+            bail!("settings.task {:?} is not a task of this compare", s.task);
+        }
+        if !LEARNERS.contains(&self.learner.as_str()) {
+            bail!("learner {:?} is none of {LEARNERS:?}", self.learner);
+        }
+        if !(1..=MAX_SEEDS).contains(&s.seeds) {
+            bail!("settings.seeds is {}, outside 1..={MAX_SEEDS}", s.seeds);
+        }
+        if self.seed >= s.seeds {
+            bail!(
+                "seed {} is not below settings.seeds = {}",
+                self.seed,
+                s.seeds
+            );
+        }
+        for (name, count) in [
+            ("settings.trajectories", s.trajectories),
+            ("settings.eval_every", s.eval_every),
+            ("settings.curve_episodes", s.curve_episodes),
+        ] {
+            if count == 0 {
+                bail!("{name} is 0");
+            }
+        }
+        for (name, steps) in [("settings.budget", s.budget), ("env_steps", self.env_steps)] {
+            if steps > MAX_STEPS {
+                bail!("{name} is {steps}, above 2^53");
+            }
+        }
+        if s.budget == 0 {
+            bail!("settings.budget is 0");
+        }
+        if self.curve.len() > self.iterations {
+            bail!(
+                "{} curve points from {} iterations (at most one per iteration)",
+                self.curve.len(),
+                self.iterations
+            );
+        }
+        let mut previous = 0;
+        for (k, &(steps, score)) in self.curve.iter().enumerate() {
+            if steps < previous || steps > self.env_steps {
+                bail!(
+                    "curve[{k}] is at step {steps}: the points must be in order, at most \
+                     env_steps = {}",
+                    self.env_steps
+                );
+            }
+            previous = steps;
+            number(&format!("curve[{k}]'s score"), score)?;
+        }
+        number("final_return", self.final_return)?;
+        number("final_score", self.final_score)?;
+        let mut times = vec![("wall_seconds", self.wall_seconds)];
+        times.extend(self.cpu_seconds.map(|c| ("cpu_seconds", c)));
+        if let Some(t) = &self.time_spent {
+            let (u, p) = (&t.training, &t.training.trpo_parts);
+            times.extend([
+                ("time_spent.physics", u.physics),
+                ("time_spent.policy", u.policy),
+                ("time_spent.reward_model", u.reward_model),
+                ("time_spent.relabel", u.relabel),
+                ("time_spent.trpo", u.trpo),
+                ("time_spent.trpo_parts.advantages", p.advantages),
+                ("time_spent.trpo_parts.natural_gradient", p.natural_gradient),
+                ("time_spent.trpo_parts.line_search", p.line_search),
+                ("time_spent.trpo_parts.value_fit", p.value_fit),
+                ("time_spent.evaluation", t.evaluation),
+            ]);
+        }
+        for (name, seconds) in times {
+            number(name, seconds)?;
+            if seconds < 0.0 {
+                bail!("{name} is {seconds}, a negative time");
+            }
+        }
+        if self.threads == Some(0) {
+            bail!("threads is 0");
+        }
+        Ok(())
+    }
+}
+
+/// A run file's real number: finite, of magnitude at most [`MAX_MAGNITUDE`].
+fn number(name: &str, v: f64) -> Result<()> {
+    if v.is_finite() && v.abs() <= MAX_MAGNITUDE {
+        Ok(())
+    } else {
+        bail!("{name} is {v:e}, not a number of magnitude at most {MAX_MAGNITUDE:e}")
+    }
+}
+
 /// Where a run's wall time went.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RunTime {
@@ -497,7 +621,8 @@ struct PlannedRun {
 /// replaces it (the plan says how many and why before anything runs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Stale {
-    /// Not a run file (truncated, or not JSON of a run).
+    /// Not a run file (truncated, not JSON of a run, or a field outside its range: see
+    /// [`RunResult::from_json`]).
     Unreadable,
     /// Written by an older version, in another run-file format.
     OlderFormat,
@@ -1161,7 +1286,7 @@ fn read_run(
     let Ok(bytes) = std::fs::read(path) else {
         return OnDisk::Nothing;
     };
-    let Ok(run) = serde_json::from_slice::<RunResult>(&bytes) else {
+    let Ok(run) = RunResult::from_json(&bytes) else {
         return OnDisk::Stale(Stale::Unreadable);
     };
     let shaped_alike = SweepSettings {
@@ -1502,6 +1627,14 @@ mod tests {
         std::fs::write(&path, old.to_string()).unwrap();
         assert_eq!(verdict(&config(1e-3), "e1"), "OlderFormat");
         std::fs::write(&path, &b"{\"learner\": \"gcl\", \"se"[..]).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "Unreadable");
+        // So is a file that parses but holds what no run makes (a score of 1e300 would make
+        // the summary's standard deviation infinite).
+        write(&RunResult {
+            final_score: 1e300,
+            ..run.clone()
+        })
+        .unwrap();
         assert_eq!(verdict(&config(1e-3), "e1"), "Unreadable");
         std::fs::remove_dir_all(&dir).unwrap();
     }
