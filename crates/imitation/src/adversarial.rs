@@ -1023,6 +1023,82 @@ mod tests {
         assert!(undiscounted.validate().is_ok());
     }
 
+    /// Both sides in one matrix, expert rows first, whatever size `out` had before.
+    #[test]
+    fn a_stacked_batch_is_the_expert_rows_then_the_policy_rows() {
+        let expert = Mat::from_fn(2, 3, |i, j| (10 * i + j) as f32);
+        let policy = Mat::from_fn(3, 3, |i, j| -((10 * i + j) as f32) - 1.0);
+        let batch = RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &[0.0; 3],
+            expert_log_prob: &[0.0; 2],
+            demo_log_prob: None,
+        };
+        let stacked = batch.stacked();
+        assert_eq!(stacked.shape(), (5, 3));
+        for i in 0..2 {
+            assert_eq!(row(&stacked, i), row(&expert, i));
+        }
+        for i in 0..3 {
+            assert_eq!(row(&stacked, 2 + i), row(&policy, i));
+        }
+        let mut out = Mat::<f32>::zeros(7, 1);
+        batch.stack_into(&mut out);
+        assert_eq!(out, stacked);
+    }
+
+    /// Locomotion's defaults thin more and subsample the Fisher products (0.2); the basic
+    /// tasks' use every fifth expert step and the whole batch.
+    #[test]
+    fn each_family_has_its_thinning_and_fisher_fraction() {
+        let basic = AdversarialConfig::for_family(TaskFamily::Basic);
+        let locomotion = AdversarialConfig::for_family(TaskFamily::Locomotion);
+        assert_eq!(
+            (basic.expert_thinning, basic.trpo.fisher_fraction),
+            (5, 1.0)
+        );
+        assert_eq!(
+            (locomotion.expert_thinning, locomotion.trpo.fisher_fraction),
+            (20, 0.2)
+        );
+        assert_eq!((basic.minibatch, basic.reward_updates), (64, 10));
+    }
+
+    /// A warm start takes the snapshot's policy and its statistics, frozen; a policy of another
+    /// architecture (other widths, or another activation) is refused naming the setting.
+    #[test]
+    fn a_warm_start_takes_a_policy_of_the_same_architecture_only() {
+        let mut learner = probe_learner([true, false, true], false);
+        // The learner goes by its reward model's name.
+        assert_eq!(Learner::name(&learner), "probe");
+        let mut snapshot = learner.snapshot();
+        snapshot.policy.log_std_mut()[0] = -0.7;
+        snapshot.obs_normalizer.unfreeze();
+        learner.warm_start(&snapshot).unwrap();
+        assert_eq!(learner.agent.policy.params(), snapshot.policy.params());
+        assert!(learner.agent.obs_normalizer.is_frozen());
+        for (hidden, activation) in [
+            (vec![32], nn::Activation::Tanh),
+            (vec![100, 100], nn::Activation::Relu),
+        ] {
+            let mut config = nn::GaussianPolicyConfig::new(4, 1);
+            config.hidden = hidden;
+            config.activation = activation;
+            let other = PolicySnapshot {
+                policy: nn::GaussianPolicy::new(&config, &mut nn::Rng::seed_from_u64(1)),
+                obs_normalizer: snapshot.obs_normalizer.clone(),
+            };
+            match learner.warm_start(&other) {
+                Err(LearnerError::Config { reason, .. }) => {
+                    assert!(reason.contains("trpo.policy_hidden"), "{reason}");
+                }
+                other => panic!("{activation:?}: {:?}", other.is_ok()),
+            }
+        }
+        assert_eq!(learner.agent.policy.params(), snapshot.policy.params());
+    }
+
     /// What one reward-model update was handed.
     struct Seen {
         policy: Mat<f32>,
