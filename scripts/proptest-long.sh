@@ -5,7 +5,7 @@
 #
 # TOTAL_CASES (default 1,000,000) is the total over the 9 properties, split evenly: 7 in
 # crates/imitation/tests/loader_proptests.rs (4 for demos.npz, 2 for policy.json, 1 for
-# meta.json) and 2 in crates/compare/src/expert.rs (checkpoint.json). CI runs the same properties
+# meta.json) and 2 in crates/experts/src/checkpoint.rs (checkpoint.json). CI runs the same properties
 # at 48 cases each. The dev profile on purpose: its overflow checks make an unchecked size
 # computation a failing case instead of a silent wrap. A failure prints its shrunk input and
 # is saved to the property's .proptest-regressions file, which every later run replays first.
@@ -17,10 +17,10 @@ properties=9
 export PROPTEST_CASES=$(( (total + properties - 1) / properties ))
 unset RUST_BACKTRACE
 
-packages=(-p nn -p imitation -p compare)
+packages=(-p nn -p imitation -p experts)
 cargo test "${packages[@]}" --no-run
 echo "== $PROPTEST_CASES cases per property, $(( PROPTEST_CASES * properties )) in total"
 start=$(date +%s)
 cargo test "${packages[@]}" --test loader_proptests
-cargo test "${packages[@]}" --lib checkpoint_proptests
+cargo test "${packages[@]}" --lib checkpoint::proptests
 echo "== $(( PROPTEST_CASES * properties )) cases passed in $(( $(date +%s) - start )) s"

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
-use crate::{expert, grid, migrate, report, sweep};
+use crate::{grid, migrate, report, sweep};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -63,7 +63,7 @@ struct SweepArgs {
     #[arg(long)]
     quick: bool,
     /// Directory holding one folder per expert.
-    #[arg(long, default_value_os_t = expert::default_experts_dir())]
+    #[arg(long, default_value_os_t = experts::default_experts_dir())]
     experts: std::path::PathBuf,
 }
 
@@ -94,7 +94,7 @@ enum Command {
         #[arg(long = "to")]
         to: Option<std::path::PathBuf>,
         /// Directory holding one folder per expert.
-        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
     },
     /// Rewrite run files of the first run-file format (before runs recorded their expert) in
@@ -109,7 +109,7 @@ enum Command {
         #[arg(long)]
         assume_current_config: bool,
         /// Directory holding one folder per expert.
-        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
     },
     /// List every task with its dimensions, horizon and control step.
@@ -145,11 +145,11 @@ enum Command {
         #[arg(long)]
         batch: Option<usize>,
         /// Train with TRPO even where the task has a model-based teacher to distil (the
-        /// swing-ups, whose experts are otherwise distilled by DAgger).
+        /// acrobot, whose expert is otherwise distilled by DAgger).
         #[arg(long)]
         trpo: bool,
         /// Directory holding one folder per expert.
-        #[arg(long, default_value_os_t = expert::default_experts_dir())]
+        #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
     },
 }
@@ -300,16 +300,15 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
             experts,
         } => {
             for name in resolve_tasks(&task)? {
-                let meta = expert::train_expert(&expert::ExpertArgs {
-                    task: name.to_owned(),
+                let spec = envs::make(name)?.spec().clone();
+                let recipe = expert_recipe(&spec, iterations, entropy_coef, batch)?;
+                let options = experts::TrainOptions {
                     seed,
-                    max_iterations: iterations,
-                    entropy_coef,
-                    steps_per_iteration: batch,
                     force_trpo: trpo,
                     experts_dir: experts.clone(),
                     command: invocation.to_owned(),
-                })?;
+                };
+                let meta = experts::train_expert(name, &recipe, &options)?;
                 println!(
                     "{name}: expert {:.2} +- {:.2}, random {:.2} +- {:.2}, {} ({}), {} env steps, {:.0} s",
                     meta.expert.mean,
@@ -325,6 +324,37 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// The expert recipe of `spec`'s task with `compare expert`'s `--iterations`, `--entropy-coef`
+/// and `--batch`, each checked under its flag's name.
+fn expert_recipe(
+    spec: &envs::EnvSpec,
+    iterations: Option<usize>,
+    entropy_coef: Option<f64>,
+    batch: Option<usize>,
+) -> Result<experts::Recipe> {
+    let mut recipe = experts::recipe(spec);
+    if let Some(n) = iterations {
+        anyhow::ensure!(n > 0, "--iterations must be at least 1");
+        recipe.max_iterations = n;
+    }
+    if let Some(c) = entropy_coef {
+        anyhow::ensure!(
+            c.is_finite() && c >= 0.0,
+            "--entropy-coef must be a non-negative number"
+        );
+        recipe.trpo.entropy_coef = c;
+    }
+    if let Some(n) = batch {
+        anyhow::ensure!(
+            n >= recipe.num_envs,
+            "--batch must be at least {} (one step per environment copy)",
+            recipe.num_envs
+        );
+        recipe.steps_per_iteration = n;
+    }
+    Ok(recipe)
 }
 
 /// `all` or one registered name; an unknown name lists the valid ones.

@@ -3,14 +3,12 @@
 //!
 //! `compare --task NAME` runs the paper's comparison on a task (see [`sweep`]), over a grid of
 //! dataset sizes with `--trajectories 1,4,7,10` and over several tasks with `--task a,b` or
-//! `--task all` (combined by [`grid`]); the subcommands train experts ([`expert`]), merge
-//! finished runs ([`report`]), migrate old run files ([`migrate`]), plan a grid ([`cost`]), list the tasks and measure the
-//! uniform-random policy.
+//! `--task all` (combined by [`grid`]); the subcommands train experts (a command line over
+//! the `experts` crate), merge finished runs ([`report`]), migrate old run files
+//! ([`migrate`]), plan a grid ([`cost`]), list the tasks and measure the uniform-random policy.
 
 pub mod cli;
 pub mod cost;
-pub mod distill;
-pub mod expert;
 pub mod figure;
 pub mod grid;
 pub mod migrate;

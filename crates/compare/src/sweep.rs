@@ -721,7 +721,7 @@ pub fn expert_fingerprint(dir: &Path) -> Result<String> {
 
 /// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,
 /// finished or not. To run them (`for_running`), also makes each output directory and gets the
-/// demonstrations, recording those beyond the committed ones ([`crate::expert::demonstrations`]).
+/// demonstrations, recording those beyond the committed ones ([`experts::demonstrations`]).
 fn prepare(
     cells: &[Cell],
     experts_dir: &Path,
@@ -766,7 +766,7 @@ fn prepare(
                         .with_context(|| format!("{}: --trajectories {largest}", spec.name))?;
                 }
                 let d = if for_running {
-                    Some(Arc::new(crate::expert::demonstrations(&e, &spec, largest)?))
+                    Some(Arc::new(experts::demonstrations(&e, &spec, largest)?))
                 } else {
                     None
                 };

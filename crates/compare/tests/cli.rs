@@ -592,6 +592,35 @@ fn bad_input_names_the_problem_and_the_fix() {
     assert!(!Path::new("results/cartpol").exists());
 }
 
+/// `compare expert`'s overrides of the recipe are checked under their flags' names before
+/// anything is trained or written (the pipeline itself is tested in the experts crate).
+#[test]
+fn expert_flags_are_checked_before_anything_is_trained() {
+    let experts = scratch("expert-flags");
+    std::fs::create_dir_all(&experts).unwrap();
+    let dir = experts.to_str().unwrap();
+    let cases: [(&[&str], &str); 4] = [
+        (&["--iterations", "0"], "--iterations must be at least 1"),
+        (
+            &["--entropy-coef=-0.5"],
+            "--entropy-coef must be a non-negative number",
+        ),
+        (&["--entropy-coef", "NaN"], "--entropy-coef must be"),
+        (
+            &["--batch", "9"],
+            "--batch must be at least 10 (one step per environment copy)",
+        ),
+    ];
+    for (flags, expected) in cases {
+        let mut args = vec!["expert", "--task", "cartpole", "--experts", dir];
+        args.extend_from_slice(flags);
+        let out = compare(&args);
+        assert!(!out.status.success(), "{args:?} should fail");
+        assert!(text(&out).contains(expected), "{args:?}: {}", text(&out));
+    }
+    assert_eq!(std::fs::read_dir(&experts).unwrap().count(), 0);
+}
+
 /// `compare report` rebuilds a sweep's summary from its run files alone, merges directories,
 /// lists missing runs, and refuses two different runs under one identity, naming both files.
 #[test]

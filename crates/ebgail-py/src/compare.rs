@@ -28,7 +28,7 @@ pub fn default_out(task: &str) -> String {
 /// The default `experts/` folder: the repository's this binding was built from.
 #[pyfunction]
 pub fn default_experts_dir() -> std::path::PathBuf {
-    compare::expert::default_experts_dir()
+    experts::default_experts_dir()
 }
 
 /// Every learner `--learners` accepts.

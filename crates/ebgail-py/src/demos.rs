@@ -3,7 +3,7 @@
 //! `demos.npz` stores the observation before each action, so an episode of `T` steps has `T`
 //! observations; Gymnasium-style trajectories (and `imitation`'s `Trajectory`) hold `T + 1`.
 //! The last one is recovered by replaying each episode: demonstration episode `k` of the
-//! recording was sampled with reset seed `compare::expert::DEMO_SEED + k'` (`k' >= k`, as
+//! recording was sampled with reset seed `experts::DEMO_SEED + k'` (`k' >= k`, as
 //! episodes that missed the task's criterion were skipped), and a task is a bitwise function
 //! of its seed and actions, so replaying the stored actions from the seed whose reset
 //! observation is the stored first one re-creates every stored observation and reward
@@ -38,7 +38,7 @@ pub fn load(
     let expert = imitation::Expert::load(&dir, spec)?;
     let demos = match trajectories {
         None => expert.demos,
-        Some(n) => compare::expert::demonstrations(&expert, spec, n)?,
+        Some(n) => experts::demonstrations(&expert, spec, n)?,
     };
     let final_obs = final_observations(&demos, spec, &dir.join("demos.npz"))?;
     Ok((demos, final_obs))
@@ -56,8 +56,8 @@ pub fn final_observations(demos: &Demonstrations, spec: &EnvSpec, file: &Path) -
     let mut env = envs::make(spec.name)?;
     let d = spec.obs_dim;
     let mut final_obs = Vec::with_capacity(demos.num_episodes() * d);
-    let mut next_seed = compare::expert::DEMO_SEED;
-    let last_seed = compare::expert::DEMO_SEED + seed_window(demos.num_episodes());
+    let mut next_seed = experts::DEMO_SEED;
+    let last_seed = experts::DEMO_SEED + seed_window(demos.num_episodes());
     for e in 0..demos.num_episodes() {
         let rows = demos.episode(e);
         let found = (next_seed..last_seed).find_map(|seed| {
@@ -120,7 +120,7 @@ pub fn demonstrations<'py>(
     experts_dir: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = make(task)?.spec().clone();
-    let dir = experts_dir.unwrap_or_else(compare::expert::default_experts_dir);
+    let dir = experts_dir.unwrap_or_else(experts::default_experts_dir);
     if !imitation::Expert::is_present(&dir.join(spec.name)) {
         return Err(PyFileNotFoundError::new_err(format!(
             "no expert for `{}` in {} (pass experts_dir=, the folder holding one folder per \
@@ -162,7 +162,7 @@ mod tests {
     #[test]
     fn committed_cartpole_episodes_replay_to_their_final_observations() {
         let spec = envs::make("cartpole").unwrap().spec().clone();
-        let dir = compare::expert::default_experts_dir();
+        let dir = experts::default_experts_dir();
         let (demos, final_obs) = load(&spec, Some(3), &dir).unwrap();
         assert_eq!(final_obs.len(), 3 * spec.obs_dim);
         let last_row = demos.episode(0).end - 1;
@@ -177,7 +177,7 @@ mod tests {
     #[test]
     fn a_tampered_episode_is_an_error_naming_the_file() {
         let spec = envs::make("cartpole").unwrap().spec().clone();
-        let dir = compare::expert::default_experts_dir();
+        let dir = experts::default_experts_dir();
         let (mut demos, _) = load(&spec, Some(2), &dir).unwrap();
         let row = demos.episode(1).start + 7;
         demos.rews[row] = f32::from_bits(demos.rews[row].to_bits() ^ 1);

@@ -63,7 +63,7 @@ mod _core {
         m.add("FINGERPRINT_EPISODES", tasks::FINGERPRINT_EPISODES)?;
         m.add("FINGERPRINT_STEPS", tasks::FINGERPRINT_STEPS)?;
         m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
-        m.add("DEMO_SEED", ::compare::expert::DEMO_SEED)?;
+        m.add("DEMO_SEED", ::experts::DEMO_SEED)?;
         Ok(())
     }
 }

@@ -1,7 +1,8 @@
 //! Mutations of files for the loaders' property tests, and the property tests' case count.
 //!
 //! One file for two crates: imitation's `tests/loader_proptests.rs` (`demos.npz`,
-//! `policy.json`, `meta.json`) and compare's checkpoint properties (`src/expert.rs`) include it.
+//! `policy.json`, `meta.json`) and the experts crate's checkpoint properties (`src/checkpoint.rs`)
+//! include it.
 
 #![allow(dead_code)]
 
