@@ -11,17 +11,20 @@
 //! ```
 //! The expert is the student, an MLP policy like any other: the learners never see the teacher.
 //! A student that has not met the criterion after `max_rounds` is handed to TRPO on the true
-//! reward as its starting point (`expert.rs`); the acrobot's expert was made that way.
+//! reward as its starting point ([`crate::train_expert`]); the acrobot's expert was made that
+//! way. Why DAgger lives here and not beside the compared learners: see the crate's doc.
 
 use std::time::Instant;
 
 use anyhow::{Context, Result};
 use envs::{BoxedEnv, Controller, Env, EnvSpec, derive_seed};
 use imitation::{ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode};
+use nn::{ConfigError, check};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 
-use crate::expert::{Recipe, select};
+use crate::recipe::Recipe;
+use crate::select::select;
 
 /// DAgger's settings.
 #[derive(Clone, Debug)]
@@ -58,6 +61,21 @@ impl Default for DaggerConfig {
     }
 }
 
+impl DaggerConfig {
+    /// Checks every field, naming the first one outside its range (no round would leave no
+    /// student to return).
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field (`bc.*` for the student's).
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::at_least_one("max_rounds", self.max_rounds)?;
+        check::at_least_one("solved_streak", self.solved_streak)?;
+        check::at_least_one("episodes_per_round", self.episodes_per_round)?;
+        check::non_negative("teacher_noise", self.teacher_noise)?;
+        self.bc.validate().map_err(|e| e.within("bc"))
+    }
+}
+
 /// What a distillation run did.
 pub struct Distilled {
     /// The student that met the criterion, or the last one.
@@ -79,7 +97,11 @@ enum Actor<'a> {
     Student(&'a PolicySnapshot),
 }
 
-/// Runs DAgger for `spec`'s task with `teacher`.
+/// Runs DAgger for `spec`'s task with `teacher`, judging each round's student by `recipe`'s
+/// selection and criterion; `seed` seeds every episode and every BC fit.
+///
+/// # Errors
+/// An invalid `config` (naming the field), a diverging environment, or a failed BC fit.
 pub fn distill(
     spec: &EnvSpec,
     recipe: &Recipe,
@@ -88,6 +110,9 @@ pub fn distill(
     seed: u64,
 ) -> Result<Distilled> {
     let started = Instant::now();
+    config.validate().context("DAgger's settings")?;
+    // Checked once, so that the factory below cannot fail.
+    envs::make(spec.name).with_context(|| format!("{}: cannot distil a teacher", spec.name))?;
     let make = || envs::make(spec.name).expect("task exists");
     let mut data = Demonstrations::empty(spec.obs_dim, spec.act_dim);
     let mut env_steps = 0u64;
