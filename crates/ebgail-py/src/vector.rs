@@ -21,6 +21,8 @@ pub struct VecTask {
     stepping: Mutex<()>,
     spec: EnvSpec,
     num_envs: usize,
+    /// The copies of each part, in part order.
+    ranges: Vec<std::ops::Range<usize>>,
     autoreset: Autoreset,
 }
 
@@ -113,7 +115,8 @@ impl VecTask {
             }
         };
         let spec = make(task)?.spec().clone();
-        let parts = build_parts(spec.name, &split(num_envs, threads), seed, autoreset);
+        let ranges = split(num_envs, threads);
+        let parts = build_parts(spec.name, &ranges, seed, autoreset);
         let team = Team::new(parts)
             .map_err(|e| PyRuntimeError::new_err(format!("starting {threads} threads: {e}")))?;
         Ok(Self {
@@ -121,6 +124,7 @@ impl VecTask {
             stepping: Mutex::new(()),
             spec,
             num_envs,
+            ranges,
             autoreset,
         })
     }
@@ -151,14 +155,7 @@ impl VecTask {
     fn reset<'py>(&self, py: Python<'py>, seed: u64) -> PyResult<Bound<'py, PyArray2<f32>>> {
         let obs = py.detach(|| {
             let _stepping = self.lock();
-            let ranges: Vec<_> = (0..self.team.len())
-                .map(|k| {
-                    let part = self.team.part(k);
-                    let first = self.first_copy(k);
-                    first..first + part.envs.num_envs()
-                })
-                .collect();
-            let parts = build_parts(self.spec.name, &ranges, seed, self.autoreset);
+            let parts = build_parts(self.spec.name, &self.ranges, seed, self.autoreset);
             let mut obs = Vec::with_capacity(self.num_envs * self.spec.obs_dim);
             for (k, fresh) in parts.into_iter().enumerate() {
                 obs.extend_from_slice(fresh.envs.observations());
@@ -225,11 +222,6 @@ impl VecTask {
 impl VecTask {
     fn lock(&self) -> std::sync::MutexGuard<'_, ()> {
         self.stepping.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// Index of part `k`'s first copy.
-    fn first_copy(&self, k: usize) -> usize {
-        (0..k).map(|j| self.team.part(j).envs.num_envs()).sum()
     }
 
     /// The step itself, without the GIL: every action checked before any copy moves, the
