@@ -39,12 +39,15 @@ if [ ${#files[@]} -eq 0 ]; then
 fi
 out=${MUTANTS_OUT:-/tmp/mutants-out}
 timeout=${MUTANTS_TIMEOUT:-120}
+mkdir -p "$out" # cargo-mutants creates the file's folder, not its parent
 
 scratch=$(mktemp -d /tmp/ebgail-mutants.XXXXXX)
 trap 'rm -rf "$scratch"' EXIT
 git archive HEAD | tar -x -C "$scratch"
-if [ -d target ]; then
-    cp -a target "$scratch/target"
+if [ -d target/debug ]; then
+    # Only the test profile's artefacts: the mutants are never built in release.
+    mkdir -p "$scratch/target"
+    cp -a target/debug "$scratch/target/debug"
 fi
 
 for file in "${files[@]}"; do

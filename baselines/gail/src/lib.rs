@@ -41,11 +41,11 @@
 use faer::{Mat, MatRef};
 use imitation::{
     Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
-    RewardModel, RewardModelStats,
+    RewardModel, RewardModelConfig, RewardModelStats,
 };
-use nn::check::{self, ConfigError};
-use nn::{Activation, MlpTrainer};
-use rand::SeedableRng;
+use nn::MlpTrainer;
+use nn::check::ConfigError;
+use nn::math::{sigmoid, softplus};
 use serde::{Deserialize, Serialize};
 
 /// How the discriminator's output becomes the policy's reward (see the crate docs).
@@ -95,24 +95,28 @@ impl GailConfig {
             adversarial: AdversarialConfig::for_family(family),
         }
     }
+}
 
-    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
-    /// loop's and `adversarial.trpo.*` for the policy step's). [`gail`] calls it; a harness can
-    /// call it for every run before a sweep starts.
-    ///
-    /// # Errors
-    /// [`ConfigError`] naming the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.validate_discriminator()?;
-        self.adversarial
-            .validate()
-            .map_err(|e| e.within("adversarial"))
-    }
+impl RewardModelConfig for GailConfig {
+    type Form = RewardForm;
+    type Model = Discriminator;
+    const LEARNER: &'static str = "gail";
 
     /// The fields [`Discriminator`] uses.
-    fn validate_discriminator(&self) -> Result<(), ConfigError> {
-        check::widths("hidden", &self.hidden)?;
-        check::positive("lr", self.lr)
+    fn validate_model(&self) -> Result<(), ConfigError> {
+        imitation::check_network(&self.hidden, self.lr)
+    }
+
+    fn adversarial(&self) -> &AdversarialConfig {
+        &self.adversarial
+    }
+
+    fn reward_form_mut(&mut self) -> &mut RewardForm {
+        &mut self.reward
+    }
+
+    fn build_model(&self, dim: usize, seed: u64) -> Result<Discriminator, ConfigError> {
+        Discriminator::try_new(dim, self, seed)
     }
 }
 
@@ -141,14 +145,8 @@ impl Discriminator {
     /// # Errors
     /// [`ConfigError`] naming `hidden` or `lr`, or `dim` if it is 0.
     pub fn try_new(dim: usize, config: &GailConfig, seed: u64) -> Result<Self, ConfigError> {
-        check::at_least_one("dim", dim)?;
-        config.validate_discriminator()?;
-        let mut sizes = vec![dim];
-        sizes.extend_from_slice(&config.hidden);
-        sizes.push(1);
-        let mut rng = nn::Rng::seed_from_u64(seed);
         Ok(Self {
-            net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
+            net: imitation::reward_network(dim, &config.hidden, 1, config.lr, seed)?,
             form: config.reward,
             x: Mat::new(),
             d_z: Mat::new(),
@@ -223,20 +221,10 @@ pub type Gail = Adversarial<Discriminator>;
 /// Builds GAIL for a task, resolving [`RewardForm::Auto`] from the demonstrations.
 ///
 /// # Errors
-/// [`LearnerError::Config`] for a setting out of range ([`GailConfig::validate`] names it) or
+/// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names it) or
 /// demonstrations without pairs.
 pub fn gail(config: &GailConfig, ctx: &LearnerContext) -> Result<Gail, LearnerError> {
-    let bad = |e: ConfigError| LearnerError::Config {
-        learner: "gail",
-        reason: e.to_string(),
-    };
-    config.validate().map_err(bad)?;
-    let mut config = config.clone();
-    config.reward = config.adversarial.resolve_auto(config.reward, &ctx.demos);
-    let dim = config.adversarial.reward_input_dim(&ctx.spec);
-    let model =
-        Discriminator::try_new(dim, &config, envs_core::derive_seed(ctx.seed, 10)).map_err(bad)?;
-    Adversarial::new(model, config.adversarial, ctx)
+    imitation::adversarial_learner(config, ctx).map(|(learner, _)| learner)
 }
 
 // ---- math helpers ----------------------------------------------------------------------------
@@ -277,21 +265,6 @@ fn logistic_loss_gradient(
     (loss_sum, d_sum)
 }
 
-/// `log(1 + e^x)` without overflow: `max(x, 0) + log1p(e^-|x|)`.
-pub fn softplus(x: f32) -> f32 {
-    x.max(0.0) + (-x.abs()).exp().ln_1p()
-}
-
-/// The logistic function, stable for large `|x|`.
-pub fn sigmoid(x: f32) -> f32 {
-    if x >= 0.0 {
-        1.0 / (1.0 + (-x).exp())
-    } else {
-        let e = x.exp();
-        e / (1.0 + e)
-    }
-}
-
 /// Mean binary cross-entropy with policy label 1 and expert label 0, from logits:
 /// `½ [mean_pi softplus(-z) + mean_E softplus(z)]`.
 fn bce_policy_is_one(expert_logits: &[f32], policy_logits: &[f32]) -> f64 {
@@ -308,35 +281,15 @@ fn bce_policy_is_one(expert_logits: &[f32], policy_logits: &[f32]) -> f64 {
 mod tests {
     use super::*;
     use envs_core::TaskFamily;
-    use rand::Rng;
+    use nn::Activation;
+    use nn::math::mean;
+    use rand::{Rng, SeedableRng};
 
     /// Expert pairs around +1 in every coordinate, policy pairs around -1.
     fn batches(n: usize, dim: usize, seed: u64) -> (Mat<f32>, Mat<f32>) {
         let mut rng = nn::Rng::seed_from_u64(seed);
         let mut noisy = |c: f32| Mat::from_fn(n, dim, |_, _| c + rng.random_range(-0.8..0.8));
         (noisy(1.0), noisy(-1.0))
-    }
-
-    #[test]
-    fn softplus_and_sigmoid_golden_values() {
-        // softplus(0) = ln 2; softplus(x) -> x for large x, -> e^x for very negative x.
-        assert!((softplus(0.0) - std::f32::consts::LN_2).abs() < 1e-7);
-        assert_eq!(softplus(100.0), 100.0);
-        assert!((softplus(-30.0) - (-30.0f32).exp()).abs() < 1e-18);
-        assert!((sigmoid(0.0) - 0.5).abs() < 1e-7);
-        assert!((sigmoid(2.0) - 0.880_797_1).abs() < 1e-7);
-        // Far out in either tail: exactly 1 and 0, never inf / inf (NaN) or a log of 0 below.
-        assert_eq!((sigmoid(200.0), sigmoid(-200.0)), (1.0, 0.0));
-        assert!((sigmoid(-30.0) - (-30.0f32).exp()).abs() < 1e-6 * (-30.0f32).exp());
-        // -log sigmoid(z) = softplus(-z) and log(1 - sigmoid(z)) = -softplus(z).
-        for z in [-3.0f32, -0.5, 0.0, 0.7, 4.0] {
-            assert!((-sigmoid(z).ln() - softplus(-z)).abs() < 1e-5);
-            assert!(((1.0 - sigmoid(z)).ln() + softplus(z)).abs() < 1e-5);
-        }
-    }
-
-    fn mean(x: &[f32]) -> f64 {
-        x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
     }
 
     /// The statistics an update reports (computed with one exp per row) are bitwise those of

@@ -59,11 +59,11 @@
 use faer::{Mat, MatRef};
 use imitation::{
     Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
-    RewardModel, RewardModelStats,
+    RewardModel, RewardModelConfig, RewardModelStats,
 };
-use nn::check::{self, ConfigError};
-use nn::{Activation, MlpTrainer};
-use rand::SeedableRng;
+use nn::MlpTrainer;
+use nn::check::ConfigError;
+use nn::math::mean;
 use serde::{Deserialize, Serialize};
 
 /// How the learned cost becomes the policy's reward (see the crate docs).
@@ -152,25 +152,30 @@ impl GclConfig {
             adversarial: AdversarialConfig::for_family(family),
         }
     }
+}
 
-    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
-    /// loop's and `adversarial.trpo.*` for the policy step's). [`gcl`] calls it; a harness can
-    /// call it for every run before a sweep starts. BC's density
-    /// ([`DemoDensity::BehaviouralCloning`]) is fitted with BC's defaults, which need no check.
-    ///
-    /// # Errors
-    /// [`ConfigError`] naming the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.validate_cost()?;
-        self.adversarial
-            .validate()
-            .map_err(|e| e.within("adversarial"))
-    }
+/// BC's density ([`DemoDensity::BehaviouralCloning`]) is fitted with BC's defaults, which need
+/// no check.
+impl RewardModelConfig for GclConfig {
+    type Form = RewardForm;
+    type Model = CostModel;
+    const LEARNER: &'static str = "gcl";
 
     /// The fields [`CostModel`] uses.
-    fn validate_cost(&self) -> Result<(), ConfigError> {
-        check::widths("hidden", &self.hidden)?;
-        check::positive("lr", self.lr)
+    fn validate_model(&self) -> Result<(), ConfigError> {
+        imitation::check_network(&self.hidden, self.lr)
+    }
+
+    fn adversarial(&self) -> &AdversarialConfig {
+        &self.adversarial
+    }
+
+    fn reward_form_mut(&mut self) -> &mut RewardForm {
+        &mut self.reward
+    }
+
+    fn build_model(&self, dim: usize, seed: u64) -> Result<CostModel, ConfigError> {
+        CostModel::try_new(dim, self, seed)
     }
 }
 
@@ -199,14 +204,8 @@ impl CostModel {
     /// # Errors
     /// [`ConfigError`] naming `hidden` or `lr`, or `dim` if it is 0.
     pub fn try_new(dim: usize, config: &GclConfig, seed: u64) -> Result<Self, ConfigError> {
-        check::at_least_one("dim", dim)?;
-        config.validate_cost()?;
-        let mut sizes = vec![dim];
-        sizes.extend_from_slice(&config.hidden);
-        sizes.push(1);
-        let mut rng = nn::Rng::seed_from_u64(seed);
         Ok(Self {
-            net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
+            net: imitation::reward_network(dim, &config.hidden, 1, config.lr, seed)?,
             form: config.reward,
             objective: config.objective,
             x: Mat::new(),
@@ -306,20 +305,10 @@ pub type Gcl = Adversarial<CostModel>;
 /// default, fitting BC's density to them.
 ///
 /// # Errors
-/// [`LearnerError::Config`] for a setting out of range ([`GclConfig::validate`] names it) or
+/// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names it) or
 /// demonstrations without pairs (or too few to fit BC's density).
 pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError> {
-    let bad = |e: ConfigError| LearnerError::Config {
-        learner: "gcl",
-        reason: e.to_string(),
-    };
-    config.validate().map_err(bad)?;
-    let mut config = config.clone();
-    config.reward = config.adversarial.resolve_auto(config.reward, &ctx.demos);
-    let dim = config.adversarial.reward_input_dim(&ctx.spec);
-    let model =
-        CostModel::try_new(dim, &config, envs_core::derive_seed(ctx.seed, 10)).map_err(bad)?;
-    let mut learner = Adversarial::new(model, config.adversarial, ctx)?;
+    let (mut learner, config) = imitation::adversarial_learner(config, ctx)?;
     if config.demo_density == DemoDensity::BehaviouralCloning {
         let cloned = bc::fit(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
         learner.set_demo_density(cloned)?;
@@ -412,17 +401,13 @@ pub fn log_sum_exp(x: &[f64]) -> f64 {
     top + x.iter().map(|&v| (v - top).exp()).sum::<f64>().ln()
 }
 
-/// The mean, 0 for no values.
-fn mean(x: &[f32]) -> f64 {
-    x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use envs_core::TaskFamily;
     use imitation::DemoLogProb;
-    use rand::Rng;
+    use nn::Activation;
+    use rand::{Rng, SeedableRng};
 
     /// Expert pairs around +1 in every coordinate, policy pairs around -1.
     fn batches(n: usize, dim: usize, seed: u64) -> (Mat<f32>, Mat<f32>) {

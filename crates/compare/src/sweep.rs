@@ -385,6 +385,7 @@ enum LearnerConfig {
 impl LearnerConfig {
     /// The learner's own range checks (its fields and the TRPO config inside it).
     fn validate(&self) -> Result<(), nn::ConfigError> {
+        use imitation::RewardModelConfig as _;
         match self {
             LearnerConfig::Bc(c) => c.validate(),
             LearnerConfig::Gcl(c) => c.validate(),

@@ -48,11 +48,11 @@
 use faer::{Mat, MatRef};
 use imitation::{
     Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
-    RewardModel, RewardModelStats,
+    RewardModel, RewardModelConfig, RewardModelStats,
 };
+use nn::MlpTrainer;
 use nn::check::{self, ConfigError};
-use nn::{Activation, MlpTrainer};
-use rand::SeedableRng;
+use nn::math::{mean, softplus_cut_at_20};
 use serde::{Deserialize, Serialize};
 
 /// How the energy becomes the policy's reward.
@@ -108,25 +108,29 @@ impl EbGailConfig {
             adversarial: AdversarialConfig::for_family(family),
         }
     }
+}
 
-    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
-    /// loop's and `adversarial.trpo.*` for the policy step's). [`ebgail`] calls it; a harness can
-    /// call it for every run before a sweep starts.
-    ///
-    /// # Errors
-    /// [`ConfigError`] naming the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        self.validate_energy_model()?;
-        self.adversarial
-            .validate()
-            .map_err(|e| e.within("adversarial"))
-    }
+impl RewardModelConfig for EbGailConfig {
+    type Form = RewardForm;
+    type Model = EnergyModel;
+    const LEARNER: &'static str = "ebgail";
 
     /// The fields [`EnergyModel`] uses.
-    fn validate_energy_model(&self) -> Result<(), ConfigError> {
-        check::widths("hidden", &self.hidden)?;
-        check::positive("lr", self.lr)?;
+    fn validate_model(&self) -> Result<(), ConfigError> {
+        imitation::check_network(&self.hidden, self.lr)?;
         check::positive("margin", self.margin)
+    }
+
+    fn adversarial(&self) -> &AdversarialConfig {
+        &self.adversarial
+    }
+
+    fn reward_form_mut(&mut self) -> &mut RewardForm {
+        &mut self.reward
+    }
+
+    fn build_model(&self, dim: usize, seed: u64) -> Result<EnergyModel, ConfigError> {
+        EnergyModel::try_new(dim, self, seed)
     }
 }
 
@@ -180,14 +184,9 @@ impl EnergyModel {
     /// # Errors
     /// [`ConfigError`] naming `hidden`, `lr` or `margin`, or `dim` if it is 0.
     pub fn try_new(dim: usize, config: &EbGailConfig, seed: u64) -> Result<Self, ConfigError> {
-        check::at_least_one("dim", dim)?;
-        config.validate_energy_model()?;
-        let mut sizes = vec![dim];
-        sizes.extend_from_slice(&config.hidden);
-        sizes.push(dim);
-        let mut rng = nn::Rng::seed_from_u64(seed);
+        check::positive("margin", config.margin)?;
         Ok(Self {
-            net: MlpTrainer::try_new(sizes, Activation::Tanh, config.lr, &mut rng)?,
+            net: imitation::reward_network(dim, &config.hidden, dim, config.lr, seed)?,
             margin: config.margin,
             form: config.reward,
             scratch: Scratch::default(),
@@ -298,7 +297,7 @@ impl RewardModel for EnergyModel {
                 .collect(),
             RewardForm::SoftHinge | RewardForm::Auto => energies
                 .iter()
-                .map(|&d| softplus(self.margin - d))
+                .map(|&d| softplus_cut_at_20(self.margin - d))
                 .collect(),
         }
     }
@@ -310,20 +309,10 @@ pub type EbGail = Adversarial<EnergyModel>;
 /// Builds EB-GAIL for a task, resolving [`RewardForm::Auto`] from the demonstrations.
 ///
 /// # Errors
-/// [`LearnerError::Config`] for a setting out of range ([`EbGailConfig::validate`] names it) or
+/// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names it) or
 /// demonstrations without pairs.
 pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, LearnerError> {
-    let bad = |e: ConfigError| LearnerError::Config {
-        learner: "ebgail",
-        reason: e.to_string(),
-    };
-    config.validate().map_err(bad)?;
-    let mut config = config.clone();
-    config.reward = config.adversarial.resolve_auto(config.reward, &ctx.demos);
-    let dim = config.adversarial.reward_input_dim(&ctx.spec);
-    let model =
-        EnergyModel::try_new(dim, &config, envs_core::derive_seed(ctx.seed, 10)).map_err(bad)?;
-    Adversarial::new(model, config.adversarial, ctx)
+    imitation::adversarial_learner(config, ctx).map(|(learner, _)| learner)
 }
 
 /// [`EnergyModel::margin_loss_gradient`] with the buffers of [`Scratch`].
@@ -411,20 +400,12 @@ fn column<'a>(m: MatRef<'a, f32>, j: usize) -> &'a [f32] {
         .as_slice()
 }
 
-/// `ln(1 + e^x)`, without overflow for large `x`.
-fn softplus(x: f32) -> f32 {
-    if x > 20.0 { x } else { x.exp().ln_1p() }
-}
-
-fn mean(x: &[f32]) -> f64 {
-    x.iter().map(|&v| f64::from(v)).sum::<f64>() / x.len().max(1) as f64
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use imitation::Demonstrations;
-    use rand::Rng;
+    use nn::Activation;
+    use rand::{Rng, SeedableRng};
 
     fn batch(rows: usize, dim: usize, shift: f32, seed: u64) -> Mat<f32> {
         let mut rng = nn::Rng::seed_from_u64(seed);

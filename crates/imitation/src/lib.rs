@@ -7,7 +7,8 @@
 //!   held-out seeds; expert = 1, random = 0), and [`PolicySnapshot`], a policy with its
 //!   observation statistics, as experts are saved.
 //! - [`Learner`]: the one trait of BC, GCL, GAIL and EB-GAIL; [`Adversarial`]: the loop the
-//!   last three share, around their [`RewardModel`].
+//!   last three share, around their [`RewardModel`], built from a [`RewardModelConfig`] by
+//!   [`adversarial_learner`].
 
 mod adversarial;
 mod demonstrations;
@@ -15,6 +16,7 @@ mod evaluation;
 mod expert;
 mod learner;
 pub mod npz;
+mod reward_network;
 
 pub use adversarial::{
     Adversarial, AdversarialConfig, AutoRewardForm, DemoLogProb, InputNormalization, RewardBatch,
@@ -30,6 +32,7 @@ pub use learner::{
     EnvFactory, IterationReport, Learner, LearnerContext, LearnerError, RewardModelStats,
     SupervisedStats, TimeSpent,
 };
+pub use reward_network::{RewardModelConfig, adversarial_learner, check_network, reward_network};
 
 use std::path::Path;
 

@@ -8,7 +8,8 @@
 //!   four hidden layers of 100 tanh units), its energy the reconstruction error.
 //! * [`GaussianPolicy`], [`FisherOperator`]: the TRPO generator (Section 5: two hidden layers of
 //!   100 tanh units).
-//! * [`Adam`], [`Sgd`], [`Normalizer`].
+//! * [`Adam`], [`Sgd`], [`Normalizer`]; [`math`]: softplus, sigmoid and the mean the reward
+//!   models share.
 //! * [`io`]: the `{ "format": "ebgail-nn", "version": 1, "kind", "data" }` envelope and
 //!   [`NnError`].
 //! * [`check`]: range checks of config fields and [`ConfigError`], which names the field; the
@@ -26,6 +27,7 @@
 pub mod activation;
 pub mod check;
 pub mod io;
+pub mod math;
 pub mod mlp;
 pub mod normalizer;
 pub mod optim;

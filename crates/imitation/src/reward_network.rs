@@ -1,0 +1,111 @@
+//! What the three reward models (GAIL's discriminator, EB-GAIL's energy, GCL's cost) share
+//! besides the adversarial loop: a seeded tanh network over the `(s, a)` rows, and the steps
+//! that turn a learner's config into a learner (check it, resolve its `Auto` reward form from
+//! the demonstrations, build the model with the run's derived seed, wrap it in the loop). Each
+//! reward-model crate keeps only its loss and its reward map.
+
+use nn::check::{self, ConfigError};
+use nn::{Activation, MlpTrainer};
+use rand::SeedableRng;
+
+use crate::{
+    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardModel,
+};
+
+/// The network of a reward model: `dim` inputs, the `hidden` tanh layers, `outputs` linear
+/// outputs (1 for a score, `dim` for EB-GAIL's auto-encoder), trained by Adam with step `lr`,
+/// its weights drawn from a generator seeded with `seed`.
+///
+/// # Errors
+/// [`ConfigError`] naming `dim` if it is 0, `hidden` or `lr` ([`check_network`]).
+pub fn reward_network(
+    dim: usize,
+    hidden: &[usize],
+    outputs: usize,
+    lr: f32,
+    seed: u64,
+) -> Result<MlpTrainer, ConfigError> {
+    check::at_least_one("dim", dim)?;
+    check_network(hidden, lr)?;
+    let sizes = [&[dim][..], hidden, &[outputs]].concat();
+    let mut rng = nn::Rng::seed_from_u64(seed);
+    MlpTrainer::try_new(sizes, Activation::Tanh, lr, &mut rng)
+}
+
+/// Checks a reward network's `hidden` widths and Adam step `lr`, naming the field.
+///
+/// # Errors
+/// [`ConfigError`] naming `hidden` or `lr`.
+pub fn check_network(hidden: &[usize], lr: f32) -> Result<(), ConfigError> {
+    check::widths("hidden", hidden)?;
+    check::positive("lr", lr)
+}
+
+/// The config of a reward model, as the shared builder [`adversarial_learner`] needs it.
+pub trait RewardModelConfig: Clone {
+    /// How the model's output becomes the policy's reward.
+    type Form: AutoRewardForm;
+    /// The model this config builds.
+    type Model: RewardModel;
+    /// The learner's name in errors (`gail`, `ebgail`, `gcl`).
+    const LEARNER: &'static str;
+
+    /// Checks the model's own fields (not `adversarial.*`), naming the first one out of range.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field.
+    fn validate_model(&self) -> Result<(), ConfigError>;
+
+    /// The adversarial loop's settings.
+    fn adversarial(&self) -> &AdversarialConfig;
+
+    /// The reward form, which the builder resolves from `Auto`.
+    fn reward_form_mut(&mut self) -> &mut Self::Form;
+
+    /// A fresh model over rows of width `dim`, its weights seeded with `seed`.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field that makes it unbuildable.
+    fn build_model(&self, dim: usize, seed: u64) -> Result<Self::Model, ConfigError>;
+
+    /// Checks every field, naming the first one outside its range (`adversarial.*` for the
+    /// loop's and `adversarial.trpo.*` for the policy step's). The builder calls it; a harness
+    /// can call it for every run before a sweep starts.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the field.
+    fn validate(&self) -> Result<(), ConfigError> {
+        self.validate_model()?;
+        self.adversarial()
+            .validate()
+            .map_err(|e| e.within("adversarial"))
+    }
+}
+
+/// The adversarial learner of `config` for `ctx`, and the config as it was used (its reward
+/// form resolved from the demonstrations, [`AdversarialConfig::resolve_auto`]). The model's
+/// weights are seeded with the run seed's derived stream 10.
+///
+/// # Errors
+/// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names
+/// it) or demonstrations without pairs.
+pub fn adversarial_learner<C: RewardModelConfig>(
+    config: &C,
+    ctx: &LearnerContext,
+) -> Result<(Adversarial<C::Model>, C), LearnerError> {
+    let bad = |e: ConfigError| LearnerError::Config {
+        learner: C::LEARNER,
+        reason: e.to_string(),
+    };
+    config.validate().map_err(bad)?;
+    let mut config = config.clone();
+    let asked = *config.reward_form_mut();
+    let resolved = config.adversarial().resolve_auto(asked, &ctx.demos);
+    *config.reward_form_mut() = resolved;
+    let dim = config.adversarial().reward_input_dim(&ctx.spec);
+    let model = config
+        .build_model(dim, envs_core::derive_seed(ctx.seed, 10))
+        .map_err(bad)?;
+    let learner = Adversarial::new(model, config.adversarial().clone(), ctx)?;
+    Ok((learner, config))
+}
