@@ -334,7 +334,7 @@ fn expert_recipe(
     entropy_coef: Option<f64>,
     batch: Option<usize>,
 ) -> Result<experts::Recipe> {
-    let mut recipe = experts::recipe(spec);
+    let mut recipe = experts::recipe(spec)?;
     if let Some(n) = iterations {
         anyhow::ensure!(n > 0, "--iterations must be at least 1");
         recipe.max_iterations = n;
@@ -481,7 +481,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             );
             continue;
         }
-        let mut settings = sweep::SweepSettings::defaults(&spec);
+        let mut settings = sweep::SweepSettings::defaults(&spec)?;
         if args.quick {
             settings.seeds = 2;
             settings.budget = if spec.family == envs::TaskFamily::Basic {
@@ -507,7 +507,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         settings.overrides = args.overrides.clone();
         let sizes = match &args.trajectories {
             Some(sizes) => sizes.clone(),
-            None if all => sweep::protocol_trajectories(&spec),
+            None if all => envs::protocol(spec.name)?.dataset_sizes.to_vec(),
             None => vec![settings.trajectories],
         };
         let task_out = if several {

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use envs::{Env, EnvSpec, TaskFamily};
+use envs::{Env, EnvSpec, StartingPolicy, TaskFamily};
 use imitation::{
     ActionMode, Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, ExpertMeta, Learner,
     LearnerContext, PolicySnapshot, RewardModel, evaluate, write_atomically,
@@ -72,49 +72,27 @@ pub enum WarmStart {
 }
 
 impl SweepSettings {
-    /// The protocol's defaults for a task: one dataset size (the largest of the protocol's,
-    /// 10 basic and 25 locomotion; the smallest, 80, on the humanoids, whose sizes are
-    /// GAIL's 80-240) and a budget that lets every learner reach its plateau.
-    pub fn defaults(spec: &EnvSpec) -> Self {
-        // Acrobot's pump and balance take every learner 3M steps to plateau. From a random
-        // policy no adversarial learner held the cart-pole's pole up in 3M steps either
-        // (scaled scores 0.14-0.60 over 5 seeds); started from BC's policy, which swings the
-        // pole up but lets it fall, GAIL and EB-GAIL held it within 100k steps, so that task
-        // warm-starts and gets 1M.
-        let (trajectories, budget, warm_start) = match spec.family {
-            TaskFamily::Basic if spec.name == "acrobot" => (10, 3_000_000, WarmStart::None),
-            TaskFamily::Basic if spec.name == "cartpole-swingup" => (10, 1_000_000, WarmStart::Bc),
-            TaskFamily::Basic => (10, 300_000, WarmStart::None),
-            TaskFamily::Locomotion if is_humanoid(spec.name) => (80, 5_000_000, WarmStart::None),
-            TaskFamily::Locomotion => (25, 5_000_000, WarmStart::None),
-        };
-        Self {
+    /// The protocol's defaults for a task ([`envs::protocol`]): its one-size comparison's
+    /// dataset size, its budget and its starting policy, 5 seeds.
+    ///
+    /// # Errors
+    /// [`envs::EnvError::UnknownTask`] for a task without a protocol.
+    pub fn defaults(spec: &EnvSpec) -> Result<Self, envs::EnvError> {
+        let protocol = envs::protocol(spec.name)?;
+        Ok(Self {
             task: spec.name.to_owned(),
             learners: DEFAULT_LEARNERS.iter().map(|s| s.to_string()).collect(),
             seeds: 5,
-            trajectories,
-            budget,
+            trajectories: protocol.default_trajectories,
+            budget: protocol.budget,
             eval_every: 5,
             curve_episodes: 10,
-            warm_start,
+            warm_start: match protocol.start {
+                StartingPolicy::Random => WarmStart::None,
+                StartingPolicy::Cloned => WarmStart::Bc,
+            },
             overrides: Vec::new(),
-        }
-    }
-}
-
-/// The humanoids, which the paper gives more demonstrations than the other locomotion tasks.
-fn is_humanoid(task: &str) -> bool {
-    matches!(task, "simple-humanoid" | "humanoid")
-}
-
-/// The dataset sizes of the protocol (the x axis of Figure 2): 1, 4, 7, 10 expert trajectories
-/// on basic tasks and 4, 11, 18, 25 on locomotion (the paper, after GAIL's protocol), and
-/// GAIL's 80, 160, 240 on the humanoids, for which the paper says only "more".
-pub fn protocol_trajectories(spec: &EnvSpec) -> Vec<usize> {
-    match spec.family {
-        TaskFamily::Basic => vec![1, 4, 7, 10],
-        TaskFamily::Locomotion if is_humanoid(spec.name) => vec![80, 160, 240],
-        TaskFamily::Locomotion => vec![4, 11, 18, 25],
+        })
     }
 }
 
@@ -883,7 +861,7 @@ fn prepare(
                     .map(|c| c.settings.trajectories)
                     .max()
                     .unwrap_or(settings.trajectories);
-                let protocol = protocol_trajectories(&spec).into_iter().max().unwrap_or(0);
+                let protocol = envs::protocol(spec.name)?.largest_dataset();
                 if largest > e.demos.num_episodes().max(protocol) {
                     // Beyond the protocol's sizes nothing is recorded: the committed count is
                     // the limit, and the loader's error says so.
@@ -1478,7 +1456,7 @@ mod tests {
     #[test]
     fn the_progress_bar_weighs_each_run_by_its_measured_cost() {
         let spec = envs::make("cartpole").unwrap().spec().clone();
-        let settings = SweepSettings::defaults(&spec);
+        let settings = SweepSettings::defaults(&spec).unwrap();
         let run = |learner: &str, cpu: f64, steps: u64| RunResult {
             format: RUN_FORMAT,
             expert: String::new(),
@@ -1559,7 +1537,7 @@ mod tests {
     #[test]
     fn a_finished_run_is_reused_only_under_the_same_format_expert_settings_and_config() {
         let spec = envs::make("cartpole").unwrap().spec().clone();
-        let settings = SweepSettings::defaults(&spec);
+        let settings = SweepSettings::defaults(&spec).unwrap();
         let config = |lr: f32| {
             let gcl = gcl::GclConfig {
                 lr,

@@ -2,11 +2,11 @@
 //! episodes that meet the task's criterion.
 
 use anyhow::{Context, Result};
-use envs::{BoxedEnv, Env, EnvSpec};
+use envs::{BoxedEnv, Env, EnvSpec, ExpertCriterion};
 use imitation::{ActionMode, Demonstrations, PolicySnapshot, run_episode};
 
 use crate::mean;
-use crate::recipe::{Criterion, recipe};
+use crate::recipe::Judge;
 
 /// Seeds of the demonstration episodes: the `k`-th sampled episode (rejected ones included) resets
 /// with `DEMO_SEED + k`, so a recorded episode can be replayed (the Python binding does, for the
@@ -37,7 +37,12 @@ pub fn demonstrations(
     // Checked once, so that the factory below cannot fail.
     envs::make(name).with_context(|| format!("{name}: cannot record demonstrations"))?;
     let make = || envs::make(name).expect("task exists");
-    let (demos, _) = record_demos(&expert.snapshot, make, episodes, &recipe(spec).criterion)?;
+    let (demos, _) = record_demos(
+        &expert.snapshot,
+        make,
+        episodes,
+        &envs::protocol(name)?.expert,
+    )?;
     anyhow::ensure!(
         demos.first_episodes(have)? == expert.demos,
         "{name}: re-recording the committed expert's {have} demonstrations gave other episodes, \
@@ -54,7 +59,7 @@ pub(crate) fn record_demos(
     snapshot: &PolicySnapshot,
     make: impl Fn() -> BoxedEnv,
     episodes: usize,
-    criterion: &Criterion,
+    criterion: &ExpertCriterion,
 ) -> Result<(Demonstrations, usize)> {
     let spec = make().spec().clone();
     let mut d = Demonstrations::empty(spec.obs_dim, spec.act_dim);

@@ -40,7 +40,7 @@ use std::path::{Path, PathBuf};
 
 pub use dagger::{DaggerConfig, Distilled, distill};
 pub use demos::{DEMO_SEED, demonstrations};
-pub use recipe::{Criterion, Recipe, recipe};
+pub use recipe::{Recipe, recipe};
 pub use train::{TrainOptions, train_expert};
 
 /// The default `experts/` directory: the workspace's, wherever the binary is run from.

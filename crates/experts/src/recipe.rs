@@ -1,50 +1,38 @@
 //! What "expert" means for each task ([`Criterion`]) and how one is trained ([`Recipe`]).
 
-use envs::{EnvSpec, TaskFamily};
+use envs::{EnvError, EnvSpec, ExpertCriterion, TaskFamily};
 use imitation::Episode;
 use nn::{ConfigError, check};
 use trpo::TrpoConfig;
 
-/// What "solved" means for a task (issue: experts must be good, not merely better than random).
-#[derive(Clone, Copy, Debug)]
-pub enum Criterion {
-    /// At least this fraction of episodes run to the time limit.
-    FullHorizon(f64),
-    /// Every episode ends at the goal: observation component `index` at least `goal`.
-    ReachGoal {
-        /// Observation component holding the position.
-        index: usize,
-        /// Goal position.
-        goal: f32,
-    },
-    /// At least `full_horizon` of the episodes run to the time limit and the mean return is at
-    /// least `min_mean_return` (a robot that walks, not one that stands still).
-    Walks {
-        /// Fraction of episodes that must not terminate.
-        full_horizon: f64,
-        /// Threshold on the mean return over the episodes.
-        min_mean_return: f64,
-    },
-    /// Every episode runs to the limit and its mean reward over the last `steps` steps is at
-    /// least `min_mean_reward` (a swing-up brought up and held).
-    Held {
-        /// Steps at the end of the episode.
-        steps: usize,
-        /// Threshold on their mean reward.
-        min_mean_reward: f64,
-    },
-}
-
-impl Criterion {
+/// How an expert's episodes are judged against its task's [`ExpertCriterion`].
+pub(crate) trait Judge {
     /// Checks the thresholds, and that a goal's observation component exists in `spec`'s task
     /// (else judging an episode would index past its final observation).
     ///
     /// # Errors
     /// [`ConfigError`] naming the field.
-    pub fn validate(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
+    fn validate(&self, spec: &EnvSpec) -> Result<(), ConfigError>;
+
+    /// The criterion in words, as `meta.json` records it.
+    fn describe(&self) -> String;
+
+    /// Whether one episode is a success under this criterion.
+    fn episode_ok(&self, episode: &Episode, tail_mean: f64) -> bool;
+
+    /// Whether a set of episodes meets the criterion.
+    fn holds(&self, episodes: &[Episode], tail_means: &[f64]) -> bool;
+
+    /// Steps at the end of an episode whose mean reward the criterion looks at (1 where it
+    /// looks at none).
+    fn tail(&self) -> usize;
+}
+
+impl Judge for ExpertCriterion {
+    fn validate(&self, spec: &EnvSpec) -> Result<(), ConfigError> {
         match *self {
-            Criterion::FullHorizon(f) => check::unit_interval("full_horizon", f),
-            Criterion::ReachGoal { index, goal } => {
+            ExpertCriterion::FullHorizon(f) => check::unit_interval("full_horizon", f),
+            ExpertCriterion::ReachGoal { index, goal } => {
                 if index >= spec.obs_dim {
                     return Err(ConfigError::new(
                         "index",
@@ -54,14 +42,14 @@ impl Criterion {
                 }
                 check::finite("goal", goal)
             }
-            Criterion::Walks {
+            ExpertCriterion::Walks {
                 full_horizon,
                 min_mean_return,
             } => {
                 check::unit_interval("full_horizon", full_horizon)?;
                 check::finite("min_mean_return", min_mean_return)
             }
-            Criterion::Held {
+            ExpertCriterion::Held {
                 steps,
                 min_mean_reward,
             } => {
@@ -71,24 +59,23 @@ impl Criterion {
         }
     }
 
-    /// The criterion in words, as `meta.json` records it.
-    pub(crate) fn describe(&self) -> String {
+    fn describe(&self) -> String {
         match self {
-            Criterion::FullHorizon(f) => format!(
+            ExpertCriterion::FullHorizon(f) => format!(
                 "at least {:.0}% of episodes run to the time limit",
                 f * 100.0
             ),
-            Criterion::Walks {
+            ExpertCriterion::Walks {
                 full_horizon,
                 min_mean_return,
             } => format!(
                 "at least {:.0}% of episodes run to the time limit and the mean return is at least {min_mean_return}",
                 full_horizon * 100.0
             ),
-            Criterion::ReachGoal { index, goal } => {
+            ExpertCriterion::ReachGoal { index, goal } => {
                 format!("every episode reaches the goal (obs[{index}] >= {goal})")
             }
-            Criterion::Held {
+            ExpertCriterion::Held {
                 steps,
                 min_mean_reward,
             } => {
@@ -99,35 +86,33 @@ impl Criterion {
         }
     }
 
-    /// Whether one episode is a success under this criterion.
-    pub(crate) fn episode_ok(&self, episode: &Episode, tail_mean: f64) -> bool {
+    fn episode_ok(&self, episode: &Episode, tail_mean: f64) -> bool {
         match *self {
-            Criterion::FullHorizon(_) | Criterion::Walks { .. } => !episode.terminated,
-            Criterion::ReachGoal { index, goal } => {
+            ExpertCriterion::FullHorizon(_) | ExpertCriterion::Walks { .. } => !episode.terminated,
+            ExpertCriterion::ReachGoal { index, goal } => {
                 episode.terminated && episode.final_obs[index] >= goal
             }
-            Criterion::Held {
+            ExpertCriterion::Held {
                 min_mean_reward, ..
             } => !episode.terminated && tail_mean >= min_mean_reward,
         }
     }
 
-    /// Whether a set of episodes meets the criterion.
-    pub(crate) fn holds(&self, episodes: &[Episode], tail_means: &[f64]) -> bool {
+    fn holds(&self, episodes: &[Episode], tail_means: &[f64]) -> bool {
         let ok = episodes
             .iter()
             .zip(tail_means)
             .filter(|(e, t)| self.episode_ok(e, **t))
             .count();
         let needed = match *self {
-            Criterion::FullHorizon(f)
-            | Criterion::Walks {
+            ExpertCriterion::FullHorizon(f)
+            | ExpertCriterion::Walks {
                 full_horizon: f, ..
             } => f,
             _ => 1.0,
         };
         let walks = match *self {
-            Criterion::Walks {
+            ExpertCriterion::Walks {
                 min_mean_return, ..
             } => {
                 episodes.iter().map(|e| e.ret).sum::<f64>()
@@ -138,11 +123,9 @@ impl Criterion {
         walks && ok as f64 >= needed * episodes.len() as f64
     }
 
-    /// Steps at the end of an episode whose mean reward the criterion looks at (1 where it
-    /// looks at none).
-    pub(crate) fn tail(&self) -> usize {
+    fn tail(&self) -> usize {
         match *self {
-            Criterion::Held { steps, .. } => steps,
+            ExpertCriterion::Held { steps, .. } => steps,
             _ => 1,
         }
     }
@@ -167,8 +150,8 @@ pub struct Recipe {
     pub stop_after_solved_streak: Option<usize>,
     /// Demonstration trajectories to record (10 basic, 25 locomotion).
     pub demo_episodes: usize,
-    /// When the expert is good enough.
-    pub criterion: Criterion,
+    /// When the expert is good enough (the task's protocol, [`envs::TaskProtocol::expert`]).
+    pub criterion: ExpertCriterion,
     /// TRPO settings.
     pub trpo: TrpoConfig,
 }
@@ -202,46 +185,14 @@ impl Recipe {
     }
 }
 
-/// The recipe for `spec`'s task: the protocol's budgets for its family and its criterion.
-pub fn recipe(spec: &EnvSpec) -> Recipe {
-    let criterion = match spec.name {
-        "mountain-car" => Criterion::ReachGoal {
-            index: 0,
-            goal: 0.6,
-        },
-        // Reward cos(theta): upright is 1.
-        "cartpole-swingup" => Criterion::Held {
-            steps: 100,
-            min_mean_reward: 0.95,
-        },
-        // Reward minus the tip's distance to the upright target (2 m away when hanging).
-        "acrobot" => Criterion::Held {
-            steps: 100,
-            min_mean_reward: -0.3,
-        },
-        // Moving forward at about 0.5 m/s on average over 1000 steps on top of the alive bonus
-        // (1 per step for Hopper, Walker, Ant; 5 for the humanoids, whose forward term is
-        // weighted 1.25), and 0.04 m/s for the slow Swimmer.
-        "hopper" | "walker" | "ant" => Criterion::Walks {
-            full_horizon: 0.9,
-            min_mean_return: 1500.0,
-        },
-        "half-cheetah" => Criterion::Walks {
-            full_horizon: 0.9,
-            min_mean_return: 1000.0,
-        },
-        "swimmer" => Criterion::Walks {
-            full_horizon: 0.9,
-            min_mean_return: 40.0,
-        },
-        "humanoid" | "simple-humanoid" => Criterion::Walks {
-            full_horizon: 0.9,
-            min_mean_return: 5600.0,
-        },
-        _ if spec.family == TaskFamily::Locomotion => Criterion::FullHorizon(0.9),
-        _ => Criterion::FullHorizon(1.0),
-    };
-    match spec.family {
+/// The recipe for `spec`'s task: the protocol's budgets for its family and the task's own
+/// criterion ([`envs::protocol`]).
+///
+/// # Errors
+/// [`EnvError::UnknownTask`] for a task without a protocol.
+pub fn recipe(spec: &EnvSpec) -> Result<Recipe, EnvError> {
+    let criterion = envs::protocol(spec.name)?.expert;
+    Ok(match spec.family {
         TaskFamily::Basic => Recipe {
             num_envs: 10,
             steps_per_iteration: 5_000,
@@ -268,5 +219,5 @@ pub fn recipe(spec: &EnvSpec) -> Recipe {
                 ..TrpoConfig::default()
             },
         },
-    }
+    })
 }

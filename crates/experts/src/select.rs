@@ -5,7 +5,7 @@ use envs::BoxedEnv;
 use imitation::{ActionMode, Episode, PolicySnapshot, run_episode};
 
 use crate::mean;
-use crate::recipe::Recipe;
+use crate::recipe::{Judge, Recipe};
 
 /// Seeds of the evaluations that pick the best policy during training; distinct from the final
 /// evaluation's, so the reported return is not the maximum of noisy estimates.

@@ -17,7 +17,7 @@ use crate::checkpoint::{Checkpoint, read_checkpoint};
 use crate::dagger::{DaggerConfig, distill};
 use crate::demos::record_demos;
 use crate::mean;
-use crate::recipe::Recipe;
+use crate::recipe::{Judge, Recipe};
 use crate::select::{run_episodes_from, select};
 
 /// Wall-clock seconds of a training run that may span several processes: what the checkpoint
@@ -296,7 +296,8 @@ fn git_describe() -> String {
 mod tests {
     use super::*;
     use crate::default_experts_dir;
-    use crate::recipe::{Criterion, recipe};
+    use crate::recipe::recipe;
+    use envs::ExpertCriterion;
 
     /// An empty scratch directory for one test.
     fn scratch(name: &str) -> PathBuf {
@@ -322,7 +323,7 @@ mod tests {
         let expert = imitation::Expert::load(&committed_dir(), &spec).unwrap();
         let training = &expert.meta.training;
         assert_eq!((training.iterations, training.env_steps), (16, 80_000));
-        let mut agent = Agent::new(4, 1, &recipe(&spec).trpo, 0);
+        let mut agent = Agent::new(4, 1, &recipe(&spec).unwrap().trpo, 0);
         agent.policy = expert.snapshot.policy.clone();
         agent.obs_normalizer = expert.snapshot.obs_normalizer.clone();
         let c = Checkpoint {
@@ -359,7 +360,7 @@ mod tests {
     fn finishing_at_the_committed_experts_checkpoint_rewrites_its_files_bit_for_bit() {
         let experts_dir = scratch("finish");
         let committed = committed_checkpoint(&experts_dir);
-        let mut r = recipe(&cartpole_spec());
+        let mut r = recipe(&cartpole_spec()).unwrap();
         r.max_iterations = 16;
         let meta = train_expert("cartpole", &r, &options(&experts_dir)).unwrap();
         let dir = experts_dir.join("cartpole");
@@ -396,7 +397,7 @@ mod tests {
         let experts_dir = scratch("resume");
         committed_checkpoint(&experts_dir);
         let spec = cartpole_spec();
-        let mut r = recipe(&spec);
+        let mut r = recipe(&spec).unwrap();
         r.max_iterations = 17;
         r.num_envs = 2;
         r.steps_per_iteration = 1_000;
@@ -422,7 +423,7 @@ mod tests {
     #[test]
     fn an_invalid_recipe_or_task_is_refused_naming_it() {
         let experts_dir = scratch("invalid");
-        let mut r = recipe(&cartpole_spec());
+        let mut r = recipe(&cartpole_spec()).unwrap();
         r.eval_every = 0;
         let e = format!(
             "{:#}",
@@ -440,7 +441,7 @@ mod tests {
             "{e}"
         );
         r.steps_per_iteration = 5_000;
-        r.criterion = Criterion::ReachGoal {
+        r.criterion = ExpertCriterion::ReachGoal {
             index: 4,
             goal: 0.6,
         };

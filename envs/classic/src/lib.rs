@@ -27,6 +27,7 @@ mod cartpole_swingup;
 pub mod control;
 mod double_pendulum;
 mod mountain_car;
+mod protocol;
 mod sim;
 
 pub use acrobot::{Acrobot, AcrobotState};
@@ -34,6 +35,7 @@ pub use cartpole::{Cartpole, CartpoleState};
 pub use cartpole_swingup::CartpoleSwingup;
 pub use double_pendulum::{DoublePendulum, DoublePendulumState};
 pub use mountain_car::{MountainCar, MountainCarState, track_height};
+pub use protocol::protocol;
 
 /// Physical parameters of the cart-pole model, shared by both cart-pole tasks.
 pub mod cartpole_params {

@@ -15,12 +15,14 @@
 
 mod checked;
 mod error;
+mod protocol;
 mod seed;
 mod spec;
 mod vec_env;
 
 pub use checked::Checked;
 pub use error::EnvError;
+pub use protocol::{ExpertCriterion, StartingPolicy, TaskProtocol};
 pub use seed::{EnvRng, derive_seed};
 pub use spec::{EnvSpec, TaskFamily};
 pub use vec_env::{Autoreset, EpisodeSummary, VecEnv, VecStep};

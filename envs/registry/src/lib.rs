@@ -25,6 +25,19 @@ pub fn task_names() -> Vec<&'static str> {
         .collect()
 }
 
+/// The protocol of the task registered under `name` (see [`TaskProtocol`]).
+///
+/// # Errors
+/// [`EnvError::UnknownTask`], listing the valid names, if no task has that name.
+pub fn protocol(name: &str) -> Result<TaskProtocol, EnvError> {
+    envs_classic::protocol(name)
+        .or_else(|| envs_locomotion::protocol(name))
+        .ok_or_else(|| EnvError::UnknownTask {
+            name: name.to_owned(),
+            valid: task_names(),
+        })
+}
+
 /// Builds the task registered under `name`, wrapped in [`Checked`].
 ///
 /// # Errors
@@ -53,6 +66,36 @@ mod tests {
         for name in task_names() {
             assert!(msg.contains(name), "{msg} should list {name}");
         }
+    }
+
+    /// Every task has a protocol whose sizes are increasing, whose default size is one of them,
+    /// and whose expert criterion fits the task (a goal's observation component exists); and
+    /// no name without a task has one.
+    #[test]
+    fn every_task_has_a_usable_protocol() {
+        for name in task_names() {
+            let p = protocol(name).unwrap();
+            let spec = make(name).unwrap().spec().clone();
+            assert!(p.dataset_sizes.windows(2).all(|w| w[0] < w[1]), "{name}");
+            assert!(p.dataset_sizes.contains(&p.default_trajectories), "{name}");
+            assert!(p.budget > 0, "{name}");
+            match p.expert {
+                ExpertCriterion::ReachGoal { index, goal } => {
+                    assert!(index < spec.obs_dim && goal.is_finite(), "{name}")
+                }
+                ExpertCriterion::FullHorizon(f)
+                | ExpertCriterion::Walks {
+                    full_horizon: f, ..
+                } => {
+                    assert!(f > 0.0 && f <= 1.0, "{name}")
+                }
+                ExpertCriterion::Held { steps, .. } => assert!(steps > 0, "{name}"),
+            }
+        }
+        assert!(matches!(
+            protocol("cartpol"),
+            Err(EnvError::UnknownTask { .. })
+        ));
     }
 
     #[test]
