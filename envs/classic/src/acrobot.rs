@@ -2,12 +2,12 @@
 //! `box2d/double_pendulum_env.py`, model `double_pendulum.xml.mako`, "Acrobot Swing Up" in the
 //! rllab benchmark).
 
-use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
-use rand::SeedableRng;
+use envs_core::EnvRng;
 use rand_distr::{Distribution, StandardNormal};
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
+use crate::task::{Classic, ClassicTask};
 
 /// Length of each link (m).
 pub const LINK_LENGTH: f32 = 1.0;
@@ -27,9 +27,6 @@ pub const CONTROL_DT: f32 = 0.02;
 /// Largest link angular velocity (rad/s): Box2D moves a body by at most `0.5 pi` rad per world
 /// step (`b2_maxRotation`), i.e. `0.5 pi / 0.01 s`; we clamp to the same speed after each step.
 pub const MAX_ANGULAR_SPEED: f32 = 0.5 * std::f32::consts::PI / 0.01;
-
-/// Substeps per control step used by `new` (see the crate README for the accuracy study).
-pub const DEFAULT_SUBSTEPS: usize = 4;
 
 /// The state of the two links, in Box2D's body angles: each angle is measured from hanging
 /// straight down, counter-clockwise positive, unwrapped.
@@ -69,12 +66,6 @@ impl AcrobotState {
         let potential = m * GRAVITY * (-h * c1 + (-l * c1 - h * c2));
         kinetic + potential
     }
-
-    fn write(&self, obs: &mut [f32]) {
-        let (s1, c1) = self.theta1.sin_cos();
-        let (s2, c2) = self.theta2.sin_cos();
-        obs.copy_from_slice(&[s1, c1, self.omega1, s2, c2, self.omega2]);
-    }
 }
 
 /// `acrobot`: a two-link pendulum hanging from a fixed hinge, driven only at the elbow; bring the
@@ -100,26 +91,24 @@ impl AcrobotState {
 /// - Box2D caps rotation at `0.5 pi` rad per 10 ms world step (157 rad/s); we clamp each link's
 ///   angular velocity to [`MAX_ANGULAR_SPEED`] after each control step. Without it a constant
 ///   extreme torque spins the links up without bound.
-pub struct Acrobot {
-    spec: EnvSpec,
+pub type Acrobot = Classic<AcrobotTask>;
+
+/// The two-link model with [`Acrobot`]'s reset, observation and reward.
+pub struct AcrobotTask {
     sim: Sim,
     link1: RigidBodyHandle,
     link2: RigidBodyHandle,
     elbow: MultibodyJointHandle,
 }
 
-impl Acrobot {
-    /// Registry name.
-    pub const NAME: &'static str = "acrobot";
+impl ClassicTask for AcrobotTask {
+    const NAME: &'static str = "acrobot";
+    const OBS_DIM: usize = 6;
+    const ACTION_SCALE: f32 = TORQUE_LIMIT;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type State = AcrobotState;
 
-    /// Builds the task with [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before stepping.
-    pub fn new() -> Self {
-        Self::with_substeps(DEFAULT_SUBSTEPS)
-    }
-
-    /// Builds the task with `substeps` integration substeps per control step (for accuracy
-    /// studies; the task is defined with [`DEFAULT_SUBSTEPS`]).
-    pub fn with_substeps(substeps: usize) -> Self {
+    fn build(substeps: usize) -> Self {
         let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let com = Vector::new(0.0, -LINK_LENGTH / 2.0);
@@ -148,15 +137,6 @@ impl Acrobot {
             .insert(link1, link2, elbow, true)
             .expect("elbow joint");
         Self {
-            spec: EnvSpec {
-                name: Self::NAME,
-                family: TaskFamily::Basic,
-                obs_dim: 6,
-                act_dim: 1,
-                action_scale: vec![TORQUE_LIMIT],
-                horizon: 500,
-                control_dt: CONTROL_DT,
-            },
             sim: Sim::new(world, 0.0),
             link1,
             link2,
@@ -164,8 +144,7 @@ impl Acrobot {
         }
     }
 
-    /// The current state.
-    pub fn state(&self) -> AcrobotState {
+    fn state(&self) -> AcrobotState {
         let ([theta1, rel], [omega1, rel_dot]) = self.sim.chain_state::<2>(self.elbow);
         AcrobotState {
             theta1,
@@ -175,8 +154,7 @@ impl Acrobot {
         }
     }
 
-    /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
-    pub fn set_state(&mut self, s: AcrobotState) {
+    fn set_state(&mut self, s: AcrobotState) {
         self.sim.set_chain_state(
             self.elbow,
             &[s.theta1, s.theta2 - s.theta1],
@@ -184,43 +162,24 @@ impl Acrobot {
         );
     }
 
-    /// The reward for arriving in `state`: minus the tip's distance to `(0, 2 l)`.
-    pub fn reward(state: &AcrobotState) -> f32 {
-        let [x, y] = state.tip();
-        -(x * x + (y - 2.0 * LINK_LENGTH) * (y - 2.0 * LINK_LENGTH)).sqrt()
-    }
-}
-
-impl Default for Acrobot {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Env for Acrobot {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
+    fn restore(&mut self) {
+        self.sim.restore();
     }
 
-    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
-        let mut rng = EnvRng::seed_from_u64(seed);
+    fn initial_state(&self, rng: &mut EnvRng) -> AcrobotState {
         let mut normal = |std: f32| -> f32 {
-            let z: f32 = StandardNormal.sample(&mut rng);
+            let z: f32 = StandardNormal.sample(rng);
             std * z
         };
-        let state = AcrobotState {
+        AcrobotState {
             theta1: normal(0.1),
             theta2: normal(0.1),
             omega1: normal(0.01),
             omega2: normal(0.01),
-        };
-        self.sim.restore();
-        self.set_state(state);
-        self.state().write(obs);
+        }
     }
 
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
-        let torque = TORQUE_LIMIT * action[0];
+    fn advance(&mut self, torque: f32) -> AcrobotState {
         let bodies = &mut self.sim.world.bodies;
         bodies[self.link1].reset_torques(false);
         bodies[self.link1].add_torque(-torque, false);
@@ -238,10 +197,19 @@ impl Env for Acrobot {
             state.omega2 = w2;
             self.set_state(state);
         }
-        state.write(obs);
-        Ok(Step {
-            reward: Self::reward(&state),
-            ..Step::default()
-        })
+        state
+    }
+
+    /// `[sin, cos, angular velocity]` of link 1, then of link 2.
+    fn observe(state: &AcrobotState, obs: &mut [f32]) {
+        let (s1, c1) = state.theta1.sin_cos();
+        let (s2, c2) = state.theta2.sin_cos();
+        obs.copy_from_slice(&[s1, c1, state.omega1, s2, c2, state.omega2]);
+    }
+
+    /// Minus the tip's distance to `(0, 2 l)`.
+    fn reward(state: &AcrobotState, _torque: f32) -> f32 {
+        let [x, y] = state.tip();
+        -(x * x + (y - 2.0 * LINK_LENGTH) * (y - 2.0 * LINK_LENGTH)).sqrt()
     }
 }

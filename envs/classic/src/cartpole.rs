@@ -3,11 +3,12 @@
 //! The rapier model here is shared with [`crate::CartpoleSwingup`], which only changes the reset
 //! distribution, the reward and the termination.
 
-use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
-use rand::{Rng, SeedableRng};
+use envs_core::EnvRng;
+use rand::Rng;
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
+use crate::task::{Classic, ClassicTask};
 
 /// Cart mass (kg): a `4/sqrt(12)` x `3/sqrt(12)` box of density 1.
 pub const CART_MASS: f32 = 1.0;
@@ -32,9 +33,6 @@ pub const CONTROL_DT: f32 = 0.05;
 pub const POLE_INERTIA: f32 =
     POLE_MASS * (POLE_LENGTH * POLE_LENGTH + POLE_WIDTH * POLE_WIDTH) / 12.0;
 
-/// Substeps per control step used by `new` (see the crate README for the accuracy study).
-pub const DEFAULT_SUBSTEPS: usize = 4;
-
 /// The state of a cart-pole, as observed.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct CartpoleState {
@@ -46,16 +44,6 @@ pub struct CartpoleState {
     pub theta: f32,
     /// Pole angular velocity (rad/s).
     pub theta_dot: f32,
-}
-
-impl CartpoleState {
-    /// Writes `[x, x_dot, theta, theta_dot]`.
-    pub(crate) fn write(&self, obs: &mut [f32]) {
-        obs[0] = self.x;
-        obs[1] = self.x_dot;
-        obs[2] = self.theta;
-        obs[3] = self.theta_dot;
-    }
 }
 
 /// The rapier cart-pole: a multibody chain ground -prismatic(x)-> cart -revolute-> pole.
@@ -116,10 +104,9 @@ impl CartpolePhysics {
         }
     }
 
-    /// Restores the built world, then writes `state`.
-    pub fn reset_to(&mut self, state: CartpoleState) {
+    /// Restores the world as built.
+    pub fn restore(&mut self) {
         self.sim.restore();
-        self.set_state(state);
     }
 
     pub fn set_state(&mut self, s: CartpoleState) {
@@ -127,12 +114,14 @@ impl CartpolePhysics {
             .set_chain_state(self.pole_joint, &[s.x, s.theta], &[s.x_dot, s.theta_dot]);
     }
 
-    /// One control step with a horizontal force `force` (N) on the cart's centre.
-    pub fn step(&mut self, force: f32) {
+    /// One control step with a horizontal force `force` (N) on the cart's centre; returns the
+    /// state it arrives in.
+    pub fn step(&mut self, force: f32) -> CartpoleState {
         let cart = &mut self.sim.world.bodies[self.cart];
         cart.reset_forces(false);
         cart.add_force(Vector::new(force, 0.0), false);
         self.sim.step();
+        self.state()
     }
 }
 
@@ -154,10 +143,10 @@ impl CartpolePhysics {
 /// 1 mN of friction against a 10 N actuator); the joints are exact (Box2D's are iterative and
 /// drift slightly); 4 substeps instead of one 50 ms step, so the dynamics follow the cart-pole
 /// equations of motion more closely than Box2D's.
-pub struct Cartpole {
-    spec: EnvSpec,
-    physics: CartpolePhysics,
-}
+pub type Cartpole = Classic<CartpoleTask>;
+
+/// The cart-pole model with [`Cartpole`]'s reset, reward and termination.
+pub struct CartpoleTask(CartpolePhysics);
 
 /// rllab's limits, which define both the termination and the reset box.
 const MAX_CART_POS: f32 = 2.4;
@@ -166,93 +155,60 @@ const MAX_POLE_ANGLE: f32 = 0.2;
 const MAX_POLE_SPEED: f32 = 4.0;
 const RESET_FRACTION: f32 = 0.05;
 
-impl Cartpole {
-    /// Registry name.
-    pub const NAME: &'static str = "cartpole";
+impl ClassicTask for CartpoleTask {
+    const NAME: &'static str = "cartpole";
+    const OBS_DIM: usize = 4;
+    const ACTION_SCALE: f32 = FORCE_LIMIT;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type State = CartpoleState;
 
-    /// Builds the task with [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before stepping.
-    pub fn new() -> Self {
-        Self::with_substeps(DEFAULT_SUBSTEPS)
+    fn build(substeps: usize) -> Self {
+        Self(CartpolePhysics::new(substeps))
     }
 
-    /// Builds the task with `substeps` integration substeps per control step (for accuracy
-    /// studies; the task is defined with [`DEFAULT_SUBSTEPS`]).
-    pub fn with_substeps(substeps: usize) -> Self {
-        Self {
-            spec: EnvSpec {
-                name: Self::NAME,
-                family: TaskFamily::Basic,
-                obs_dim: 4,
-                act_dim: 1,
-                action_scale: vec![FORCE_LIMIT],
-                horizon: 500,
-                control_dt: CONTROL_DT,
-            },
-            physics: CartpolePhysics::new(substeps),
+    fn state(&self) -> CartpoleState {
+        self.0.state()
+    }
+
+    fn set_state(&mut self, state: CartpoleState) {
+        self.0.set_state(state);
+    }
+
+    fn restore(&mut self) {
+        self.0.restore();
+    }
+
+    fn initial_state(&self, rng: &mut EnvRng) -> CartpoleState {
+        let mut draw = |bound: f32| {
+            let b = RESET_FRACTION * bound;
+            rng.random_range(-b..b)
+        };
+        CartpoleState {
+            x: draw(MAX_CART_POS),
+            x_dot: draw(MAX_CART_SPEED),
+            theta: draw(MAX_POLE_ANGLE),
+            theta_dot: draw(MAX_POLE_SPEED),
         }
     }
 
-    /// The current state.
-    pub fn state(&self) -> CartpoleState {
-        self.physics.state()
+    fn advance(&mut self, force: f32) -> CartpoleState {
+        self.0.step(force)
     }
 
-    /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
-    pub fn set_state(&mut self, state: CartpoleState) {
-        self.physics.set_state(state);
+    /// `[x, x_dot, theta, theta_dot]`.
+    fn observe(s: &CartpoleState, obs: &mut [f32]) {
+        obs[..4].copy_from_slice(&[s.x, s.x_dot, s.theta, s.theta_dot]);
     }
 
-    /// Whether `state` ends the episode.
-    pub fn is_terminal(state: &CartpoleState) -> bool {
-        state.x.abs() > MAX_CART_POS || state.theta.abs() > MAX_POLE_ANGLE
-    }
-
-    /// The reward for arriving in `state` under a cart force of `force` N.
-    pub fn reward(state: &CartpoleState, force: f32) -> f32 {
+    fn reward(state: &CartpoleState, force: f32) -> f32 {
         if Self::is_terminal(state) {
             0.0
         } else {
             10.0 - (1.0 - state.theta.cos()) - 1e-5 * force * force
         }
     }
-}
 
-impl Default for Cartpole {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Env for Cartpole {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
-        let mut rng = EnvRng::seed_from_u64(seed);
-        let mut draw = |bound: f32| {
-            let b = RESET_FRACTION * bound;
-            rng.random_range(-b..b)
-        };
-        let state = CartpoleState {
-            x: draw(MAX_CART_POS),
-            x_dot: draw(MAX_CART_SPEED),
-            theta: draw(MAX_POLE_ANGLE),
-            theta_dot: draw(MAX_POLE_SPEED),
-        };
-        self.physics.reset_to(state);
-        self.physics.state().write(obs);
-    }
-
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
-        let force = FORCE_LIMIT * action[0];
-        self.physics.step(force);
-        let state = self.physics.state();
-        state.write(obs);
-        Ok(Step {
-            reward: Self::reward(&state, force),
-            terminated: Self::is_terminal(&state),
-            ..Step::default()
-        })
+    fn is_terminal(state: &CartpoleState) -> bool {
+        state.x.abs() > MAX_CART_POS || state.theta.abs() > MAX_POLE_ANGLE
     }
 }

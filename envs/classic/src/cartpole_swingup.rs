@@ -1,10 +1,11 @@
 //! `cartpole-swingup`: swing the pole up from hanging and keep it up (rllab
 //! `box2d/cartpole_swingup_env.py`, same model as [`crate::Cartpole`]).
 
-use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
-use rand::{Rng, SeedableRng};
+use envs_core::EnvRng;
+use rand::Rng;
 
-use crate::cartpole::{CONTROL_DT, CartpolePhysics, CartpoleState, DEFAULT_SUBSTEPS, FORCE_LIMIT};
+use crate::cartpole::{CONTROL_DT, CartpolePhysics, CartpoleState, FORCE_LIMIT};
+use crate::task::{Classic, ClassicTask};
 
 /// `cartpole-swingup`: the cart-pole of [`crate::Cartpole`] started hanging down.
 ///
@@ -26,102 +27,65 @@ use crate::cartpole::{CONTROL_DT, CartpolePhysics, CartpoleState, DEFAULT_SUBSTE
 /// in the same 3M steps and the DAgger expert needed one round instead of six (one-off probes
 /// against a since-replaced DAgger expert; what a command reproduces is TRPO holding the pole
 /// after 1.19M steps, `compare expert --task cartpole-swingup`).
-pub struct CartpoleSwingup {
-    spec: EnvSpec,
-    physics: CartpolePhysics,
-}
+pub type CartpoleSwingup = Classic<CartpoleSwingupTask>;
+
+/// The cart-pole model with [`CartpoleSwingup`]'s reset, observation, reward and termination.
+pub struct CartpoleSwingupTask(CartpolePhysics);
 
 const MAX_CART_POS: f32 = 3.0;
 
-impl CartpoleSwingup {
-    /// Registry name.
-    pub const NAME: &'static str = "cartpole-swingup";
+impl ClassicTask for CartpoleSwingupTask {
+    const NAME: &'static str = "cartpole-swingup";
+    const OBS_DIM: usize = 5;
+    const ACTION_SCALE: f32 = FORCE_LIMIT;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type State = CartpoleState;
 
-    /// Builds the task with the cart-pole's [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before
-    /// stepping.
-    pub fn new() -> Self {
-        Self::with_substeps(DEFAULT_SUBSTEPS)
+    fn build(substeps: usize) -> Self {
+        Self(CartpolePhysics::new(substeps))
     }
 
-    /// Builds the task with `substeps` integration substeps per control step.
-    pub fn with_substeps(substeps: usize) -> Self {
-        Self {
-            spec: EnvSpec {
-                name: Self::NAME,
-                family: TaskFamily::Basic,
-                obs_dim: 5,
-                act_dim: 1,
-                action_scale: vec![FORCE_LIMIT],
-                horizon: 500,
-                control_dt: CONTROL_DT,
-            },
-            physics: CartpolePhysics::new(substeps),
+    fn state(&self) -> CartpoleState {
+        self.0.state()
+    }
+
+    fn set_state(&mut self, state: CartpoleState) {
+        self.0.set_state(state);
+    }
+
+    fn restore(&mut self) {
+        self.0.restore();
+    }
+
+    fn initial_state(&self, rng: &mut EnvRng) -> CartpoleState {
+        use std::f32::consts::PI;
+        CartpoleState {
+            x: rng.random_range(-1.0..1.0),
+            x_dot: rng.random_range(-2.0..2.0),
+            theta: rng.random_range(PI - 1.0..PI + 1.0),
+            theta_dot: rng.random_range(-3.0..3.0),
         }
     }
 
-    /// The current state.
-    pub fn state(&self) -> CartpoleState {
-        self.physics.state()
+    fn advance(&mut self, force: f32) -> CartpoleState {
+        self.0.step(force)
     }
 
-    /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
-    pub fn set_state(&mut self, state: CartpoleState) {
-        self.physics.set_state(state);
+    /// `[x, x_dot, cos theta, sin theta, theta_dot]`.
+    fn observe(state: &CartpoleState, obs: &mut [f32]) {
+        let (sin, cos) = state.theta.sin_cos();
+        obs.copy_from_slice(&[state.x, state.x_dot, cos, sin, state.theta_dot]);
     }
 
-    /// Whether `state` ends the episode.
-    pub fn is_terminal(state: &CartpoleState) -> bool {
-        state.x.abs() > MAX_CART_POS
-    }
-
-    /// The reward for arriving in `state`.
-    pub fn reward(state: &CartpoleState) -> f32 {
+    fn reward(state: &CartpoleState, _force: f32) -> f32 {
         if Self::is_terminal(state) {
             -100.0
         } else {
             state.theta.cos()
         }
     }
-}
 
-impl Default for CartpoleSwingup {
-    fn default() -> Self {
-        Self::new()
+    fn is_terminal(state: &CartpoleState) -> bool {
+        state.x.abs() > MAX_CART_POS
     }
-}
-
-impl Env for CartpoleSwingup {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
-        use std::f32::consts::PI;
-        let mut rng = EnvRng::seed_from_u64(seed);
-        let state = CartpoleState {
-            x: rng.random_range(-1.0..1.0),
-            x_dot: rng.random_range(-2.0..2.0),
-            theta: rng.random_range(PI - 1.0..PI + 1.0),
-            theta_dot: rng.random_range(-3.0..3.0),
-        };
-        self.physics.reset_to(state);
-        write_observation(&self.physics.state(), obs);
-    }
-
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
-        self.physics.step(FORCE_LIMIT * action[0]);
-        let state = self.physics.state();
-        write_observation(&state, obs);
-        Ok(Step {
-            reward: Self::reward(&state),
-            terminated: Self::is_terminal(&state),
-            ..Step::default()
-        })
-    }
-}
-
-/// Writes `[x, x_dot, cos theta, sin theta, theta_dot]`.
-fn write_observation(state: &CartpoleState, obs: &mut [f32]) {
-    let (sin, cos) = state.theta.sin_cos();
-    obs.copy_from_slice(&[state.x, state.x_dot, cos, sin, state.theta_dot]);
 }

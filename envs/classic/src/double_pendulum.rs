@@ -1,11 +1,12 @@
 //! `double-pendulum`: balance two poles stacked on a cart (rllab
 //! `mujoco/inverted_double_pendulum_env.py`, model `inverted_double_pendulum.xml`).
 
-use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
-use rand::{Rng, SeedableRng};
+use envs_core::EnvRng;
+use rand::Rng;
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
+use crate::task::{Classic, ClassicTask};
 
 /// Cart mass (kg): MuJoCo's capsule of radius 0.1 and half-length 0.1 at density 1000.
 pub const CART_MASS: f32 = 10.472;
@@ -27,9 +28,6 @@ pub const SLIDER_RANGE: f32 = 10.0;
 pub const VELOCITY_CLIP: f32 = 10.0;
 /// Seconds per control step: MuJoCo's 0.01 s with frame skip 2.
 pub const CONTROL_DT: f32 = 0.02;
-
-/// Substeps per control step used by `new` (see the crate README for the accuracy study).
-pub const DEFAULT_SUBSTEPS: usize = 4;
 
 /// The state in MuJoCo's generalized coordinates (`qpos`, `qvel`): the pole angles turn about
 /// MuJoCo's +y axis, so a positive angle leans the pole towards +x; `q2` is relative to pole 1.
@@ -59,21 +57,6 @@ impl DoublePendulumState {
             POLE_LENGTH * (self.q1.cos() + a2.cos()),
         ]
     }
-
-    /// Writes the 8 observations.
-    fn write(&self, obs: &mut [f32]) {
-        let clip = |v: f32| v.clamp(-VELOCITY_CLIP, VELOCITY_CLIP);
-        obs.copy_from_slice(&[
-            self.x,
-            self.q1.sin(),
-            self.q2.sin(),
-            self.q1.cos(),
-            self.q2.cos(),
-            clip(self.x_dot),
-            clip(self.q1_dot),
-            clip(self.q2_dot),
-        ]);
-    }
 }
 
 /// `double-pendulum`: the inverted double pendulum on a cart, MuJoCo's model rebuilt in 2D.
@@ -97,25 +80,23 @@ impl DoublePendulumState {
 /// - Semi-implicit Euler substeps instead of RK4 (see the crate README for the accuracy check).
 /// - The slider limit is rapier's joint limit (a stiff velocity constraint) instead of MuJoCo's
 ///   soft constraint with margin 0.01.
-pub struct DoublePendulum {
-    spec: EnvSpec,
+pub type DoublePendulum = Classic<DoublePendulumTask>;
+
+/// The cart and two poles with [`DoublePendulum`]'s reset, observation, reward and termination.
+pub struct DoublePendulumTask {
     sim: Sim,
     cart: RigidBodyHandle,
     top: MultibodyJointHandle,
 }
 
-impl DoublePendulum {
-    /// Registry name.
-    pub const NAME: &'static str = "double-pendulum";
+impl ClassicTask for DoublePendulumTask {
+    const NAME: &'static str = "double-pendulum";
+    const OBS_DIM: usize = 8;
+    const ACTION_SCALE: f32 = GEAR;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type State = DoublePendulumState;
 
-    /// Builds the task with [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before stepping.
-    pub fn new() -> Self {
-        Self::with_substeps(DEFAULT_SUBSTEPS)
-    }
-
-    /// Builds the task with `substeps` integration substeps per control step (for accuracy
-    /// studies; the task is defined with [`DEFAULT_SUBSTEPS`]).
-    pub fn with_substeps(substeps: usize) -> Self {
+    fn build(substeps: usize) -> Self {
         let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let cart = world.insert_body(sim::massive_body(
@@ -158,24 +139,15 @@ impl DoublePendulum {
             .insert(pole1, pole2, hinge2, true)
             .expect("hinge 2");
         Self {
-            spec: EnvSpec {
-                name: Self::NAME,
-                family: TaskFamily::Basic,
-                obs_dim: 8,
-                act_dim: 1,
-                action_scale: vec![GEAR],
-                horizon: 500,
-                control_dt: CONTROL_DT,
-            },
             sim: Sim::new(world, JOINT_DAMPING),
             cart,
             top,
         }
     }
 
-    /// The current state. Rapier's angles are counter-clockwise in the x-y plane; MuJoCo's turn
-    /// about +y of its x-z plane, the opposite sense, hence the sign flips.
-    pub fn state(&self) -> DoublePendulumState {
+    /// Rapier's angles are counter-clockwise in the x-y plane; MuJoCo's turn about +y of its
+    /// x-z plane, the opposite sense, hence the sign flips.
+    fn state(&self) -> DoublePendulumState {
         let ([x, a1, a2], [x_dot, w1, w2]) = self.sim.chain_state::<3>(self.top);
         DoublePendulumState {
             x,
@@ -187,8 +159,7 @@ impl DoublePendulum {
         }
     }
 
-    /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
-    pub fn set_state(&mut self, s: DoublePendulumState) {
+    fn set_state(&mut self, s: DoublePendulumState) {
         self.sim.set_chain_state(
             self.top,
             &[s.x, -s.q1, -s.q2],
@@ -196,55 +167,51 @@ impl DoublePendulum {
         );
     }
 
-    /// Whether `state` ends the episode: the tip at or below height 1.
-    pub fn is_terminal(state: &DoublePendulumState) -> bool {
-        state.tip()[1] <= 1.0
+    fn restore(&mut self) {
+        self.sim.restore();
     }
 
-    /// The reward for arriving in `state`.
-    pub fn reward(state: &DoublePendulumState) -> f32 {
+    fn initial_state(&self, rng: &mut EnvRng) -> DoublePendulumState {
+        DoublePendulumState {
+            q1: (rng.random::<f32>() - 0.5) * 40.0f32.to_radians(),
+            ..DoublePendulumState::default()
+        }
+    }
+
+    fn advance(&mut self, force: f32) -> DoublePendulumState {
+        let cart = &mut self.sim.world.bodies[self.cart];
+        cart.reset_forces(false);
+        cart.add_force(Vector::new(force, 0.0), false);
+        self.sim.step();
+        self.state()
+    }
+
+    /// `x, sin q1, sin q2, cos q1, cos q2`, then the three velocities clipped to
+    /// +-[`VELOCITY_CLIP`].
+    fn observe(s: &DoublePendulumState, obs: &mut [f32]) {
+        let clip = |v: f32| v.clamp(-VELOCITY_CLIP, VELOCITY_CLIP);
+        obs.copy_from_slice(&[
+            s.x,
+            s.q1.sin(),
+            s.q2.sin(),
+            s.q1.cos(),
+            s.q2.cos(),
+            clip(s.x_dot),
+            clip(s.q1_dot),
+            clip(s.q2_dot),
+        ]);
+    }
+
+    fn reward(state: &DoublePendulumState, _force: f32) -> f32 {
         let [x, y] = state.tip();
         let distance_penalty = 0.01 * x * x + (y - 2.0) * (y - 2.0);
         let velocity_penalty =
             1e-3 * state.q1_dot * state.q1_dot + 5e-3 * state.q2_dot * state.q2_dot;
         10.0 - distance_penalty - velocity_penalty
     }
-}
 
-impl Default for DoublePendulum {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl Env for DoublePendulum {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
-        let mut rng = EnvRng::seed_from_u64(seed);
-        let q1 = (rng.random::<f32>() - 0.5) * 40.0f32.to_radians();
-        self.sim.restore();
-        let state = DoublePendulumState {
-            q1,
-            ..DoublePendulumState::default()
-        };
-        self.set_state(state);
-        self.state().write(obs);
-    }
-
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
-        let cart = &mut self.sim.world.bodies[self.cart];
-        cart.reset_forces(false);
-        cart.add_force(Vector::new(GEAR * action[0], 0.0), false);
-        self.sim.step();
-        let state = self.state();
-        state.write(obs);
-        Ok(Step {
-            reward: Self::reward(&state),
-            terminated: Self::is_terminal(&state),
-            ..Step::default()
-        })
+    /// The tip at or below height 1.
+    fn is_terminal(state: &DoublePendulumState) -> bool {
+        state.tip()[1] <= 1.0
     }
 }

@@ -13,6 +13,9 @@
 //! actions and never truncate; get them from the registry (`envs::make`), which wraps them in
 //! [`envs_core::Checked`] (validation, clipping, the 500-step horizon, blow-up detection).
 //!
+//! Each task is a [`ClassicTask`] (its model, state, reset distribution, observation, reward and
+//! termination) inside the generic [`Classic`] environment, e.g. `Cartpole = Classic<CartpoleTask>`.
+//!
 //! Physics: the chains (cart-poles, acrobot, double pendulum) are reduced-coordinate rapier
 //! multibodies without colliders, so joints are exact; the mountain car is a rigid box on a
 //! static polyline. Every control step is one rapier step split into
@@ -28,43 +31,49 @@ pub mod control;
 mod double_pendulum;
 mod mountain_car;
 mod sim;
+mod task;
 
-pub use acrobot::{Acrobot, AcrobotState};
-pub use cartpole::{Cartpole, CartpoleState};
-pub use cartpole_swingup::CartpoleSwingup;
-pub use double_pendulum::{DoublePendulum, DoublePendulumState};
-pub use mountain_car::{MountainCar, MountainCarState, track_height};
+pub use acrobot::{Acrobot, AcrobotState, AcrobotTask};
+pub use cartpole::{Cartpole, CartpoleState, CartpoleTask};
+pub use cartpole_swingup::{CartpoleSwingup, CartpoleSwingupTask};
+pub use double_pendulum::{DoublePendulum, DoublePendulumState, DoublePendulumTask};
+pub use mountain_car::{MountainCar, MountainCarState, MountainCarTask, track_height};
+pub use task::{Classic, ClassicTask, DEFAULT_SUBSTEPS};
 
 /// Physical parameters of the cart-pole model, shared by both cart-pole tasks.
 pub mod cartpole_params {
     pub use crate::cartpole::{
-        CART_HEIGHT, CART_MASS, CART_WIDTH, CONTROL_DT, DEFAULT_SUBSTEPS, FORCE_LIMIT, GRAVITY,
-        POLE_INERTIA, POLE_LENGTH, POLE_MASS, POLE_WIDTH,
+        CART_HEIGHT, CART_MASS, CART_WIDTH, CONTROL_DT, FORCE_LIMIT, GRAVITY, POLE_INERTIA,
+        POLE_LENGTH, POLE_MASS, POLE_WIDTH,
     };
+    pub use crate::task::DEFAULT_SUBSTEPS;
 }
 
 /// Physical parameters of the mountain car.
 pub mod mountain_car_params {
     pub use crate::mountain_car::{
-        CAR_DENSITY, CAR_HALF_EXTENTS, CONTROL_DT, DEFAULT_SUBSTEPS, FORCE_LIMIT, FRICTION, GOAL_X,
-        GRAVITY, MAX_ABS_X, TRACK_VERTICES,
+        CAR_DENSITY, CAR_HALF_EXTENTS, CONTROL_DT, FORCE_LIMIT, FRICTION, GOAL_X, GRAVITY,
+        MAX_ABS_X, TRACK_VERTICES,
     };
+    pub use crate::task::DEFAULT_SUBSTEPS;
 }
 
 /// Physical parameters of the acrobot.
 pub mod acrobot_params {
     pub use crate::acrobot::{
-        CONTROL_DT, DEFAULT_SUBSTEPS, GRAVITY, LINK_INERTIA, LINK_LENGTH, LINK_MASS, LINK_WIDTH,
-        MAX_ANGULAR_SPEED, TORQUE_LIMIT,
+        CONTROL_DT, GRAVITY, LINK_INERTIA, LINK_LENGTH, LINK_MASS, LINK_WIDTH, MAX_ANGULAR_SPEED,
+        TORQUE_LIMIT,
     };
+    pub use crate::task::DEFAULT_SUBSTEPS;
 }
 
 /// Physical parameters of the inverted double pendulum.
 pub mod double_pendulum_params {
     pub use crate::double_pendulum::{
-        CART_MASS, CONTROL_DT, DEFAULT_SUBSTEPS, GEAR, GRAVITY, JOINT_DAMPING, POLE_INERTIA,
-        POLE_LENGTH, POLE_MASS, SLIDER_RANGE, VELOCITY_CLIP,
+        CART_MASS, CONTROL_DT, GEAR, GRAVITY, JOINT_DAMPING, POLE_INERTIA, POLE_LENGTH, POLE_MASS,
+        SLIDER_RANGE, VELOCITY_CLIP,
     };
+    pub use crate::task::DEFAULT_SUBSTEPS;
 }
 
 use envs_core::Env;

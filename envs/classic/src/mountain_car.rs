@@ -1,11 +1,12 @@
 //! `mountain-car`: drive an under-powered car out of a valley (rllab `box2d/mountain_car_env.py`,
 //! model `mountain_car.xml.mako`).
 
-use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
-use rand::{Rng, SeedableRng};
+use envs_core::EnvRng;
+use rand::Rng;
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
+use crate::task::{Classic, ClassicTask};
 
 /// Half-extents of the car box (m).
 pub const CAR_HALF_EXTENTS: [f32; 2] = [0.2, 0.1];
@@ -30,9 +31,6 @@ pub const GOAL_X: f32 = 0.6;
 pub const MAX_ABS_X: f32 = 2.0;
 /// Vertices of the track polyline (rllab's sine chain).
 pub const TRACK_VERTICES: usize = 201;
-
-/// Substeps per control step used by `new` (see the crate README for the accuracy study).
-pub const DEFAULT_SUBSTEPS: usize = 4;
 
 /// Height of the track (m) at `x`: rllab's sine chain `sin((x/2 - 0.5) pi)` placed at height 1,
 /// i.e. `1 - cos(pi x / 2)`: 0 at the valley's bottom `x = 0`, 2 at the rims `x = +-2`.
@@ -82,99 +80,22 @@ pub struct MountainCarState {
 /// reference's physics (a box whose two corners ride the curve, which can tilt, and can leave the
 /// track over the convex rims), and the valley test (released at rest at the bottom, it stays
 /// there) checks the contact model holds it.
-pub struct MountainCar {
-    spec: EnvSpec,
+pub type MountainCar = Classic<MountainCarTask>;
+
+impl MountainCar {
+    /// Puts the car at centre `x` resting on the track (see [`MountainCarTask::place_on_track`]).
+    pub fn place_on_track(&mut self, x: f32, x_dot: f32) {
+        self.task_mut().place_on_track(x, x_dot);
+    }
+}
+
+/// The car on its track with [`MountainCar`]'s reset, observation, reward and termination.
+pub struct MountainCarTask {
     sim: Sim,
     car: RigidBodyHandle,
 }
 
-impl MountainCar {
-    /// Registry name.
-    pub const NAME: &'static str = "mountain-car";
-
-    /// Builds the task with [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before stepping.
-    pub fn new() -> Self {
-        Self::with_substeps(DEFAULT_SUBSTEPS)
-    }
-
-    /// Builds the task with `substeps` integration substeps per control step (for accuracy
-    /// studies; the task is defined with [`DEFAULT_SUBSTEPS`]).
-    pub fn with_substeps(substeps: usize) -> Self {
-        let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
-        // Right to left, so that the solid side (the right of each segment) is below the track.
-        let track: Vec<Vector> = (0..TRACK_VERTICES)
-            .map(|i| {
-                let x = MAX_ABS_X - 2.0 * MAX_ABS_X * i as f32 / (TRACK_VERTICES - 1) as f32;
-                Vector::new(x, track_height(x))
-            })
-            .collect();
-        world.insert(
-            RigidBodyBuilder::fixed(),
-            ColliderBuilder::oriented_polyline(track, None)
-                .friction(FRICTION)
-                .restitution(0.0),
-        );
-        let [hx, hy] = CAR_HALF_EXTENTS;
-        let (car, _) = world.insert(
-            RigidBodyBuilder::dynamic().can_sleep(false),
-            ColliderBuilder::round_cuboid(hx - CORNER_RADIUS, hy - CORNER_RADIUS, CORNER_RADIUS)
-                .density(CAR_DENSITY)
-                .friction(FRICTION)
-                .restitution(0.0),
-        );
-        let mut this = Self {
-            spec: EnvSpec {
-                name: Self::NAME,
-                family: TaskFamily::Basic,
-                obs_dim: 2,
-                act_dim: 1,
-                action_scale: vec![FORCE_LIMIT],
-                horizon: 500,
-                control_dt: CONTROL_DT,
-            },
-            sim: Sim::new(world, 0.0),
-            car,
-        };
-        // Snapshot the world with the car settled at the bottom (a second of simulation from
-        // resting on the track, then velocities zeroed), contacts and warm starts in place.
-        this.place_on_track(0.0, 0.0);
-        for _ in 0..20 {
-            this.sim.step();
-        }
-        let settled = this.state();
-        this.set_state(MountainCarState {
-            x_dot: 0.0,
-            y_dot: 0.0,
-            angle_dot: 0.0,
-            ..settled
-        });
-        this.sim = Sim::new(std::mem::take(&mut this.sim.world), 0.0);
-        this
-    }
-
-    /// The car's state.
-    pub fn state(&self) -> MountainCarState {
-        let rb = &self.sim.world.bodies[self.car];
-        let (p, v) = (rb.translation(), rb.linvel());
-        MountainCarState {
-            x: p.x,
-            y: p.y,
-            angle: rb.rotation().angle(),
-            x_dot: v.x,
-            y_dot: v.y,
-            angle_dot: rb.angvel(),
-        }
-    }
-
-    /// Puts the car in `state` exactly (for tests); see [`MountainCar::place_on_track`] for a
-    /// resting pose.
-    pub fn set_state(&mut self, s: MountainCarState) {
-        let rb = &mut self.sim.world.bodies[self.car];
-        rb.set_position(Pose::new(Vector::new(s.x, s.y), s.angle), false);
-        rb.set_linvel(Vector::new(s.x_dot, s.y_dot), false);
-        rb.set_angvel(s.angle_dot, false);
-    }
-
+impl MountainCarTask {
     /// Puts the car at centre `x` resting on the track (tilted along the chord its corners sit
     /// on where the track is concave, along the tangent where it is convex), moving with
     /// horizontal velocity `x_dot` parallel to its base and not turning.
@@ -205,55 +126,115 @@ impl MountainCar {
             angle_dot: 0.0,
         });
     }
-
-    /// Whether `state` ends the episode (goal reached or off the track).
-    pub fn is_terminal(state: &MountainCarState) -> bool {
-        state.x >= GOAL_X || state.x.abs() >= MAX_ABS_X
-    }
-
-    /// The reward for arriving in `state`: -1 plus the centre's height.
-    pub fn reward(state: &MountainCarState) -> f32 {
-        -1.0 + state.y
-    }
 }
 
-impl Default for MountainCar {
-    fn default() -> Self {
-        Self::new()
-    }
-}
+impl ClassicTask for MountainCarTask {
+    const NAME: &'static str = "mountain-car";
+    const OBS_DIM: usize = 2;
+    const ACTION_SCALE: f32 = FORCE_LIMIT;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type State = MountainCarState;
 
-impl Env for MountainCar {
-    fn spec(&self) -> &EnvSpec {
-        &self.spec
-    }
-
-    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
-        let mut rng = EnvRng::seed_from_u64(seed);
-        let x_dot = rng.random_range(-1.0..1.0);
-        self.sim.restore();
-        self.set_state(MountainCarState {
-            x_dot,
-            ..self.state()
+    fn build(substeps: usize) -> Self {
+        let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
+        // Right to left, so that the solid side (the right of each segment) is below the track.
+        let track: Vec<Vector> = (0..TRACK_VERTICES)
+            .map(|i| {
+                let x = MAX_ABS_X - 2.0 * MAX_ABS_X * i as f32 / (TRACK_VERTICES - 1) as f32;
+                Vector::new(x, track_height(x))
+            })
+            .collect();
+        world.insert(
+            RigidBodyBuilder::fixed(),
+            ColliderBuilder::oriented_polyline(track, None)
+                .friction(FRICTION)
+                .restitution(0.0),
+        );
+        let [hx, hy] = CAR_HALF_EXTENTS;
+        let (car, _) = world.insert(
+            RigidBodyBuilder::dynamic().can_sleep(false),
+            ColliderBuilder::round_cuboid(hx - CORNER_RADIUS, hy - CORNER_RADIUS, CORNER_RADIUS)
+                .density(CAR_DENSITY)
+                .friction(FRICTION)
+                .restitution(0.0),
+        );
+        let mut this = Self {
+            sim: Sim::new(world, 0.0),
+            car,
+        };
+        // Snapshot the world with the car settled at the bottom (a second of simulation from
+        // resting on the track, then velocities zeroed), contacts and warm starts in place.
+        this.place_on_track(0.0, 0.0);
+        for _ in 0..20 {
+            this.sim.step();
+        }
+        let settled = this.state();
+        this.set_state(MountainCarState {
+            x_dot: 0.0,
+            y_dot: 0.0,
+            angle_dot: 0.0,
+            ..settled
         });
-        let s = self.state();
-        obs[0] = s.x;
-        obs[1] = s.x_dot;
+        this.sim = Sim::new(std::mem::take(&mut this.sim.world), 0.0);
+        this
     }
 
-    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+    fn state(&self) -> MountainCarState {
+        let rb = &self.sim.world.bodies[self.car];
+        let (p, v) = (rb.translation(), rb.linvel());
+        MountainCarState {
+            x: p.x,
+            y: p.y,
+            angle: rb.rotation().angle(),
+            x_dot: v.x,
+            y_dot: v.y,
+            angle_dot: rb.angvel(),
+        }
+    }
+
+    /// Puts the car in `state` exactly; see [`MountainCarTask::place_on_track`] for a resting
+    /// pose.
+    fn set_state(&mut self, s: MountainCarState) {
         let rb = &mut self.sim.world.bodies[self.car];
-        let force = *rb.rotation() * Vector::new(FORCE_LIMIT * action[0], 0.0);
+        rb.set_position(Pose::new(Vector::new(s.x, s.y), s.angle), false);
+        rb.set_linvel(Vector::new(s.x_dot, s.y_dot), false);
+        rb.set_angvel(s.angle_dot, false);
+    }
+
+    fn restore(&mut self) {
+        self.sim.restore();
+    }
+
+    /// The settled car of the built world, pushed with an x velocity ~ U(-1, 1).
+    fn initial_state(&self, rng: &mut EnvRng) -> MountainCarState {
+        MountainCarState {
+            x_dot: rng.random_range(-1.0..1.0),
+            ..self.state()
+        }
+    }
+
+    fn advance(&mut self, force: f32) -> MountainCarState {
+        let rb = &mut self.sim.world.bodies[self.car];
+        let force = *rb.rotation() * Vector::new(force, 0.0);
         rb.reset_forces(false);
         rb.add_force(force, false);
         self.sim.step();
-        let state = self.state();
+        self.state()
+    }
+
+    /// The centre's x and x velocity.
+    fn observe(state: &MountainCarState, obs: &mut [f32]) {
         obs[0] = state.x;
         obs[1] = state.x_dot;
-        Ok(Step {
-            reward: Self::reward(&state),
-            terminated: Self::is_terminal(&state),
-            ..Step::default()
-        })
+    }
+
+    /// -1 plus the centre's height.
+    fn reward(state: &MountainCarState, _force: f32) -> f32 {
+        -1.0 + state.y
+    }
+
+    /// Goal reached or off the track.
+    fn is_terminal(state: &MountainCarState) -> bool {
+        state.x >= GOAL_X || state.x.abs() >= MAX_ABS_X
     }
 }

@@ -69,21 +69,24 @@ fn swingup_reward_and_termination() {
         theta: 0.0,
         theta_dot: 0.0,
     };
-    assert!(close(CartpoleSwingup::reward(&s), 1.0));
+    assert!(close(CartpoleSwingup::reward(&s, 0.0), 1.0));
     assert!(close(
-        CartpoleSwingup::reward(&CartpoleState { theta: PI, ..s }),
+        CartpoleSwingup::reward(&CartpoleState { theta: PI, ..s }, 0.0),
         -1.0
     ));
     // Unwrapped: a full turn later the reward is the same.
     assert!(close(
-        CartpoleSwingup::reward(&CartpoleState {
-            theta: 2.0 * PI,
-            ..s
-        }),
+        CartpoleSwingup::reward(
+            &CartpoleState {
+                theta: 2.0 * PI,
+                ..s
+            },
+            0.0
+        ),
         1.0
     ));
     let out = CartpoleState { x: 3.01, ..s };
-    assert!(CartpoleSwingup::is_terminal(&out) && CartpoleSwingup::reward(&out) == -100.0);
+    assert!(CartpoleSwingup::is_terminal(&out) && CartpoleSwingup::reward(&out, 0.0) == -100.0);
     assert!(!CartpoleSwingup::is_terminal(&CartpoleState {
         x: -2.99,
         ..s
@@ -111,7 +114,7 @@ fn mountain_car_reward_and_termination() {
         y: 0.5,
         ..MountainCarState::default()
     };
-    assert!(close(MountainCar::reward(&s), -0.5));
+    assert!(close(MountainCar::reward(&s, 0.0), -0.5));
     assert!(!MountainCar::is_terminal(&s));
     assert!(MountainCar::is_terminal(&MountainCarState { x: 0.6, ..s }));
     assert!(MountainCar::is_terminal(&MountainCarState { x: -2.0, ..s }));
@@ -137,20 +140,20 @@ fn mountain_car_reward_and_termination() {
     env.place_on_track(0.58, 2.0);
     let step = env.step(&[1.0], &mut obs).unwrap();
     assert!(step.terminated && obs[0] >= 0.6, "{step:?} {obs:?}");
-    assert_eq!(step.reward, MountainCar::reward(&env.state()));
+    assert_eq!(step.reward, MountainCar::reward(&env.state(), 1.0));
 }
 
 #[test]
 fn acrobot_reward_and_state() {
     let down = AcrobotState::default();
     // Hanging: the tip at (0, -2), 4 below the target (0, 2).
-    assert!(close(Acrobot::reward(&down), -4.0));
+    assert!(close(Acrobot::reward(&down, 0.0), -4.0));
     let up = AcrobotState {
         theta1: PI,
         theta2: PI,
         ..down
     };
-    assert!(Acrobot::reward(&up).abs() < 1e-5);
+    assert!(Acrobot::reward(&up, 0.0).abs() < 1e-5);
     let level = AcrobotState {
         theta1: PI / 2.0,
         theta2: PI / 2.0,
@@ -159,7 +162,7 @@ fn acrobot_reward_and_state() {
     // Both links pointing along +x (counter-clockwise from hanging): tip at (2, 0).
     let tip = level.tip();
     assert!(close(tip[0], 2.0) && tip[1].abs() < 1e-5, "{tip:?}");
-    assert!(close(Acrobot::reward(&level), -(8.0f32).sqrt()));
+    assert!(close(Acrobot::reward(&level, 0.0), -(8.0f32).sqrt()));
     // Observation order: sin, cos, omega of link 1, then of link 2; angles absolute.
     let mut env = Acrobot::new();
     let mut obs = [0.0; 6];
@@ -187,7 +190,7 @@ fn acrobot_reward_and_state() {
         after.omega2,
     ];
     assert_eq!(obs, expect);
-    assert!(!step.terminated && step.reward == Acrobot::reward(&after));
+    assert!(!step.terminated && step.reward == Acrobot::reward(&after, 0.0));
     // The torque acts on joint 2 only: from rest hanging, +1 spins link 2 counter-clockwise and
     // link 1 the other way.
     env.set_state(down);
@@ -200,7 +203,7 @@ fn acrobot_reward_and_state() {
 fn double_pendulum_reward_termination_and_observation() {
     let up = DoublePendulumState::default();
     // Upright tip at height 1.2: 10 - (1.2 - 2)^2.
-    assert!(close(DoublePendulum::reward(&up), 10.0 - 0.64));
+    assert!(close(DoublePendulum::reward(&up, 0.0), 10.0 - 0.64));
     assert!(!DoublePendulum::is_terminal(&up));
     let moving = DoublePendulumState {
         x: 1.0,
@@ -209,7 +212,10 @@ fn double_pendulum_reward_termination_and_observation() {
         ..up
     };
     // x_tip = 1: 0.01 * 1 + 0.64, and 1e-3 * 4 + 5e-3 * 1.
-    assert!(close(DoublePendulum::reward(&moving), 10.0 - 0.65 - 0.009));
+    assert!(close(
+        DoublePendulum::reward(&moving, 0.0),
+        10.0 - 0.65 - 0.009
+    ));
     // Tip height 1.2 cos(q1) when the poles are aligned: above 1 at 0.5 rad, not at 0.6.
     assert!(!DoublePendulum::is_terminal(&DoublePendulumState {
         q1: 0.5,
@@ -261,7 +267,7 @@ fn double_pendulum_reward_termination_and_observation() {
         obs[5] == 10.0 && obs[6] == -10.0 && s.x_dot > 10.0,
         "{obs:?}"
     );
-    assert_eq!(step.reward, DoublePendulum::reward(&s));
+    assert_eq!(step.reward, DoublePendulum::reward(&s, 0.0));
     // Pushing right accelerates the cart right.
     env.set_state(up);
     env.step(&[1.0], &mut obs).unwrap();

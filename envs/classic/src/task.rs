@@ -1,0 +1,136 @@
+//! The part every basic task shares: the spec, seeded reset, the control step and the [`Env`]
+//! implementation. Each task supplies a [`ClassicTask`]: its rapier model, its state, and its
+//! initial-state distribution, observation, reward and termination.
+
+use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
+use rand::SeedableRng;
+
+/// Substeps per control step used by `new` (see the crate README for the accuracy study).
+pub const DEFAULT_SUBSTEPS: usize = 4;
+
+/// What one basic task adds to the shared machinery. Every basic task has one actuator and a
+/// horizon of 500 steps.
+pub trait ClassicTask: Send + 'static {
+    /// Registry name.
+    const NAME: &'static str;
+    /// Observation length.
+    const OBS_DIM: usize;
+    /// What an action of 1 means: the force (N) or torque (N m) of the actuator.
+    const ACTION_SCALE: f32;
+    /// Seconds per control step.
+    const CONTROL_DT: f32;
+    /// The physical state the observation, reward and termination are functions of.
+    type State: Copy;
+
+    /// The model built with `substeps` integration substeps per control step.
+    fn build(substeps: usize) -> Self;
+    /// The current state.
+    fn state(&self) -> Self::State;
+    /// Puts the system in `state`; the next step starts there.
+    fn set_state(&mut self, state: Self::State);
+    /// Restores the world as it was built (contacts, warm starts and all).
+    fn restore(&mut self);
+    /// An initial state drawn from `rng`, called on the restored world.
+    fn initial_state(&self, rng: &mut EnvRng) -> Self::State;
+    /// One control step under the actuator's force or torque `control`; returns the state it
+    /// arrives in (the acrobot's has its link speeds clamped).
+    fn advance(&mut self, control: f32) -> Self::State;
+    /// Writes the observation of `state`.
+    fn observe(state: &Self::State, obs: &mut [f32]);
+    /// The reward for arriving in `state` under the force or torque `control` (only the
+    /// cart-pole charges for it).
+    fn reward(state: &Self::State, control: f32) -> f32;
+    /// Whether `state` ends the episode; no state does by default.
+    fn is_terminal(_state: &Self::State) -> bool {
+        false
+    }
+}
+
+/// A basic task on rapier2d: the generic [`Env`] over a [`ClassicTask`].
+pub struct Classic<T: ClassicTask> {
+    spec: EnvSpec,
+    task: T,
+}
+
+impl<T: ClassicTask> Classic<T> {
+    /// Registry name.
+    pub const NAME: &'static str = T::NAME;
+
+    /// Builds the task with [`DEFAULT_SUBSTEPS`]; call [`Env::reset`] before stepping.
+    pub fn new() -> Self {
+        Self::with_substeps(DEFAULT_SUBSTEPS)
+    }
+
+    /// Builds the task with `substeps` integration substeps per control step (for accuracy
+    /// studies; the task is defined with [`DEFAULT_SUBSTEPS`]).
+    pub fn with_substeps(substeps: usize) -> Self {
+        Self {
+            spec: EnvSpec {
+                name: T::NAME,
+                family: TaskFamily::Basic,
+                obs_dim: T::OBS_DIM,
+                act_dim: 1,
+                action_scale: vec![T::ACTION_SCALE],
+                horizon: 500,
+                control_dt: T::CONTROL_DT,
+            },
+            task: T::build(substeps),
+        }
+    }
+
+    /// The current state.
+    pub fn state(&self) -> T::State {
+        self.task.state()
+    }
+
+    /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
+    pub fn set_state(&mut self, state: T::State) {
+        self.task.set_state(state);
+    }
+
+    /// Whether `state` ends the episode.
+    pub fn is_terminal(state: &T::State) -> bool {
+        T::is_terminal(state)
+    }
+
+    /// The reward for arriving in `state` under the actuator's force or torque `control`.
+    pub fn reward(state: &T::State, control: f32) -> f32 {
+        T::reward(state, control)
+    }
+
+    /// The task's model, for what only one task has (the mountain car's `place_on_track`).
+    pub(crate) fn task_mut(&mut self) -> &mut T {
+        &mut self.task
+    }
+}
+
+impl<T: ClassicTask> Default for Classic<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl<T: ClassicTask> Env for Classic<T> {
+    fn spec(&self) -> &EnvSpec {
+        &self.spec
+    }
+
+    fn reset(&mut self, seed: u64, obs: &mut [f32]) {
+        let mut rng = EnvRng::seed_from_u64(seed);
+        self.task.restore();
+        let state = self.task.initial_state(&mut rng);
+        self.task.set_state(state);
+        T::observe(&self.task.state(), obs);
+    }
+
+    fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
+        let control = T::ACTION_SCALE * action[0];
+        let state = self.task.advance(control);
+        T::observe(&state, obs);
+        Ok(Step {
+            reward: T::reward(&state, control),
+            terminated: T::is_terminal(&state),
+            ..Step::default()
+        })
+    }
+}
