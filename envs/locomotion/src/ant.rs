@@ -17,9 +17,8 @@
 //! Deviations: the ankles start at their range ends instead of at 0 (rapier's limits are hard
 //! constraints; starting outside them kicks the legs); no contact margin; semi-implicit Euler.
 
-use crate::hopper::deg;
-use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc, Shape};
-use crate::task::{Locomotion, ResetNoise, Task};
+use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc, same_gear};
+use crate::task::{Locomotion, ResetNoise, Task, ctrl_cost, healthy_reward};
 use rapier3d::prelude::Vec3;
 
 /// One leg: body, hip and ankle names, direction in the plane, ankle axis, ankle range (deg).
@@ -38,48 +37,25 @@ pub struct AntTask;
 /// The Ant environment.
 pub type Ant = Locomotion<AntTask>;
 
-fn capsule(from: Vec3, to: Vec3) -> Geom {
-    Geom {
-        shape: Shape::Capsule {
-            from,
-            to,
-            radius: 0.08,
-        },
-        friction: 1.0,
-    }
-}
-
-fn hinge(name: &'static str, axis: Vec3, range: [f32; 2]) -> Hinge {
-    Hinge {
-        name,
-        anchor: Vec3::ZERO,
-        axis,
-        range: Some([deg(range[0]), deg(range[1])]),
-        damping: 1.0,
-        armature: 1.0,
-        stiffness: 0.0,
-    }
-}
-
 impl Task for AntTask {
     const NAME: &'static str = "ant";
     const OBS_DIM: usize = 27;
+    const EXCLUDED_QPOS: usize = 2;
 
     fn desc() -> RobotDesc {
-        let mut bodies = vec![Body {
-            name: "torso",
-            parent: None,
-            pos: Vec3::new(0.0, 0.0, 0.75),
-            inertial: None,
-            attach: Attach::Free,
-            geoms: vec![Geom {
-                shape: Shape::Sphere {
-                    center: Vec3::ZERO,
-                    radius: 0.25,
-                },
-                friction: 1.0,
-            }],
-        }];
+        let capsule = |from, to| Geom::capsule(from, to, 0.08);
+        let hinge = |name, axis, range| {
+            Hinge::new(name, axis)
+                .range_deg(range)
+                .damping(1.0)
+                .armature(1.0)
+        };
+        let mut bodies = vec![Body::root(
+            "torso",
+            Vec3::new(0.0, 0.0, 0.75),
+            Attach::Free,
+            vec![Geom::sphere(Vec3::ZERO, 0.25)],
+        )];
         // (leg, hip, ankle, direction, ankle axis, ankle range) in the XML's order.
         let legs: [LegSpec; 4] = [
             (
@@ -118,55 +94,41 @@ impl Task for AntTask {
         for (leg, hip, ankle, [sx, sy], ankle_axis, ankle_range) in legs {
             let d = Vec3::new(sx, sy, 0.0);
             let base = bodies.len();
-            bodies.push(Body {
-                name: leg,
-                parent: Some(0),
-                pos: Vec3::ZERO,
-                inertial: None,
-                attach: Attach::Weld,
-                geoms: vec![capsule(Vec3::ZERO, d * 0.2)],
-            });
-            bodies.push(Body {
-                name: hip,
-                parent: Some(base),
-                pos: d * 0.2,
-                inertial: None,
-                attach: Attach::Hinge(hinge(hip, Vec3::Z, [-30.0, 30.0])),
-                geoms: vec![capsule(Vec3::ZERO, d * 0.2)],
-            });
-            bodies.push(Body {
-                name: ankle,
-                parent: Some(base + 1),
-                pos: d * 0.2,
-                inertial: None,
-                attach: Attach::Hinge(hinge(ankle, ankle_axis, ankle_range)),
-                geoms: vec![capsule(Vec3::ZERO, d * 0.4)],
-            });
+            bodies.push(Body::child(
+                leg,
+                0,
+                Vec3::ZERO,
+                Attach::Weld,
+                vec![capsule(Vec3::ZERO, d * 0.2)],
+            ));
+            bodies.push(Body::child(
+                hip,
+                base,
+                d * 0.2,
+                Attach::Hinge(hinge(hip, Vec3::Z, [-30.0, 30.0])),
+                vec![capsule(Vec3::ZERO, d * 0.2)],
+            ));
+            bodies.push(Body::child(
+                ankle,
+                base + 1,
+                d * 0.2,
+                Attach::Hinge(hinge(ankle, ankle_axis, ankle_range)),
+                vec![capsule(Vec3::ZERO, d * 0.4)],
+            ));
         }
+        let actuators = [
+            "hip_4", "ankle_4", "hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3",
+        ];
         RobotDesc {
-            bodies,
             density: 5.0,
-            total_mass: None,
-            actuators: [
-                "hip_4", "ankle_4", "hip_1", "ankle_1", "hip_2", "ankle_2", "hip_3", "ankle_3",
-            ]
-            .into_iter()
-            .map(|j| (j, 150.0))
-            .collect(),
-            gravity: 9.81,
-            floor_friction: Some(1.0),
-            root_armature: 0.0,
-            root_z_ref: 0.0,
+            ..RobotDesc::new(bodies, same_gear(&actuators, 150.0))
         }
     }
 
     fn integration() -> Integration {
         Integration {
-            control_dt: 0.05,
-            steps: 2,
-            substeps: 2,
             prediction: 0.25,
-            friction_in_bias_pass: false,
+            ..Integration::new(0.05, 2, 2)
         }
     }
 
@@ -174,16 +136,9 @@ impl Task for AntTask {
         ResetNoise::UniformNormal(0.1)
     }
 
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
-        obs[..13].copy_from_slice(&qpos[2..]);
-        obs[13..].copy_from_slice(qvel);
-    }
-
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], qvel: &[f32]) -> (f32, bool) {
         let finite = qpos.iter().chain(qvel).all(|x| x.is_finite());
         let healthy = finite && (0.2..=1.0).contains(&qpos[2]);
-        let ctrl_cost = 0.5 * ctrl.iter().map(|a| a * a).sum::<f32>();
-        let healthy_reward = if healthy { 1.0 } else { 0.0 };
-        (forward_velocity + healthy_reward - ctrl_cost, !healthy)
+        healthy_reward(forward_velocity, 1.0, healthy, ctrl_cost(0.5, ctrl))
     }
 }

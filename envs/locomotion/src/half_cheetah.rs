@@ -21,8 +21,8 @@
 // Numbers are the XML's, digit for digit, even where they approximate pi/4 or 1/sqrt(2).
 #![allow(clippy::approx_constant)]
 
-use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc, Shape};
-use crate::task::{Locomotion, ResetNoise, Task};
+use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc};
+use crate::task::{Locomotion, ResetNoise, Task, ctrl_cost};
 use rapier3d::prelude::Vec3;
 
 /// The Half-Cheetah task definition.
@@ -36,17 +36,11 @@ const FRICTION: f32 = 0.4;
 /// A capsule at `pos` turned by `angle` about y from MuJoCo's default z orientation
 /// (`axisangle="0 1 0 angle"`).
 fn geom(pos: [f32; 3], angle: f32, half: f32) -> Geom {
-    Geom {
-        shape: Shape::capsule_at(
-            Vec3::from_array(pos),
-            Vec3::new(angle.sin(), 0.0, angle.cos()),
-            0.046,
-            half,
-        ),
-        friction: FRICTION,
-    }
+    let dir = Vec3::new(angle.sin(), 0.0, angle.cos());
+    Geom::capsule_at(Vec3::from_array(pos), dir, 0.046, half).friction(FRICTION)
 }
 
+/// A body on a hinge about y named like it, with the joint's range, damping and stiffness.
 fn body(
     name: &'static str,
     parent: usize,
@@ -56,48 +50,37 @@ fn body(
     stiffness: f32,
     geom: Geom,
 ) -> Body {
-    Body {
+    let hinge = Hinge::new(name, Vec3::Y)
+        .range(range)
+        .damping(damping)
+        .armature(0.1)
+        .stiffness(stiffness);
+    Body::child(
         name,
-        parent: Some(parent),
-        pos: Vec3::from_array(pos),
-        inertial: None,
-        attach: Attach::Hinge(Hinge {
-            name,
-            anchor: Vec3::ZERO,
-            axis: Vec3::Y,
-            range: Some(range),
-            damping,
-            armature: 0.1,
-            stiffness,
-        }),
-        geoms: vec![geom],
-    }
+        parent,
+        Vec3::from_array(pos),
+        Attach::Hinge(hinge),
+        vec![geom],
+    )
 }
 
 impl Task for HalfCheetahTask {
     const NAME: &'static str = "half-cheetah";
     const OBS_DIM: usize = 17;
+    const EXCLUDED_QPOS: usize = 1;
 
     fn desc() -> RobotDesc {
         let bodies = vec![
-            Body {
-                name: "torso",
-                parent: None,
-                pos: Vec3::new(0.0, 0.0, 0.7),
-                inertial: None,
-                attach: Attach::PlanarXz,
-                geoms: vec![
-                    Geom {
-                        shape: Shape::Capsule {
-                            from: Vec3::new(-0.5, 0.0, 0.0),
-                            to: Vec3::new(0.5, 0.0, 0.0),
-                            radius: 0.046,
-                        },
-                        friction: FRICTION,
-                    },
+            Body::root(
+                "torso",
+                Vec3::new(0.0, 0.0, 0.7),
+                Attach::PlanarXz,
+                vec![
+                    Geom::capsule(Vec3::new(-0.5, 0.0, 0.0), Vec3::new(0.5, 0.0, 0.0), 0.046)
+                        .friction(FRICTION),
                     geom([0.6, 0.0, 0.1], 0.87, 0.15),
                 ],
-            },
+            ),
             body(
                 "bthigh",
                 0,
@@ -153,32 +136,26 @@ impl Task for HalfCheetahTask {
                 geom([0.045, 0.0, -0.07], -0.6, 0.07),
             ),
         ];
+        let actuators = vec![
+            ("bthigh", 120.0),
+            ("bshin", 90.0),
+            ("bfoot", 60.0),
+            ("fthigh", 120.0),
+            ("fshin", 60.0),
+            ("ffoot", 30.0),
+        ];
         RobotDesc {
-            bodies,
-            density: 1000.0,
             total_mass: Some(14.0),
-            actuators: vec![
-                ("bthigh", 120.0),
-                ("bshin", 90.0),
-                ("bfoot", 60.0),
-                ("fthigh", 120.0),
-                ("fshin", 60.0),
-                ("ffoot", 30.0),
-            ],
-            gravity: 9.81,
             floor_friction: Some(FRICTION),
-            root_armature: 0.0,
-            root_z_ref: 0.0,
+            ..RobotDesc::new(bodies, actuators)
         }
     }
 
     fn integration() -> Integration {
         Integration {
-            control_dt: 0.05,
-            steps: 2,
-            substeps: 2,
             prediction: 0.25,
             friction_in_bias_pass: true,
+            ..Integration::new(0.05, 2, 2)
         }
     }
 
@@ -186,13 +163,7 @@ impl Task for HalfCheetahTask {
         ResetNoise::UniformNormal(0.1)
     }
 
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
-        obs[..8].copy_from_slice(&qpos[1..]);
-        obs[8..].copy_from_slice(qvel);
-    }
-
     fn reward(forward_velocity: f32, ctrl: &[f32], _qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {
-        let ctrl_cost = 0.1 * ctrl.iter().map(|a| a * a).sum::<f32>();
-        (forward_velocity - ctrl_cost, false)
+        (forward_velocity - ctrl_cost(0.1, ctrl), false)
     }
 }

@@ -17,8 +17,8 @@
 //! hopper never does); MuJoCo's soft contacts and limits (solref 0.02) are rapier's
 //! constraint-based contacts and limits; semi-implicit Euler instead of RK4.
 
-use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc, Shape};
-use crate::task::{Locomotion, ResetNoise, Task};
+use crate::model::{Geom, Hinge, Integration, RobotDesc, planar_runner, same_gear};
+use crate::task::{Locomotion, ResetNoise, Task, ctrl_cost, healthy_reward};
 use rapier3d::prelude::Vec3;
 
 /// The Hopper task definition.
@@ -27,119 +27,45 @@ pub struct HopperTask;
 /// The Hopper environment.
 pub type Hopper = Locomotion<HopperTask>;
 
-pub(crate) fn deg(d: f32) -> f32 {
-    d.to_radians()
-}
-
-fn hinge(name: &'static str, anchor: Vec3, range: [f32; 2]) -> Hinge {
-    Hinge {
-        name,
-        anchor,
-        axis: Vec3::new(0.0, -1.0, 0.0),
-        range: Some([deg(range[0]), deg(range[1])]),
-        damping: 1.0,
-        armature: 1.0,
-        stiffness: 0.0,
-    }
-}
-
-/// Geom-capsule along z (MuJoCo's default orientation).
-fn capsule_z(center: Vec3, radius: f32, half: f32, friction: f32) -> Geom {
-    Geom {
-        shape: Shape::capsule_at(center, Vec3::Z, radius, half),
-        friction,
-    }
-}
-
 impl Task for HopperTask {
     const NAME: &'static str = "hopper";
     const OBS_DIM: usize = 11;
+    const EXCLUDED_QPOS: usize = 1;
+    const VELOCITY_CLIP: Option<f32> = Some(10.0);
 
     fn desc() -> RobotDesc {
-        let bodies = vec![
-            Body {
-                name: "torso",
-                parent: None,
-                pos: Vec3::new(0.0, 0.0, 1.25),
-                inertial: None,
-                attach: Attach::PlanarXz,
-                geoms: vec![capsule_z(Vec3::ZERO, 0.05, 0.2, 0.9)],
-            },
-            Body {
-                name: "thigh",
-                parent: Some(0),
-                pos: Vec3::new(0.0, 0.0, -0.2),
-                inertial: None,
-                attach: Attach::Hinge(hinge("thigh_joint", Vec3::ZERO, [-150.0, 0.0])),
-                geoms: vec![capsule_z(Vec3::new(0.0, 0.0, -0.225), 0.05, 0.225, 0.9)],
-            },
-            Body {
-                name: "leg",
-                parent: Some(1),
-                pos: Vec3::new(0.0, 0.0, -0.7),
-                inertial: None,
-                attach: Attach::Hinge(hinge("leg_joint", Vec3::new(0.0, 0.0, 0.25), [-150.0, 0.0])),
-                geoms: vec![capsule_z(Vec3::ZERO, 0.04, 0.25, 0.9)],
-            },
-            Body {
-                name: "foot",
-                parent: Some(2),
-                pos: Vec3::new(0.13, 0.0, -0.35),
-                inertial: None,
-                attach: Attach::Hinge(hinge(
-                    "foot_joint",
-                    Vec3::new(-0.13, 0.0, 0.1),
-                    [-45.0, 45.0],
-                )),
-                // quat (0.707, 0, -0.707, 0) turns the capsule's z axis onto -x.
-                geoms: vec![Geom {
-                    shape: Shape::capsule_at(Vec3::new(-0.065, 0.0, 0.1), Vec3::X, 0.06, 0.195),
-                    friction: 2.0,
-                }],
-            },
+        let joint = Hinge::new("", Vec3::NEG_Y).damping(1.0).armature(1.0);
+        // quat (0.707, 0, -0.707, 0) turns the foot capsule's z axis onto -x.
+        let foot =
+            Geom::capsule_at(Vec3::new(-0.065, 0.0, 0.1), Vec3::X, 0.06, 0.195).friction(2.0);
+        let leg = [
+            "thigh",
+            "thigh_joint",
+            "leg",
+            "leg_joint",
+            "foot",
+            "foot_joint",
         ];
         RobotDesc {
-            bodies,
-            density: 1000.0,
-            total_mass: None,
-            actuators: vec![
-                ("thigh_joint", 200.0),
-                ("leg_joint", 200.0),
-                ("foot_joint", 200.0),
-            ],
-            gravity: 9.81,
-            floor_friction: Some(1.0),
-            root_armature: 0.0,
             root_z_ref: 1.25,
+            ..RobotDesc::new(
+                planar_runner(&[leg], joint, 0.13, foot),
+                same_gear(&["thigh_joint", "leg_joint", "foot_joint"], 200.0),
+            )
         }
     }
 
     fn integration() -> Integration {
-        Integration {
-            control_dt: 0.008,
-            steps: 1,
-            substeps: 2,
-            prediction: 0.02,
-            friction_in_bias_pass: false,
-        }
+        Integration::new(0.008, 1, 2)
     }
 
     fn noise() -> ResetNoise {
         ResetNoise::Uniform(5e-3)
     }
 
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
-        obs[..5].copy_from_slice(&qpos[1..]);
-        for (o, &v) in obs[5..].iter_mut().zip(qvel) {
-            *o = v.clamp(-10.0, 10.0);
-        }
-    }
-
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], qvel: &[f32]) -> (f32, bool) {
         let state_ok = qpos[2..].iter().chain(qvel).all(|x| x.abs() < 100.0);
         let healthy = state_ok && qpos[1] > 0.7 && qpos[2].abs() < 0.2;
-        let ctrl_cost = 1e-3 * ctrl.iter().map(|a| a * a).sum::<f32>();
-        let healthy_reward = if healthy { 1.0 } else { 0.0 };
-        (forward_velocity + healthy_reward - ctrl_cost, !healthy)
+        healthy_reward(forward_velocity, 1.0, healthy, ctrl_cost(1e-3, ctrl))
     }
 }

@@ -19,8 +19,9 @@
 //! or limits in the XML and so no effect, and are omitted; forward velocity of the torso instead of
 //! the centre of mass.
 
-use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc, Shape};
-use crate::task::{Locomotion, ResetNoise, Task};
+use crate::model::{Attach, Body, Geom, Hinge, Integration, RobotDesc};
+use crate::task::{Locomotion, ResetNoise, Task, ctrl_cost, healthy_reward};
+use rapier3d::glamx::vec3;
 use rapier3d::prelude::Vec3;
 
 /// The Humanoid task definition.
@@ -29,225 +30,166 @@ pub struct HumanoidTask;
 /// The Humanoid environment.
 pub type Humanoid = Locomotion<HumanoidTask>;
 
-fn v(x: f32, y: f32, z: f32) -> Vec3 {
-    Vec3::new(x, y, z)
-}
-
-fn cap(from: Vec3, to: Vec3, radius: f32) -> Geom {
-    Geom {
-        shape: Shape::Capsule { from, to, radius },
-        friction: 1.0,
-    }
-}
-
-fn ball(center: Vec3, radius: f32) -> Geom {
-    Geom {
-        shape: Shape::Sphere { center, radius },
-        friction: 1.0,
-    }
-}
-
-/// A hinge: name, anchor, axis, range (deg), damping, stiffness, armature.
-fn j(
-    name: &'static str,
-    anchor: Vec3,
-    axis: Vec3,
-    range: [f32; 2],
-    damping: f32,
-    stiffness: f32,
-    armature: f32,
-) -> Hinge {
-    Hinge {
-        name,
-        anchor,
-        axis,
-        range: Some([range[0].to_radians(), range[1].to_radians()]),
-        damping,
-        armature,
-        stiffness,
-    }
-}
-
-fn body(name: &'static str, parent: usize, pos: Vec3, attach: Attach, geoms: Vec<Geom>) -> Body {
-    Body {
-        name,
-        parent: Some(parent),
-        pos,
-        attach,
-        inertial: None,
-        geoms,
-    }
-}
-
 /// The humanoid's bodies (shared with nothing else; Simple Humanoid has its own file).
-pub(crate) fn bodies() -> Vec<Body> {
+fn bodies() -> Vec<Body> {
     let o = Vec3::ZERO;
-    let mut b = vec![Body {
-        name: "torso",
-        parent: None,
-        pos: v(0.0, 0.0, 1.4),
-        inertial: None,
-        attach: Attach::Free,
-        geoms: vec![
-            cap(v(0.0, -0.07, 0.0), v(0.0, 0.07, 0.0), 0.07),
-            ball(v(0.0, 0.0, 0.19), 0.09),
-            cap(v(-0.01, -0.06, -0.12), v(-0.01, 0.06, -0.12), 0.06),
+    let cap = Geom::capsule;
+    let ball = Geom::sphere;
+    let hinge = |name, axis, range| Hinge::new(name, axis).range_deg(range);
+    let mut b = vec![Body::root(
+        "torso",
+        vec3(0.0, 0.0, 1.4),
+        Attach::Free,
+        vec![
+            cap(vec3(0.0, -0.07, 0.0), vec3(0.0, 0.07, 0.0), 0.07),
+            ball(vec3(0.0, 0.0, 0.19), 0.09),
+            cap(vec3(-0.01, -0.06, -0.12), vec3(-0.01, 0.06, -0.12), 0.06),
         ],
-    }];
+    )];
+    // The abdomen's three hinges: damping 5, armature 0.02.
+    let abdomen = |name, axis, range, anchor_z, stiffness| {
+        hinge(name, axis, range)
+            .at(vec3(0.0, 0.0, anchor_z))
+            .damping(5.0)
+            .stiffness(stiffness)
+            .armature(0.02)
+    };
     // 1
-    b.push(body(
+    b.push(Body::child(
         "lwaist",
         0,
-        v(-0.01, 0.0, -0.26),
+        vec3(-0.01, 0.0, -0.26),
         Attach::Hinges(vec![
-            j(
-                "abdomen_z",
-                v(0.0, 0.0, 0.065),
-                Vec3::Z,
-                [-45.0, 45.0],
-                5.0,
-                20.0,
-                0.02,
-            ),
-            j(
-                "abdomen_y",
-                v(0.0, 0.0, 0.065),
-                Vec3::Y,
-                [-75.0, 30.0],
-                5.0,
-                10.0,
-                0.02,
-            ),
+            abdomen("abdomen_z", Vec3::Z, [-45.0, 45.0], 0.065, 20.0),
+            abdomen("abdomen_y", Vec3::Y, [-75.0, 30.0], 0.065, 10.0),
         ]),
-        vec![cap(v(0.0, -0.06, 0.0), v(0.0, 0.06, 0.0), 0.06)],
+        vec![cap(vec3(0.0, -0.06, 0.0), vec3(0.0, 0.06, 0.0), 0.06)],
     ));
     // 2
-    b.push(body(
+    b.push(Body::child(
         "pelvis",
         1,
-        v(0.0, 0.0, -0.165),
-        Attach::Hinge(j(
-            "abdomen_x",
-            v(0.0, 0.0, 0.1),
-            Vec3::X,
-            [-35.0, 35.0],
-            5.0,
-            10.0,
-            0.02,
-        )),
-        vec![cap(v(-0.02, -0.07, 0.0), v(-0.02, 0.07, 0.0), 0.09)],
+        vec3(0.0, 0.0, -0.165),
+        Attach::Hinge(abdomen("abdomen_x", Vec3::X, [-35.0, 35.0], 0.1, 10.0)),
+        vec![cap(vec3(-0.02, -0.07, 0.0), vec3(-0.02, 0.07, 0.0), 0.09)],
     ));
     for s in [-1.0f32, 1.0f32] {
         let right = s < 0.0;
+        let pick = |r: &'static str, l: &'static str| if right { r } else { l };
         let thigh = b.len();
-        let (hx, hz, hy, knee, sh, ft) = if right {
-            (
-                "right_hip_x",
-                "right_hip_z",
-                "right_hip_y",
-                "right_knee",
-                "right_shin",
-                "right_foot",
-            )
-        } else {
-            (
-                "left_hip_x",
-                "left_hip_z",
-                "left_hip_y",
-                "left_knee",
-                "left_shin",
-                "left_foot",
-            )
+        let hip = |name, axis, range, stiffness, armature| {
+            hinge(name, axis, range)
+                .damping(5.0)
+                .stiffness(stiffness)
+                .armature(armature)
         };
-        b.push(body(
-            if right { "right_thigh" } else { "left_thigh" },
+        b.push(Body::child(
+            pick("right_thigh", "left_thigh"),
             2,
-            v(0.0, 0.1 * s, -0.04),
+            vec3(0.0, 0.1 * s, -0.04),
             Attach::Hinges(vec![
-                j(hx, o, v(-s, 0.0, 0.0), [-25.0, 5.0], 5.0, 10.0, 0.01),
-                j(hz, o, v(0.0, 0.0, -s), [-60.0, 35.0], 5.0, 10.0, 0.01),
-                j(
-                    hy,
-                    o,
+                hip(
+                    pick("right_hip_x", "left_hip_x"),
+                    vec3(-s, 0.0, 0.0),
+                    [-25.0, 5.0],
+                    10.0,
+                    0.01,
+                ),
+                hip(
+                    pick("right_hip_z", "left_hip_z"),
+                    vec3(0.0, 0.0, -s),
+                    [-60.0, 35.0],
+                    10.0,
+                    0.01,
+                ),
+                hip(
+                    pick("right_hip_y", "left_hip_y"),
                     Vec3::Y,
                     [-110.0, 20.0],
-                    5.0,
                     20.0,
                     if right { 0.008 } else { 0.01 },
                 ),
             ]),
-            vec![cap(o, v(0.0, -0.01 * s, -0.34), 0.06)],
+            vec![cap(o, vec3(0.0, -0.01 * s, -0.34), 0.06)],
         ));
-        b.push(body(
-            sh,
+        b.push(Body::child(
+            pick("right_shin", "left_shin"),
             thigh,
-            v(0.0, -0.01 * s, -0.403),
-            Attach::Hinge(j(
-                knee,
-                v(0.0, 0.0, 0.02),
-                v(0.0, -1.0, 0.0),
-                [-160.0, -2.0],
-                1.0,
-                if right { 0.0 } else { 1.0 },
-                0.006,
-            )),
-            vec![cap(o, v(0.0, 0.0, -0.3), 0.049)],
+            vec3(0.0, -0.01 * s, -0.403),
+            Attach::Hinge(
+                hinge(
+                    pick("right_knee", "left_knee"),
+                    vec3(0.0, -1.0, 0.0),
+                    [-160.0, -2.0],
+                )
+                .at(vec3(0.0, 0.0, 0.02))
+                .damping(1.0)
+                .stiffness(if right { 0.0 } else { 1.0 })
+                .armature(0.006),
+            ),
+            vec![cap(o, vec3(0.0, 0.0, -0.3), 0.049)],
         ));
-        b.push(body(
-            ft,
+        b.push(Body::child(
+            pick("right_foot", "left_foot"),
             thigh + 1,
-            v(0.0, 0.0, -0.45),
+            vec3(0.0, 0.0, -0.45),
             Attach::Weld,
-            vec![ball(v(0.0, 0.0, 0.1), 0.075)],
+            vec![ball(vec3(0.0, 0.0, 0.1), 0.075)],
         ));
     }
     for s in [-1.0f32, 1.0f32] {
         let right = s < 0.0;
+        let pick = |r: &'static str, l: &'static str| if right { r } else { l };
         let arm = b.len();
-        let (s1, s2, el) = if right {
-            ("right_shoulder1", "right_shoulder2", "right_elbow")
-        } else {
-            ("left_shoulder1", "left_shoulder2", "left_elbow")
-        };
         let range = if right { [-85.0, 60.0] } else { [-60.0, 85.0] };
-        b.push(body(
-            if right {
-                "right_upper_arm"
-            } else {
-                "left_upper_arm"
-            },
+        let shoulder = |name, axis, armature| {
+            hinge(name, axis, range)
+                .damping(1.0)
+                .stiffness(1.0)
+                .armature(armature)
+        };
+        b.push(Body::child(
+            pick("right_upper_arm", "left_upper_arm"),
             0,
-            v(0.0, 0.17 * s, 0.06),
+            vec3(0.0, 0.17 * s, 0.06),
             Attach::Hinges(vec![
-                j(s1, o, v(2.0, -s, 1.0), range, 1.0, 1.0, 0.0068),
-                j(s2, o, v(0.0, s, 1.0), range, 1.0, 1.0, 0.0051),
+                shoulder(
+                    pick("right_shoulder1", "left_shoulder1"),
+                    vec3(2.0, -s, 1.0),
+                    0.0068,
+                ),
+                shoulder(
+                    pick("right_shoulder2", "left_shoulder2"),
+                    vec3(0.0, s, 1.0),
+                    0.0051,
+                ),
             ]),
-            vec![cap(o, v(0.16, 0.16 * s, -0.16), 0.04)],
+            vec![cap(o, vec3(0.16, 0.16 * s, -0.16), 0.04)],
         ));
-        b.push(body(
-            if right {
-                "right_lower_arm"
-            } else {
-                "left_lower_arm"
-            },
+        b.push(Body::child(
+            pick("right_lower_arm", "left_lower_arm"),
             arm,
-            v(0.18, 0.18 * s, -0.18),
-            Attach::Hinge(j(
-                el,
-                o,
-                if right {
-                    v(0.0, -1.0, 1.0)
-                } else {
-                    v(0.0, -1.0, -1.0)
-                },
-                [-90.0, 50.0],
-                1.0,
-                0.0,
-                0.0028,
-            )),
+            vec3(0.18, 0.18 * s, -0.18),
+            Attach::Hinge(
+                hinge(
+                    pick("right_elbow", "left_elbow"),
+                    if right {
+                        vec3(0.0, -1.0, 1.0)
+                    } else {
+                        vec3(0.0, -1.0, -1.0)
+                    },
+                    [-90.0, 50.0],
+                )
+                .damping(1.0)
+                .armature(0.0028),
+            ),
             vec![
-                cap(v(0.01, -0.01 * s, 0.01), v(0.17, -0.17 * s, 0.17), 0.031),
-                ball(v(0.18, -0.18 * s, 0.18), 0.04),
+                cap(
+                    vec3(0.01, -0.01 * s, 0.01),
+                    vec3(0.17, -0.17 * s, 0.17),
+                    0.031,
+                ),
+                ball(vec3(0.18, -0.18 * s, 0.18), 0.04),
             ],
         ));
     }
@@ -257,6 +199,7 @@ pub(crate) fn bodies() -> Vec<Body> {
 impl Task for HumanoidTask {
     const NAME: &'static str = "humanoid";
     const OBS_DIM: usize = 45;
+    const EXCLUDED_QPOS: usize = 2;
 
     fn desc() -> RobotDesc {
         let gears: [(&str, f32); 17] = [
@@ -278,25 +221,13 @@ impl Task for HumanoidTask {
             ("left_shoulder2", 25.0),
             ("left_elbow", 25.0),
         ];
-        RobotDesc {
-            bodies: bodies(),
-            density: 1000.0,
-            total_mass: None,
-            actuators: gears.to_vec(),
-            gravity: 9.81,
-            floor_friction: Some(1.0),
-            root_armature: 0.0,
-            root_z_ref: 0.0,
-        }
+        RobotDesc::new(bodies(), gears.to_vec())
     }
 
     fn integration() -> Integration {
         Integration {
-            control_dt: 0.015,
-            steps: 1,
-            substeps: 2,
             prediction: 0.1,
-            friction_in_bias_pass: false,
+            ..Integration::new(0.015, 1, 2)
         }
     }
 
@@ -308,18 +239,8 @@ impl Task for HumanoidTask {
         vec![0.4; act_dim]
     }
 
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
-        obs[..22].copy_from_slice(&qpos[2..]);
-        obs[22..].copy_from_slice(qvel);
-    }
-
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {
         let healthy = qpos[2] > 1.0 && qpos[2] < 2.0;
-        let ctrl_cost = 0.1 * ctrl.iter().map(|a| a * a).sum::<f32>();
-        let healthy_reward = if healthy { 5.0 } else { 0.0 };
-        (
-            1.25 * forward_velocity + healthy_reward - ctrl_cost,
-            !healthy,
-        )
+        healthy_reward(1.25 * forward_velocity, 5.0, healthy, ctrl_cost(0.1, ctrl))
     }
 }

@@ -16,6 +16,13 @@
 //!   pairs excluded as in MuJoCo); friction combines with `max`, as MuJoCo does.
 //!
 //! The generalised state is exposed in MuJoCo's layout (`qpos`, `qvel`), see [`Robot::qpos`].
+//!
+//! The task files write their descriptions in a small vocabulary with MuJoCo's defaults:
+//! [`Geom::capsule`], [`Geom::capsule_at`], [`Geom::sphere`] (friction 1 unless
+//! [`Geom::friction`] says otherwise), [`Hinge::new`] with `.at(..)`, `.range_deg(..)`,
+//! `.damping(..)`, `.armature(..)`, `.stiffness(..)`, [`Body::root`] / [`Body::child`],
+//! [`RobotDesc::new`] and [`Integration::new`] (the rest by struct update), and
+//! [`planar_runner`], the body plan Hopper and Walker share.
 
 use rapier3d::na::Unit;
 use rapier3d::prelude::*;
@@ -81,6 +88,43 @@ pub struct Geom {
     pub friction: f32,
 }
 
+/// Degrees to radians: the XML files give joint ranges in degrees.
+pub fn deg(d: f32) -> f32 {
+    d.to_radians()
+}
+
+impl Geom {
+    /// A capsule between `from` and `to` (MuJoCo `fromto`), with MuJoCo's default friction 1.
+    pub fn capsule(from: Vec3, to: Vec3, radius: f32) -> Geom {
+        Geom {
+            shape: Shape::Capsule { from, to, radius },
+            friction: 1.0,
+        }
+    }
+
+    /// A capsule centred at `center` along the unit direction `dir`, half-length `half` (MuJoCo
+    /// `pos`, orientation and `size="radius half"`), friction 1.
+    pub fn capsule_at(center: Vec3, dir: Vec3, radius: f32, half: f32) -> Geom {
+        Geom {
+            shape: Shape::capsule_at(center, dir, radius, half),
+            friction: 1.0,
+        }
+    }
+
+    /// A sphere, friction 1.
+    pub fn sphere(center: Vec3, radius: f32) -> Geom {
+        Geom {
+            shape: Shape::Sphere { center, radius },
+            friction: 1.0,
+        }
+    }
+
+    /// The same geom with sliding friction `friction`.
+    pub fn friction(self, friction: f32) -> Geom {
+        Geom { friction, ..self }
+    }
+}
+
 /// A MuJoCo hinge joint between a body and its parent.
 #[derive(Clone, Copy, Debug)]
 pub struct Hinge {
@@ -98,6 +142,55 @@ pub struct Hinge {
     pub armature: f32,
     /// Joint spring stiffness about `qpos = 0`, N m / rad.
     pub stiffness: f32,
+}
+
+impl Hinge {
+    /// A hinge about `axis` through the child body's origin with MuJoCo's defaults: unlimited,
+    /// no damping, armature or stiffness. The methods below set the rest, in the XML's terms.
+    pub fn new(name: &'static str, axis: Vec3) -> Hinge {
+        Hinge {
+            name,
+            anchor: Vec3::ZERO,
+            axis,
+            range: None,
+            damping: 0.0,
+            armature: 0.0,
+            stiffness: 0.0,
+        }
+    }
+
+    /// Placed at `anchor` in the child body's frame (MuJoCo `pos`).
+    pub fn at(self, anchor: Vec3) -> Hinge {
+        Hinge { anchor, ..self }
+    }
+
+    /// Limited to `[lo, hi]` radians.
+    pub fn range(self, [lo, hi]: [f32; 2]) -> Hinge {
+        Hinge {
+            range: Some([lo, hi]),
+            ..self
+        }
+    }
+
+    /// Limited to `[lo, hi]` degrees.
+    pub fn range_deg(self, [lo, hi]: [f32; 2]) -> Hinge {
+        self.range([deg(lo), deg(hi)])
+    }
+
+    /// With viscous damping `damping` (N m s / rad).
+    pub fn damping(self, damping: f32) -> Hinge {
+        Hinge { damping, ..self }
+    }
+
+    /// With rotor inertia `armature` (kg m^2).
+    pub fn armature(self, armature: f32) -> Hinge {
+        Hinge { armature, ..self }
+    }
+
+    /// With a spring of stiffness `stiffness` (N m / rad) about `qpos = 0`.
+    pub fn stiffness(self, stiffness: f32) -> Hinge {
+        Hinge { stiffness, ..self }
+    }
 }
 
 /// Mass of the virtual bodies between the joints of a multi-joint body, kg.
@@ -152,6 +245,43 @@ pub struct Body {
     pub geoms: Vec<Geom>,
 }
 
+impl Body {
+    /// The root body: its frame at `pos` in the world, attached by a root joint.
+    pub fn root(name: &'static str, pos: Vec3, attach: Attach, geoms: Vec<Geom>) -> Body {
+        Body {
+            name,
+            parent: None,
+            pos,
+            attach,
+            inertial: None,
+            geoms,
+        }
+    }
+
+    /// A child of the body at index `parent`, its frame at `pos` in the parent's, with mass
+    /// properties from its geoms.
+    pub fn child(
+        name: &'static str,
+        parent: usize,
+        pos: Vec3,
+        attach: Attach,
+        geoms: Vec<Geom>,
+    ) -> Body {
+        Body {
+            parent: Some(parent),
+            ..Body::root(name, pos, attach, geoms)
+        }
+    }
+
+    /// The same body with explicit mass properties (MuJoCo `<inertial>`).
+    pub fn with_inertial(self, inertial: Inertial) -> Body {
+        Body {
+            inertial: Some(inertial),
+            ..self
+        }
+    }
+}
+
 /// A whole robot description.
 #[derive(Clone, Debug)]
 pub struct RobotDesc {
@@ -174,6 +304,81 @@ pub struct RobotDesc {
     pub root_z_ref: f32,
 }
 
+impl RobotDesc {
+    /// `bodies` driven by `actuators`, with the defaults most models share: density 1000
+    /// (MuJoCo's), gravity 9.81, a floor of friction 1, no total-mass rescaling, no root
+    /// armature, no `ref` on the root's z slide. Override the rest with struct-update syntax.
+    pub fn new(bodies: Vec<Body>, actuators: Vec<(&'static str, f32)>) -> RobotDesc {
+        RobotDesc {
+            bodies,
+            density: 1000.0,
+            total_mass: None,
+            actuators,
+            gravity: 9.81,
+            floor_friction: Some(1.0),
+            root_armature: 0.0,
+            root_z_ref: 0.0,
+        }
+    }
+}
+
+/// The body plan of the planar runners: Hopper, and Walker with a second leg. A torso capsule
+/// on the planar root, frame at height 1.25, and under it for each leg a thigh, a leg (shin) and
+/// a foot capsule on hinges about -y ranging over -150..0, -150..0 and -45..45 deg. `legs`
+/// names, per leg, the thigh, its joint, the leg, its joint, the foot and its joint. `joint`
+/// gives the hinges' damping and armature; the foot's frame is `foot_x` ahead of the shin's
+/// end, and `foot` is its geom (they differ between the two robots).
+pub fn planar_runner(
+    legs: &[[&'static str; 6]],
+    joint: Hinge,
+    foot_x: f32,
+    foot: Geom,
+) -> Vec<Body> {
+    let hinge = |name, anchor, range| Hinge { name, ..joint }.at(anchor).range_deg(range);
+    let capsule_z =
+        |center, radius, half| Geom::capsule_at(center, Vec3::Z, radius, half).friction(0.9);
+    let mut bodies = vec![Body::root(
+        "torso",
+        Vec3::new(0.0, 0.0, 1.25),
+        Attach::PlanarXz,
+        vec![capsule_z(Vec3::ZERO, 0.05, 0.2)],
+    )];
+    for &[thigh, thigh_joint, leg, leg_joint, foot_body, foot_joint] in legs {
+        let t = bodies.len();
+        bodies.push(Body::child(
+            thigh,
+            0,
+            Vec3::new(0.0, 0.0, -0.2),
+            Attach::Hinge(hinge(thigh_joint, Vec3::ZERO, [-150.0, 0.0])),
+            vec![capsule_z(Vec3::new(0.0, 0.0, -0.225), 0.05, 0.225)],
+        ));
+        bodies.push(Body::child(
+            leg,
+            t,
+            Vec3::new(0.0, 0.0, -0.7),
+            Attach::Hinge(hinge(leg_joint, Vec3::new(0.0, 0.0, 0.25), [-150.0, 0.0])),
+            vec![capsule_z(Vec3::ZERO, 0.04, 0.25)],
+        ));
+        bodies.push(Body::child(
+            foot_body,
+            t + 1,
+            Vec3::new(foot_x, 0.0, -0.35),
+            Attach::Hinge(hinge(
+                foot_joint,
+                Vec3::new(-foot_x, 0.0, 0.1),
+                [-45.0, 45.0],
+            )),
+            vec![foot],
+        ));
+    }
+    bodies
+}
+
+/// The actuator list for `joints` that all have gear `gear`.
+pub fn same_gear(joints: &[&'static str], gear: f32) -> Vec<(&'static str, f32)> {
+    joints.iter().map(|&j| (j, gear)).collect()
+}
+
 /// Integration settings of a task.
 #[derive(Clone, Copy, Debug)]
 pub struct Integration {
@@ -190,6 +395,21 @@ pub struct Integration {
     /// it, penetration recovery slides resting feet: a resting Half-Cheetah crept backwards at
     /// 2 cm/s, 0.4 cm/s with it.
     pub friction_in_bias_pass: bool,
+}
+
+impl Integration {
+    /// `steps` rapier steps of `substeps` substeps each per control step of `control_dt`
+    /// seconds, with rapier's default contact prediction (0.02) and friction left out of the
+    /// position-correcting pass. Override the rest with struct-update syntax.
+    pub fn new(control_dt: f32, steps: usize, substeps: usize) -> Integration {
+        Integration {
+            control_dt,
+            steps,
+            substeps,
+            prediction: 0.02,
+            friction_in_bias_pass: false,
+        }
+    }
 }
 
 /// The kind of root joint, which fixes the layout of `qpos` / `qvel`'s first entries.

@@ -21,8 +21,9 @@
 // Numbers are the XML's, digit for digit, even where they approximate pi/4 or 1/sqrt(2).
 #![allow(clippy::approx_constant)]
 
-use crate::model::{Attach, Body, Geom, Hinge, Inertial, Integration, RobotDesc, Shape};
-use crate::task::{Locomotion, ResetNoise, Task};
+use crate::model::{Attach, Body, Geom, Hinge, Inertial, Integration, RobotDesc};
+use crate::task::{Locomotion, ResetNoise, Task, healthy_reward};
+use rapier3d::glamx::vec3;
 use rapier3d::prelude::{Rotation, Vec3};
 
 /// The Simple Humanoid task definition.
@@ -31,10 +32,6 @@ pub struct SimpleHumanoidTask;
 /// The Simple Humanoid environment.
 pub type SimpleHumanoid = Locomotion<SimpleHumanoidTask>;
 
-fn v(x: f32, y: f32, z: f32) -> Vec3 {
-    Vec3::new(x, y, z)
-}
-
 /// MuJoCo quaternion (w, x, y, z).
 fn q(w: f32, x: f32, y: f32, z: f32) -> Rotation {
     Rotation::from_xyzw(x, y, z, w).normalize()
@@ -42,174 +39,169 @@ fn q(w: f32, x: f32, y: f32, z: f32) -> Rotation {
 
 /// A capsule of `size="radius half"` at `pos`, oriented by `quat` from the z axis.
 fn cap(pos: Vec3, quat: Rotation, radius: f32, half: f32) -> Geom {
-    Geom {
-        shape: Shape::capsule_at(pos, quat * Vec3::Z, radius, half),
-        friction: 1.0,
-    }
+    Geom::capsule_at(pos, quat * Vec3::Z, radius, half)
 }
 
-fn ball(center: Vec3, radius: f32) -> Geom {
-    Geom {
-        shape: Shape::Sphere { center, radius },
-        friction: 1.0,
-    }
-}
-
-fn inertial(pos: Vec3, quat: Rotation, mass: f32, diag: Vec3) -> Option<Inertial> {
-    Some(Inertial {
+/// An `<inertial pos quat mass diaginertia>`.
+fn inertial(pos: Vec3, quat: Rotation, mass: f32, diag: Vec3) -> Inertial {
+    Inertial {
         pos,
         quat,
         mass,
         diag,
-    })
+    }
 }
 
-/// A hinge with the model's default damping 1 and armature 1.
-fn j(name: &'static str, anchor: Vec3, axis: Vec3, range: [f32; 2], stiffness: f32) -> Hinge {
-    Hinge {
-        name,
-        anchor,
-        axis,
-        range: Some(range),
-        damping: 1.0,
-        armature: 1.0,
-        stiffness,
-    }
+/// A hinge with the model's default damping 1 and armature 1; `range` in radians.
+fn j(name: &'static str, axis: Vec3, range: [f32; 2], stiffness: f32) -> Hinge {
+    Hinge::new(name, axis)
+        .range(range)
+        .damping(1.0)
+        .armature(1.0)
+        .stiffness(stiffness)
 }
 
 fn bodies() -> Vec<Body> {
     let o = Vec3::ZERO;
     let id = Rotation::IDENTITY;
+    let ball = Geom::sphere;
     // quat="0.707107 0.707107 0 0": capsules along y.
     let along_y = q(0.707107, 0.707107, 0.0, 0.0);
     let mut b = vec![
-        Body {
-            name: "torso",
-            parent: None,
-            pos: v(0.0, 0.0, 1.4),
-            attach: Attach::Free,
-            inertial: inertial(
-                v(0.0, 0.0, 0.0403624),
-                id,
-                8.32208,
-                v(0.159056, 0.147471, 0.0330627),
-            ),
-            geoms: vec![
+        Body::root(
+            "torso",
+            vec3(0.0, 0.0, 1.4),
+            Attach::Free,
+            vec![
                 cap(o, along_y, 0.07, 0.07),
-                ball(v(0.0, 0.0, 0.19), 0.09),
-                cap(v(0.0, 0.0, -0.12), along_y, 0.06, 0.06),
+                ball(vec3(0.0, 0.0, 0.19), 0.09),
+                cap(vec3(0.0, 0.0, -0.12), along_y, 0.06, 0.06),
             ],
-        },
-        Body {
-            name: "pelvis",
-            parent: Some(0),
-            pos: v(0.0, 0.0, -0.425),
-            attach: Attach::Weld,
-            inertial: inertial(
-                v(-0.0148387, 0.0, 0.0387097),
-                q(0.997805, 0.0, 0.0662273, 0.0),
-                7.88854,
-                v(0.0795697, 0.0619562, 0.0449816),
-            ),
-            geoms: vec![
-                cap(v(0.0, 0.0, 0.15), along_y, 0.06, 0.06),
-                cap(v(-0.02, 0.0, 0.0), along_y, 0.09, 0.07),
+        )
+        .with_inertial(inertial(
+            vec3(0.0, 0.0, 0.0403624),
+            id,
+            8.32208,
+            vec3(0.159056, 0.147471, 0.0330627),
+        )),
+        Body::child(
+            "pelvis",
+            0,
+            vec3(0.0, 0.0, -0.425),
+            Attach::Weld,
+            vec![
+                cap(vec3(0.0, 0.0, 0.15), along_y, 0.06, 0.06),
+                cap(vec3(-0.02, 0.0, 0.0), along_y, 0.09, 0.07),
             ],
-        },
+        )
+        .with_inertial(inertial(
+            vec3(-0.0148387, 0.0, 0.0387097),
+            q(0.997805, 0.0, 0.0662273, 0.0),
+            7.88854,
+            vec3(0.0795697, 0.0619562, 0.0449816),
+        )),
     ];
     for s in [-1.0f32, 1.0] {
         let right = s < 0.0;
         let pick = |r: &'static str, l: &'static str| if right { r } else { l };
         let thigh = b.len();
         let thigh_quat = q(0.999892, -0.0147011 * s, 0.0, 0.0);
-        b.push(Body {
-            name: pick("right_thigh", "left_thigh"),
-            parent: Some(1),
-            pos: v(0.0, 0.1 * s, -0.04),
-            attach: Attach::Hinges(vec![
-                j(
-                    pick("right_hip1", "left_hip1"),
-                    o,
-                    v(-s, 0.0, 0.0),
-                    [-0.15, 0.0872665],
-                    10.0,
-                ),
-                j(
-                    pick("right_hip3", "left_hip3"),
-                    o,
-                    Vec3::Y,
-                    [-1.91986, 0.174533],
-                    20.0,
-                ),
-            ]),
-            inertial: inertial(
-                v(0.0, -0.005 * s, -0.17),
+        b.push(
+            Body::child(
+                pick("right_thigh", "left_thigh"),
+                1,
+                vec3(0.0, 0.1 * s, -0.04),
+                Attach::Hinges(vec![
+                    j(
+                        pick("right_hip1", "left_hip1"),
+                        vec3(-s, 0.0, 0.0),
+                        [-0.15, 0.0872665],
+                        10.0,
+                    ),
+                    j(
+                        pick("right_hip3", "left_hip3"),
+                        Vec3::Y,
+                        [-1.91986, 0.174533],
+                        20.0,
+                    ),
+                ]),
+                vec![cap(
+                    vec3(0.0, -0.005 * s, -0.17),
+                    thigh_quat,
+                    0.065,
+                    0.170074,
+                )],
+            )
+            .with_inertial(inertial(
+                vec3(0.0, -0.005 * s, -0.17),
                 thigh_quat,
                 5.37761,
-                v(0.0792387, 0.0792387, 0.0113602),
-            ),
-            geoms: vec![cap(v(0.0, -0.005 * s, -0.17), thigh_quat, 0.065, 0.170074)],
-        });
-        b.push(Body {
-            name: pick("right_shin", "left_shin"),
-            parent: Some(thigh),
-            pos: v(0.0, -0.01 * s, -0.403),
-            attach: Attach::Hinge(j(
-                pick("right_knee", "left_knee"),
-                v(0.0, 0.0, 0.05),
-                v(0.0, -1.0, 0.0),
-                [-1.3, -0.0349066],
-                0.0,
+                vec3(0.0792387, 0.0792387, 0.0113602),
             )),
-            inertial: inertial(
-                v(0.0, 0.0, -0.181),
+        );
+        b.push(
+            Body::child(
+                pick("right_shin", "left_shin"),
+                thigh,
+                vec3(0.0, -0.01 * s, -0.403),
+                Attach::Hinge(
+                    j(
+                        pick("right_knee", "left_knee"),
+                        vec3(0.0, -1.0, 0.0),
+                        [-1.3, -0.0349066],
+                        0.0,
+                    )
+                    .at(vec3(0.0, 0.0, 0.05)),
+                ),
+                vec![cap(vec3(0.0, 0.0, -0.181), id, 0.049, 0.181)],
+            )
+            .with_inertial(inertial(
+                vec3(0.0, 0.0, -0.181),
                 id,
                 3.10016,
-                v(0.045501, 0.045501, 0.00372174),
-            ),
-            geoms: vec![cap(v(0.0, 0.0, -0.181), id, 0.049, 0.181)],
-        });
-        b.push(Body {
-            name: pick("right_foot", "left_foot"),
-            parent: Some(thigh + 1),
-            pos: v(0.0, 0.0, -0.45),
-            attach: Attach::Weld,
-            inertial: None,
-            geoms: vec![ball(v(0.0, 0.0, 0.1), 0.075)],
-        });
+                vec3(0.045501, 0.045501, 0.00372174),
+            )),
+        );
+        b.push(Body::child(
+            pick("right_foot", "left_foot"),
+            thigh + 1,
+            vec3(0.0, 0.0, -0.45),
+            Attach::Weld,
+            vec![ball(vec3(0.0, 0.0, 0.1), 0.075)],
+        ));
     }
     for s in [-1.0f32, 1.0] {
         let right = s < 0.0;
         let pick = |r: &'static str, l: &'static str| if right { r } else { l };
         let arm_quat = q(0.888074, 0.325058 * s, -0.325058, 0.0);
-        b.push(Body {
-            name: pick("right_upper_arm", "left_upper_arm"),
-            parent: Some(0),
-            pos: v(0.0, 0.17 * s, 0.06),
-            attach: Attach::Hinges(vec![
-                j(
-                    pick("right_shoulder1", "left_shoulder1"),
-                    o,
-                    v(0.0, 0.707107 * s, 0.707107),
-                    [-1.0472, 0.785398],
-                    1.0,
-                ),
-                j(
-                    pick("right_shoulder2", "left_shoulder2"),
-                    o,
-                    v(0.816497, -0.408248 * s, 0.408248),
-                    [-0.785398, 0.785398],
-                    1.0,
-                ),
-            ]),
-            inertial: inertial(
-                v(0.08, 0.08 * s, -0.08),
+        b.push(
+            Body::child(
+                pick("right_upper_arm", "left_upper_arm"),
+                0,
+                vec3(0.0, 0.17 * s, 0.06),
+                Attach::Hinges(vec![
+                    j(
+                        pick("right_shoulder1", "left_shoulder1"),
+                        vec3(0.0, 0.707107 * s, 0.707107),
+                        [-1.0472, 0.785398],
+                        1.0,
+                    ),
+                    j(
+                        pick("right_shoulder2", "left_shoulder2"),
+                        vec3(0.816497, -0.408248 * s, 0.408248),
+                        [-0.785398, 0.785398],
+                        1.0,
+                    ),
+                ]),
+                vec![cap(vec3(0.08, 0.08 * s, -0.08), arm_quat, 0.04, 0.2)],
+            )
+            .with_inertial(inertial(
+                vec3(0.08, 0.08 * s, -0.08),
                 arm_quat,
                 1.59406,
-                v(0.0139972, 0.0139972, 0.00127525),
-            ),
-            geoms: vec![cap(v(0.08, 0.08 * s, -0.08), arm_quat, 0.04, 0.2)],
-        });
+                vec3(0.0139972, 0.0139972, 0.00127525),
+            )),
+        );
     }
     b
 }
@@ -217,13 +209,12 @@ fn bodies() -> Vec<Body> {
 impl Task for SimpleHumanoidTask {
     const NAME: &'static str = "simple-humanoid";
     const OBS_DIM: usize = 31;
+    const EXCLUDED_QPOS: usize = 2;
 
     fn desc() -> RobotDesc {
-        RobotDesc {
-            bodies: bodies(),
-            density: 1000.0,
-            total_mass: None,
-            actuators: vec![
+        RobotDesc::new(
+            bodies(),
+            vec![
                 ("right_hip1", 1.0),
                 ("right_hip3", 1.0),
                 ("right_knee", 1.0),
@@ -235,20 +226,13 @@ impl Task for SimpleHumanoidTask {
                 ("left_shoulder1", 1.0),
                 ("left_shoulder2", 1.0),
             ],
-            gravity: 9.81,
-            floor_friction: Some(1.0),
-            root_armature: 0.0,
-            root_z_ref: 0.0,
-        }
+        )
     }
 
     fn integration() -> Integration {
         Integration {
-            control_dt: 0.01,
-            steps: 1,
-            substeps: 1,
             prediction: 0.1,
-            friction_in_bias_pass: false,
+            ..Integration::new(0.01, 1, 1)
         }
     }
 
@@ -263,11 +247,6 @@ impl Task for SimpleHumanoidTask {
         r
     }
 
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
-        obs[..15].copy_from_slice(&qpos[2..]);
-        obs[15..].copy_from_slice(qvel);
-    }
-
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {
         let healthy = qpos[2] > 1.0 && qpos[2] < 2.0;
         // Normalised actions (ctrl / range), as rllab's control cost.
@@ -277,10 +256,6 @@ impl Task for SimpleHumanoidTask {
                 .zip(Self::ctrl_range(ctrl.len()))
                 .map(|(c, r)| (c / r) * (c / r))
                 .sum::<f32>();
-        let healthy_reward = if healthy { 5.0 } else { 0.0 };
-        (
-            1.25 * forward_velocity + healthy_reward - ctrl_cost,
-            !healthy,
-        )
+        healthy_reward(1.25 * forward_velocity, 5.0, healthy, ctrl_cost)
     }
 }

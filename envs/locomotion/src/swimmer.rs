@@ -30,8 +30,8 @@
 //! a randomly flailing swimmer's centre of mass drift backwards at 6 mm/s (0.23 m per episode,
 //! a mean random return of -8); with two, 0.7 mm/s, near MuJoCo's +2 mm/s.
 
-use crate::model::{Attach, Body, BodyVelocity, Geom, Hinge, Integration, RobotDesc, Shape};
-use crate::task::{Locomotion, ResetNoise, Task};
+use crate::model::{Attach, Body, BodyVelocity, Geom, Hinge, Integration, RobotDesc, same_gear};
+use crate::task::{Locomotion, ResetNoise, Task, ctrl_cost};
 use rapier3d::prelude::{RigidBodySet, Vec3};
 
 /// The Swimmer task definition.
@@ -44,29 +44,6 @@ pub type Swimmer = Locomotion<SwimmerTask>;
 const VISCOSITY: f32 = 0.1;
 /// Fluid density (`option density`), kg/m^3.
 const FLUID_DENSITY: f32 = 4000.0;
-
-fn segment(from: f32, to: f32) -> Geom {
-    Geom {
-        shape: Shape::Capsule {
-            from: Vec3::new(from, 0.0, 0.0),
-            to: Vec3::new(to, 0.0, 0.0),
-            radius: 0.1,
-        },
-        friction: 1.0,
-    }
-}
-
-fn hinge(name: &'static str) -> Hinge {
-    Hinge {
-        name,
-        anchor: Vec3::ZERO,
-        axis: Vec3::Z,
-        range: Some([-100f32.to_radians(), 100f32.to_radians()]),
-        damping: 0.0,
-        armature: 0.1,
-        stiffness: 0.0,
-    }
-}
 
 /// Adds MuJoCo's inertia-box fluid forces (see the module docs) to every body.
 pub(crate) fn fluid_forces(bodies: &mut RigidBodySet, velocities: &[BodyVelocity]) {
@@ -102,68 +79,56 @@ pub(crate) fn fluid_forces(bodies: &mut RigidBodySet, velocities: &[BodyVelocity
 impl Task for SwimmerTask {
     const NAME: &'static str = "swimmer";
     const OBS_DIM: usize = 8;
+    const EXCLUDED_QPOS: usize = 2;
 
     fn desc() -> RobotDesc {
+        let segment =
+            |from, to| Geom::capsule(Vec3::new(from, 0.0, 0.0), Vec3::new(to, 0.0, 0.0), 0.1);
+        let hinge = |name| {
+            Hinge::new(name, Vec3::Z)
+                .range_deg([-100.0, 100.0])
+                .armature(0.1)
+        };
         let bodies = vec![
-            Body {
-                name: "torso",
-                parent: None,
-                pos: Vec3::ZERO,
-                inertial: None,
-                attach: Attach::PlanarXy,
-                geoms: vec![segment(1.5, 0.5)],
-            },
-            Body {
-                name: "mid",
-                parent: Some(0),
-                pos: Vec3::new(0.5, 0.0, 0.0),
-                inertial: None,
-                attach: Attach::Hinge(hinge("motor1_rot")),
-                geoms: vec![segment(0.0, -1.0)],
-            },
-            Body {
-                name: "back",
-                parent: Some(1),
-                pos: Vec3::new(-1.0, 0.0, 0.0),
-                inertial: None,
-                attach: Attach::Hinge(hinge("motor2_rot")),
-                geoms: vec![segment(0.0, -1.0)],
-            },
+            Body::root(
+                "torso",
+                Vec3::ZERO,
+                Attach::PlanarXy,
+                vec![segment(1.5, 0.5)],
+            ),
+            Body::child(
+                "mid",
+                0,
+                Vec3::new(0.5, 0.0, 0.0),
+                Attach::Hinge(hinge("motor1_rot")),
+                vec![segment(0.0, -1.0)],
+            ),
+            Body::child(
+                "back",
+                1,
+                Vec3::new(-1.0, 0.0, 0.0),
+                Attach::Hinge(hinge("motor2_rot")),
+                vec![segment(0.0, -1.0)],
+            ),
         ];
         RobotDesc {
-            bodies,
-            density: 1000.0,
-            total_mass: None,
-            actuators: vec![("motor1_rot", 150.0), ("motor2_rot", 150.0)],
             gravity: 0.0,
             floor_friction: None,
             root_armature: 0.1,
-            root_z_ref: 0.0,
+            ..RobotDesc::new(bodies, same_gear(&["motor1_rot", "motor2_rot"], 150.0))
         }
     }
 
     fn integration() -> Integration {
-        Integration {
-            control_dt: 0.04,
-            steps: 4,
-            substeps: 2,
-            prediction: 0.02,
-            friction_in_bias_pass: false,
-        }
+        Integration::new(0.04, 4, 2)
     }
 
     fn noise() -> ResetNoise {
         ResetNoise::Uniform(0.1)
     }
 
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
-        obs[..3].copy_from_slice(&qpos[2..]);
-        obs[3..].copy_from_slice(qvel);
-    }
-
     fn reward(forward_velocity: f32, ctrl: &[f32], _qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {
-        let ctrl_cost = 1e-4 * ctrl.iter().map(|a| a * a).sum::<f32>();
-        (forward_velocity - ctrl_cost, false)
+        (forward_velocity - ctrl_cost(1e-4, ctrl), false)
     }
 
     fn extra_forces(bodies: &mut RigidBodySet, velocities: &[BodyVelocity]) {

@@ -24,6 +24,12 @@ pub trait Task: Send + 'static {
     const NAME: &'static str;
     /// Observation length.
     const OBS_DIM: usize;
+    /// Leading `qpos` entries the observation leaves out (gymnasium's
+    /// `exclude_current_positions_from_observation`): the root's x, and its y too for the free
+    /// and horizontal-plane roots.
+    const EXCLUDED_QPOS: usize;
+    /// The observed velocities are clipped to +-this, if given (Hopper and Walker: 10).
+    const VELOCITY_CLIP: Option<f32> = None;
     /// The robot.
     fn desc() -> RobotDesc;
     /// Time step and substeps.
@@ -41,13 +47,42 @@ pub trait Task: Send + 'static {
     fn initial_qpos(robot: &Robot) -> Vec<f32> {
         robot.qpos0_in_range()
     }
-    /// Writes the observation from the MuJoCo-layout state.
-    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]);
+    /// Writes the observation from the MuJoCo-layout state: gymnasium v5's `qpos` without its
+    /// first [`Task::EXCLUDED_QPOS`] entries, then `qvel`, clipped to [`Task::VELOCITY_CLIP`].
+    fn observe(qpos: &[f32], qvel: &[f32], obs: &mut [f32]) {
+        let (positions, velocities) = obs.split_at_mut(qpos.len() - Self::EXCLUDED_QPOS);
+        positions.copy_from_slice(&qpos[Self::EXCLUDED_QPOS..]);
+        match Self::VELOCITY_CLIP {
+            Some(clip) => {
+                for (o, &v) in velocities.iter_mut().zip(qvel) {
+                    *o = v.clamp(-clip, clip);
+                }
+            }
+            None => velocities.copy_from_slice(qvel),
+        }
+    }
     /// Reward and `terminated` for a transition; `ctrl` is the control in reference units.
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], qvel: &[f32]) -> (f32, bool);
     /// Forces to add before every rapier step (the swimmer's fluid); none by default.
     /// `velocities` are the robot's bodies' current velocities.
     fn extra_forces(_bodies: &mut RigidBodySet, _velocities: &[BodyVelocity]) {}
+}
+
+/// gymnasium's control cost, `weight * sum ctrl^2`.
+pub fn ctrl_cost(weight: f32, ctrl: &[f32]) -> f32 {
+    weight * ctrl.iter().map(|a| a * a).sum::<f32>()
+}
+
+/// The reward of a task whose episode ends when the robot is no longer healthy, and that end:
+/// `forward + healthy_bonus (while healthy) - ctrl_cost`.
+pub fn healthy_reward(
+    forward: f32,
+    healthy_bonus: f32,
+    healthy: bool,
+    ctrl_cost: f32,
+) -> (f32, bool) {
+    let bonus = if healthy { healthy_bonus } else { 0.0 };
+    (forward + bonus - ctrl_cost, !healthy)
 }
 
 /// A locomotion task on rapier: the generic [`Env`] over a [`Task`].
