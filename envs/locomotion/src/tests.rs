@@ -342,323 +342,173 @@ fn random_policy_returns() {
     }
 }
 
-mod hopper {
-    use crate::hopper::HopperTask as T;
+/// With zero torque from the initial pose the robot falls: for every seed in `seeds` the
+/// episode terminates within `steps`, before step `before`.
+fn zero_torque_falls<T: Task>(seeds: std::ops::Range<u64>, steps: usize, before: usize) {
+    for seed in seeds {
+        let t = passive::<T>(seed, steps, 0.01)
+            .unwrap_or_else(|| panic!("{} must fall (seed {seed})", T::NAME));
+        assert!(t < before, "{}: terminated at step {t}", T::NAME);
+    }
+}
 
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(11, 3);
+/// With zero torque from the initial pose no episode of `seeds` terminates within `steps`, and
+/// no geom sinks below `-sink_tol`.
+fn zero_torque_never_terminates<T: Task>(seeds: std::ops::Range<u64>, steps: usize, sink_tol: f32) {
+    for seed in seeds {
+        assert_eq!(
+            passive::<T>(seed, steps, sink_tol),
+            None,
+            "{} seed {seed}",
+            T::NAME
+        );
     }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
-        super::stress::<T>(30.0, 100.0, 0.05);
-    }
-    #[test]
-    fn mass() {
-        super::mass::<T>(15.82);
-    }
-    #[test]
-    fn zero_torque_falls_and_terminates() {
-        for seed in 0..5 {
-            let t = super::passive::<T>(seed, 300, 0.01).expect("hopper must fall");
-            assert!(t < 200, "{t}");
+}
+
+/// One module of tests per robot, from its row of tolerances: `dimensions` (obs, act),
+/// `stress` (largest linear and angular body speed, joint-range tolerance in rad), `mass`
+/// (kg, from `MASSES.md`), `push` (N on the torso), and where they apply the zero-torque
+/// behaviour (seeds, steps, and the step it must fall before or the sink tolerance), the
+/// sink tolerance under extreme actions (m) and the free fall (index of the height in `qpos`,
+/// lift in m, control steps).
+macro_rules! robot_tests {
+    ($(
+        $module:ident: $task:ty {
+            dimensions: ($obs:expr, $act:expr),
+            stress: ($max_lin:expr, $max_ang:expr, $range_tol:expr),
+            mass: $mass:expr,
+            push: $force:expr,
+            $(zero_torque_falls: ($f_seeds:expr, $f_steps:expr, $before:expr),)?
+            $(zero_torque_never_terminates: ($n_seeds:expr, $n_steps:expr, $n_sink:expr),)?
+            $(never_sinks: $sink:expr,)?
+            $(free_fall: ($z_index:expr, $lift:expr, $fall_steps:expr),)?
         }
-    }
-    #[test]
-    fn never_sinks() {
-        super::no_sinking::<T>(0.01);
-    }
-    #[test]
-    fn free_fall_conserves_energy() {
+    )*) => {$(
+        mod $module {
+            type T = $task;
+
+            #[test]
+            fn dimensions() {
+                super::dimensions::<T>($obs, $act);
+            }
+            #[test]
+            fn determinism() {
+                super::determinism::<T>(200);
+            }
+            #[test]
+            fn stress() {
+                super::stress::<T>($max_lin, $max_ang, $range_tol);
+            }
+            #[test]
+            fn mass() {
+                super::mass::<T>($mass);
+            }
+            #[test]
+            fn push_gives_forward_reward() {
+                super::push_forward::<T>($force, 20);
+            }
+            #[test]
+            fn torque_signs() {
+                super::torque_signs::<T>();
+            }
+            #[test]
+            fn state_round_trip() {
+                super::state_round_trip::<T>();
+            }
+            $(
+                #[test]
+                fn zero_torque_falls_and_terminates() {
+                    super::zero_torque_falls::<T>($f_seeds, $f_steps, $before);
+                }
+            )?
+            $(
+                #[test]
+                fn zero_torque_never_terminates() {
+                    super::zero_torque_never_terminates::<T>($n_seeds, $n_steps, $n_sink);
+                }
+            )?
+            $(
+                #[test]
+                fn never_sinks() {
+                    super::no_sinking::<T>($sink);
+                }
+            )?
+            $(
+                #[test]
+                fn free_fall_conserves_energy() {
+                    super::free_fall_conserves_energy::<T>($z_index, $lift, $fall_steps);
+                }
+            )?
+        }
+    )*};
+}
+
+robot_tests! {
+    hopper: crate::hopper::HopperTask {
+        dimensions: (11, 3),
+        stress: (30.0, 100.0, 0.05),
+        mass: 15.82,
+        push: 100.0,
+        zero_torque_falls: (0..5, 300, 200),
+        never_sinks: 0.01,
         // qpos[1] is the root's height (rootz slide).
-        super::free_fall_conserves_energy::<T>(1, 3.0, 80);
+        free_fall: (1, 3.0, 80),
     }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(100.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
-    }
-}
-
-mod ant {
-    use crate::ant::AntTask as T;
-
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(27, 8);
-    }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
-        super::stress::<T>(30.0, 100.0, 0.25);
-    }
-    #[test]
-    fn mass() {
-        super::mass::<T>(0.9109);
-    }
-    #[test]
-    fn zero_torque_stands_for_the_horizon() {
-        for seed in 0..3 {
-            assert_eq!(super::passive::<T>(seed, 1000, 0.01), None);
-        }
-    }
-    #[test]
-    fn never_sinks() {
+    ant: crate::ant::AntTask {
+        dimensions: (27, 8),
+        stress: (30.0, 100.0, 0.25),
+        mass: 0.9109,
+        push: 5.0,
+        // It stands for the horizon.
+        zero_torque_never_terminates: (0..3, 1000, 0.01),
         // Under +-1 actions (150 N m on a 0.9 kg robot) a foot can dig in by most of its
-        // radius (0.08 m) for a step; resting, it stays within 1 cm (zero_torque test).
-        super::no_sinking::<T>(0.08);
-    }
-    #[test]
-    fn free_fall_conserves_energy() {
+        // radius (0.08 m) for a step; resting, it stays within 1 cm (zero-torque test).
+        never_sinks: 0.08,
         // qpos[2] is the free root's height.
-        super::free_fall_conserves_energy::<T>(2, 3.0, 12);
+        free_fall: (2, 3.0, 12),
     }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(5.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
-    }
-}
-
-mod half_cheetah {
-    use crate::half_cheetah::HalfCheetahTask as T;
-
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(17, 6);
-    }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
+    half_cheetah: crate::half_cheetah::HalfCheetahTask {
+        dimensions: (17, 6),
         // The reference's limits are very soft (solimplimit 0 .8 .03): ours overshoot less.
-        super::stress::<T>(30.0, 100.0, 0.35);
+        stress: (30.0, 100.0, 0.35),
+        mass: 14.0,
+        push: 100.0,
+        zero_torque_never_terminates: (0..2, 1000, 0.01),
+        never_sinks: 0.04,
+        free_fall: (1, 3.0, 12),
     }
-    #[test]
-    fn mass() {
-        super::mass::<T>(14.0);
+    walker: crate::walker::WalkerTask {
+        dimensions: (17, 6),
+        stress: (30.0, 150.0, 0.3),
+        mass: 23.6771,
+        push: 100.0,
+        zero_torque_falls: (0..5, 1000, 500),
+        never_sinks: 0.01,
+        free_fall: (1, 3.0, 80),
     }
-    #[test]
-    fn zero_torque_never_terminates() {
-        for seed in 0..2 {
-            assert_eq!(super::passive::<T>(seed, 1000, 0.01), None);
-        }
+    swimmer: crate::swimmer::SwimmerTask {
+        dimensions: (8, 2),
+        stress: (30.0, 100.0, 0.05),
+        mass: 106.8142,
+        push: 100.0,
+        // No floor to sink into.
+        zero_torque_never_terminates: (0..1, 1000, f32::INFINITY),
     }
-    #[test]
-    fn never_sinks() {
-        super::no_sinking::<T>(0.04);
+    humanoid: crate::humanoid::HumanoidTask {
+        dimensions: (45, 17),
+        stress: (30.0, 150.0, 0.3),
+        mass: 42.116,
+        push: 200.0,
+        zero_torque_falls: (0..3, 1000, 200),
+        never_sinks: 0.02,
     }
-    #[test]
-    fn free_fall_conserves_energy() {
-        super::free_fall_conserves_energy::<T>(1, 3.0, 12);
-    }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(100.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
-    }
-}
-
-mod walker {
-    use crate::walker::WalkerTask as T;
-
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(17, 6);
-    }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
-        super::stress::<T>(30.0, 150.0, 0.3);
-    }
-    #[test]
-    fn mass() {
-        super::mass::<T>(23.6771);
-    }
-    #[test]
-    fn zero_torque_falls_and_terminates() {
-        for seed in 0..5 {
-            let t = super::passive::<T>(seed, 1000, 0.01).expect("walker must fall");
-            assert!(t < 500, "{t}");
-        }
-    }
-    #[test]
-    fn never_sinks() {
-        super::no_sinking::<T>(0.01);
-    }
-    #[test]
-    fn free_fall_conserves_energy() {
-        super::free_fall_conserves_energy::<T>(1, 3.0, 80);
-    }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(100.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
-    }
-}
-
-mod swimmer {
-    use crate::swimmer::SwimmerTask as T;
-
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(8, 2);
-    }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
-        super::stress::<T>(30.0, 100.0, 0.05);
-    }
-    #[test]
-    fn mass() {
-        super::mass::<T>(106.8142);
-    }
-    #[test]
-    fn zero_torque_never_terminates() {
-        assert_eq!(super::passive::<T>(0, 1000, f32::INFINITY), None);
-    }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(100.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
-    }
-}
-
-mod humanoid {
-    use crate::humanoid::HumanoidTask as T;
-
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(45, 17);
-    }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
-        super::stress::<T>(30.0, 150.0, 0.3);
-    }
-    #[test]
-    fn mass() {
-        super::mass::<T>(42.116);
-    }
-    #[test]
-    fn zero_torque_falls_and_terminates() {
-        for seed in 0..3 {
-            let t = super::passive::<T>(seed, 1000, 0.01).expect("humanoid must fall");
-            assert!(t < 200, "{t}");
-        }
-    }
-    #[test]
-    fn never_sinks() {
-        super::no_sinking::<T>(0.02);
-    }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(200.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
-    }
-}
-
-mod simple_humanoid {
-    use crate::simple_humanoid::SimpleHumanoidTask as T;
-
-    #[test]
-    fn dimensions() {
-        super::dimensions::<T>(31, 10);
-    }
-    #[test]
-    fn determinism() {
-        super::determinism::<T>(200);
-    }
-    #[test]
-    fn stress() {
-        super::stress::<T>(30.0, 150.0, 0.3);
-    }
-    #[test]
-    fn mass() {
-        super::mass::<T>(39.8886);
-    }
-    #[test]
-    fn zero_torque_falls_and_terminates() {
-        for seed in 0..3 {
-            let t = super::passive::<T>(seed, 1000, 0.01).expect("humanoid must fall");
-            assert!(t < 200, "{t}");
-        }
-    }
-    #[test]
-    fn never_sinks() {
-        super::no_sinking::<T>(0.02);
-    }
-    #[test]
-    fn push_gives_forward_reward() {
-        super::push_forward::<T>(200.0, 20);
-    }
-    #[test]
-    fn torque_signs() {
-        super::torque_signs::<T>();
-    }
-    #[test]
-    fn state_round_trip() {
-        super::state_round_trip::<T>();
+    simple_humanoid: crate::simple_humanoid::SimpleHumanoidTask {
+        dimensions: (31, 10),
+        stress: (30.0, 150.0, 0.3),
+        mass: 39.8886,
+        push: 200.0,
+        zero_torque_falls: (0..3, 1000, 200),
+        never_sinks: 0.02,
     }
 }
 
@@ -668,11 +518,10 @@ fn experiment<T: Task>(configs: &[(usize, usize, f32)]) {
     use crate::model::Integration;
     for &(steps, substeps, pred) in configs {
         let integ = Integration {
-            control_dt: T::integration().control_dt,
             steps,
             substeps,
             prediction: pred,
-            friction_in_bias_pass: T::integration().friction_in_bias_pass,
+            ..T::integration()
         };
         for (k, policy) in [uniform as fn(&mut EnvRng, &mut [f32]), extreme]
             .into_iter()
@@ -795,11 +644,12 @@ fn swimmer_drag_is_anisotropic_as_a_slender_body() {
 #[ignore = "measurement"]
 fn speed_of_settings() {
     fn rate<T: Task>(steps: usize, substeps: usize, prediction: f32) -> f64 {
-        let mut i = T::integration();
-        i.steps = steps;
-        i.substeps = substeps;
-        i.prediction = prediction;
-        let mut env = Locomotion::<T>::with_integration(i);
+        let mut env = Locomotion::<T>::with_integration(crate::model::Integration {
+            steps,
+            substeps,
+            prediction,
+            ..T::integration()
+        });
         let start = std::time::Instant::now();
         let mut n = 0;
         drive(&mut env, 3000, 1, uniform, |_, _, _| n += 1);
@@ -911,10 +761,11 @@ fn cpu_rate_of_tasks() {
 #[ignore = "measurement"]
 fn drift_of_settings() {
     fn drift<T: Task>(steps: usize, substeps: usize) -> (f64, f64) {
-        let mut i = T::integration();
-        i.steps = steps;
-        i.substeps = substeps;
-        let mut env = Locomotion::<T>::with_integration(i);
+        let mut env = Locomotion::<T>::with_integration(crate::model::Integration {
+            steps,
+            substeps,
+            ..T::integration()
+        });
         let mut obs = vec![0.0; env.spec().obs_dim];
         let mut act = vec![0.0; env.spec().act_dim];
         let (mut dx, mut t) = (0.0f64, 0.0f64);
