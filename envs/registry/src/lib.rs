@@ -11,7 +11,12 @@
 //! a name in its crate's `TASK_NAMES` and a branch in its `make_raw`; nothing here changes.
 
 pub use envs_classic::control::{Controller, teacher};
-pub use envs_core::*;
+// What a caller of `make` needs besides it: the task's interface and spec, the wrapper and its
+// errors, the vectorised env, and the seeding. The two left out, `VecStep` and `EpisodeSummary`
+// (what `VecEnv` returns), are named only in `trpo`, which depends on `envs_core` itself.
+pub use envs_core::{
+    Autoreset, Checked, Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily, VecEnv, derive_seed,
+};
 
 /// The environment type [`make`] returns.
 pub type BoxedEnv = Checked<Box<dyn Env>>;
