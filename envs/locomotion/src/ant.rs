@@ -41,6 +41,11 @@ impl Task for AntTask {
     const NAME: &'static str = "ant";
     const OBS_DIM: usize = 27;
     const EXCLUDED_QPOS: usize = 2;
+    const INTEGRATION: Integration = Integration {
+        prediction: 0.25,
+        ..Integration::new(0.05, 2, 2)
+    };
+    const NOISE: ResetNoise = ResetNoise::UniformNormal(0.1);
 
     fn desc() -> RobotDesc {
         let capsule = |from, to| Geom::capsule(from, to, 0.08);
@@ -123,17 +128,6 @@ impl Task for AntTask {
             density: 5.0,
             ..RobotDesc::new(bodies, same_gear(&actuators, 150.0))
         }
-    }
-
-    fn integration() -> Integration {
-        Integration {
-            prediction: 0.25,
-            ..Integration::new(0.05, 2, 2)
-        }
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::UniformNormal(0.1)
     }
 
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], qvel: &[f32]) -> (f32, bool) {

@@ -68,6 +68,12 @@ impl Task for HalfCheetahTask {
     const NAME: &'static str = "half-cheetah";
     const OBS_DIM: usize = 17;
     const EXCLUDED_QPOS: usize = 1;
+    const INTEGRATION: Integration = Integration {
+        prediction: 0.25,
+        friction_in_bias_pass: true,
+        ..Integration::new(0.05, 2, 2)
+    };
+    const NOISE: ResetNoise = ResetNoise::UniformNormal(0.1);
 
     fn desc() -> RobotDesc {
         let bodies = vec![
@@ -149,18 +155,6 @@ impl Task for HalfCheetahTask {
             floor_friction: Some(FRICTION),
             ..RobotDesc::new(bodies, actuators)
         }
-    }
-
-    fn integration() -> Integration {
-        Integration {
-            prediction: 0.25,
-            friction_in_bias_pass: true,
-            ..Integration::new(0.05, 2, 2)
-        }
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::UniformNormal(0.1)
     }
 
     fn reward(forward_velocity: f32, ctrl: &[f32], _qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {

@@ -32,6 +32,8 @@ impl Task for HopperTask {
     const OBS_DIM: usize = 11;
     const EXCLUDED_QPOS: usize = 1;
     const VELOCITY_CLIP: Option<f32> = Some(10.0);
+    const INTEGRATION: Integration = Integration::new(0.008, 1, 2);
+    const NOISE: ResetNoise = ResetNoise::Uniform(5e-3);
 
     fn desc() -> RobotDesc {
         let joint = Hinge::new("", Vec3::NEG_Y).damping(1.0).armature(1.0);
@@ -53,14 +55,6 @@ impl Task for HopperTask {
                 same_gear(&["thigh_joint", "leg_joint", "foot_joint"], 200.0),
             )
         }
-    }
-
-    fn integration() -> Integration {
-        Integration::new(0.008, 1, 2)
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::Uniform(5e-3)
     }
 
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], qvel: &[f32]) -> (f32, bool) {

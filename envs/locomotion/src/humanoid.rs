@@ -200,6 +200,11 @@ impl Task for HumanoidTask {
     const NAME: &'static str = "humanoid";
     const OBS_DIM: usize = 45;
     const EXCLUDED_QPOS: usize = 2;
+    const INTEGRATION: Integration = Integration {
+        prediction: 0.1,
+        ..Integration::new(0.015, 1, 2)
+    };
+    const NOISE: ResetNoise = ResetNoise::Uniform(1e-2);
 
     fn desc() -> RobotDesc {
         let gears: [(&str, f32); 17] = [
@@ -222,17 +227,6 @@ impl Task for HumanoidTask {
             ("left_elbow", 25.0),
         ];
         RobotDesc::new(bodies(), gears.to_vec())
-    }
-
-    fn integration() -> Integration {
-        Integration {
-            prediction: 0.1,
-            ..Integration::new(0.015, 1, 2)
-        }
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::Uniform(1e-2)
     }
 
     fn ctrl_range(act_dim: usize) -> Vec<f32> {

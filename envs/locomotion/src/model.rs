@@ -401,7 +401,7 @@ impl Integration {
     /// `steps` rapier steps of `substeps` substeps each per control step of `control_dt`
     /// seconds, with rapier's default contact prediction (0.02) and friction left out of the
     /// position-correcting pass. Override the rest with struct-update syntax.
-    pub fn new(control_dt: f32, steps: usize, substeps: usize) -> Integration {
+    pub const fn new(control_dt: f32, steps: usize, substeps: usize) -> Integration {
         Integration {
             control_dt,
             steps,

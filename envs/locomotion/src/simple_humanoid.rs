@@ -210,6 +210,11 @@ impl Task for SimpleHumanoidTask {
     const NAME: &'static str = "simple-humanoid";
     const OBS_DIM: usize = 31;
     const EXCLUDED_QPOS: usize = 2;
+    const INTEGRATION: Integration = Integration {
+        prediction: 0.1,
+        ..Integration::new(0.01, 1, 1)
+    };
+    const NOISE: ResetNoise = ResetNoise::Uniform(1e-2);
 
     fn desc() -> RobotDesc {
         RobotDesc::new(
@@ -227,17 +232,6 @@ impl Task for SimpleHumanoidTask {
                 ("left_shoulder2", 1.0),
             ],
         )
-    }
-
-    fn integration() -> Integration {
-        Integration {
-            prediction: 0.1,
-            ..Integration::new(0.01, 1, 1)
-        }
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::Uniform(1e-2)
     }
 
     fn ctrl_range(act_dim: usize) -> Vec<f32> {

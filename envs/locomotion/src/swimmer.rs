@@ -80,6 +80,8 @@ impl Task for SwimmerTask {
     const NAME: &'static str = "swimmer";
     const OBS_DIM: usize = 8;
     const EXCLUDED_QPOS: usize = 2;
+    const INTEGRATION: Integration = Integration::new(0.04, 4, 2);
+    const NOISE: ResetNoise = ResetNoise::Uniform(0.1);
 
     fn desc() -> RobotDesc {
         let segment =
@@ -117,14 +119,6 @@ impl Task for SwimmerTask {
             root_armature: 0.1,
             ..RobotDesc::new(bodies, same_gear(&["motor1_rot", "motor2_rot"], 150.0))
         }
-    }
-
-    fn integration() -> Integration {
-        Integration::new(0.04, 4, 2)
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::Uniform(0.1)
     }
 
     fn reward(forward_velocity: f32, ctrl: &[f32], _qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {

@@ -30,12 +30,12 @@ pub trait Task: Send + 'static {
     const EXCLUDED_QPOS: usize;
     /// The observed velocities are clipped to +-this, if given (Hopper and Walker: 10).
     const VELOCITY_CLIP: Option<f32> = None;
+    /// Time step and substeps.
+    const INTEGRATION: Integration;
+    /// Reset noise.
+    const NOISE: ResetNoise;
     /// The robot.
     fn desc() -> RobotDesc;
-    /// Time step and substeps.
-    fn integration() -> Integration;
-    /// Reset noise.
-    fn noise() -> ResetNoise;
     /// What an action of 1 means in the reference's control units, per actuator (1 for every
     /// task but the humanoids).
     fn ctrl_range(act_dim: usize) -> Vec<f32> {
@@ -107,7 +107,7 @@ impl<T: Task> Default for Locomotion<T> {
 impl<T: Task> Locomotion<T> {
     /// Builds the task at its initial pose; call [`Env::reset`] before stepping.
     pub fn new() -> Self {
-        Self::with_integration(T::integration())
+        Self::with_integration(T::INTEGRATION)
     }
 
     /// Builds the task with other integration settings than its default (for experiments on
@@ -186,7 +186,7 @@ impl<T: Task> Env for Locomotion<T> {
         let mut rng = EnvRng::seed_from_u64(seed);
         let mut qpos = T::initial_qpos(&self.robot);
         let mut qvel = vec![0.0; self.robot.ndofs()];
-        let (s, normal_vel) = match T::noise() {
+        let (s, normal_vel) = match T::NOISE {
             ResetNoise::Uniform(s) => (s, false),
             ResetNoise::UniformNormal(s) => (s, true),
         };

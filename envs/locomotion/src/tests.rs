@@ -296,7 +296,7 @@ pub(crate) fn random_return(name: &str) -> (f64, f64) {
 fn free_fall_conserves_energy<T: Task>(z_index: usize, lift: f32, steps: usize) {
     let mut env = Locomotion::<T>::new();
     let spec = env.spec().clone();
-    let integration = T::integration();
+    let integration = T::INTEGRATION;
     let substeps = (steps * integration.steps * integration.substeps) as f32;
     let mut obs = vec![0.0; spec.obs_dim];
     env.reset(0, &mut obs);
@@ -521,7 +521,7 @@ fn experiment<T: Task>(configs: &[(usize, usize, f32)]) {
             steps,
             substeps,
             prediction: pred,
-            ..T::integration()
+            ..T::INTEGRATION
         };
         for (k, policy) in [uniform as fn(&mut EnvRng, &mut [f32]), extreme]
             .into_iter()
@@ -648,7 +648,7 @@ fn speed_of_settings() {
             steps,
             substeps,
             prediction,
-            ..T::integration()
+            ..T::INTEGRATION
         });
         let start = std::time::Instant::now();
         let mut n = 0;
@@ -684,10 +684,7 @@ fn free_flight_conserves_linear_momentum() {
         let mut desc = desc;
         desc.gravity = 0.0;
         desc.floor_friction = None;
-        let mut robot = Robot::build(
-            &desc,
-            <crate::humanoid::HumanoidTask as Task>::integration(),
-        );
+        let mut robot = Robot::build(&desc, <crate::humanoid::HumanoidTask as Task>::INTEGRATION);
         let root = robot.root_handle();
         assert!(robot.world.bodies[root].local_center_of_mass().length() < 1e-4);
         let mut q = robot.qpos0_in_range();
@@ -764,7 +761,7 @@ fn drift_of_settings() {
         let mut env = Locomotion::<T>::with_integration(crate::model::Integration {
             steps,
             substeps,
-            ..T::integration()
+            ..T::INTEGRATION
         });
         let mut obs = vec![0.0; env.spec().obs_dim];
         let mut act = vec![0.0; env.spec().act_dim];

@@ -31,6 +31,11 @@ impl Task for WalkerTask {
     const OBS_DIM: usize = 17;
     const EXCLUDED_QPOS: usize = 1;
     const VELOCITY_CLIP: Option<f32> = Some(10.0);
+    const INTEGRATION: Integration = Integration {
+        prediction: 0.1,
+        ..Integration::new(0.008, 1, 2)
+    };
+    const NOISE: ResetNoise = ResetNoise::Uniform(5e-3);
 
     /// Hopper's body plan with two legs, other joint damping and armature, and a longer foot.
     fn desc() -> RobotDesc {
@@ -67,17 +72,6 @@ impl Task for WalkerTask {
                 same_gear(&actuators, 100.0),
             )
         }
-    }
-
-    fn integration() -> Integration {
-        Integration {
-            prediction: 0.1,
-            ..Integration::new(0.008, 1, 2)
-        }
-    }
-
-    fn noise() -> ResetNoise {
-        ResetNoise::Uniform(5e-3)
     }
 
     fn reward(forward_velocity: f32, ctrl: &[f32], qpos: &[f32], _qvel: &[f32]) -> (f32, bool) {
