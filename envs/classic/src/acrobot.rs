@@ -7,7 +7,7 @@ use rand_distr::{Distribution, StandardNormal};
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
-use crate::task::{Classic, ClassicTask};
+use crate::task::{Classic, ClassicModel, ClassicTask};
 
 /// Length of each link (m).
 pub const LINK_LENGTH: f32 = 1.0;
@@ -93,19 +93,18 @@ impl AcrobotState {
 ///   extreme torque spins the links up without bound.
 pub type Acrobot = Classic<AcrobotTask>;
 
-/// The two-link model with [`Acrobot`]'s reset, observation and reward.
-pub struct AcrobotTask {
+/// [`Acrobot`]'s reset, observation and reward.
+pub struct AcrobotTask;
+
+/// The rapier model of [`Acrobot`].
+pub struct AcrobotModel {
     sim: Sim,
     link1: RigidBodyHandle,
     link2: RigidBodyHandle,
     elbow: MultibodyJointHandle,
 }
 
-impl ClassicTask for AcrobotTask {
-    const NAME: &'static str = "acrobot";
-    const OBS_DIM: usize = 6;
-    const ACTION_SCALE: f32 = TORQUE_LIMIT;
-    const CONTROL_DT: f32 = CONTROL_DT;
+impl ClassicModel for AcrobotModel {
     type State = AcrobotState;
 
     fn build(substeps: usize) -> Self {
@@ -166,19 +165,6 @@ impl ClassicTask for AcrobotTask {
         self.sim.restore();
     }
 
-    fn initial_state(&self, rng: &mut EnvRng) -> AcrobotState {
-        let mut normal = |std: f32| -> f32 {
-            let z: f32 = StandardNormal.sample(rng);
-            std * z
-        };
-        AcrobotState {
-            theta1: normal(0.1),
-            theta2: normal(0.1),
-            omega1: normal(0.01),
-            omega2: normal(0.01),
-        }
-    }
-
     fn advance(&mut self, torque: f32) -> AcrobotState {
         let bodies = &mut self.sim.world.bodies;
         bodies[self.link1].reset_torques(false);
@@ -198,6 +184,27 @@ impl ClassicTask for AcrobotTask {
             self.set_state(state);
         }
         state
+    }
+}
+
+impl ClassicTask for AcrobotTask {
+    const NAME: &'static str = "acrobot";
+    const OBS_DIM: usize = 6;
+    const ACTION_SCALE: f32 = TORQUE_LIMIT;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type Model = AcrobotModel;
+
+    fn initial_state(_model: &AcrobotModel, rng: &mut EnvRng) -> AcrobotState {
+        let mut normal = |std: f32| -> f32 {
+            let z: f32 = StandardNormal.sample(rng);
+            std * z
+        };
+        AcrobotState {
+            theta1: normal(0.1),
+            theta2: normal(0.1),
+            omega1: normal(0.01),
+            omega2: normal(0.01),
+        }
     }
 
     /// `[sin, cos, angular velocity]` of link 1, then of link 2.

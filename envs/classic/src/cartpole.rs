@@ -8,7 +8,7 @@ use rand::Rng;
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
-use crate::task::{Classic, ClassicTask};
+use crate::task::{Classic, ClassicModel, ClassicTask};
 
 /// Cart mass (kg): a `4/sqrt(12)` x `3/sqrt(12)` box of density 1.
 pub const CART_MASS: f32 = 1.0;
@@ -47,14 +47,16 @@ pub struct CartpoleState {
 }
 
 /// The rapier cart-pole: a multibody chain ground -prismatic(x)-> cart -revolute-> pole.
-pub(crate) struct CartpolePhysics {
+pub struct CartpoleModel {
     sim: Sim,
     cart: RigidBodyHandle,
     pole_joint: MultibodyJointHandle,
 }
 
-impl CartpolePhysics {
-    pub fn new(substeps: usize) -> Self {
+impl ClassicModel for CartpoleModel {
+    type State = CartpoleState;
+
+    fn build(substeps: usize) -> Self {
         let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
         let ground = world.insert_body(RigidBodyBuilder::fixed());
         let cart_inertia = CART_MASS * (CART_WIDTH * CART_WIDTH + CART_HEIGHT * CART_HEIGHT) / 12.0;
@@ -94,7 +96,7 @@ impl CartpolePhysics {
         }
     }
 
-    pub fn state(&self) -> CartpoleState {
+    fn state(&self) -> CartpoleState {
         let ([x, theta], [x_dot, theta_dot]) = self.sim.chain_state::<2>(self.pole_joint);
         CartpoleState {
             x,
@@ -104,19 +106,17 @@ impl CartpolePhysics {
         }
     }
 
-    /// Restores the world as built.
-    pub fn restore(&mut self) {
+    fn restore(&mut self) {
         self.sim.restore();
     }
 
-    pub fn set_state(&mut self, s: CartpoleState) {
+    fn set_state(&mut self, s: CartpoleState) {
         self.sim
             .set_chain_state(self.pole_joint, &[s.x, s.theta], &[s.x_dot, s.theta_dot]);
     }
 
-    /// One control step with a horizontal force `force` (N) on the cart's centre; returns the
-    /// state it arrives in.
-    pub fn step(&mut self, force: f32) -> CartpoleState {
+    /// A horizontal force `force` (N) on the cart's centre.
+    fn advance(&mut self, force: f32) -> CartpoleState {
         let cart = &mut self.sim.world.bodies[self.cart];
         cart.reset_forces(false);
         cart.add_force(Vector::new(force, 0.0), false);
@@ -145,8 +145,8 @@ impl CartpolePhysics {
 /// equations of motion more closely than Box2D's.
 pub type Cartpole = Classic<CartpoleTask>;
 
-/// The cart-pole model with [`Cartpole`]'s reset, reward and termination.
-pub struct CartpoleTask(CartpolePhysics);
+/// [`Cartpole`]'s reset, observation, reward and termination.
+pub struct CartpoleTask;
 
 /// rllab's limits, which define both the termination and the reset box.
 const MAX_CART_POS: f32 = 2.4;
@@ -160,25 +160,9 @@ impl ClassicTask for CartpoleTask {
     const OBS_DIM: usize = 4;
     const ACTION_SCALE: f32 = FORCE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;
-    type State = CartpoleState;
+    type Model = CartpoleModel;
 
-    fn build(substeps: usize) -> Self {
-        Self(CartpolePhysics::new(substeps))
-    }
-
-    fn state(&self) -> CartpoleState {
-        self.0.state()
-    }
-
-    fn set_state(&mut self, state: CartpoleState) {
-        self.0.set_state(state);
-    }
-
-    fn restore(&mut self) {
-        self.0.restore();
-    }
-
-    fn initial_state(&self, rng: &mut EnvRng) -> CartpoleState {
+    fn initial_state(_model: &CartpoleModel, rng: &mut EnvRng) -> CartpoleState {
         let mut draw = |bound: f32| {
             let b = RESET_FRACTION * bound;
             rng.random_range(-b..b)
@@ -189,10 +173,6 @@ impl ClassicTask for CartpoleTask {
             theta: draw(MAX_POLE_ANGLE),
             theta_dot: draw(MAX_POLE_SPEED),
         }
-    }
-
-    fn advance(&mut self, force: f32) -> CartpoleState {
-        self.0.step(force)
     }
 
     /// `[x, x_dot, theta, theta_dot]`.

@@ -4,7 +4,7 @@
 use envs_core::EnvRng;
 use rand::Rng;
 
-use crate::cartpole::{CONTROL_DT, CartpolePhysics, CartpoleState, FORCE_LIMIT};
+use crate::cartpole::{CONTROL_DT, CartpoleModel, CartpoleState, FORCE_LIMIT};
 use crate::task::{Classic, ClassicTask};
 
 /// `cartpole-swingup`: the cart-pole of [`crate::Cartpole`] started hanging down.
@@ -29,8 +29,8 @@ use crate::task::{Classic, ClassicTask};
 /// after 1.19M steps, `compare expert --task cartpole-swingup`).
 pub type CartpoleSwingup = Classic<CartpoleSwingupTask>;
 
-/// The cart-pole model with [`CartpoleSwingup`]'s reset, observation, reward and termination.
-pub struct CartpoleSwingupTask(CartpolePhysics);
+/// [`CartpoleSwingup`]'s reset, observation, reward and termination, on the cart-pole's model.
+pub struct CartpoleSwingupTask;
 
 const MAX_CART_POS: f32 = 3.0;
 
@@ -39,25 +39,9 @@ impl ClassicTask for CartpoleSwingupTask {
     const OBS_DIM: usize = 5;
     const ACTION_SCALE: f32 = FORCE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;
-    type State = CartpoleState;
+    type Model = CartpoleModel;
 
-    fn build(substeps: usize) -> Self {
-        Self(CartpolePhysics::new(substeps))
-    }
-
-    fn state(&self) -> CartpoleState {
-        self.0.state()
-    }
-
-    fn set_state(&mut self, state: CartpoleState) {
-        self.0.set_state(state);
-    }
-
-    fn restore(&mut self) {
-        self.0.restore();
-    }
-
-    fn initial_state(&self, rng: &mut EnvRng) -> CartpoleState {
+    fn initial_state(_model: &CartpoleModel, rng: &mut EnvRng) -> CartpoleState {
         use std::f32::consts::PI;
         CartpoleState {
             x: rng.random_range(-1.0..1.0),
@@ -65,10 +49,6 @@ impl ClassicTask for CartpoleSwingupTask {
             theta: rng.random_range(PI - 1.0..PI + 1.0),
             theta_dot: rng.random_range(-3.0..3.0),
         }
-    }
-
-    fn advance(&mut self, force: f32) -> CartpoleState {
-        self.0.step(force)
     }
 
     /// `[x, x_dot, cos theta, sin theta, theta_dot]`.

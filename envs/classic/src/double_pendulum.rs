@@ -6,7 +6,7 @@ use rand::Rng;
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
-use crate::task::{Classic, ClassicTask};
+use crate::task::{Classic, ClassicModel, ClassicTask};
 
 /// Cart mass (kg): MuJoCo's capsule of radius 0.1 and half-length 0.1 at density 1000.
 pub const CART_MASS: f32 = 10.472;
@@ -82,18 +82,17 @@ impl DoublePendulumState {
 ///   soft constraint with margin 0.01.
 pub type DoublePendulum = Classic<DoublePendulumTask>;
 
-/// The cart and two poles with [`DoublePendulum`]'s reset, observation, reward and termination.
-pub struct DoublePendulumTask {
+/// [`DoublePendulum`]'s reset, observation, reward and termination.
+pub struct DoublePendulumTask;
+
+/// The rapier model of [`DoublePendulum`].
+pub struct DoublePendulumModel {
     sim: Sim,
     cart: RigidBodyHandle,
     top: MultibodyJointHandle,
 }
 
-impl ClassicTask for DoublePendulumTask {
-    const NAME: &'static str = "double-pendulum";
-    const OBS_DIM: usize = 8;
-    const ACTION_SCALE: f32 = GEAR;
-    const CONTROL_DT: f32 = CONTROL_DT;
+impl ClassicModel for DoublePendulumModel {
     type State = DoublePendulumState;
 
     fn build(substeps: usize) -> Self {
@@ -171,19 +170,27 @@ impl ClassicTask for DoublePendulumTask {
         self.sim.restore();
     }
 
-    fn initial_state(&self, rng: &mut EnvRng) -> DoublePendulumState {
-        DoublePendulumState {
-            q1: (rng.random::<f32>() - 0.5) * 40.0f32.to_radians(),
-            ..DoublePendulumState::default()
-        }
-    }
-
     fn advance(&mut self, force: f32) -> DoublePendulumState {
         let cart = &mut self.sim.world.bodies[self.cart];
         cart.reset_forces(false);
         cart.add_force(Vector::new(force, 0.0), false);
         self.sim.step();
         self.state()
+    }
+}
+
+impl ClassicTask for DoublePendulumTask {
+    const NAME: &'static str = "double-pendulum";
+    const OBS_DIM: usize = 8;
+    const ACTION_SCALE: f32 = GEAR;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type Model = DoublePendulumModel;
+
+    fn initial_state(_model: &DoublePendulumModel, rng: &mut EnvRng) -> DoublePendulumState {
+        DoublePendulumState {
+            q1: (rng.random::<f32>() - 0.5) * 40.0f32.to_radians(),
+            ..DoublePendulumState::default()
+        }
     }
 
     /// `x, sin q1, sin q2, cos q1, cos q2`, then the three velocities clipped to

@@ -13,8 +13,10 @@
 //! actions and never truncate; get them from the registry (`envs::make`), which wraps them in
 //! [`envs_core::Checked`] (validation, clipping, the 500-step horizon, blow-up detection).
 //!
-//! Each task is a [`ClassicTask`] (its model, state, reset distribution, observation, reward and
-//! termination) inside the generic [`Classic`] environment, e.g. `Cartpole = Classic<CartpoleTask>`.
+//! Each task is a [`ClassicTask`] (its reset distribution, observation, reward and termination)
+//! on a [`ClassicModel`] (its rapier world and state) inside the generic [`Classic`]
+//! environment, e.g. `Cartpole = Classic<CartpoleTask>` on the `CartpoleModel` that
+//! `CartpoleSwingup` shares.
 //!
 //! Physics: the chains (cart-poles, acrobot, double pendulum) are reduced-coordinate rapier
 //! multibodies without colliders, so joints are exact; the mountain car is a rigid box on a
@@ -33,12 +35,16 @@ mod mountain_car;
 mod sim;
 mod task;
 
-pub use acrobot::{Acrobot, AcrobotState, AcrobotTask};
-pub use cartpole::{Cartpole, CartpoleState, CartpoleTask};
+pub use acrobot::{Acrobot, AcrobotModel, AcrobotState, AcrobotTask};
+pub use cartpole::{Cartpole, CartpoleModel, CartpoleState, CartpoleTask};
 pub use cartpole_swingup::{CartpoleSwingup, CartpoleSwingupTask};
-pub use double_pendulum::{DoublePendulum, DoublePendulumState, DoublePendulumTask};
-pub use mountain_car::{MountainCar, MountainCarState, MountainCarTask, track_height};
-pub use task::{Classic, ClassicTask, DEFAULT_SUBSTEPS};
+pub use double_pendulum::{
+    DoublePendulum, DoublePendulumModel, DoublePendulumState, DoublePendulumTask,
+};
+pub use mountain_car::{
+    MountainCar, MountainCarModel, MountainCarState, MountainCarTask, track_height,
+};
+pub use task::{Classic, ClassicModel, ClassicTask, DEFAULT_SUBSTEPS, State};
 
 /// Physical parameters of the cart-pole model, shared by both cart-pole tasks.
 pub mod cartpole_params {

@@ -6,7 +6,7 @@ use rand::Rng;
 use rapier2d::prelude::*;
 
 use crate::sim::{self, Sim};
-use crate::task::{Classic, ClassicTask};
+use crate::task::{Classic, ClassicModel, ClassicTask};
 
 /// Half-extents of the car box (m).
 pub const CAR_HALF_EXTENTS: [f32; 2] = [0.2, 0.1];
@@ -82,20 +82,23 @@ pub struct MountainCarState {
 /// there) checks the contact model holds it.
 pub type MountainCar = Classic<MountainCarTask>;
 
+/// [`MountainCar`]'s reset, observation, reward and termination.
+pub struct MountainCarTask;
+
 impl MountainCar {
-    /// Puts the car at centre `x` resting on the track (see [`MountainCarTask::place_on_track`]).
+    /// Puts the car at centre `x` resting on the track (see [`MountainCarModel::place_on_track`]).
     pub fn place_on_track(&mut self, x: f32, x_dot: f32) {
-        self.task_mut().place_on_track(x, x_dot);
+        self.model_mut().place_on_track(x, x_dot);
     }
 }
 
-/// The car on its track with [`MountainCar`]'s reset, observation, reward and termination.
-pub struct MountainCarTask {
+/// The rapier model of [`MountainCar`].
+pub struct MountainCarModel {
     sim: Sim,
     car: RigidBodyHandle,
 }
 
-impl MountainCarTask {
+impl MountainCarModel {
     /// Puts the car at centre `x` resting on the track (tilted along the chord its corners sit
     /// on where the track is concave, along the tangent where it is convex), moving with
     /// horizontal velocity `x_dot` parallel to its base and not turning.
@@ -128,11 +131,7 @@ impl MountainCarTask {
     }
 }
 
-impl ClassicTask for MountainCarTask {
-    const NAME: &'static str = "mountain-car";
-    const OBS_DIM: usize = 2;
-    const ACTION_SCALE: f32 = FORCE_LIMIT;
-    const CONTROL_DT: f32 = CONTROL_DT;
+impl ClassicModel for MountainCarModel {
     type State = MountainCarState;
 
     fn build(substeps: usize) -> Self {
@@ -192,7 +191,7 @@ impl ClassicTask for MountainCarTask {
         }
     }
 
-    /// Puts the car in `state` exactly; see [`MountainCarTask::place_on_track`] for a resting
+    /// Puts the car in `state` exactly; see [`MountainCarModel::place_on_track`] for a resting
     /// pose.
     fn set_state(&mut self, s: MountainCarState) {
         let rb = &mut self.sim.world.bodies[self.car];
@@ -205,14 +204,6 @@ impl ClassicTask for MountainCarTask {
         self.sim.restore();
     }
 
-    /// The settled car of the built world, pushed with an x velocity ~ U(-1, 1).
-    fn initial_state(&self, rng: &mut EnvRng) -> MountainCarState {
-        MountainCarState {
-            x_dot: rng.random_range(-1.0..1.0),
-            ..self.state()
-        }
-    }
-
     fn advance(&mut self, force: f32) -> MountainCarState {
         let rb = &mut self.sim.world.bodies[self.car];
         let force = *rb.rotation() * Vector::new(force, 0.0);
@@ -220,6 +211,22 @@ impl ClassicTask for MountainCarTask {
         rb.add_force(force, false);
         self.sim.step();
         self.state()
+    }
+}
+
+impl ClassicTask for MountainCarTask {
+    const NAME: &'static str = "mountain-car";
+    const OBS_DIM: usize = 2;
+    const ACTION_SCALE: f32 = FORCE_LIMIT;
+    const CONTROL_DT: f32 = CONTROL_DT;
+    type Model = MountainCarModel;
+
+    /// The settled car of the built world, pushed with an x velocity ~ U(-1, 1).
+    fn initial_state(model: &MountainCarModel, rng: &mut EnvRng) -> MountainCarState {
+        MountainCarState {
+            x_dot: rng.random_range(-1.0..1.0),
+            ..model.state()
+        }
     }
 
     /// The centre's x and x velocity.

@@ -1,6 +1,6 @@
 //! The part every basic task shares: the spec, seeded reset, the control step and the [`Env`]
-//! implementation. Each task supplies a [`ClassicTask`]: its rapier model, its state, and its
-//! initial-state distribution, observation, reward and termination.
+//! implementation. Each task supplies a [`ClassicTask`]: its rapier model (a [`ClassicModel`]),
+//! and its initial-state distribution, observation, reward and termination.
 
 use envs_core::{Env, EnvError, EnvRng, EnvSpec, Step, TaskFamily};
 use rand::SeedableRng;
@@ -8,18 +8,10 @@ use rand::SeedableRng;
 /// Substeps per control step used by `new` (see the crate README for the accuracy study).
 pub const DEFAULT_SUBSTEPS: usize = 4;
 
-/// What one basic task adds to the shared machinery. Every basic task has one actuator and a
-/// horizon of 500 steps.
-pub trait ClassicTask: Send + 'static {
-    /// Registry name.
-    const NAME: &'static str;
-    /// Observation length.
-    const OBS_DIM: usize;
-    /// What an action of 1 means: the force (N) or torque (N m) of the actuator.
-    const ACTION_SCALE: f32;
-    /// Seconds per control step.
-    const CONTROL_DT: f32;
-    /// The physical state the observation, reward and termination are functions of.
+/// The rapier model of a basic task: built once, restored at every reset, stepped under the
+/// force or torque of its one actuator. The two cart-pole tasks share one.
+pub trait ClassicModel: Send + 'static {
+    /// The physical state the task's observation, reward and termination are functions of.
     type State: Copy;
 
     /// The model built with `substeps` integration substeps per control step.
@@ -30,18 +22,38 @@ pub trait ClassicTask: Send + 'static {
     fn set_state(&mut self, state: Self::State);
     /// Restores the world as it was built (contacts, warm starts and all).
     fn restore(&mut self);
-    /// An initial state drawn from `rng`, called on the restored world.
-    fn initial_state(&self, rng: &mut EnvRng) -> Self::State;
     /// One control step under the actuator's force or torque `control`; returns the state it
     /// arrives in (the acrobot's has its link speeds clamped).
     fn advance(&mut self, control: f32) -> Self::State;
+}
+
+/// The state of task `T`'s model.
+pub type State<T> = <<T as ClassicTask>::Model as ClassicModel>::State;
+
+/// What one basic task adds to its model: its name and dimensions, its initial-state
+/// distribution, observation, reward and termination. Every basic task has one actuator and a
+/// horizon of 500 steps.
+pub trait ClassicTask: Send + 'static {
+    /// Registry name.
+    const NAME: &'static str;
+    /// Observation length.
+    const OBS_DIM: usize;
+    /// What an action of 1 means: the force (N) or torque (N m) of the actuator.
+    const ACTION_SCALE: f32;
+    /// Seconds per control step.
+    const CONTROL_DT: f32;
+    /// The rapier model.
+    type Model: ClassicModel;
+
+    /// An initial state drawn from `rng`, called on the restored model.
+    fn initial_state(model: &Self::Model, rng: &mut EnvRng) -> State<Self>;
     /// Writes the observation of `state`.
-    fn observe(state: &Self::State, obs: &mut [f32]);
+    fn observe(state: &State<Self>, obs: &mut [f32]);
     /// The reward for arriving in `state` under the force or torque `control` (only the
     /// cart-pole charges for it).
-    fn reward(state: &Self::State, control: f32) -> f32;
+    fn reward(state: &State<Self>, control: f32) -> f32;
     /// Whether `state` ends the episode; no state does by default.
-    fn is_terminal(_state: &Self::State) -> bool {
+    fn is_terminal(_state: &State<Self>) -> bool {
         false
     }
 }
@@ -49,7 +61,7 @@ pub trait ClassicTask: Send + 'static {
 /// A basic task on rapier2d: the generic [`Env`] over a [`ClassicTask`].
 pub struct Classic<T: ClassicTask> {
     spec: EnvSpec,
-    task: T,
+    model: T::Model,
 }
 
 impl<T: ClassicTask> Classic<T> {
@@ -74,33 +86,33 @@ impl<T: ClassicTask> Classic<T> {
                 horizon: 500,
                 control_dt: T::CONTROL_DT,
             },
-            task: T::build(substeps),
+            model: T::Model::build(substeps),
         }
     }
 
     /// The current state.
-    pub fn state(&self) -> T::State {
-        self.task.state()
+    pub fn state(&self) -> State<T> {
+        self.model.state()
     }
 
     /// Puts the system in `state` (for tests and demonstrations); the next `step` starts there.
-    pub fn set_state(&mut self, state: T::State) {
-        self.task.set_state(state);
+    pub fn set_state(&mut self, state: State<T>) {
+        self.model.set_state(state);
     }
 
     /// Whether `state` ends the episode.
-    pub fn is_terminal(state: &T::State) -> bool {
+    pub fn is_terminal(state: &State<T>) -> bool {
         T::is_terminal(state)
     }
 
     /// The reward for arriving in `state` under the actuator's force or torque `control`.
-    pub fn reward(state: &T::State, control: f32) -> f32 {
+    pub fn reward(state: &State<T>, control: f32) -> f32 {
         T::reward(state, control)
     }
 
-    /// The task's model, for what only one task has (the mountain car's `place_on_track`).
-    pub(crate) fn task_mut(&mut self) -> &mut T {
-        &mut self.task
+    /// The model, for what only one task has (the mountain car's `place_on_track`).
+    pub(crate) fn model_mut(&mut self) -> &mut T::Model {
+        &mut self.model
     }
 }
 
@@ -117,15 +129,15 @@ impl<T: ClassicTask> Env for Classic<T> {
 
     fn reset(&mut self, seed: u64, obs: &mut [f32]) {
         let mut rng = EnvRng::seed_from_u64(seed);
-        self.task.restore();
-        let state = self.task.initial_state(&mut rng);
-        self.task.set_state(state);
-        T::observe(&self.task.state(), obs);
+        self.model.restore();
+        let state = T::initial_state(&self.model, &mut rng);
+        self.model.set_state(state);
+        T::observe(&self.model.state(), obs);
     }
 
     fn step(&mut self, action: &[f32], obs: &mut [f32]) -> Result<Step, EnvError> {
         let control = T::ACTION_SCALE * action[0];
-        let state = self.task.advance(control);
+        let state = self.model.advance(control);
         T::observe(&state, obs);
         Ok(Step {
             reward: T::reward(&state, control),
