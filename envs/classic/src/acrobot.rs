@@ -109,32 +109,15 @@ impl ClassicModel for AcrobotModel {
 
     fn build(substeps: usize) -> Self {
         let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
-        let ground = world.insert_body(RigidBodyBuilder::fixed());
         let com = Vector::new(0.0, -LINK_LENGTH / 2.0);
-        let link1 = world.insert_body(sim::massive_body(
-            Vector::ZERO,
-            com,
-            LINK_MASS,
-            LINK_INERTIA,
-        ));
-        let link2 = world.insert_body(sim::massive_body(
-            Vector::new(0.0, -LINK_LENGTH),
-            com,
-            LINK_MASS,
-            LINK_INERTIA,
-        ));
-        let shoulder = RevoluteJointBuilder::new().contacts_enabled(false);
-        world
-            .multibody_joints
-            .insert(ground, link1, shoulder, true)
-            .expect("shoulder joint");
-        let elbow = RevoluteJointBuilder::new()
-            .local_anchor1(Vector::new(0.0, -LINK_LENGTH))
-            .contacts_enabled(false);
-        let elbow = world
-            .multibody_joints
-            .insert(link1, link2, elbow, true)
-            .expect("elbow joint");
+        let link1 = sim::massive_body(Vector::ZERO, com, LINK_MASS, LINK_INERTIA);
+        let link2 = sim::massive_body(Vector::new(0.0, -LINK_LENGTH), com, LINK_MASS, LINK_INERTIA);
+        let shoulder = RevoluteJointBuilder::new();
+        let elbow = RevoluteJointBuilder::new().local_anchor1(Vector::new(0.0, -LINK_LENGTH));
+        let ([link1, link2], elbow) = sim::insert_chain(
+            &mut world,
+            [(link1, shoulder.into()), (link2, elbow.into())],
+        );
         Self {
             sim: Sim::new(world, 0.0),
             link1,

@@ -58,37 +58,28 @@ impl ClassicModel for CartpoleModel {
 
     fn build(substeps: usize) -> Self {
         let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
-        let ground = world.insert_body(RigidBodyBuilder::fixed());
         let cart_inertia = CART_MASS * (CART_WIDTH * CART_WIDTH + CART_HEIGHT * CART_HEIGHT) / 12.0;
-        let cart = world.insert_body(sim::massive_body(
+        let cart = sim::massive_body(
             Vector::new(0.0, CART_HEIGHT / 2.0),
             Vector::ZERO,
             CART_MASS,
             cart_inertia,
-        ));
+        );
         // The pole's body origin is the hinge; its centre of mass is half a length above.
-        let pole = world.insert_body(sim::massive_body(
+        let pole = sim::massive_body(
             Vector::new(0.0, CART_HEIGHT),
             Vector::new(0.0, POLE_LENGTH / 2.0),
             POLE_MASS,
             POLE_INERTIA,
-        ));
+        );
         let track = PrismaticJointBuilder::new(Vector::X)
             .local_anchor1(Vector::new(0.0, CART_HEIGHT / 2.0))
-            .local_anchor2(Vector::ZERO)
-            .contacts_enabled(false);
-        world
-            .multibody_joints
-            .insert(ground, cart, track, true)
-            .expect("track joint");
+            .local_anchor2(Vector::ZERO);
         let hinge = RevoluteJointBuilder::new()
             .local_anchor1(Vector::new(0.0, CART_HEIGHT / 2.0))
-            .local_anchor2(Vector::ZERO)
-            .contacts_enabled(false);
-        let pole_joint = world
-            .multibody_joints
-            .insert(cart, pole, hinge, true)
-            .expect("pole joint");
+            .local_anchor2(Vector::ZERO);
+        let ([cart, _], pole_joint) =
+            sim::insert_chain(&mut world, [(cart, track.into()), (pole, hinge.into())]);
         Self {
             sim: Sim::new(world, 0.0),
             cart,

@@ -97,46 +97,27 @@ impl ClassicModel for DoublePendulumModel {
 
     fn build(substeps: usize) -> Self {
         let mut world = sim::empty_world(GRAVITY, CONTROL_DT, substeps);
-        let ground = world.insert_body(RigidBodyBuilder::fixed());
-        let cart = world.insert_body(sim::massive_body(
+        let cart = sim::massive_body(
             Vector::ZERO,
             Vector::ZERO,
             CART_MASS,
             // MuJoCo's inertia of the cart capsule; irrelevant, the cart cannot turn.
             0.126_71,
-        ));
+        );
         let com = Vector::new(0.0, POLE_LENGTH / 2.0);
-        let pole1 = world.insert_body(sim::massive_body(
-            Vector::ZERO,
-            com,
-            POLE_MASS,
-            POLE_INERTIA,
-        ));
-        let pole2 = world.insert_body(sim::massive_body(
-            Vector::new(0.0, POLE_LENGTH),
-            com,
-            POLE_MASS,
-            POLE_INERTIA,
-        ));
-        let slider = PrismaticJointBuilder::new(Vector::X)
-            .limits([-SLIDER_RANGE, SLIDER_RANGE])
-            .contacts_enabled(false);
-        world
-            .multibody_joints
-            .insert(ground, cart, slider, true)
-            .expect("slider");
-        let hinge1 = RevoluteJointBuilder::new().contacts_enabled(false);
-        world
-            .multibody_joints
-            .insert(cart, pole1, hinge1, true)
-            .expect("hinge 1");
-        let hinge2 = RevoluteJointBuilder::new()
-            .local_anchor1(Vector::new(0.0, POLE_LENGTH))
-            .contacts_enabled(false);
-        let top = world
-            .multibody_joints
-            .insert(pole1, pole2, hinge2, true)
-            .expect("hinge 2");
+        let pole1 = sim::massive_body(Vector::ZERO, com, POLE_MASS, POLE_INERTIA);
+        let pole2 = sim::massive_body(Vector::new(0.0, POLE_LENGTH), com, POLE_MASS, POLE_INERTIA);
+        let slider = PrismaticJointBuilder::new(Vector::X).limits([-SLIDER_RANGE, SLIDER_RANGE]);
+        let hinge1 = RevoluteJointBuilder::new();
+        let hinge2 = RevoluteJointBuilder::new().local_anchor1(Vector::new(0.0, POLE_LENGTH));
+        let ([cart, _, _], top) = sim::insert_chain(
+            &mut world,
+            [
+                (cart, slider.into()),
+                (pole1, hinge1.into()),
+                (pole2, hinge2.into()),
+            ],
+        );
         Self {
             sim: Sim::new(world, JOINT_DAMPING),
             cart,

@@ -63,6 +63,33 @@ pub(crate) fn massive_body(
         .can_sleep(false)
 }
 
+/// Inserts a chain hanging from a new fixed ground: link `i` is the body `links[i].0`, joined to
+/// link `i - 1` (the ground for the first) by the joint `links[i].1`; no joint lets its two
+/// bodies collide. Returns the links' handles and the last joint's (which names the multibody).
+pub(crate) fn insert_chain<const N: usize>(
+    world: &mut PhysicsWorld,
+    links: [(RigidBodyBuilder, GenericJoint); N],
+) -> ([RigidBodyHandle; N], MultibodyJointHandle) {
+    let ground = world.insert_body(RigidBodyBuilder::fixed());
+    // Bodies first, then joints: the insertion order of the original models, which fixes the
+    // handles and so the multibody's assembly order.
+    let mut handles = [ground; N];
+    let mut joints = Vec::with_capacity(N);
+    for (handle, (body, joint)) in handles.iter_mut().zip(links) {
+        *handle = world.insert_body(body);
+        joints.push(joint);
+    }
+    let mut parent = ground;
+    let mut last = None;
+    for (child, mut joint) in handles.into_iter().zip(joints) {
+        joint.set_contacts_enabled(false);
+        last = world.multibody_joints.insert(parent, child, joint, true);
+        assert!(last.is_some(), "a chain's joint closed a loop");
+        parent = child;
+    }
+    (handles, last.expect("a chain has at least one link"))
+}
+
 impl Sim {
     /// Takes ownership of a fully built world and remembers it as the reset state.
     ///
