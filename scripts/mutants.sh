@@ -14,7 +14,8 @@
 # tree's target/ (mtimes kept, so the dependencies are not rebuilt); cargo-mutants runs there
 # with --in-place. Results: $MUTANTS_OUT/NAME/mutants.out/{caught,missed,timeout,unviable}.txt
 # and outcomes.json, NAME being the file's path with / as -. MUTANTS_OUT defaults to
-# /tmp/mutants-out; MUTANTS_TIMEOUT (seconds per mutant's tests, default 120).
+# /tmp/mutants-out; MUTANTS_TIMEOUT (seconds per mutant's tests, default 120). `--lib` goes to
+# every cargo call, so that only the library's unit-test binary is built per mutant.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 unset RUST_BACKTRACE
@@ -39,6 +40,12 @@ if [ ${#files[@]} -eq 0 ]; then
 fi
 out=${MUTANTS_OUT:-/tmp/mutants-out}
 timeout=${MUTANTS_TIMEOUT:-120}
+# MUTANTS_ITERATE=1 skips the mutants an earlier run into the same $out caught (a stopped run
+# resumes; a run after new tests retries only what was missed).
+iterate=""
+if [ "${MUTANTS_ITERATE:-0}" = 1 ]; then
+    iterate=--iterate
+fi
 mkdir -p "$out" # cargo-mutants creates the file's folder, not its parent
 
 scratch=$(mktemp -d /tmp/ebgail-mutants.XXXXXX)
@@ -62,5 +69,5 @@ for file in "${files[@]}"; do
     # result, not a failure of the script.
     (cd "$scratch" && nice -n 10 cargo mutants --in-place -d "$scratch" -p "$package" \
         -f "$file" --test-package "$package" --timeout "$timeout" --build-timeout 600 \
-        -o "$out/$name" -- --lib) || true
+        -o "$out/$name" --cargo-arg=--lib $iterate) || true
 done

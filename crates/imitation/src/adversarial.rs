@@ -680,14 +680,27 @@ mod tests {
     /// steps, step `i` observing `(i, i + 0.5, -i, 1)` and acting `i / 10`; which of them
     /// terminated is `terminated`.
     fn demos(terminated: [bool; 3]) -> Demonstrations {
+        demos_shaped(4, 1, terminated)
+    }
+
+    /// [`demos`] for `od` observations and `ad` actions: observation component `j` of step `i`
+    /// is that of cart-pole's pattern `j % 4` plus `j / 4`, action component `j` is `i / 10 + j`,
+    /// so that no two components of a step are alike.
+    fn demos_shaped(od: usize, ad: usize, terminated: [bool; 3]) -> Demonstrations {
         let n = 30;
+        let pattern = |i: usize, j: usize| {
+            let i = i as f32;
+            [i, i + 0.5, -i, 1.0][j % 4] + (j / 4) as f32
+        };
         Demonstrations {
-            obs_dim: 4,
-            act_dim: 1,
+            obs_dim: od,
+            act_dim: ad,
             obs: (0..n)
-                .flat_map(|i| [i as f32, i as f32 + 0.5, -(i as f32), 1.0])
+                .flat_map(|i| (0..od).map(move |j| pattern(i, j)))
                 .collect(),
-            acts: (0..n).map(|i| i as f32 / 10.0).collect(),
+            acts: (0..n)
+                .flat_map(|i| (0..ad).map(move |j| i as f32 / 10.0 + j as f32))
+                .collect(),
             rews: vec![1.0; n],
             episode_starts: vec![0, 12, 22],
             episode_terminated: terminated.to_vec(),
@@ -698,23 +711,38 @@ mod tests {
 
     /// Cart-pole with `demos(terminated)`, 40 steps per iteration on 2 copies.
     fn context(terminated: [bool; 3]) -> LearnerContext {
-        let spec = envs::make("cartpole").unwrap().spec().clone();
+        context_of("cartpole", terminated)
+    }
+
+    /// `task` with [`demos_shaped`] demonstrations of its shape, 40 steps per iteration on 2
+    /// copies.
+    fn context_of(task: &'static str, terminated: [bool; 3]) -> LearnerContext {
+        let spec = envs::make(task).unwrap().spec().clone();
         LearnerContext {
+            demos: demos_shaped(spec.obs_dim, spec.act_dim, terminated),
             spec,
-            demos: demos(terminated),
             seed: SEED,
             steps_per_iteration: 40,
             num_envs: 2,
-            make_env: Arc::new(|| Box::new(envs::make("cartpole").unwrap()) as Box<dyn Env>),
+            make_env: Arc::new(move || Box::new(envs::make(task).unwrap()) as Box<dyn Env>),
         }
     }
 
     fn learner<R: RewardModel>(model: R, terminated: [bool; 3], absorbing: bool) -> Adversarial<R> {
+        learner_on("cartpole", model, terminated, absorbing)
+    }
+
+    fn learner_on<R: RewardModel>(
+        task: &'static str,
+        model: R,
+        terminated: [bool; 3],
+        absorbing: bool,
+    ) -> Adversarial<R> {
         let config = AdversarialConfig {
             absorbing,
             ..AdversarialConfig::for_family(TaskFamily::Basic)
         };
-        Adversarial::new(model, config, &context(terminated)).unwrap()
+        Adversarial::new(model, config, &context_of(task, terminated)).unwrap()
     }
 
     fn probe_learner(terminated: [bool; 3], absorbing: bool) -> Adversarial<Probe> {
@@ -801,12 +829,18 @@ mod tests {
 
     /// A policy batch of two terminated episodes and two cut ones (7 steps).
     fn batch() -> Rollouts {
+        batch_shaped(4, 1)
+    }
+
+    /// Seven steps of `od` observations and `ad` actions ending as: continues, continues,
+    /// terminated, cut, terminated, continues, cut.
+    fn batch_shaped(od: usize, ad: usize) -> Rollouts {
         use Boundary::{Continues, Cut, Terminated};
         Rollouts {
-            obs_dim: 4,
-            act_dim: 1,
-            obs: (0..28).map(|i| (i % 5) as f32 - 2.0).collect(),
-            acts: (0..7).map(|i| i as f32 / 7.0).collect(),
+            obs_dim: od,
+            act_dim: ad,
+            obs: (0..7 * od).map(|i| (i % 5) as f32 - 2.0).collect(),
+            acts: (0..7 * ad).map(|i| i as f32 / (7 * ad) as f32).collect(),
             rewards: vec![0.0; 7],
             boundaries: vec![
                 Continues,
@@ -817,7 +851,7 @@ mod tests {
                 Continues,
                 Cut(1),
             ],
-            cut_obs: vec![0.0; 8],
+            cut_obs: vec![0.0; 2 * od],
             finished: Vec::new(),
             physics_seconds: 0.0,
         }
@@ -1143,23 +1177,25 @@ mod tests {
         (0..m.nrows()).find(|&i| (0..m.ncols()).all(|j| m[(i, j)].to_bits() == row[j].to_bits()))
     }
 
-    /// Raw `(s, a)` of the pairs `rows` picked from `obs` and `acts`; a row past the pairs (an
-    /// absorbing one) is the zero state and action.
-    fn gathered(obs: &[f32], acts: &[f32], rows: &[usize], od: usize) -> (Mat<f32>, Mat<f32>) {
-        let n = acts.len();
-        let o = Mat::from_fn(rows.len(), od, |r, j| {
-            if rows[r] < n {
-                obs[rows[r] * od + j]
-            } else {
-                0.0
-            }
-        });
-        let a = Mat::from_fn(
-            rows.len(),
-            1,
-            |r, _| if rows[r] < n { acts[rows[r]] } else { 0.0 },
-        );
-        (o, a)
+    /// Raw `(s, a)` of the pairs `rows` picked from `obs` and `acts` (`od` and `ad` wide); a row
+    /// past the pairs (an absorbing one) is the zero state and action.
+    fn gathered(
+        obs: &[f32],
+        acts: &[f32],
+        rows: &[usize],
+        (od, ad): (usize, usize),
+    ) -> (Mat<f32>, Mat<f32>) {
+        let n = acts.len() / ad;
+        let pick = |values: &[f32], width: usize| {
+            Mat::from_fn(rows.len(), width, |r, j| {
+                if rows[r] < n {
+                    values[rows[r] * width + j]
+                } else {
+                    0.0
+                }
+            })
+        };
+        (pick(obs, od), pick(acts, ad))
     }
 
     /// `reward_updates` updates, each of `minibatch` rows per side: policy rows drawn from the
@@ -1170,16 +1206,24 @@ mod tests {
     /// returns the last update's statistics.
     #[test]
     fn every_reward_update_gets_matching_rows_and_log_probabilities() {
-        let mut learner = learner(Recorder::default(), [true, false, true], true);
+        // The swimmer has two actions, so that an action's index within its row counts.
+        for task in ["cartpole", "swimmer"] {
+            check_reward_updates(task);
+        }
+    }
+
+    fn check_reward_updates(task: &'static str) {
+        let mut learner = learner_on(task, Recorder::default(), [true, false, true], true);
+        let (od, ad) = (learner.expert.obs_dim, learner.expert.act_dim);
         // A density unlike the policy, with observation statistics of its own.
         let mut density = learner.snapshot();
         density.policy.log_std_mut()[0] = -1.0;
-        density.obs_normalizer = Normalizer::new(4, NormalizerConfig::default());
+        density.obs_normalizer = Normalizer::new(od, NormalizerConfig::default());
         density
             .obs_normalizer
-            .update(Mat::from_fn(3, 4, |i, j| (i * 4 + j) as f32).as_ref());
+            .update(Mat::from_fn(3, od, |i, j| (i * od + j) as f32).as_ref());
         learner.set_demo_density(density.clone()).unwrap();
-        let batch = batch();
+        let batch = batch_shaped(od, ad);
         let inputs = learner.policy_inputs(&batch);
         let stats = learner.update_reward_model(&batch, inputs.as_ref());
         let (mb, updates) = (learner.config.minibatch, learner.config.reward_updates);
@@ -1189,7 +1233,7 @@ mod tests {
         let mut expert_raw = learner.expert_raw.clone();
         learner
             .input_normalizer
-            .normalize(expert_raw.as_mut().subcols_mut(0, 5));
+            .normalize(expert_raw.as_mut().subcols_mut(0, od + ad));
         let log_prob = |snapshot: &PolicySnapshot, (obs, act): (Mat<f32>, Mat<f32>)| {
             let mut obs = obs;
             snapshot.obs_normalizer.normalize(obs.as_mut());
@@ -1205,7 +1249,7 @@ mod tests {
             let rows_of = |side: &Mat<f32>, from: MatRef<'_, f32>| -> Vec<usize> {
                 (0..mb)
                     .map(|r| {
-                        let row: Vec<f32> = (0..6).map(|j| side[(r, j)]).collect();
+                        let row: Vec<f32> = (0..od + ad + 1).map(|j| side[(r, j)]).collect();
                         find_row(from, &row).expect("a row of the batch")
                     })
                     .collect()
@@ -1213,8 +1257,8 @@ mod tests {
             let p = rows_of(&update.policy, inputs.as_ref());
             let e = rows_of(&update.expert, expert_raw.as_ref());
             absorbing_rows += p.iter().filter(|&&i| i >= batch.len()).count();
-            let p_pairs = || gathered(&batch.obs, &batch.acts, &p, 4);
-            let e_pairs = || gathered(&learner.expert.obs, &learner.expert.acts, &e, 4);
+            let p_pairs = || gathered(&batch.obs, &batch.acts, &p, (od, ad));
+            let e_pairs = || gathered(&learner.expert.obs, &learner.expert.acts, &e, (od, ad));
             let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(
                 bits(&update.policy_log_prob),
@@ -1231,7 +1275,45 @@ mod tests {
         }
         assert!(
             absorbing_rows > 0,
-            "no absorbing row drawn in {updates} updates"
+            "{task}: no absorbing row drawn in {updates} updates"
         );
+    }
+
+    /// One iteration's time, split into its parts: each part is positive, they add up to no
+    /// more than the iteration's own wall time (they are consecutive laps of one clock, and the
+    /// physics is part of the collection lap), and the reward-model statistics carry the mean
+    /// of the relabelled rewards (a model that pays 0.25 for every step).
+    #[test]
+    fn an_iteration_s_time_parts_fit_in_its_wall_time_and_its_mean_reward_is_the_rewards() {
+        struct Quarter;
+        impl RewardModel for Quarter {
+            fn name(&self) -> &'static str {
+                "quarter"
+            }
+            fn update(&mut self, _: &RewardBatch<'_>) -> RewardModelStats {
+                RewardModelStats::default()
+            }
+            fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+                vec![0.25; inputs.nrows()]
+            }
+        }
+        let mut learner = learner(Quarter, [true, false, true], false);
+        let start = std::time::Instant::now();
+        let report = learner.train_iteration().unwrap();
+        let wall = start.elapsed().as_secs_f64();
+        let t = learner.time_spent().unwrap();
+        let parts = [
+            ("physics", t.physics),
+            ("policy", t.policy),
+            ("reward_model", t.reward_model),
+            ("relabel", t.relabel),
+            ("trpo", t.trpo),
+        ];
+        for (name, seconds) in parts {
+            assert!(seconds > 0.0, "{name}: {seconds} s");
+        }
+        let sum: f64 = parts.iter().map(|(_, s)| s).sum();
+        assert!(sum <= wall, "parts {sum} s, wall {wall} s: {t:?}");
+        assert_eq!(report.reward_model.unwrap().mean_reward, 0.25);
     }
 }
