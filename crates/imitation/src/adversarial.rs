@@ -1282,7 +1282,8 @@ mod tests {
     /// One iteration's time, split into its parts: each part is positive, they add up to no
     /// more than the iteration's own wall time (they are consecutive laps of one clock, and the
     /// physics is part of the collection lap), and the reward-model statistics carry the mean
-    /// of the relabelled rewards (a model that pays 0.25 for every step).
+    /// of the relabelled rewards (a model that pays 0.25 for every step) and the training return
+    /// the mean of the finished episodes' true returns.
     #[test]
     fn an_iteration_s_time_parts_fit_in_its_wall_time_and_its_mean_reward_is_the_rewards() {
         struct Quarter;
@@ -1297,11 +1298,11 @@ mod tests {
                 vec![0.25; inputs.nrows()]
             }
         }
-        let mut learner = learner(Quarter, [true, false, true], false);
+        let mut one = learner(Quarter, [true, false, true], false);
         let start = std::time::Instant::now();
-        let report = learner.train_iteration().unwrap();
+        let report = one.train_iteration().unwrap();
         let wall = start.elapsed().as_secs_f64();
-        let t = learner.time_spent().unwrap();
+        let t = one.time_spent().unwrap();
         let parts = [
             ("physics", t.physics),
             ("policy", t.policy),
@@ -1315,5 +1316,21 @@ mod tests {
         let sum: f64 = parts.iter().map(|(_, s)| s).sum();
         assert!(sum <= wall, "parts {sum} s, wall {wall} s: {t:?}");
         assert_eq!(report.reward_model.unwrap().mean_reward, 0.25);
+        // The training return is the mean return of the episodes the iteration finished: those
+        // of the same first collection by a twin learner.
+        let mut twin = learner(Quarter, [true, false, true], false);
+        let batch = collect(
+            &mut twin.envs,
+            &twin.agent.policy,
+            &twin.agent.obs_normalizer,
+            twin.steps_per_env,
+            false,
+            &mut twin.rng,
+        )
+        .unwrap();
+        let returns: Vec<f64> = batch.finished.iter().map(|e| e.episode_return).collect();
+        assert!(returns.len() >= 2, "{returns:?}");
+        let mean = returns.iter().sum::<f64>() / returns.len() as f64;
+        assert_eq!(report.train_return, Some(mean));
     }
 }
