@@ -25,6 +25,7 @@ fn models(d: usize) -> Vec<(&'static str, Box<dyn RewardModel>)> {
             Box::new(ebgail::EnergyModel::new(
                 d,
                 &ebgail::EbGailConfig::for_family(family),
+                ebgail::RewardMap::SoftHinge,
                 0,
             )),
         ),
@@ -33,6 +34,7 @@ fn models(d: usize) -> Vec<(&'static str, Box<dyn RewardModel>)> {
             Box::new(gail::Discriminator::new(
                 d,
                 &gail::GailConfig::for_family(family),
+                gail::RewardMap::PositiveNegLogD,
                 0,
             )),
         ),
@@ -41,6 +43,7 @@ fn models(d: usize) -> Vec<(&'static str, Box<dyn RewardModel>)> {
             Box::new(gcl::CostModel::new(
                 d,
                 &gcl::GclConfig::for_family(family),
+                gcl::RewardMap::BatchShifted,
                 0,
             )),
         ),

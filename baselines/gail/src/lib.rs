@@ -64,10 +64,29 @@ pub enum RewardForm {
     Logit,
 }
 
+/// The reward a [`Discriminator`] gives: a [`RewardForm`] other than `Auto`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RewardMap {
+    /// `r = -log D = softplus(-z)`.
+    PositiveNegLogD,
+    /// `r = log(1 - D) = -softplus(z)`.
+    LogOneMinusD,
+    /// `r = -z`.
+    Logit,
+}
+
 impl AutoRewardForm for RewardForm {
-    const AUTO: Self = RewardForm::Auto;
-    const PAYS_FOR_ENDING: Self = RewardForm::LogOneMinusD;
-    const PAYS_FOR_LIVING: Self = RewardForm::PositiveNegLogD;
+    type Map = RewardMap;
+    fn fixed(self) -> Option<RewardMap> {
+        match self {
+            RewardForm::Auto => None,
+            RewardForm::PositiveNegLogD => Some(RewardMap::PositiveNegLogD),
+            RewardForm::LogOneMinusD => Some(RewardMap::LogOneMinusD),
+            RewardForm::Logit => Some(RewardMap::Logit),
+        }
+    }
+    const PAYS_FOR_ENDING: RewardMap = RewardMap::LogOneMinusD;
+    const PAYS_FOR_LIVING: RewardMap = RewardMap::PositiveNegLogD;
 }
 
 /// GAIL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
@@ -111,43 +130,53 @@ impl RewardModelConfig for GailConfig {
         &self.adversarial
     }
 
-    fn reward_form_mut(&mut self) -> &mut RewardForm {
-        &mut self.reward
+    fn reward_form(&self) -> RewardForm {
+        self.reward
     }
 
-    fn build_model(&self, dim: usize, seed: u64) -> Result<Discriminator, ConfigError> {
-        Discriminator::try_new(dim, self, seed)
+    fn build_model(
+        &self,
+        dim: usize,
+        reward: RewardMap,
+        seed: u64,
+    ) -> Result<Discriminator, ConfigError> {
+        Discriminator::try_new(dim, self, reward, seed)
     }
 }
 
 /// The logistic discriminator and its cross-entropy training.
 pub struct Discriminator {
     net: MlpTrainer,
-    form: RewardForm,
+    form: RewardMap,
     /// Buffers of `update` (stacked inputs, output gradient), reused across steps.
     x: Mat<f32>,
     d_z: Mat<f32>,
 }
 
 impl Discriminator {
-    /// A fresh discriminator for normalised `(s, a)` rows of width `dim`. `config.reward` must
-    /// be resolved ([`RewardForm::Auto`] is treated as [`RewardForm::PositiveNegLogD`]; [`gail`]
-    /// resolves it).
+    /// A fresh discriminator for normalised `(s, a)` rows of width `dim` that rewards the
+    /// policy by `reward` (`config.reward` resolved; [`gail`] resolves it).
     ///
     /// # Panics
     /// If `config` is unusable ([`Discriminator::try_new`] says why).
-    pub fn new(dim: usize, config: &GailConfig, seed: u64) -> Self {
-        Self::try_new(dim, config, seed).unwrap_or_else(|e| panic!("Discriminator::new: {e}"))
+    pub fn new(dim: usize, config: &GailConfig, reward: RewardMap, seed: u64) -> Self {
+        Self::try_new(dim, config, reward, seed)
+            .unwrap_or_else(|e| panic!("Discriminator::new: {e}"))
     }
 
     /// [`Discriminator::new`] for a config that may be unusable.
     ///
     /// # Errors
     /// [`ConfigError`] naming `hidden` or `lr`, or `dim` if it is 0.
-    pub fn try_new(dim: usize, config: &GailConfig, seed: u64) -> Result<Self, ConfigError> {
+    pub fn try_new(
+        dim: usize,
+        config: &GailConfig,
+        reward: RewardMap,
+        seed: u64,
+    ) -> Result<Self, ConfigError> {
         Ok(Self {
             net: imitation::reward_network(dim, &config.hidden, 1, config.lr, seed)?,
-            form: config.reward,
+            form: reward,
             x: Mat::new(),
             d_z: Mat::new(),
         })
@@ -159,8 +188,8 @@ impl Discriminator {
         (0..z.nrows()).map(|i| z[(i, 0)]).collect()
     }
 
-    /// How `D` becomes the reward ([`gail`] resolves [`RewardForm::Auto`]).
-    pub fn reward_form(&self) -> RewardForm {
+    /// How `D` becomes the reward.
+    pub fn reward_map(&self) -> RewardMap {
         self.form
     }
 
@@ -206,11 +235,9 @@ impl RewardModel for Discriminator {
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         let logits = self.logits_policy_is_high(inputs);
         match self.form {
-            RewardForm::PositiveNegLogD | RewardForm::Auto => {
-                logits.iter().map(|&z| softplus(-z)).collect()
-            }
-            RewardForm::LogOneMinusD => logits.iter().map(|&z| -softplus(z)).collect(),
-            RewardForm::Logit => logits.iter().map(|&z| -z).collect(),
+            RewardMap::PositiveNegLogD => logits.iter().map(|&z| softplus(-z)).collect(),
+            RewardMap::LogOneMinusD => logits.iter().map(|&z| -softplus(z)).collect(),
+            RewardMap::Logit => logits.iter().map(|&z| -z).collect(),
         }
     }
 }
@@ -224,7 +251,7 @@ pub type Gail = Adversarial<Discriminator>;
 /// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names it) or
 /// demonstrations without pairs.
 pub fn gail(config: &GailConfig, ctx: &LearnerContext) -> Result<Gail, LearnerError> {
-    imitation::adversarial_learner(config, ctx).map(|(learner, _)| learner)
+    imitation::adversarial_learner(config, ctx)
 }
 
 // ---- math helpers ----------------------------------------------------------------------------
@@ -298,7 +325,7 @@ mod tests {
     fn update_reports_the_loss_and_scores_of_its_batch() {
         let config = GailConfig::for_family(TaskFamily::Basic);
         let (expert, policy) = batches(64, 5, 3);
-        let mut d = Discriminator::new(5, &config, 4);
+        let mut d = Discriminator::new(5, &config, RewardMap::PositiveNegLogD, 4);
         let logp = vec![0.0f32; 64];
         for _ in 0..20 {
             let loss = d.loss(expert.as_ref(), policy.as_ref());
@@ -321,7 +348,7 @@ mod tests {
     fn discriminator_loss_decreases_and_scores_the_policy_higher() {
         let config = GailConfig::for_family(TaskFamily::Basic);
         let (expert, policy) = batches(64, 5, 1);
-        let mut d = Discriminator::new(5, &config, 2);
+        let mut d = Discriminator::new(5, &config, RewardMap::PositiveNegLogD, 2);
         let before = d.loss(expert.as_ref(), policy.as_ref());
         let logp = vec![0.0f32; 64];
         let mut stats = RewardModelStats::default();
@@ -344,9 +371,9 @@ mod tests {
         );
         // Every reward form ranks expert-like pairs above policy-like pairs.
         for form in [
-            RewardForm::PositiveNegLogD,
-            RewardForm::LogOneMinusD,
-            RewardForm::Logit,
+            RewardMap::PositiveNegLogD,
+            RewardMap::LogOneMinusD,
+            RewardMap::Logit,
         ] {
             d.form = form;
             let r_e = mean(&d.reward(expert.as_ref()));
@@ -361,7 +388,7 @@ mod tests {
     fn each_reward_form_maps_known_logits_to_its_reward() {
         let config = GailConfig::for_family(TaskFamily::Basic);
         let net = nn::Mlp::from_parts(vec![2, 1], Activation::Tanh, vec![1.0, 0.0, 0.0]).unwrap();
-        let mut d = Discriminator::new(2, &config, 0);
+        let mut d = Discriminator::new(2, &config, RewardMap::PositiveNegLogD, 0);
         d.net = MlpTrainer::from_net(net, config.lr).unwrap();
         let x = Mat::from_fn(3, 2, |i, j| if j == 0 { [-3.0, 0.0, 2.0][i] } else { 5.0 });
         let z = [-3.0f64, 0.0, 2.0];
@@ -381,10 +408,9 @@ mod tests {
             "D",
         );
         for (form, want) in [
-            (RewardForm::PositiveNegLogD, z.map(|z| softplus(-z))),
-            (RewardForm::Auto, z.map(|z| softplus(-z))),
-            (RewardForm::LogOneMinusD, z.map(|z| -softplus(z))),
-            (RewardForm::Logit, z.map(|z| -z)),
+            (RewardMap::PositiveNegLogD, z.map(|z| softplus(-z))),
+            (RewardMap::LogOneMinusD, z.map(|z| -softplus(z))),
+            (RewardMap::Logit, z.map(|z| -z)),
         ] {
             d.form = form;
             close(d.reward(x.as_ref()), want, &format!("{form:?}"));
@@ -435,12 +461,9 @@ mod tests {
     #[test]
     fn logit_reward_is_the_sum_of_the_two_log_rewards() {
         let with = |reward| {
-            let config = GailConfig {
-                reward,
-                ..GailConfig::for_family(TaskFamily::Basic)
-            };
+            let config = GailConfig::for_family(TaskFamily::Basic);
             let (expert, policy) = batches(64, 3, 3);
-            let mut d = Discriminator::new(3, &config, 4);
+            let mut d = Discriminator::new(3, &config, reward, 4);
             let logp = vec![0.0f32; 64];
             d.update(&RewardBatch {
                 policy: policy.as_ref(),
@@ -454,9 +477,9 @@ mod tests {
             d.reward(both.as_ref())
         };
         let (positive, negative, logit) = (
-            with(RewardForm::PositiveNegLogD),
-            with(RewardForm::LogOneMinusD),
-            with(RewardForm::Logit),
+            with(RewardMap::PositiveNegLogD),
+            with(RewardMap::LogOneMinusD),
+            with(RewardMap::Logit),
         );
         for i in 0..logit.len() {
             assert!(
@@ -496,7 +519,7 @@ mod tests {
             edit(&mut config);
             assert_eq!(config.validate().unwrap_err().field, field);
             assert_eq!(
-                Discriminator::try_new(5, &config, 0).is_err(),
+                Discriminator::try_new(5, &config, RewardMap::Logit, 0).is_err(),
                 !field.contains('.')
             );
         }
@@ -521,8 +544,8 @@ mod tests {
     fn auto_pays_for_ending_only_where_the_demonstrations_terminate() {
         let config = AdversarialConfig::for_family(TaskFamily::Basic);
         let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
-        assert_eq!(resolve([true, true, false]), RewardForm::LogOneMinusD);
-        assert_eq!(resolve([true, false, false]), RewardForm::PositiveNegLogD);
-        assert_eq!(resolve([false; 3]), RewardForm::PositiveNegLogD);
+        assert_eq!(resolve([true, true, false]), RewardMap::LogOneMinusD);
+        assert_eq!(resolve([true, false, false]), RewardMap::PositiveNegLogD);
+        assert_eq!(resolve([false; 3]), RewardMap::PositiveNegLogD);
     }
 }

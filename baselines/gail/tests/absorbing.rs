@@ -2,7 +2,7 @@
 //! default with every number as before the option existed, and with them `Auto` takes the
 //! reward form for demonstrations that do not terminate.
 
-use gail::{GailConfig, RewardForm, gail};
+use gail::{GailConfig, RewardForm, RewardMap, gail};
 use imitation::Learner;
 use testkit::{committed_expert_context, fingerprint};
 
@@ -54,10 +54,10 @@ fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_term
     assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
     let mut config = GailConfig::for_family(ctx.spec.family);
     assert_eq!(config.reward, RewardForm::Auto);
-    let form = |config: &GailConfig| gail(config, &ctx).unwrap().reward_model().reward_form();
-    assert_eq!(form(&config), RewardForm::LogOneMinusD);
+    let form = |config: &GailConfig| gail(config, &ctx).unwrap().reward_model().reward_map();
+    assert_eq!(form(&config), RewardMap::LogOneMinusD);
     config.adversarial.absorbing = true;
-    assert_eq!(form(&config), RewardForm::PositiveNegLogD);
+    assert_eq!(form(&config), RewardMap::PositiveNegLogD);
 }
 
 /// Mountain car with the positive `-log D`, learned from 4 demonstrations (seed 7): with

@@ -83,10 +83,29 @@ pub enum RewardForm {
     NegCost,
 }
 
+/// The reward a [`CostModel`] gives: a [`RewardForm`] other than `Auto`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RewardMap {
+    /// `r = max c - c` over the relabelled batch.
+    BatchShifted,
+    /// `r = min c - c` over the relabelled batch.
+    BatchShiftedDown,
+    /// `r = -c`.
+    NegCost,
+}
+
 impl AutoRewardForm for RewardForm {
-    const AUTO: Self = RewardForm::Auto;
-    const PAYS_FOR_ENDING: Self = RewardForm::BatchShiftedDown;
-    const PAYS_FOR_LIVING: Self = RewardForm::BatchShifted;
+    type Map = RewardMap;
+    fn fixed(self) -> Option<RewardMap> {
+        match self {
+            RewardForm::Auto => None,
+            RewardForm::BatchShifted => Some(RewardMap::BatchShifted),
+            RewardForm::BatchShiftedDown => Some(RewardMap::BatchShiftedDown),
+            RewardForm::NegCost => Some(RewardMap::NegCost),
+        }
+    }
+    const PAYS_FOR_ENDING: RewardMap = RewardMap::BatchShiftedDown;
+    const PAYS_FOR_LIVING: RewardMap = RewardMap::BatchShifted;
 }
 
 /// What stands for the demonstrations' own density `q_demo(a|s)` in the sampling density
@@ -170,43 +189,52 @@ impl RewardModelConfig for GclConfig {
         &self.adversarial
     }
 
-    fn reward_form_mut(&mut self) -> &mut RewardForm {
-        &mut self.reward
+    fn reward_form(&self) -> RewardForm {
+        self.reward
     }
 
-    fn build_model(&self, dim: usize, seed: u64) -> Result<CostModel, ConfigError> {
-        CostModel::try_new(dim, self, seed)
+    fn build_model(
+        &self,
+        dim: usize,
+        reward: RewardMap,
+        seed: u64,
+    ) -> Result<CostModel, ConfigError> {
+        CostModel::try_new(dim, self, reward, seed)
     }
 }
 
 /// The cost network `c(s, a)` and its maximum-entropy IRL training.
 pub struct CostModel {
     net: MlpTrainer,
-    form: RewardForm,
+    form: RewardMap,
     objective: CostObjective,
     /// Both sides of the last update, stacked; kept so that same-sized updates do not allocate.
     x: Mat<f32>,
 }
 
 impl CostModel {
-    /// A fresh cost network for normalised `(s, a)` rows of width `dim`. `config.reward` must
-    /// be resolved ([`RewardForm::Auto`] is treated as [`RewardForm::BatchShifted`]; [`gcl`]
-    /// resolves it).
+    /// A fresh cost network for normalised `(s, a)` rows of width `dim` that rewards the policy
+    /// by `reward` (`config.reward` resolved; [`gcl`] resolves it).
     ///
     /// # Panics
     /// If `config` is unusable ([`CostModel::try_new`] says why).
-    pub fn new(dim: usize, config: &GclConfig, seed: u64) -> Self {
-        Self::try_new(dim, config, seed).unwrap_or_else(|e| panic!("CostModel::new: {e}"))
+    pub fn new(dim: usize, config: &GclConfig, reward: RewardMap, seed: u64) -> Self {
+        Self::try_new(dim, config, reward, seed).unwrap_or_else(|e| panic!("CostModel::new: {e}"))
     }
 
     /// [`CostModel::new`] for a config that may be unusable.
     ///
     /// # Errors
     /// [`ConfigError`] naming `hidden` or `lr`, or `dim` if it is 0.
-    pub fn try_new(dim: usize, config: &GclConfig, seed: u64) -> Result<Self, ConfigError> {
+    pub fn try_new(
+        dim: usize,
+        config: &GclConfig,
+        reward: RewardMap,
+        seed: u64,
+    ) -> Result<Self, ConfigError> {
         Ok(Self {
             net: imitation::reward_network(dim, &config.hidden, 1, config.lr, seed)?,
-            form: config.reward,
+            form: reward,
             objective: config.objective,
             x: Mat::new(),
         })
@@ -218,8 +246,8 @@ impl CostModel {
         (0..c.nrows()).map(|i| c[(i, 0)]).collect()
     }
 
-    /// How the cost becomes the reward ([`gcl`] resolves [`RewardForm::Auto`]).
-    pub fn reward_form(&self) -> RewardForm {
+    /// How the cost becomes the reward.
+    pub fn reward_map(&self) -> RewardMap {
         self.form
     }
 
@@ -285,12 +313,12 @@ impl RewardModel for CostModel {
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         let costs = self.cost(inputs);
         match self.form {
-            RewardForm::NegCost => costs.iter().map(|&c| -c).collect(),
-            RewardForm::BatchShiftedDown => {
+            RewardMap::NegCost => costs.iter().map(|&c| -c).collect(),
+            RewardMap::BatchShiftedDown => {
                 let bottom = costs.iter().copied().fold(f32::INFINITY, f32::min);
                 costs.iter().map(|&c| bottom - c).collect()
             }
-            RewardForm::BatchShifted | RewardForm::Auto => {
+            RewardMap::BatchShifted => {
                 let top = costs.iter().copied().fold(f32::NEG_INFINITY, f32::max);
                 costs.iter().map(|&c| top - c).collect()
             }
@@ -308,7 +336,7 @@ pub type Gcl = Adversarial<CostModel>;
 /// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names it) or
 /// demonstrations without pairs (or too few to fit BC's density).
 pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError> {
-    let (mut learner, config) = imitation::adversarial_learner(config, ctx)?;
+    let mut learner = imitation::adversarial_learner(config, ctx)?;
     if config.demo_density == DemoDensity::BehaviouralCloning {
         let cloned = bc::fit(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
         learner.set_demo_density(cloned)?;
@@ -480,7 +508,7 @@ mod tests {
             objective: CostObjective::Logistic,
             ..GclConfig::for_family(TaskFamily::Basic)
         };
-        let mut model = CostModel::new(3, &config, 4);
+        let mut model = CostModel::new(3, &config, RewardMap::BatchShifted, 4);
         let (expert, policy) = batches(64, 3, 9);
         let log_pi = vec![-1.0f32; 64];
         let batch = RewardBatch {
@@ -532,7 +560,7 @@ mod tests {
             expert_log_prob: &logp,
             demo_log_prob: None,
         };
-        let mut model = CostModel::new(5, &config, 2);
+        let mut model = CostModel::new(5, &config, RewardMap::BatchShifted, 2);
         let before = model.loss(&batch);
         let mut stats = RewardModelStats::default();
         for _ in 0..100 {
@@ -552,9 +580,9 @@ mod tests {
         // Every reward form ranks expert-like pairs above policy-like pairs. The shift is per
         // relabelled batch, so relabel both sides together.
         for form in [
-            RewardForm::NegCost,
-            RewardForm::BatchShifted,
-            RewardForm::BatchShiftedDown,
+            RewardMap::NegCost,
+            RewardMap::BatchShifted,
+            RewardMap::BatchShiftedDown,
         ] {
             model.form = form;
             let r = model.reward(batch.stacked().as_ref());
@@ -571,21 +599,16 @@ mod tests {
     fn each_reward_form_maps_known_costs_to_its_reward() {
         let config = GclConfig::for_family(TaskFamily::Basic);
         let net = nn::Mlp::from_parts(vec![2, 1], Activation::Tanh, vec![1.0, 0.0, 0.0]).unwrap();
-        let mut model = CostModel::new(2, &config, 0);
+        let mut model = CostModel::new(2, &config, RewardMap::BatchShifted, 0);
         model.net = MlpTrainer::from_net(net, config.lr).unwrap();
         let x = Mat::from_fn(3, 2, |i, j| if j == 0 { [-1.0, 0.5, 2.0][i] } else { 3.0 });
         assert_eq!(model.cost(x.as_ref()), [-1.0, 0.5, 2.0]);
         let first_two = x.as_ref().subrows(0, 2);
         for (form, all, two) in [
-            (RewardForm::NegCost, vec![1.0, -0.5, -2.0], vec![1.0, -0.5]),
+            (RewardMap::NegCost, vec![1.0, -0.5, -2.0], vec![1.0, -0.5]),
+            (RewardMap::BatchShifted, vec![3.0, 1.5, 0.0], vec![1.5, 0.0]),
             (
-                RewardForm::BatchShifted,
-                vec![3.0, 1.5, 0.0],
-                vec![1.5, 0.0],
-            ),
-            (RewardForm::Auto, vec![3.0, 1.5, 0.0], vec![1.5, 0.0]),
-            (
-                RewardForm::BatchShiftedDown,
+                RewardMap::BatchShiftedDown,
                 vec![0.0, -1.5, -3.0],
                 vec![0.0, -1.5],
             ),
@@ -626,7 +649,7 @@ mod tests {
         };
         let mut gaps = Vec::new();
         for demo in [false, true] {
-            let mut model = CostModel::new(5, &config, 4);
+            let mut model = CostModel::new(5, &config, RewardMap::BatchShifted, 4);
             let share = expert_weight(&model, demo);
             let mut stats = RewardModelStats::default();
             for _ in 0..100 {
@@ -680,7 +703,7 @@ mod tests {
             edit(&mut config);
             assert_eq!(config.validate().unwrap_err().field, field);
             assert_eq!(
-                CostModel::try_new(5, &config, 0).is_err(),
+                CostModel::try_new(5, &config, RewardMap::NegCost, 0).is_err(),
                 !field.contains('.')
             );
         }
@@ -705,8 +728,8 @@ mod tests {
     fn auto_pays_for_ending_only_where_the_demonstrations_terminate() {
         let config = AdversarialConfig::for_family(TaskFamily::Basic);
         let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
-        assert_eq!(resolve([true, true, false]), RewardForm::BatchShiftedDown);
-        assert_eq!(resolve([true, false, false]), RewardForm::BatchShifted);
-        assert_eq!(resolve([false; 3]), RewardForm::BatchShifted);
+        assert_eq!(resolve([true, true, false]), RewardMap::BatchShiftedDown);
+        assert_eq!(resolve([true, false, false]), RewardMap::BatchShifted);
+        assert_eq!(resolve([false; 3]), RewardMap::BatchShifted);
     }
 }

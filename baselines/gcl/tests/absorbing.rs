@@ -2,7 +2,7 @@
 //! default with every number as before the option existed, and with them `Auto` takes the
 //! reward form for demonstrations that do not terminate.
 
-use gcl::{DemoDensity, GclConfig, RewardForm, gcl};
+use gcl::{DemoDensity, GclConfig, RewardForm, RewardMap, gcl};
 use testkit::{committed_expert_context, fingerprint};
 
 /// With absorbing states off (the default), two iterations on cart-pole (whose episodes
@@ -58,8 +58,8 @@ fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_term
         ..GclConfig::for_family(ctx.spec.family)
     };
     assert_eq!(config.reward, RewardForm::Auto);
-    let form = |config: &GclConfig| gcl(config, &ctx).unwrap().reward_model().reward_form();
-    assert_eq!(form(&config), RewardForm::BatchShiftedDown);
+    let form = |config: &GclConfig| gcl(config, &ctx).unwrap().reward_model().reward_map();
+    assert_eq!(form(&config), RewardMap::BatchShiftedDown);
     config.adversarial.absorbing = true;
-    assert_eq!(form(&config), RewardForm::BatchShifted);
+    assert_eq!(form(&config), RewardMap::BatchShifted);
 }

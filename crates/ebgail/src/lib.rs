@@ -75,10 +75,32 @@ pub enum RewardForm {
     SoftHinge,
 }
 
+/// The reward an [`EnergyModel`] gives: a [`RewardForm`] other than `Auto`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RewardMap {
+    /// `r = -D`.
+    Paper,
+    /// `r = m - D`.
+    Shifted,
+    /// `r = [m - D]^+`.
+    Hinge,
+    /// `r = softplus(m - D)`.
+    SoftHinge,
+}
+
 impl AutoRewardForm for RewardForm {
-    const AUTO: Self = RewardForm::Auto;
-    const PAYS_FOR_ENDING: Self = RewardForm::Paper;
-    const PAYS_FOR_LIVING: Self = RewardForm::SoftHinge;
+    type Map = RewardMap;
+    fn fixed(self) -> Option<RewardMap> {
+        match self {
+            RewardForm::Auto => None,
+            RewardForm::Paper => Some(RewardMap::Paper),
+            RewardForm::Shifted => Some(RewardMap::Shifted),
+            RewardForm::Hinge => Some(RewardMap::Hinge),
+            RewardForm::SoftHinge => Some(RewardMap::SoftHinge),
+        }
+    }
+    const PAYS_FOR_ENDING: RewardMap = RewardMap::Paper;
+    const PAYS_FOR_LIVING: RewardMap = RewardMap::SoftHinge;
 }
 
 /// EB-GAIL's hyperparameters; defaults from the paper's Appendix A.2 unless stated.
@@ -125,12 +147,17 @@ impl RewardModelConfig for EbGailConfig {
         &self.adversarial
     }
 
-    fn reward_form_mut(&mut self) -> &mut RewardForm {
-        &mut self.reward
+    fn reward_form(&self) -> RewardForm {
+        self.reward
     }
 
-    fn build_model(&self, dim: usize, seed: u64) -> Result<EnergyModel, ConfigError> {
-        EnergyModel::try_new(dim, self, seed)
+    fn build_model(
+        &self,
+        dim: usize,
+        reward: RewardMap,
+        seed: u64,
+    ) -> Result<EnergyModel, ConfigError> {
+        EnergyModel::try_new(dim, self, reward, seed)
     }
 }
 
@@ -138,7 +165,7 @@ impl RewardModelConfig for EbGailConfig {
 pub struct EnergyModel {
     net: MlpTrainer,
     margin: f32,
-    form: RewardForm,
+    form: RewardMap,
     scratch: Scratch,
 }
 
@@ -170,25 +197,30 @@ impl Default for Scratch {
 }
 
 impl EnergyModel {
-    /// A fresh auto-encoder for inputs of width `dim`. `config.reward` must be resolved
-    /// ([`RewardForm::Auto`] is treated as [`RewardForm::SoftHinge`]; [`ebgail`] resolves it).
+    /// A fresh auto-encoder for inputs of width `dim` that rewards the policy by `reward`
+    /// (`config.reward` resolved; [`ebgail`] resolves it).
     ///
     /// # Panics
     /// If `config` is unusable ([`EnergyModel::try_new`] says why).
-    pub fn new(dim: usize, config: &EbGailConfig, seed: u64) -> Self {
-        Self::try_new(dim, config, seed).unwrap_or_else(|e| panic!("EnergyModel::new: {e}"))
+    pub fn new(dim: usize, config: &EbGailConfig, reward: RewardMap, seed: u64) -> Self {
+        Self::try_new(dim, config, reward, seed).unwrap_or_else(|e| panic!("EnergyModel::new: {e}"))
     }
 
     /// [`EnergyModel::new`] for a config that may be unusable.
     ///
     /// # Errors
     /// [`ConfigError`] naming `hidden`, `lr` or `margin`, or `dim` if it is 0.
-    pub fn try_new(dim: usize, config: &EbGailConfig, seed: u64) -> Result<Self, ConfigError> {
+    pub fn try_new(
+        dim: usize,
+        config: &EbGailConfig,
+        reward: RewardMap,
+        seed: u64,
+    ) -> Result<Self, ConfigError> {
         check::positive("margin", config.margin)?;
         Ok(Self {
             net: imitation::reward_network(dim, &config.hidden, dim, config.lr, seed)?,
             margin: config.margin,
-            form: config.reward,
+            form: reward,
             scratch: Scratch::default(),
         })
     }
@@ -201,8 +233,8 @@ impl EnergyModel {
         energies
     }
 
-    /// How the energy becomes the reward ([`ebgail`] resolves [`RewardForm::Auto`]).
-    pub fn reward_form(&self) -> RewardForm {
+    /// How the energy becomes the reward.
+    pub fn reward_map(&self) -> RewardMap {
         self.form
     }
 
@@ -289,13 +321,13 @@ impl RewardModel for EnergyModel {
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         let energies = self.energy(inputs);
         match self.form {
-            RewardForm::Paper => energies.iter().map(|&d| -d).collect(),
-            RewardForm::Shifted => energies.iter().map(|&d| self.margin - d).collect(),
-            RewardForm::Hinge => energies
+            RewardMap::Paper => energies.iter().map(|&d| -d).collect(),
+            RewardMap::Shifted => energies.iter().map(|&d| self.margin - d).collect(),
+            RewardMap::Hinge => energies
                 .iter()
                 .map(|&d| (self.margin - d).max(0.0))
                 .collect(),
-            RewardForm::SoftHinge | RewardForm::Auto => energies
+            RewardMap::SoftHinge => energies
                 .iter()
                 .map(|&d| softplus_cut_at_20(self.margin - d))
                 .collect(),
@@ -312,7 +344,7 @@ pub type EbGail = Adversarial<EnergyModel>;
 /// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names it) or
 /// demonstrations without pairs.
 pub fn ebgail(config: &EbGailConfig, ctx: &LearnerContext) -> Result<EbGail, LearnerError> {
-    imitation::adversarial_learner(config, ctx).map(|(learner, _)| learner)
+    imitation::adversarial_learner(config, ctx)
 }
 
 /// [`EnergyModel::margin_loss_gradient`] with the buffers of [`Scratch`].
@@ -426,7 +458,7 @@ mod tests {
     #[test]
     fn training_lowers_the_margin_loss_and_separates_expert_from_policy() {
         let config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
-        let mut model = EnergyModel::new(6, &config, 3);
+        let mut model = EnergyModel::new(6, &config, RewardMap::SoftHinge, 3);
         let expert = batch(64, 6, 0.0, 1);
         let policy = batch(64, 6, 2.0, 2);
         let before = model.loss(expert.as_ref(), policy.as_ref());
@@ -443,10 +475,10 @@ mod tests {
         );
         // Every reward form ranks the pairs the other way round.
         for form in [
-            RewardForm::Paper,
-            RewardForm::Shifted,
-            RewardForm::Hinge,
-            RewardForm::SoftHinge,
+            RewardMap::Paper,
+            RewardMap::Shifted,
+            RewardMap::Hinge,
+            RewardMap::SoftHinge,
         ] {
             model.form = form;
             let r_e = mean(&model.reward(expert.as_ref()));
@@ -463,7 +495,7 @@ mod tests {
         let mut config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
         config.hidden = vec![3];
         let zero = nn::Mlp::from_parts(vec![4, 3, 4], Activation::Tanh, vec![0.0; 31]).unwrap();
-        let mut model = EnergyModel::new(4, &config, 0);
+        let mut model = EnergyModel::new(4, &config, RewardMap::SoftHinge, 0);
         model.net = MlpTrainer::from_net(zero, config.lr).unwrap();
         let x = Mat::from_fn(3, 4, |i, j| {
             [
@@ -475,11 +507,10 @@ mod tests {
         assert_eq!(model.energy(x.as_ref()), [5.0, 1.0, 10.0]);
         let soft = |v: f64| (1.0 + v.exp()).ln() as f32;
         for (form, want) in [
-            (RewardForm::Paper, [-5.0, -1.0, -10.0]),
-            (RewardForm::Shifted, [0.0, 4.0, -5.0]),
-            (RewardForm::Hinge, [0.0, 4.0, 0.0]),
-            (RewardForm::SoftHinge, [soft(0.0), soft(4.0), soft(-5.0)]),
-            (RewardForm::Auto, [soft(0.0), soft(4.0), soft(-5.0)]),
+            (RewardMap::Paper, [-5.0, -1.0, -10.0]),
+            (RewardMap::Shifted, [0.0, 4.0, -5.0]),
+            (RewardMap::Hinge, [0.0, 4.0, 0.0]),
+            (RewardMap::SoftHinge, [soft(0.0), soft(4.0), soft(-5.0)]),
         ] {
             model.form = form;
             let got = model.reward(x.as_ref());
@@ -517,7 +548,7 @@ mod tests {
             margin: 1.0,
             ..EbGailConfig::for_family(envs_core::TaskFamily::Basic)
         };
-        let model = EnergyModel::new(4, &config, 0);
+        let model = EnergyModel::new(4, &config, RewardMap::SoftHinge, 0);
         let x = batch(7, 4, 0.0, 5);
         // Reconstruction errors of about 0.2, 0.5 (below the margin) and 2 (above it).
         let scale = [0.2, 0.3, 0.25, 0.2, 0.15, 1.5, 0.0];
@@ -573,9 +604,9 @@ mod tests {
     fn auto_is_the_paper_form_for_terminating_and_the_soft_hinge_for_time_limited_demos() {
         let config = AdversarialConfig::for_family(envs_core::TaskFamily::Basic);
         let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
-        assert_eq!(resolve([true, true, false]), RewardForm::Paper);
-        assert_eq!(resolve([true, false, false]), RewardForm::SoftHinge);
-        assert_eq!(resolve([false; 3]), RewardForm::SoftHinge);
+        assert_eq!(resolve([true, true, false]), RewardMap::Paper);
+        assert_eq!(resolve([true, false, false]), RewardMap::SoftHinge);
+        assert_eq!(resolve([false; 3]), RewardMap::SoftHinge);
     }
 
     #[test]
@@ -608,7 +639,7 @@ mod tests {
             edit(&mut config);
             assert_eq!(config.validate().unwrap_err().field, field);
             assert_eq!(
-                EnergyModel::try_new(4, &config, 0).is_err(),
+                EnergyModel::try_new(4, &config, RewardMap::Paper, 0).is_err(),
                 !field.contains('.')
             );
         }

@@ -2,7 +2,7 @@
 //! default with every number as before the option existed, and with them `Auto` takes the
 //! reward form for demonstrations that do not terminate.
 
-use ebgail::{EbGailConfig, RewardForm, ebgail};
+use ebgail::{EbGailConfig, RewardForm, RewardMap, ebgail};
 use testkit::{committed_expert_context, fingerprint};
 
 /// With absorbing states off (the default), two iterations on cart-pole (whose episodes
@@ -53,8 +53,8 @@ fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_term
     assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
     let mut config = EbGailConfig::for_family(ctx.spec.family);
     assert_eq!(config.reward, RewardForm::Auto);
-    let form = |config: &EbGailConfig| ebgail(config, &ctx).unwrap().reward_model().reward_form();
-    assert_eq!(form(&config), RewardForm::Paper);
+    let form = |config: &EbGailConfig| ebgail(config, &ctx).unwrap().reward_model().reward_map();
+    assert_eq!(form(&config), RewardMap::Paper);
     config.adversarial.absorbing = true;
-    assert_eq!(form(&config), RewardForm::SoftHinge);
+    assert_eq!(form(&config), RewardMap::SoftHinge);
 }

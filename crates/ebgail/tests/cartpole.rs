@@ -2,7 +2,7 @@
 //! budget, and the energy model must separate expert from policy pairs while the policy is
 //! unlike the expert.
 
-use ebgail::{EbGailConfig, RewardForm, ebgail};
+use ebgail::{EbGailConfig, RewardMap, ebgail};
 use imitation::{ActionMode, Learner, evaluate};
 use testkit::committed_expert_context;
 
@@ -65,7 +65,7 @@ fn auto_takes_the_smooth_hinge_for_cartpoles_time_limited_demonstrations() {
     let (ctx, _) = committed_expert_context("cartpole", 4, 7);
     assert!(ctx.demos.episode_terminated.iter().all(|&t| !t));
     let learner = ebgail(&EbGailConfig::for_family(ctx.spec.family), &ctx).unwrap();
-    assert_eq!(learner.reward_model().reward_form(), RewardForm::SoftHinge);
+    assert_eq!(learner.reward_model().reward_map(), RewardMap::SoftHinge);
 }
 
 /// A zero hidden width, from a config file or `--set ebgail.hidden=[100,0]`, is a config error

@@ -217,15 +217,14 @@ impl AdversarialConfig {
         !self.absorbing && demos.mostly_terminated()
     }
 
-    /// `form`, or if it is `Auto` the form [`AdversarialConfig::auto_reward_pays_for_ending`]
-    /// picks for these demonstrations: the one rule GAIL, EB-GAIL and GCL resolve `Auto` by.
-    pub fn resolve_auto<F: AutoRewardForm>(&self, form: F, demos: &Demonstrations) -> F {
-        if form != F::AUTO {
-            form
-        } else if self.auto_reward_pays_for_ending(demos) {
-            F::PAYS_FOR_ENDING
-        } else {
-            F::PAYS_FOR_LIVING
+    /// The reward map of `form`: its own, or if it is `Auto` the one
+    /// [`AdversarialConfig::auto_reward_pays_for_ending`] picks for these demonstrations (the
+    /// one rule GAIL, EB-GAIL and GCL resolve `Auto` by).
+    pub fn resolve_auto<F: AutoRewardForm>(&self, form: F, demos: &Demonstrations) -> F::Map {
+        match form.fixed() {
+            Some(map) => map,
+            None if self.auto_reward_pays_for_ending(demos) => F::PAYS_FOR_ENDING,
+            None => F::PAYS_FOR_LIVING,
         }
     }
 
@@ -251,15 +250,19 @@ impl AdversarialConfig {
     }
 }
 
-/// A reward model's choice of reward form, whose `Auto` variant
-/// [`AdversarialConfig::resolve_auto`] resolves from the demonstrations.
+/// A reward model's choice of reward form as its config states it: one of the model's reward
+/// maps, or `Auto`, which [`AdversarialConfig::resolve_auto`] resolves from the
+/// demonstrations. A model holds a [`AutoRewardForm::Map`], which has no `Auto`, so an
+/// unresolved form cannot reach it.
 pub trait AutoRewardForm: Copy + PartialEq {
-    /// The variant to resolve.
-    const AUTO: Self;
+    /// The reward maps a model can apply: every form but `Auto`.
+    type Map: Copy + PartialEq + std::fmt::Debug;
+    /// The map this form names, `None` for `Auto`.
+    fn fixed(self) -> Option<Self::Map>;
     /// What `Auto` becomes where ending episodes should pay: a never-positive reward.
-    const PAYS_FOR_ENDING: Self;
+    const PAYS_FOR_ENDING: Self::Map;
     /// What `Auto` becomes elsewhere: a never-negative reward, so staying alive never costs.
-    const PAYS_FOR_LIVING: Self;
+    const PAYS_FOR_LIVING: Self::Map;
 }
 
 /// An adversarial imitation learner: the shared loop around one [`RewardModel`].
@@ -940,19 +943,30 @@ mod tests {
         );
     }
 
-    /// A stand-in for a reward model's form enum.
+    /// A stand-in for a reward model's form enum and its maps.
     #[derive(Clone, Copy, Debug, PartialEq)]
     enum Form {
         Auto,
+        Fixed(Map),
+    }
+
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    enum Map {
         Ending,
         Living,
         Other,
     }
 
     impl AutoRewardForm for Form {
-        const AUTO: Self = Form::Auto;
-        const PAYS_FOR_ENDING: Self = Form::Ending;
-        const PAYS_FOR_LIVING: Self = Form::Living;
+        type Map = Map;
+        fn fixed(self) -> Option<Map> {
+            match self {
+                Form::Auto => None,
+                Form::Fixed(map) => Some(map),
+            }
+        }
+        const PAYS_FOR_ENDING: Map = Map::Ending;
+        const PAYS_FOR_LIVING: Map = Map::Living;
     }
 
     /// `Auto` takes the form that pays for ending where most demonstrations terminate (2 of 3)
@@ -968,14 +982,14 @@ mod tests {
         let terminating = demos([true, true, false]);
         let time_limited = demos([true, false, false]);
         let never = demos([false; 3]);
-        assert_eq!(off.resolve_auto(Form::Auto, &terminating), Form::Ending);
-        assert_eq!(off.resolve_auto(Form::Auto, &time_limited), Form::Living);
-        assert_eq!(off.resolve_auto(Form::Auto, &never), Form::Living);
-        assert_eq!(on.resolve_auto(Form::Auto, &terminating), Form::Living);
-        for form in [Form::Ending, Form::Living, Form::Other] {
+        assert_eq!(off.resolve_auto(Form::Auto, &terminating), Map::Ending);
+        assert_eq!(off.resolve_auto(Form::Auto, &time_limited), Map::Living);
+        assert_eq!(off.resolve_auto(Form::Auto, &never), Map::Living);
+        assert_eq!(on.resolve_auto(Form::Auto, &terminating), Map::Living);
+        for map in [Map::Ending, Map::Living, Map::Other] {
             for demos in [&terminating, &never] {
-                assert_eq!(off.resolve_auto(form, demos), form);
-                assert_eq!(on.resolve_auto(form, demos), form);
+                assert_eq!(off.resolve_auto(Form::Fixed(map), demos), map);
+                assert_eq!(on.resolve_auto(Form::Fixed(map), demos), map);
             }
         }
     }

@@ -42,7 +42,7 @@ pub fn check_network(hidden: &[usize], lr: f32) -> Result<(), ConfigError> {
 }
 
 /// The config of a reward model, as the shared builder [`adversarial_learner`] needs it.
-pub trait RewardModelConfig: Clone {
+pub trait RewardModelConfig {
     /// How the model's output becomes the policy's reward.
     type Form: AutoRewardForm;
     /// The model this config builds.
@@ -59,14 +59,20 @@ pub trait RewardModelConfig: Clone {
     /// The adversarial loop's settings.
     fn adversarial(&self) -> &AdversarialConfig;
 
-    /// The reward form, which the builder resolves from `Auto`.
-    fn reward_form_mut(&mut self) -> &mut Self::Form;
+    /// The reward form as configured, which the builder resolves if it is `Auto`.
+    fn reward_form(&self) -> Self::Form;
 
-    /// A fresh model over rows of width `dim`, its weights seeded with `seed`.
+    /// A fresh model over rows of width `dim` that applies `reward`, its weights seeded with
+    /// `seed`.
     ///
     /// # Errors
     /// [`ConfigError`] naming the field that makes it unbuildable.
-    fn build_model(&self, dim: usize, seed: u64) -> Result<Self::Model, ConfigError>;
+    fn build_model(
+        &self,
+        dim: usize,
+        reward: <Self::Form as AutoRewardForm>::Map,
+        seed: u64,
+    ) -> Result<Self::Model, ConfigError>;
 
     /// Checks every field, naming the first one outside its range (`adversarial.*` for the
     /// loop's and `adversarial.trpo.*` for the policy step's). The builder calls it; a harness
@@ -82,9 +88,9 @@ pub trait RewardModelConfig: Clone {
     }
 }
 
-/// The adversarial learner of `config` for `ctx`, and the config as it was used (its reward
-/// form resolved from the demonstrations, [`AdversarialConfig::resolve_auto`]). The model's
-/// weights are seeded with the run seed's derived stream 10.
+/// The adversarial learner of `config` for `ctx`, its reward form resolved from the
+/// demonstrations ([`AdversarialConfig::resolve_auto`]). The model's weights are seeded with
+/// the run seed's derived stream 10.
 ///
 /// # Errors
 /// [`LearnerError::Config`] for a setting out of range ([`RewardModelConfig::validate`] names
@@ -92,20 +98,17 @@ pub trait RewardModelConfig: Clone {
 pub fn adversarial_learner<C: RewardModelConfig>(
     config: &C,
     ctx: &LearnerContext,
-) -> Result<(Adversarial<C::Model>, C), LearnerError> {
+) -> Result<Adversarial<C::Model>, LearnerError> {
     let bad = |e: ConfigError| LearnerError::Config {
         learner: C::LEARNER,
         reason: e.to_string(),
     };
     config.validate().map_err(bad)?;
-    let mut config = config.clone();
-    let asked = *config.reward_form_mut();
-    let resolved = config.adversarial().resolve_auto(asked, &ctx.demos);
-    *config.reward_form_mut() = resolved;
-    let dim = config.adversarial().reward_input_dim(&ctx.spec);
+    let adversarial = config.adversarial();
+    let reward = adversarial.resolve_auto(config.reward_form(), &ctx.demos);
+    let dim = adversarial.reward_input_dim(&ctx.spec);
     let model = config
-        .build_model(dim, envs_core::derive_seed(ctx.seed, 10))
+        .build_model(dim, reward, envs_core::derive_seed(ctx.seed, 10))
         .map_err(bad)?;
-    let learner = Adversarial::new(model, config.adversarial().clone(), ctx)?;
-    Ok((learner, config))
+    Adversarial::new(model, adversarial.clone(), ctx)
 }
