@@ -4,6 +4,7 @@ use std::path::PathBuf;
 
 use envs::Env;
 use imitation::{ActionMode, Expert, evaluate};
+use testkit::same_float_paths_as_the_recording;
 
 fn experts_dir() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../experts")
@@ -11,23 +12,6 @@ fn experts_dir() -> PathBuf {
 
 /// Episodes re-run per expert: the first seeds of its recorded 50-episode evaluation.
 const EPISODES: usize = 5;
-
-/// Whether this CPU takes the floating-point paths of the machine on which every committed
-/// expert was checked to reproduce its recorded returns bit for bit (an x86-64 Sapphire
-/// Rapids Xeon). An evaluation runs one observation at a time, which never reaches faer's
-/// kernels (`nn::mlp::SMALL_BATCH`), nn's activation kernels give the same bits at every SIMD
-/// level (tested in nn), and rapier runs with `enhanced-determinism`; what is left is the C
-/// library's `exp`/`sin`/`cos`, whose x86-64 variants glibc picks by AVX2 and FMA.
-fn same_float_paths_as_the_recording() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
 
 /// The episodes whose return is not bitwise the recorded one: `(episode, now, then)`.
 fn mismatches(now: &[f64], recorded: &[f64]) -> Vec<(usize, f64, f64)> {

@@ -275,6 +275,40 @@ mod tests {
         }
     }
 
+    /// A noisy-teacher episode and a student's episode give bit for bit the dataset they gave
+    /// before the episode loops were shared (captured at commit eab04ac): every observation,
+    /// label, reward, episode start and ending. The student is a fixed snapshot (no BC fit),
+    /// so only the loops are under test.
+    #[test]
+    fn labelled_episodes_give_the_recorded_bits() {
+        let mut env = envs::make("cartpole-swingup").unwrap();
+        let spec = env.spec().clone();
+        let student = PolicySnapshot {
+            policy: nn::GaussianPolicy::new(
+                &nn::GaussianPolicyConfig::new(spec.obs_dim, spec.act_dim),
+                &mut nn::Rng::seed_from_u64(4),
+            ),
+            obs_normalizer: nn::Normalizer::new(spec.obs_dim, nn::NormalizerConfig::default()),
+        };
+        let mut data = Demonstrations::empty(spec.obs_dim, spec.act_dim);
+        for (actor, seed) in [(Actor::NoisyTeacher(0.5), 1), (Actor::Student(&student), 3)] {
+            labelled_episode(&mut env, &LinearTeacher, actor, seed, &mut data).unwrap();
+        }
+        let mut h = testkit::Fnv::default();
+        h.f32s(&data.obs);
+        h.f32s(&data.acts);
+        h.f32s(&data.rews);
+        for (&s, &t) in data.episode_starts.iter().zip(&data.episode_terminated) {
+            h.bytes(&(s as u64).to_le_bytes());
+            h.bytes(&[u8::from(t)]);
+        }
+        let got = h.finish();
+        eprintln!("labelled episodes: {got:#018x} ({} rows)", data.len());
+        if testkit::same_float_paths_as_the_recording() {
+            assert_eq!(got, 0xabf6_3259_d774_aeac, "{got:#018x}");
+        }
+    }
+
     /// On the states of a fresh noisy-teacher episode, the student fitted on 20 other episodes
     /// reproduces the teacher's actions to within 0.05 RMS (the actions span [-1, 1]).
     #[test]

@@ -1,5 +1,7 @@
-//! Shared fixtures of the learner crates' integration tests (bc, gail, gcl, ebgail): learner
-//! contexts built from the committed experts, and bit-exact fingerprints of training runs.
+//! Shared fixtures of the workspace's tests: learner contexts built from the committed experts,
+//! bit-exact fingerprints of training runs and of anything else hashed with [`Fnv`], and the
+//! check of whether this CPU takes the floating-point paths the committed numbers were
+//! recorded on.
 
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -41,24 +43,72 @@ pub fn committed_expert_context(
 ///
 /// If an iteration fails.
 pub fn fingerprint(learner: &mut dyn Learner, iterations: usize) -> (u64, Vec<IterationReport>) {
-    let mut hash = 0xcbf2_9ce4_8422_2325u64;
-    let mut eat = |bytes: &[u8]| {
-        for &b in bytes {
-            hash = (hash ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    };
+    let mut hash = Fnv::default();
     let mut reports = Vec::new();
     for _ in 0..iterations {
         let report = learner.train_iteration().unwrap();
-        eat(format!("{report:?}").as_bytes());
+        hash.bytes(format!("{report:?}").as_bytes());
         reports.push(report);
     }
     let snapshot = learner.snapshot();
-    for p in snapshot.policy.params() {
-        eat(&p.to_bits().to_le_bytes());
+    hash.f32s(&snapshot.policy.params());
+    hash.f64s(snapshot.obs_normalizer.mean());
+    (hash.finish(), reports)
+}
+
+/// A 64-bit FNV-1a hash, fed bytes and the bits of floats (little-endian), so that two runs
+/// hash alike only if every bit they fed is the same.
+#[derive(Clone, Copy, Debug)]
+pub struct Fnv(u64);
+
+impl Default for Fnv {
+    fn default() -> Self {
+        Self(0xcbf2_9ce4_8422_2325)
     }
-    for m in snapshot.obs_normalizer.mean() {
-        eat(&m.to_bits().to_le_bytes());
+}
+
+impl Fnv {
+    /// Feeds `bytes`.
+    pub fn bytes(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
+        }
     }
-    (hash, reports)
+
+    /// Feeds the bits of each float.
+    pub fn f32s(&mut self, xs: &[f32]) {
+        for x in xs {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+
+    /// Feeds the bits of each float.
+    pub fn f64s(&mut self, xs: &[f64]) {
+        for x in xs {
+            self.bytes(&x.to_bits().to_le_bytes());
+        }
+    }
+
+    /// The hash of everything fed so far.
+    pub fn finish(self) -> u64 {
+        self.0
+    }
+}
+
+/// Whether this CPU takes the floating-point paths of the machine on which every committed
+/// expert was checked to reproduce its recorded returns bit for bit (an x86-64 Sapphire
+/// Rapids Xeon), and on which the episode fingerprints were captured. An evaluation runs one
+/// observation at a time, which never reaches faer's kernels (`nn::mlp::SMALL_BATCH`), nn's
+/// activation kernels give the same bits at every SIMD level (tested in nn), and rapier runs
+/// with `enhanced-determinism`; what is left is the C library's `exp`/`sin`/`cos`, whose x86-64
+/// variants glibc picks by AVX2 and FMA.
+pub fn same_float_paths_as_the_recording() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
 }
