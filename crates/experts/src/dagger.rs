@@ -18,7 +18,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use envs::{BoxedEnv, Controller, Env, EnvSpec, derive_seed};
-use imitation::{ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode};
+use imitation::{
+    ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode, run_episode_with,
+};
 use nn::{ConfigError, check};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -173,44 +175,36 @@ fn labelled_episode(
     seed: u64,
     data: &mut Demonstrations,
 ) -> Result<u64> {
-    let act_dim = env.spec().act_dim;
-    let mut label = vec![0.0f32; act_dim];
+    let mut label = vec![0.0f32; env.spec().act_dim];
     let start = data.rews.len();
-    let terminated = match actor {
+    let episode = match actor {
         Actor::Student(snapshot) => {
-            let episode = run_episode(snapshot, env, seed, ActionMode::Stochastic, |obs, _, r| {
+            run_episode(snapshot, env, seed, ActionMode::Stochastic, |obs, _, r| {
                 teacher.act(obs, &mut label);
                 data.obs.extend_from_slice(obs);
                 data.acts.extend_from_slice(&label);
                 data.rews.push(r);
-            })?;
-            episode.terminated
+            })?
         }
         Actor::NoisyTeacher(std) => {
             let mut rng = nn::Rng::seed_from_u64(seed);
             let noise = Normal::new(0.0, std).context("teacher noise")?;
-            let mut obs = vec![0.0f32; env.spec().obs_dim];
-            let mut action = vec![0.0f32; act_dim];
-            env.reset(seed, &mut obs);
-            loop {
-                teacher.act(&obs, &mut label);
-                data.obs.extend_from_slice(&obs);
+            let noisy_teacher = |obs: &[f32], action: &mut [f32]| {
+                teacher.act(obs, &mut label);
                 data.acts.extend_from_slice(&label);
                 for (a, &l) in action.iter_mut().zip(&label) {
                     *a = (l + noise.sample(&mut rng)).clamp(-1.0, 1.0);
                 }
-                let step = env.step(&action, &mut obs)?;
-                data.rews.push(step.reward);
-                // The horizon ends an episode even for an env without `Checked`'s time limit.
-                if step.done() || data.rews.len() - start >= env.spec().horizon {
-                    break step.terminated;
-                }
-            }
+            };
+            run_episode_with(env, seed, noisy_teacher, |obs, _, r| {
+                data.obs.extend_from_slice(obs);
+                data.rews.push(r);
+            })?
         }
     };
     data.episode_starts.push(start);
-    data.episode_terminated.push(terminated);
-    Ok((data.rews.len() - start) as u64)
+    data.episode_terminated.push(episode.terminated);
+    Ok(episode.length as u64)
 }
 
 /// The BC learner fitted to `data` until its validation loss stops falling.

@@ -129,8 +129,9 @@ pub fn evaluate<E: Env>(
     Ok(EvalStats::from_episodes(&runs))
 }
 
-/// Runs one episode from `seed`, calling `record(obs, action, reward)` for every step (raw
-/// observation before the step, the action given to the environment).
+/// Runs one episode of `snapshot` from `seed`, calling `record(obs, action, reward)` for every
+/// step (raw observation before the step, the action given to the environment). Stochastic
+/// actions come from a generator seeded from `seed`.
 ///
 /// # Errors
 /// Propagates an environment error.
@@ -139,38 +140,55 @@ pub fn run_episode<E: Env>(
     env: &mut E,
     seed: u64,
     mode: ActionMode,
-    mut record: impl FnMut(&[f32], &[f32], f32),
+    record: impl FnMut(&[f32], &[f32], f32),
 ) -> Result<Episode, envs_core::EnvError> {
-    let spec = env.spec().clone();
-    let mut obs = vec![0.0f32; spec.obs_dim];
-    let mut next = vec![0.0f32; spec.obs_dim];
-    let mut action = vec![0.0f32; spec.act_dim];
-    let mut x = Mat::<f32>::zeros(1, spec.obs_dim);
+    let mut x = Mat::<f32>::zeros(1, env.spec().obs_dim);
     let mut cache = MlpCache::new();
     let mut rng = nn::Rng::seed_from_u64(seed ^ 0x5EED_0FAC_7100);
-    env.reset(seed, &mut obs);
-    let (mut total, mut length) = (0.0f64, 0usize);
-    loop {
+    let act = |obs: &[f32], action: &mut [f32]| {
         for (j, &o) in obs.iter().enumerate() {
             x[(0, j)] = o;
         }
         snapshot.obs_normalizer.normalize(x.as_mut());
-        match mode {
-            ActionMode::Deterministic => {
-                let mu = snapshot.policy.mean_action_with(x.as_ref(), &mut cache);
-                for (j, a) in action.iter_mut().enumerate() {
-                    *a = mu[(0, j)];
-                }
-            }
+        let sampled;
+        let chosen = match mode {
+            ActionMode::Deterministic => snapshot.policy.mean_action_with(x.as_ref(), &mut cache),
             ActionMode::Stochastic => {
-                let a = snapshot
+                sampled = snapshot
                     .policy
                     .sample_with(x.as_ref(), &mut rng, &mut cache);
-                for (j, v) in action.iter_mut().enumerate() {
-                    *v = a[(0, j)];
-                }
+                sampled.as_ref()
             }
+        };
+        for (j, a) in action.iter_mut().enumerate() {
+            *a = chosen[(0, j)];
         }
+    };
+    run_episode_with(env, seed, act, record)
+}
+
+/// Runs one episode from `seed` whatever chooses the actions: `act(obs, action)` writes the
+/// action for the raw observation `obs`, and `record(obs, action, reward)` sees every step (the
+/// observation before the step, the action given to the environment). The loop behind the
+/// policy's, the random policy's and DAgger's teacher's episodes.
+///
+/// # Errors
+/// Propagates an environment error.
+pub fn run_episode_with<E: Env>(
+    env: &mut E,
+    seed: u64,
+    mut act: impl FnMut(&[f32], &mut [f32]),
+    mut record: impl FnMut(&[f32], &[f32], f32),
+) -> Result<Episode, envs_core::EnvError> {
+    let spec = env.spec();
+    let horizon = spec.horizon;
+    let mut obs = vec![0.0f32; spec.obs_dim];
+    let mut next = vec![0.0f32; spec.obs_dim];
+    let mut action = vec![0.0f32; spec.act_dim];
+    env.reset(seed, &mut obs);
+    let (mut total, mut length) = (0.0f64, 0usize);
+    loop {
+        act(&obs, &mut action);
         let step = env.step(&action, &mut next)?;
         record(&obs, &action, step.reward);
         total += f64::from(step.reward);
@@ -178,7 +196,7 @@ pub fn run_episode<E: Env>(
         std::mem::swap(&mut obs, &mut next);
         // The horizon ends the episode even for an env without the time limit of `Checked`,
         // which would otherwise loop forever on a task that never terminates (the swimmer).
-        if step.done() || length >= spec.horizon {
+        if step.done() || length >= horizon {
             return Ok(Episode {
                 ret: total,
                 length,
@@ -190,8 +208,8 @@ pub fn run_episode<E: Env>(
 }
 
 /// Runs `episodes` episodes with actions uniform in `[-1, 1]` (the 0 of the scaled score);
-/// episode `i` resets with `first_seed + i` (wrapping past `u64::MAX`) and draws its actions from a generator seeded from
-/// the same number.
+/// episode `i` resets with `first_seed + i` (wrapping past `u64::MAX`) and draws its actions
+/// from a generator seeded from the same number.
 ///
 /// # Errors
 /// Propagates an environment error (none is expected: the actions are valid).
@@ -203,30 +221,14 @@ pub fn evaluate_random<E: Env>(
     let runs = (0..episodes as u64)
         .into_par_iter()
         .map(|i| {
-            let mut env = make_env();
-            let spec = env.spec().clone();
             let seed = first_seed.wrapping_add(i);
             let mut rng = nn::Rng::seed_from_u64(seed ^ 0xA5A5_A5A5);
-            let mut obs = vec![0.0f32; spec.obs_dim];
-            let mut action = vec![0.0f32; spec.act_dim];
-            env.reset(seed, &mut obs);
-            let (mut ret, mut length) = (0.0f64, 0usize);
-            loop {
-                for a in &mut action {
+            let uniform = |_: &[f32], action: &mut [f32]| {
+                for a in action {
                     *a = rng.random_range(-1.0..=1.0);
                 }
-                let step = env.step(&action, &mut obs)?;
-                ret += f64::from(step.reward);
-                length += 1;
-                if step.done() || length >= spec.horizon {
-                    return Ok(Episode {
-                        ret,
-                        length,
-                        terminated: step.terminated,
-                        final_obs: obs,
-                    });
-                }
-            }
+            };
+            run_episode_with(&mut make_env(), seed, uniform, |_, _, _| {})
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(EvalStats::from_episodes(&runs))
