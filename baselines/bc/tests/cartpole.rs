@@ -2,8 +2,8 @@
 //! epochs, without any environment interaction.
 
 use bc::{BcConfig, bc};
-use imitation::{ActionMode, Learner, evaluate};
-use testkit::committed_expert_context;
+use imitation::Learner;
+use testkit::{committed_expert_context, deterministic_score};
 
 #[test]
 fn bc_beats_random_on_cartpole_within_a_few_epochs() {
@@ -15,21 +15,14 @@ fn bc_beats_random_on_cartpole_within_a_few_epochs() {
         let report = learner.train_iteration().unwrap();
         assert_eq!(report.env_steps, 0);
         let sup = report.supervised.unwrap();
-        let eval = evaluate(
-            &learner.snapshot(),
-            || envs::make("cartpole").unwrap(),
-            10,
-            1_000_000,
-            ActionMode::Deterministic,
-        )
-        .unwrap();
-        score = expert.scaled_score(eval.mean_return);
+        let mean_return;
+        (score, mean_return) = deterministic_score(&learner, &expert);
         eprintln!(
             "epoch {epoch}: train {:.5} valid {:.5} best {:.5} eval {:.1} score {:.3} finished {}",
             sup.train_loss,
             sup.validation_loss,
             sup.best_validation_loss,
-            eval.mean_return,
+            mean_return,
             score,
             report.finished
         );

@@ -4,7 +4,10 @@
 
 use gail::{GailConfig, RewardForm, gail};
 use imitation::Learner;
-use testkit::{committed_expert_context, fingerprint};
+use testkit::{
+    Pinned, assert_two_iterations_pinned, auto_forms_on_mountain_car, committed_expert_context,
+    deterministic_score,
+};
 
 /// With absorbing states off (the default), two iterations on cart-pole (whose episodes
 /// terminate when the pole falls) and on mountain car (seed 7, 4 trajectories) give bit for bit
@@ -14,35 +17,27 @@ use testkit::{committed_expert_context, fingerprint};
 /// needs the capture rerun at that commit.
 #[test]
 fn absorbing_off_gives_the_numbers_from_before_the_option() {
-    // (task, fingerprint, second iteration's reward-model loss, KL and mean training return)
-    let expected = [
-        (
-            "cartpole",
-            0xdf70_9431_51dc_7ccb_u64,
-            0.322949351936586,
-            0.009842711500823498,
-            83.63147421633259,
-        ),
-        (
-            "mountain-car",
-            0x4b02_b91c_4f2f_15dc,
-            0.7083054718095809,
-            0.008589164353907108,
-            -409.4836154341698,
-        ),
+    let pinned = [
+        Pinned {
+            task: "cartpole",
+            fingerprint: 0xdf70_9431_51dc_7ccb,
+            loss: 0.322949351936586,
+            kl: 0.009842711500823498,
+            train_return: 83.63147421633259,
+        },
+        Pinned {
+            task: "mountain-car",
+            fingerprint: 0x4b02_b91c_4f2f_15dc,
+            loss: 0.7083054718095809,
+            kl: 0.008589164353907108,
+            train_return: -409.4836154341698,
+        },
     ];
-    for (task, hash, loss, kl, train_return) in expected {
-        let (ctx, _) = committed_expert_context(task, 4, 7);
+    assert_two_iterations_pinned(&pinned, |ctx| {
         let config = GailConfig::for_family(ctx.spec.family);
         assert!(!config.adversarial.absorbing);
-        let mut learner = gail(&config, &ctx).unwrap();
-        let (got, reports) = fingerprint(&mut learner, 2);
-        let last = &reports[1];
-        assert_eq!(last.reward_model.unwrap().loss, loss, "{task}");
-        assert_eq!(last.policy.unwrap().kl, kl, "{task}");
-        assert_eq!(last.train_return, Some(train_return), "{task}");
-        assert_eq!(got, hash, "{task}: {got:#018x}");
-    }
+        gail(&config, ctx).unwrap()
+    });
 }
 
 /// Mountain car's demonstrations all end at the flag: without absorbing states `Auto` takes the
@@ -50,14 +45,16 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
 /// terminate (the absorbing state's own reward now says whether ending pays).
 #[test]
 fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_terminate() {
-    let (ctx, _) = committed_expert_context("mountain-car", 4, 7);
-    assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
-    let mut config = GailConfig::for_family(ctx.spec.family);
-    assert_eq!(config.reward, RewardForm::Auto);
-    let form = |config: &GailConfig| gail(config, &ctx).unwrap().reward_model().reward_form();
-    assert_eq!(form(&config), RewardForm::LogOneMinusD);
-    config.adversarial.absorbing = true;
-    assert_eq!(form(&config), RewardForm::PositiveNegLogD);
+    let forms = auto_forms_on_mountain_car(|ctx, absorbing| {
+        let mut config = GailConfig::for_family(ctx.spec.family);
+        assert_eq!(config.reward, RewardForm::Auto);
+        config.adversarial.absorbing = absorbing;
+        gail(&config, ctx).unwrap().reward_model().reward_form()
+    });
+    assert_eq!(
+        forms,
+        [RewardForm::LogOneMinusD, RewardForm::PositiveNegLogD]
+    );
 }
 
 /// Mountain car with the positive `-log D`, learned from 4 demonstrations (seed 7): with
@@ -85,18 +82,10 @@ fn with_absorbing_states_a_positive_reward_learns_to_reach_mountain_cars_flag() 
         for _ in 0..12 {
             returns.extend(learner.train_iteration().unwrap().train_return);
         }
-        let eval = imitation::evaluate(
-            &learner.snapshot(),
-            || envs::make("mountain-car").unwrap(),
-            10,
-            1_000_000,
-            imitation::ActionMode::Deterministic,
-        )
-        .unwrap();
         let late = &returns[returns.len() - 3..];
         let late = late.iter().sum::<f64>() / late.len() as f64;
         eprintln!("absorbing {absorbing}: training returns {returns:.0?}");
-        (expert.scaled_score(eval.mean_return), late)
+        (deterministic_score(&learner, &expert).0, late)
     };
     let (score, late) = run(true);
     assert!(score > 0.9, "scaled score {score} with absorbing states");

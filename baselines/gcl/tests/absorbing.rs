@@ -3,7 +3,7 @@
 //! reward form for demonstrations that do not terminate.
 
 use gcl::{DemoDensity, GclConfig, RewardForm, gcl};
-use testkit::{committed_expert_context, fingerprint};
+use testkit::{Pinned, assert_two_iterations_pinned, auto_forms_on_mountain_car};
 
 /// With absorbing states off (the default), two iterations on cart-pole (whose episodes
 /// terminate when the pole falls) and on mountain car (seed 7, 4 trajectories) give bit for bit
@@ -13,35 +13,27 @@ use testkit::{committed_expert_context, fingerprint};
 /// needs the capture rerun at that commit.
 #[test]
 fn absorbing_off_gives_the_numbers_from_before_the_option() {
-    // (task, fingerprint, second iteration's reward-model loss, KL and mean training return)
-    let expected = [
-        (
-            "cartpole",
-            0xd0e5_97a8_8ccf_b427_u64,
-            1.0811982636131647,
-            0.010453610680997372,
-            84.3218812706357,
-        ),
-        (
-            "mountain-car",
-            0x905d_1e3b_b715_604a,
-            2.0255315248410124,
-            0.008638843894004822,
-            -411.253227442503,
-        ),
+    let pinned = [
+        Pinned {
+            task: "cartpole",
+            fingerprint: 0xd0e5_97a8_8ccf_b427,
+            loss: 1.0811982636131647,
+            kl: 0.010453610680997372,
+            train_return: 84.3218812706357,
+        },
+        Pinned {
+            task: "mountain-car",
+            fingerprint: 0x905d_1e3b_b715_604a,
+            loss: 2.0255315248410124,
+            kl: 0.008638843894004822,
+            train_return: -411.253227442503,
+        },
     ];
-    for (task, hash, loss, kl, train_return) in expected {
-        let (ctx, _) = committed_expert_context(task, 4, 7);
+    assert_two_iterations_pinned(&pinned, |ctx| {
         let config = GclConfig::for_family(ctx.spec.family);
         assert!(!config.adversarial.absorbing);
-        let mut learner = gcl(&config, &ctx).unwrap();
-        let (got, reports) = fingerprint(&mut learner, 2);
-        let last = &reports[1];
-        assert_eq!(last.reward_model.unwrap().loss, loss, "{task}");
-        assert_eq!(last.policy.unwrap().kl, kl, "{task}");
-        assert_eq!(last.train_return, Some(train_return), "{task}");
-        assert_eq!(got, hash, "{task}: {got:#018x}");
-    }
+        gcl(&config, ctx).unwrap()
+    });
 }
 
 /// Mountain car's demonstrations all end at the flag: without absorbing states `Auto` takes the
@@ -50,16 +42,18 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
 /// pays).
 #[test]
 fn with_absorbing_states_auto_takes_the_form_for_demonstrations_that_do_not_terminate() {
-    let (ctx, _) = committed_expert_context("mountain-car", 4, 7);
-    assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
-    let mut config = GclConfig {
-        // The form does not depend on the density; the policy's skips fitting BC.
-        demo_density: DemoDensity::Policy,
-        ..GclConfig::for_family(ctx.spec.family)
-    };
-    assert_eq!(config.reward, RewardForm::Auto);
-    let form = |config: &GclConfig| gcl(config, &ctx).unwrap().reward_model().reward_form();
-    assert_eq!(form(&config), RewardForm::BatchShiftedDown);
-    config.adversarial.absorbing = true;
-    assert_eq!(form(&config), RewardForm::BatchShifted);
+    let forms = auto_forms_on_mountain_car(|ctx, absorbing| {
+        let mut config = GclConfig {
+            // The form does not depend on the density; the policy's skips fitting BC.
+            demo_density: DemoDensity::Policy,
+            ..GclConfig::for_family(ctx.spec.family)
+        };
+        assert_eq!(config.reward, RewardForm::Auto);
+        config.adversarial.absorbing = absorbing;
+        gcl(&config, ctx).unwrap().reward_model().reward_form()
+    });
+    assert_eq!(
+        forms,
+        [RewardForm::BatchShiftedDown, RewardForm::BatchShifted]
+    );
 }

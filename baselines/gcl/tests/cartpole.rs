@@ -2,8 +2,8 @@
 //! budget.
 
 use gcl::{GclConfig, gcl};
-use imitation::{ActionMode, Learner, evaluate};
-use testkit::committed_expert_context;
+use imitation::Learner;
+use testkit::{committed_expert_context, config_error, deterministic_score};
 
 #[test]
 fn gcl_beats_random_on_cartpole_within_a_small_budget() {
@@ -14,15 +14,8 @@ fn gcl_beats_random_on_cartpole_within_a_small_budget() {
     for it in 0..ITERATIONS {
         let report = learner.train_iteration().unwrap();
         let rm = report.reward_model.unwrap();
-        let eval = evaluate(
-            &learner.snapshot(),
-            || envs::make("cartpole").unwrap(),
-            10,
-            1_000_000,
-            ActionMode::Deterministic,
-        )
-        .unwrap();
-        score = expert.scaled_score(eval.mean_return);
+        let mean_return;
+        (score, mean_return) = deterministic_score(&learner, &expert);
         eprintln!(
             "it {it}: train return {:?} cost expert {:.3} policy {:.3} loss {:.3} reward {:.3} eval {:.1} score {:.3}",
             report.train_return,
@@ -30,7 +23,7 @@ fn gcl_beats_random_on_cartpole_within_a_small_budget() {
             rm.policy_score,
             rm.loss,
             rm.mean_reward,
-            eval.mean_return,
+            mean_return,
             score
         );
     }
@@ -44,14 +37,8 @@ fn a_bad_config_is_a_config_error_naming_the_field() {
         lr: f32::NAN,
         ..GclConfig::for_family(ctx.spec.family)
     };
-    match gcl(&config, &ctx) {
-        Err(imitation::LearnerError::Config { learner, reason }) => {
-            assert_eq!(learner, "gcl");
-            assert!(reason.contains("lr"), "{reason}");
-        }
-        Err(other) => panic!("expected a config error, got {other}"),
-        Ok(_) => panic!("a NaN learning rate was accepted"),
-    }
+    let reason = config_error(gcl(&config, &ctx), "gcl");
+    assert!(reason.contains("lr"), "{reason}");
 }
 
 // Measured (seed 7, 4 trajectories, 5,000 steps x 10 envs per iteration, dev test profile, BC's

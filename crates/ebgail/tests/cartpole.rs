@@ -3,8 +3,8 @@
 //! unlike the expert.
 
 use ebgail::{EbGailConfig, RewardForm, ebgail};
-use imitation::{ActionMode, Learner, evaluate};
-use testkit::committed_expert_context;
+use imitation::Learner;
+use testkit::{committed_expert_context, config_error, deterministic_score};
 
 /// Measured when written (seed 7, 4 trajectories, release build): scaled score 0.40 after 18
 /// iterations, 0.90 after 22, 1.00 from 23 on. The test allows 25 iterations and asks 0.3.
@@ -42,20 +42,8 @@ fn ebgail_beats_random_on_cartpole_within_a_small_budget() {
         late < 0.5 * early,
         "energy gaps: {early} over the first 10 iterations, {late} over the last 5"
     );
-    let eval = evaluate(
-        &learner.snapshot(),
-        || envs::make("cartpole").unwrap(),
-        10,
-        1_000_000,
-        ActionMode::Deterministic,
-    )
-    .unwrap();
-    let score = expert.scaled_score(eval.mean_return);
-    assert!(
-        score > 0.3,
-        "scaled score {score} (return {})",
-        eval.mean_return
-    );
+    let (score, mean_return) = deterministic_score(&learner, &expert);
+    assert!(score > 0.3, "scaled score {score} (return {mean_return})");
 }
 
 /// Cart-pole's demonstrations are cut by the time limit (the expert balances to the horizon),
@@ -85,13 +73,7 @@ fn a_zero_hidden_width_is_a_config_error() {
     ] {
         let mut config = EbGailConfig::for_family(ctx.spec.family);
         edit(&mut config);
-        match ebgail(&config, &ctx) {
-            Err(imitation::LearnerError::Config { learner, reason }) => {
-                assert_eq!(learner, "ebgail");
-                assert!(reason.starts_with(&format!("{field} must be")), "{reason}");
-            }
-            Err(other) => panic!("expected a config error, got {other}"),
-            Ok(_) => panic!("{field}: a zero width was accepted"),
-        }
+        let reason = config_error(ebgail(&config, &ctx), "ebgail");
+        assert!(reason.starts_with(&format!("{field} must be")), "{reason}");
     }
 }

@@ -7,7 +7,10 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use envs::Env;
-use imitation::{Expert, IterationReport, Learner, LearnerContext};
+use imitation::{
+    ActionMode, EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext, LearnerError,
+    evaluate,
+};
 
 /// The committed expert of `task` (loaded from the repository's `experts/<task>/`) and a
 /// protocol context (`LearnerContext::with_protocol`) holding its first `trajectories`
@@ -32,6 +35,95 @@ pub fn committed_expert_context(
     let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
     let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
     (ctx, expert)
+}
+
+/// The scaled score against `expert`, and the mean return, of `learner`'s current policy over
+/// 10 deterministic episodes of the expert's task from the protocol's evaluation seed.
+///
+/// # Panics
+///
+/// If the task is not registered or an episode fails.
+pub fn deterministic_score(learner: &dyn Learner, expert: &Expert) -> (f64, f64) {
+    let task = expert.meta.task.as_str();
+    let eval = evaluate(
+        &learner.snapshot(),
+        || envs::make(task).unwrap(),
+        10,
+        EVALUATION_SEED,
+        ActionMode::Deterministic,
+    )
+    .unwrap();
+    (expert.scaled_score(eval.mean_return), eval.mean_return)
+}
+
+/// The reason of the config error that building `learner` must have given.
+///
+/// # Panics
+///
+/// If `built` is a learner, another error, or a config error of another learner.
+pub fn config_error<L>(built: Result<L, LearnerError>, learner: &str) -> String {
+    match built {
+        Err(LearnerError::Config {
+            learner: named,
+            reason,
+        }) => {
+            assert_eq!(named, learner, "{reason}");
+            reason
+        }
+        Err(other) => panic!("{learner}: expected a config error, got {other}"),
+        Ok(_) => panic!("{learner}: the config was accepted"),
+    }
+}
+
+/// What two training iterations gave at some commit, bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub struct Pinned {
+    /// The task (seed 7, 4 trajectories of its committed expert).
+    pub task: &'static str,
+    /// [`fingerprint`] of the two iterations.
+    pub fingerprint: u64,
+    /// The second iteration's reward-model loss.
+    pub loss: f64,
+    /// The second iteration's policy KL.
+    pub kl: f64,
+    /// The second iteration's mean training return.
+    pub train_return: f64,
+}
+
+/// Asserts that two iterations of the learner `build` makes for each pinned task (seed 7, 4
+/// trajectories) give the pinned numbers bit for bit.
+///
+/// # Panics
+///
+/// On the first number that differs, naming the task (and the fingerprint it got, for a
+/// deliberate re-capture).
+pub fn assert_two_iterations_pinned<L: Learner>(
+    pinned: &[Pinned],
+    build: impl Fn(&LearnerContext) -> L,
+) {
+    for p in pinned {
+        let (ctx, _) = committed_expert_context(p.task, 4, 7);
+        let mut learner = build(&ctx);
+        let (got, reports) = fingerprint(&mut learner, 2);
+        let last = &reports[1];
+        let task = p.task;
+        assert_eq!(last.reward_model.unwrap().loss, p.loss, "{task}");
+        assert_eq!(last.policy.unwrap().kl, p.kl, "{task}");
+        assert_eq!(last.train_return, Some(p.train_return), "{task}");
+        assert_eq!(got, p.fingerprint, "{task}: {got:#018x}");
+    }
+}
+
+/// What `form(ctx, absorbing)` (the reward form a learner resolves `Auto` to) gives on mountain
+/// car, whose demonstrations all end at the flag (checked), without and with absorbing states.
+///
+/// # Panics
+///
+/// If a demonstration of the committed expert does not terminate.
+pub fn auto_forms_on_mountain_car<F>(form: impl Fn(&LearnerContext, bool) -> F) -> [F; 2] {
+    let (ctx, _) = committed_expert_context("mountain-car", 4, 7);
+    assert!(ctx.demos.episode_terminated.iter().all(|&t| t));
+    [form(&ctx, false), form(&ctx, true)]
 }
 
 /// Runs `iterations` training iterations of `learner` and returns their reports with an FNV-1a
