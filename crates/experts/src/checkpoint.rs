@@ -195,21 +195,30 @@ mod tests {
         envs::make("cartpole").unwrap().spec().clone()
     }
 
-    /// A fresh cart-pole checkpoint as JSON, with a selection-best snapshot.
-    fn checkpoint_json() -> serde_json::Value {
-        let agent = Agent::new(4, 1, &TrpoConfig::default(), 0);
+    /// A cart-pole checkpoint of `agent` at iteration 3, whose selection-best snapshot is the
+    /// agent's own.
+    pub(super) fn checkpoint_of(
+        agent: Agent,
+        method: Option<String>,
+        resumed_at: Vec<usize>,
+    ) -> Checkpoint {
         let best = Some((true, 12.5, snapshot_of(&agent)));
-        let c = Checkpoint {
+        Checkpoint {
             iteration: 3,
             env_steps: 15_000,
             wall_seconds: 2.5,
             agent,
             best,
             solved_streak: 1,
-            method: None,
-            resumed_at: Vec::new(),
-        };
-        serde_json::to_value(&c).unwrap()
+            method,
+            resumed_at,
+        }
+    }
+
+    /// A fresh cart-pole checkpoint as JSON.
+    fn checkpoint_json() -> serde_json::Value {
+        let agent = Agent::new(4, 1, &TrpoConfig::default(), 0);
+        serde_json::to_value(checkpoint_of(agent, None, Vec::new())).unwrap()
     }
 
     /// Writes `json` under `name` and reads it back as a checkpoint for the cart-pole.
@@ -389,17 +398,7 @@ mod proptests {
             agent
                 .value
                 .fit(obs.as_ref(), &targets, &mut nn::Rng::seed_from_u64(0));
-            let best = Some((true, 12.5, snapshot_of(&agent)));
-            let c = Checkpoint {
-                iteration: 3,
-                env_steps: 15_000,
-                wall_seconds: 2.5,
-                agent,
-                best,
-                solved_streak: 1,
-                method: Some("DAgger".into()),
-                resumed_at: vec![2],
-            };
+            let c = super::tests::checkpoint_of(agent, Some("DAgger".into()), vec![2]);
             serde_json::to_vec(&c).unwrap()
         })
     }

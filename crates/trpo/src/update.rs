@@ -493,6 +493,25 @@ mod tests {
         }
     }
 
+    /// An agent for the one-step task under `config` (seed 7) and a batch its policy sampled
+    /// (seed 8).
+    fn toy(config: &TrpoConfig) -> (Agent, Rollouts) {
+        let agent = Agent::new(2, 1, config, 7);
+        let batch = one_step_batch(&agent, 8);
+        (agent, batch)
+    }
+
+    /// One TRPO step of `agent` on `batch`'s true rewards (seed 9).
+    fn step(agent: &mut Agent, batch: &Rollouts, config: &TrpoConfig) -> TrpoStats {
+        trpo_step(
+            agent,
+            batch,
+            &batch.rewards,
+            config,
+            &mut nn::Rng::seed_from_u64(9),
+        )
+    }
+
     fn small() -> TrpoConfig {
         TrpoConfig {
             max_kl: 1e-3,
@@ -512,16 +531,9 @@ mod tests {
     #[test]
     fn a_step_moves_the_policy_by_max_kl_and_gains_what_the_linear_model_predicts() {
         let config = small();
-        let mut agent = Agent::new(2, 1, &config, 7);
-        let batch = one_step_batch(&agent, 8);
+        let (mut agent, batch) = toy(&config);
         let before = agent.policy.clone();
-        let stats = trpo_step(
-            &mut agent,
-            &batch,
-            &batch.rewards,
-            &config,
-            &mut nn::Rng::seed_from_u64(9),
-        );
+        let stats = step(&mut agent, &batch, &config);
         assert!(stats.accepted && stats.line_search_steps == 1, "{stats:?}");
         let kl = stats.kl / config.max_kl;
         let gain = stats.surrogate_gain / stats.expected_gain;
@@ -558,15 +570,8 @@ mod tests {
             kl_slack: 0.5,
             ..small()
         };
-        let mut agent = Agent::new(2, 1, &config, 7);
-        let batch = one_step_batch(&agent, 8);
-        let stats = trpo_step(
-            &mut agent,
-            &batch,
-            &batch.rewards,
-            &config,
-            &mut nn::Rng::seed_from_u64(9),
-        );
+        let (mut agent, batch) = toy(&config);
+        let stats = step(&mut agent, &batch, &config);
         assert!(stats.accepted && stats.line_search_steps == 2, "{stats:?}");
         let kl = stats.kl / config.max_kl;
         assert!((0.22..0.28).contains(&kl), "{stats:?}");
@@ -578,8 +583,7 @@ mod tests {
     #[test]
     fn without_advantages_only_the_entropy_bonus_moves_the_policy() {
         let config = small();
-        let mut agent = Agent::new(2, 1, &config, 7);
-        let mut batch = one_step_batch(&agent, 8);
+        let (mut agent, mut batch) = toy(&config);
         // One state and one reward: the baseline's value, and so the advantage, is the same
         // for every step.
         for row in batch.obs.chunks_mut(2) {
@@ -588,13 +592,7 @@ mod tests {
         batch.rewards = vec![0.5; batch.len()];
         let params = agent.policy.params();
         let entropy = agent.policy.entropy();
-        let stats = trpo_step(
-            &mut agent,
-            &batch,
-            &batch.rewards,
-            &config,
-            &mut nn::Rng::seed_from_u64(9),
-        );
+        let stats = step(&mut agent, &batch, &config);
         assert!(!stats.accepted, "{stats:?}");
         assert_eq!((stats.line_search_steps, stats.expected_gain), (0, 0.0));
         assert_eq!(agent.policy.params(), params);
@@ -604,13 +602,7 @@ mod tests {
             ..small()
         };
         let mut agent = Agent::new(2, 1, &config, 7);
-        let stats = trpo_step(
-            &mut agent,
-            &batch,
-            &batch.rewards,
-            &config,
-            &mut nn::Rng::seed_from_u64(9),
-        );
+        let stats = step(&mut agent, &batch, &config);
         assert!(stats.accepted, "{stats:?}");
         // Only the log std moves (the gradient of the mean's parameters is 0, and a Gaussian's
         // Fisher matrix has no mean-log-std block): its Fisher entry is 2, so the step `dl`
