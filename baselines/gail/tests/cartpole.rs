@@ -2,31 +2,14 @@
 //! budget.
 
 use gail::{GailConfig, gail};
-use imitation::Learner;
-use testkit::{committed_expert_context, config_error, deterministic_score};
+use testkit::{adversarial_score_after, committed_expert_context, config_error};
 
 #[test]
 fn gail_beats_random_on_cartpole_within_a_small_budget() {
     let (ctx, expert) = committed_expert_context("cartpole", 4, 7);
     let config = GailConfig::for_family(ctx.spec.family);
     let mut learner = gail(&config, &ctx).unwrap();
-    let mut score = f64::NAN;
-    for it in 0..ITERATIONS {
-        let report = learner.train_iteration().unwrap();
-        let rm = report.reward_model.unwrap();
-        let mean_return;
-        (score, mean_return) = deterministic_score(&learner, &expert);
-        eprintln!(
-            "it {it}: train return {:?} D expert {:.3} policy {:.3} loss {:.3} reward {:.3} eval {:.1} score {:.3}",
-            report.train_return,
-            rm.expert_score,
-            rm.policy_score,
-            rm.loss,
-            rm.mean_reward,
-            mean_return,
-            score
-        );
-    }
+    let score = adversarial_score_after(&mut learner, &expert, ITERATIONS, "D");
     assert!(score > THRESHOLD, "scaled score {score}");
 }
 

@@ -56,6 +56,40 @@ pub fn deterministic_score(learner: &dyn Learner, expert: &Expert) -> (f64, f64)
     (expert.scaled_score(eval.mean_return), eval.mean_return)
 }
 
+/// Trains an adversarial `learner` for `iterations` iterations, scoring it
+/// ([`deterministic_score`]) after each, and returns the last scaled score. Each iteration's
+/// reward-model numbers go to stderr, the two sides' mean outputs labelled `output` (GAIL's
+/// `D`, GCL's cost).
+///
+/// # Panics
+///
+/// If an iteration fails or reports no reward-model numbers.
+pub fn adversarial_score_after(
+    learner: &mut dyn Learner,
+    expert: &Expert,
+    iterations: usize,
+    output: &str,
+) -> f64 {
+    let mut score = f64::NAN;
+    for it in 0..iterations {
+        let report = learner.train_iteration().unwrap();
+        let rm = report.reward_model.unwrap();
+        let mean_return;
+        (score, mean_return) = deterministic_score(learner, expert);
+        eprintln!(
+            "it {it}: train return {:?} {output} expert {:.3} policy {:.3} loss {:.3} reward {:.3} eval {:.1} score {:.3}",
+            report.train_return,
+            rm.expert_score,
+            rm.policy_score,
+            rm.loss,
+            rm.mean_reward,
+            mean_return,
+            score
+        );
+    }
+    score
+}
+
 /// The reason of the config error that building `learner` must have given.
 ///
 /// # Panics
