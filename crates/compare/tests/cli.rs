@@ -463,76 +463,67 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 23] = [
+    // Flags of a sweep on cart-pole, after `--task cartpole`.
+    let sweep: [(&[&str], &str); 18] = [
+        (&["--shard", "3/3"], "expected K/N with 0 <= K < N"),
+        (&["--learners", "bc,bc"], "names `bc` twice"),
+        (&["--trajectories", "1,4,1"], "names a count twice"),
         (
-            &["--task", "cartpole", "--shard", "3/3"],
-            "expected K/N with 0 <= K < N",
-        ),
-        (
-            &["--task", "cartpole", "--learners", "bc,bc"],
-            "names `bc` twice",
-        ),
-        (
-            &["--task", "cartpole", "--trajectories", "1,4,1"],
-            "names a count twice",
-        ),
-        (
-            &["--task", "cartpole", "--trajectories", "0"],
+            &["--trajectories", "0"],
             "--trajectories takes positive counts",
         ),
+        (
+            &["--learners", "ebgail,dagger"],
+            "invalid value 'dagger' for '--learners",
+        ),
+        (&["--budget=0"], "invalid value '0' for '--budget"),
+        (
+            &["--set", "ebgail.hidden=[100,0]"],
+            "ebgail.hidden must be a list of positive layer widths, got [100, 0]",
+        ),
+        (
+            &["--set", "gail.adversarial.trpo.value.hidden=[0]"],
+            "gail.adversarial.trpo.value.hidden must be a list of positive layer widths",
+        ),
+        (
+            &["--set", "gcl.adversarial.trpo.max_kl=0"],
+            "gcl.adversarial.trpo.max_kl must be positive and finite, got 0",
+        ),
+        (
+            &["--set", "ebgail.adversarial.trpo.gamma=1.5"],
+            "ebgail.adversarial.trpo.gamma must be in [0, 1], got 1.5",
+        ),
+        (
+            &["--set", "bc.lr=-1"],
+            "bc.lr must be positive and finite, got -1",
+        ),
+        (&["--seeds", "0"], "invalid value '0' for '--seeds"),
+        (
+            &["--quick", "--out", "Cargo.toml"],
+            "creating the output directory Cargo.toml",
+        ),
+        (&["--trajectories", "1,99"], "--trajectories 99"),
+        (
+            &["--experts", "/nonexistent"],
+            "compare -- expert --task cartpole",
+        ),
+        (
+            &["--set", "gail.adversarial.reward_update=2"],
+            "no field `reward_update`",
+        ),
+        (
+            &["--learners", "bc", "--set", "gail.lr=0.1"],
+            "`gail` is not one of this sweep's learners",
+        ),
+        (&["--warm-start", "dagger"], "--warm-start"),
+    ];
+    let whole: [(&[&str], &str); 5] = [
         (&["--task", "cartpole,cartpole"], "names `cartpole` twice"),
         (
             &["--seeds", "3", "random"],
             "--seeds is a comparison option",
         ),
         (&["--task", "cartpol"], "valid tasks: cartpole"),
-        (
-            &["--task", "cartpole", "--learners", "ebgail,dagger"],
-            "invalid value 'dagger' for '--learners",
-        ),
-        (
-            &["--task", "cartpole", "--budget=0"],
-            "invalid value '0' for '--budget",
-        ),
-        (
-            &["--task", "cartpole", "--set", "ebgail.hidden=[100,0]"],
-            "ebgail.hidden must be a list of positive layer widths, got [100, 0]",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "gail.adversarial.trpo.value.hidden=[0]",
-            ],
-            "gail.adversarial.trpo.value.hidden must be a list of positive layer widths",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "gcl.adversarial.trpo.max_kl=0",
-            ],
-            "gcl.adversarial.trpo.max_kl must be positive and finite, got 0",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "ebgail.adversarial.trpo.gamma=1.5",
-            ],
-            "ebgail.adversarial.trpo.gamma must be in [0, 1], got 1.5",
-        ),
-        (
-            &["--task", "cartpole", "--set", "bc.lr=-1"],
-            "bc.lr must be positive and finite, got -1",
-        ),
-        (
-            &["--task", "cartpole", "--seeds", "0"],
-            "invalid value '0' for '--seeds",
-        ),
         (
             &["--threads", "100000", "--task", "cartpole"],
             "100000 is not in 1..=1024",
@@ -547,45 +538,15 @@ fn bad_input_names_the_problem_and_the_fix() {
             ],
             "episode seeds pass 2^64",
         ),
-        (
-            &["--task", "cartpole", "--quick", "--out", "Cargo.toml"],
-            "creating the output directory Cargo.toml",
-        ),
-        (
-            &["--task", "cartpole", "--trajectories", "1,99"],
-            "--trajectories 99",
-        ),
-        (
-            &["--task", "cartpole", "--experts", "/nonexistent"],
-            "compare -- expert --task cartpole",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "gail.adversarial.reward_update=2",
-            ],
-            "no field `reward_update`",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--learners",
-                "bc",
-                "--set",
-                "gail.lr=0.1",
-            ],
-            "`gail` is not one of this sweep's learners",
-        ),
-        (
-            &["--task", "cartpole", "--warm-start", "dagger"],
-            "--warm-start",
-        ),
     ];
-    for (args, expected) in cases {
-        let out = compare(args);
+    let sweep =
+        sweep.map(|(flags, expected)| ([&["--task", "cartpole"], flags].concat(), expected));
+    for (args, expected) in whole
+        .map(|(args, expected)| (args.to_vec(), expected))
+        .into_iter()
+        .chain(sweep)
+    {
+        let out = compare(&args);
         assert!(!out.status.success(), "{args:?} should fail");
         assert!(text(&out).contains(expected), "{args:?}: {}", text(&out));
     }
