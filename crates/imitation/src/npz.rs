@@ -65,17 +65,28 @@ pub struct Array {
 /// # Panics
 /// If an array's element count disagrees with its shape (a programming error).
 pub fn write_npz(arrays: &[(&str, &Array)]) -> Vec<u8> {
+    let members: Vec<(String, Vec<u8>)> = arrays
+        .iter()
+        .map(|(name, array)| {
+            assert_eq!(
+                array.shape.iter().product::<usize>(),
+                array.data.len(),
+                "npz: array `{name}` has a shape that does not match its data"
+            );
+            (format!("{name}.npy"), npy_bytes(array))
+        })
+        .collect();
+    write_stored_zip(&members)
+}
+
+/// The bytes of a zip archive holding `members` (file name, contents) stored without
+/// compression, as `np.savez` writes them: the container of [`write_npz`], public so that tests
+/// can zip `.npy` members it never would (made with [`npy_file`]).
+pub fn write_stored_zip(members: &[(String, Vec<u8>)]) -> Vec<u8> {
     let mut out = Vec::new();
     let mut central = Vec::new();
-    for (name, array) in arrays {
-        assert_eq!(
-            array.shape.iter().product::<usize>(),
-            array.data.len(),
-            "npz: array `{name}` has a shape that does not match its data"
-        );
-        let file_name = format!("{name}.npy");
-        let body = npy_bytes(array);
-        let crc = crc32(&body);
+    for (file_name, body) in members {
+        let crc = crc32(body);
         let offset = out.len() as u32;
         // Local file header (APPNOTE 4.3.7): version 2.0, no flags, stored, DOS date 1980-01-01.
         out.extend_from_slice(&0x0403_4b50u32.to_le_bytes());
@@ -90,7 +101,7 @@ pub fn write_npz(arrays: &[(&str, &Array)]) -> Vec<u8> {
         out.extend_from_slice(&(file_name.len() as u16).to_le_bytes());
         out.extend_from_slice(&0u16.to_le_bytes());
         out.extend_from_slice(file_name.as_bytes());
-        out.extend_from_slice(&body);
+        out.extend_from_slice(body);
         // Central directory record (APPNOTE 4.3.12).
         central.extend_from_slice(&0x0201_4b50u32.to_le_bytes());
         central.extend_from_slice(&20u16.to_le_bytes());
@@ -112,8 +123,8 @@ pub fn write_npz(arrays: &[(&str, &Array)]) -> Vec<u8> {
     // End of central directory record (APPNOTE 4.3.16).
     out.extend_from_slice(&0x0605_4b50u32.to_le_bytes());
     out.extend_from_slice(&[0u8; 4]);
-    out.extend_from_slice(&(arrays.len() as u16).to_le_bytes());
-    out.extend_from_slice(&(arrays.len() as u16).to_le_bytes());
+    out.extend_from_slice(&(members.len() as u16).to_le_bytes());
+    out.extend_from_slice(&(members.len() as u16).to_le_bytes());
     out.extend_from_slice(&(central.len() as u32).to_le_bytes());
     out.extend_from_slice(&central_offset.to_le_bytes());
     out.extend_from_slice(&0u16.to_le_bytes());
@@ -175,7 +186,7 @@ pub fn read_npz(bytes: &[u8]) -> Result<BTreeMap<String, Array>, String> {
     Ok(arrays)
 }
 
-/// One `.npy` file, format version 1.0, header padded to 64 bytes as NumPy does.
+/// One `.npy` file of `array`, format version 1.0.
 fn npy_bytes(array: &Array) -> Vec<u8> {
     let mut shape = String::new();
     for d in &array.shape {
@@ -185,30 +196,40 @@ fn npy_bytes(array: &Array) -> Vec<u8> {
         1 => shape.trim_end().to_owned(),
         _ => shape.trim_end_matches([',', ' ']).to_owned(),
     };
-    let mut header = format!(
+    let header = format!(
         "{{'descr': '{}', 'fortran_order': False, 'shape': ({shape}), }}",
         array.data.descr()
     );
-    while (10 + header.len() + 1) % 64 != 0 {
-        header.push(' ');
-    }
-    header.push('\n');
-    let mut out = Vec::with_capacity(10 + header.len() + array.data.len() * 8);
-    out.extend_from_slice(b"\x93NUMPY\x01\x00");
-    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-    out.extend_from_slice(header.as_bytes());
+    let mut body = Vec::with_capacity(array.data.len() * 8);
     match &array.data {
         ArrayData::F32(v) => v
             .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            .for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
         ArrayData::F64(v) => v
             .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
+            .for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
         ArrayData::I64(v) => v
             .iter()
-            .for_each(|x| out.extend_from_slice(&x.to_le_bytes())),
-        ArrayData::Bool(v) => out.extend(v.iter().map(|&b| u8::from(b))),
+            .for_each(|x| body.extend_from_slice(&x.to_le_bytes())),
+        ArrayData::Bool(v) => body.extend(v.iter().map(|&b| u8::from(b))),
     }
+    npy_file(&header, &body)
+}
+
+/// One `.npy` file, format version 1.0: the header dictionary `header` padded with spaces and a
+/// newline to a multiple of 64 bytes as NumPy pads it, then `body`. Public so that tests can
+/// write headers [`write_npz`] never would.
+pub fn npy_file(header: &str, body: &[u8]) -> Vec<u8> {
+    let mut header = header.to_owned();
+    while !(10 + header.len() + 1).is_multiple_of(64) {
+        header.push(' ');
+    }
+    header.push('\n');
+    let mut out = Vec::with_capacity(10 + header.len() + body.len());
+    out.extend_from_slice(b"\x93NUMPY\x01\x00");
+    out.extend_from_slice(&(header.len() as u16).to_le_bytes());
+    out.extend_from_slice(header.as_bytes());
+    out.extend_from_slice(body);
     out
 }
 
@@ -378,20 +399,6 @@ mod tests {
         );
     }
 
-    /// An `.npy` file with this header text (padded as NumPy pads it) and `body` after it.
-    fn npy_with_header(header: &str, body: &[u8]) -> Vec<u8> {
-        let mut header = header.to_owned();
-        while !(10 + header.len() + 1).is_multiple_of(64) {
-            header.push(' ');
-        }
-        header.push('\n');
-        let mut out = b"\x93NUMPY\x01\x00".to_vec();
-        out.extend_from_slice(&(header.len() as u16).to_le_bytes());
-        out.extend_from_slice(header.as_bytes());
-        out.extend_from_slice(body);
-        out
-    }
-
     #[test]
     fn malformed_shapes_are_errors_not_panics() {
         // Each of these panicked in the slicing `&shape[1..find(')')]` or in the shape product.
@@ -408,7 +415,7 @@ mod tests {
             ("(4294967296, 4294967296, 16)", "a product beyond usize"),
         ] {
             let header = format!("{{'descr': '<f4', 'fortran_order': False, 'shape': {shape}, }}");
-            let e = parse_npy(&npy_with_header(&header, &[0; 16])).unwrap_err();
+            let e = parse_npy(&npy_file(&header, &[0; 16])).unwrap_err();
             assert!(e.contains("shape"), "{why}: {e}");
         }
     }
@@ -417,7 +424,7 @@ mod tests {
     fn a_byte_count_beyond_usize_is_an_error_not_a_panic() {
         // 2^62 elements fit a usize; their 2^65 bytes do not.
         let header = "{'descr': '<f8', 'fortran_order': False, 'shape': (4611686018427387904,), }";
-        let e = parse_npy(&npy_with_header(header, &[0; 16])).unwrap_err();
+        let e = parse_npy(&npy_file(header, &[0; 16])).unwrap_err();
         assert!(e.contains("4611686018427387904"), "{e}");
     }
 
