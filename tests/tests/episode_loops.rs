@@ -8,11 +8,11 @@
 
 use std::path::PathBuf;
 
-use envs::Env;
+use envs::{Env, Fnv};
 use imitation::{
     ActionMode, EVALUATION_SEED, EvalStats, Expert, evaluate, evaluate_random, run_episode,
 };
-use testkit::{Fnv, same_float_paths_as_the_recording};
+use testkit::same_float_paths_as_the_recording;
 
 fn committed(task: &str) -> (Expert, envs::EnvSpec) {
     let spec = envs::make(task).unwrap().spec().clone();

@@ -15,7 +15,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use anyhow::{Context, Result, bail};
-use envs::{Env, EnvSpec, TaskFamily};
+use envs::{Env, EnvSpec, Fnv, TaskFamily};
 use imitation::{
     ActionMode, Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, ExpertMeta, Learner,
     LearnerContext, PolicySnapshot, RewardModel, evaluate, write_atomically,
@@ -810,15 +810,9 @@ pub fn print_runs(
 /// FNV-1a (64 bits) of a learner config's JSON text, as 16 hex digits: equal configs, equal
 /// fingerprints (serde_json writes an object's keys sorted).
 fn fingerprint(config: &serde_json::Value) -> String {
-    format!("{:016x}", fnv1a(FNV_OFFSET, config.to_string().as_bytes()))
-}
-
-const FNV_OFFSET: u64 = 0xcbf2_9ce4_8422_2325;
-
-fn fnv1a(state: u64, bytes: &[u8]) -> u64 {
-    bytes.iter().fold(state, |h, &b| {
-        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
-    })
+    let mut hash = Fnv::default();
+    hash.bytes(config.to_string().as_bytes());
+    format!("{:016x}", hash.finish())
 }
 
 /// The files that make an expert what its runs are scored against: `meta.json` holds the
@@ -833,15 +827,15 @@ const EXPERT_FILES: [&str; 3] = ["meta.json", "policy.json", "demos.npz"];
 /// # Errors
 /// A file that cannot be read, naming it.
 pub fn expert_fingerprint(dir: &Path) -> Result<String> {
-    let mut hash = FNV_OFFSET;
+    let mut hash = Fnv::default();
     for name in EXPERT_FILES {
         let path = dir.join(name);
         let bytes = std::fs::read(&path).with_context(|| format!("reading {}", path.display()))?;
-        hash = fnv1a(hash, name.as_bytes());
-        hash = fnv1a(hash, &(bytes.len() as u64).to_le_bytes());
-        hash = fnv1a(hash, &bytes);
+        hash.bytes(name.as_bytes());
+        hash.bytes(&(bytes.len() as u64).to_le_bytes());
+        hash.bytes(&bytes);
     }
-    Ok(format!("{hash:016x}"))
+    Ok(format!("{:016x}", hash.finish()))
 }
 
 /// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,

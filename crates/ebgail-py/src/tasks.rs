@@ -7,7 +7,7 @@
 //! of the physics, the reward, the reset noise or the time limit changes it, and the test
 //! `the_pinned_fingerprints_hold` fails with the message to bump that task's version.
 
-use envs::Env;
+use envs::{Env, Fnv};
 
 /// One task as Gymnasium sees it.
 #[derive(Clone, Copy, Debug)]
@@ -124,32 +124,6 @@ pub fn probe_action(t: usize, j: usize) -> f32 {
     k as f32 / 1000.0 - 1.0
 }
 
-/// 64-bit FNV-1a over bytes: tiny, and the same few lines in Python.
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv(pub u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv {
-    /// Folds in bytes.
-    pub fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3);
-        }
-    }
-
-    /// Folds in floats as their little-endian bits.
-    pub fn floats(&mut self, xs: &[f32]) {
-        for x in xs {
-            self.bytes(&x.to_le_bytes());
-        }
-    }
-}
-
 /// The hash of every bit of [`FINGERPRINT_EPISODES`] episodes of `task` under the
 /// [`probe_action`] sequence: per episode the reset observation, then per step the
 /// observation, the reward and one byte of flags (1 terminated, 2 truncated, 4 diverged).
@@ -164,14 +138,14 @@ pub fn fingerprint(task: &str) -> Result<u64, envs::EnvError> {
     let mut hash = Fnv::default();
     for episode in 0..FINGERPRINT_EPISODES {
         env.reset(FINGERPRINT_SEED + episode, &mut obs);
-        hash.floats(&obs);
+        hash.f32s(&obs);
         for t in 0..FINGERPRINT_STEPS {
             for (j, a) in action.iter_mut().enumerate() {
                 *a = probe_action(t, j);
             }
             let step = env.step(&action, &mut obs)?;
-            hash.floats(&obs);
-            hash.floats(&[step.reward]);
+            hash.f32s(&obs);
+            hash.f32s(&[step.reward]);
             hash.bytes(&[u8::from(step.terminated)
                 | u8::from(step.truncated) << 1
                 | u8::from(step.diverged) << 2]);
@@ -180,7 +154,7 @@ pub fn fingerprint(task: &str) -> Result<u64, envs::EnvError> {
             }
         }
     }
-    Ok(hash.0)
+    Ok(hash.finish())
 }
 
 /// The entry of a registry name.
@@ -210,14 +184,6 @@ mod tests {
         assert!(values.iter().any(|&a| a < -0.9) && values.iter().any(|&a| a > 0.9));
         // Components of one action differ, so every actuator is probed.
         assert_ne!(probe_action(3, 0), probe_action(3, 1));
-    }
-
-    #[test]
-    fn fnv_matches_its_published_test_vector() {
-        // FNV-1a 64 of "a" (the reference implementation's test suite).
-        let mut h = Fnv::default();
-        h.bytes(b"a");
-        assert_eq!(h.0, 0xaf63_dc4c_8601_ec8c);
     }
 
     /// A task's dynamics changed (physics, reward, reset noise, horizon) when its fingerprint

@@ -288,7 +288,7 @@ mod tests {
         for (actor, seed) in [(Actor::NoisyTeacher(0.5), 1), (Actor::Student(&student), 3)] {
             labelled_episode(&mut env, &LinearTeacher, actor, seed, &mut data).unwrap();
         }
-        let mut h = testkit::Fnv::default();
+        let mut h = envs::Fnv::default();
         h.f32s(&data.obs);
         h.f32s(&data.acts);
         h.f32s(&data.rews);

@@ -1,12 +1,11 @@
 //! Shared fixtures of the workspace's tests: learner contexts built from the committed experts,
-//! bit-exact fingerprints of training runs and of anything else hashed with [`Fnv`], and the
-//! check of whether this CPU takes the floating-point paths the committed numbers were
-//! recorded on.
+//! scores, config errors and bit-exact fingerprints of training runs, and the check of whether
+//! this CPU takes the floating-point paths the committed numbers were recorded on.
 
 use std::path::PathBuf;
 use std::sync::Arc;
 
-use envs::Env;
+use envs::{Env, Fnv};
 use imitation::{
     ActionMode, EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext, LearnerError,
     evaluate,
@@ -180,45 +179,6 @@ pub fn fingerprint(learner: &mut dyn Learner, iterations: usize) -> (u64, Vec<It
     hash.f32s(&snapshot.policy.params());
     hash.f64s(snapshot.obs_normalizer.mean());
     (hash.finish(), reports)
-}
-
-/// A 64-bit FNV-1a hash, fed bytes and the bits of floats (little-endian), so that two runs
-/// hash alike only if every bit they fed is the same.
-#[derive(Clone, Copy, Debug)]
-pub struct Fnv(u64);
-
-impl Default for Fnv {
-    fn default() -> Self {
-        Self(0xcbf2_9ce4_8422_2325)
-    }
-}
-
-impl Fnv {
-    /// Feeds `bytes`.
-    pub fn bytes(&mut self, bytes: &[u8]) {
-        for &b in bytes {
-            self.0 = (self.0 ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3);
-        }
-    }
-
-    /// Feeds the bits of each float.
-    pub fn f32s(&mut self, xs: &[f32]) {
-        for x in xs {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
-
-    /// Feeds the bits of each float.
-    pub fn f64s(&mut self, xs: &[f64]) {
-        for x in xs {
-            self.bytes(&x.to_bits().to_le_bytes());
-        }
-    }
-
-    /// The hash of everything fed so far.
-    pub fn finish(self) -> u64 {
-        self.0
-    }
 }
 
 /// Whether this CPU takes the floating-point paths of the machine on which every committed

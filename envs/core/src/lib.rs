@@ -15,12 +15,14 @@
 
 mod checked;
 mod error;
+mod fnv;
 mod seed;
 mod spec;
 mod vec_env;
 
 pub use checked::Checked;
 pub use error::EnvError;
+pub use fnv::Fnv;
 pub use seed::{EnvRng, derive_seed};
 pub use spec::{EnvSpec, TaskFamily};
 pub use vec_env::{Autoreset, EpisodeSummary, VecEnv, VecStep};
