@@ -27,6 +27,15 @@ fn text(o: &Output) -> String {
     )
 }
 
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Field `key` of every element of the JSON array `array`.
+fn each<'a>(array: &'a serde_json::Value, key: &str) -> Vec<&'a serde_json::Value> {
+    array.as_array().unwrap().iter().map(|x| &x[key]).collect()
+}
+
 #[test]
 fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let out = scratch("sweep");
@@ -46,8 +55,7 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     assert!(first.status.success(), "{}", text(&first));
     // One dataset size: its comparison in its own folder.
     let size = out.join("trajectories-10");
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(size.join("summary.json")).unwrap()).unwrap();
+    let summary = json(&size.join("summary.json"));
     assert_eq!(summary["task"], "cartpole");
     assert_eq!(summary["budget"], 10000);
     assert_eq!(summary["trajectories"], 10);
@@ -92,8 +100,7 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
         "{}",
         text(&second)
     );
-    let again: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(size.join("summary.json")).unwrap()).unwrap();
+    let again = json(&size.join("summary.json"));
     assert_eq!(again, summary);
     assert!(
         text(&second).contains("2 finished, 0 to run"),
@@ -122,9 +129,7 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let log = text(&fourth);
     assert!(fourth.status.success(), "{log}");
     assert!(log.contains("ebgail seed 0: scaled score"), "{log}");
-    let run: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(size.join("runs/ebgail-seed0.json")).unwrap())
-            .unwrap();
+    let run = json(&size.join("runs/ebgail-seed0.json"));
     assert_eq!(run["settings"]["overrides"][0], "ebgail.margin=10");
     assert!(run["cpu_seconds"].as_f64().unwrap() > 0.0, "{run}");
     // Where the time went: every part of an adversarial iteration, and the evaluations, took
@@ -177,17 +182,13 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
         }
         assert_eq!(std::fs::read_dir(size.join("runs")).unwrap().count(), 8);
     }
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let summary = json(&out.join("summary.json"));
     let sizes = summary["tasks"][0]["sizes"].as_array().unwrap();
     assert_eq!(summary["tasks"][0]["task"], "cartpole");
     assert_eq!(sizes.len(), 2);
     for (size, n) in sizes.iter().zip([1, 4]) {
         // The per-size schema, unchanged inside the combined summary.
-        let alone: serde_json::Value = serde_json::from_slice(
-            &std::fs::read(out.join(format!("trajectories-{n}/summary.json"))).unwrap(),
-        )
-        .unwrap();
+        let alone = json(&out.join(format!("trajectories-{n}/summary.json")));
         assert_eq!(size, &alone);
         assert_eq!(size["trajectories"], n);
         for l in size["learners"].as_array().unwrap() {
@@ -213,23 +214,17 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     let aggregate = &summary["aggregate"];
     assert_eq!(aggregate["comparisons"], 2);
     assert_eq!(aggregate["resamples"], 10000);
-    let learners: Vec<&str> = aggregate["learners"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|l| l["name"].as_str().unwrap())
-        .collect();
-    assert_eq!(learners, ["bc", "gcl", "gail", "ebgail"]);
+    assert_eq!(
+        each(&aggregate["learners"], "name"),
+        ["bc", "gcl", "gail", "ebgail"]
+    );
     for l in aggregate["learners"].as_array().unwrap() {
         assert_eq!(l["runs"], 4, "{l}");
     }
-    let over: Vec<&str> = aggregate["improvement"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["over"].as_str().unwrap())
-        .collect();
-    assert_eq!(over, ["bc", "gcl", "gail"]);
+    assert_eq!(
+        each(&aggregate["improvement"], "over"),
+        ["bc", "gcl", "gail"]
+    );
     for i in aggregate["improvement"].as_array().unwrap() {
         let p = &i["probability"];
         let (lo, hi) = (p["lo"].as_f64().unwrap(), p["hi"].as_f64().unwrap());
@@ -349,8 +344,7 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
         strip(&mut v);
         v
     };
-    let merged_summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(sharded.join("summary.json")).unwrap()).unwrap();
+    let merged_summary = json(&sharded.join("summary.json"));
     assert_eq!(
         without_times(merged_summary),
         without_times(summary.clone()),
@@ -381,15 +375,11 @@ fn several_tasks_share_one_sheet_and_each_keeps_its_own_folder() {
         assert!(out.join(task).join("trajectories-1/summary.json").exists());
         assert!(out.join(task).join("figure2.svg").exists());
     }
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    let tasks: Vec<&str> = summary["tasks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t["task"].as_str().unwrap())
-        .collect();
-    assert_eq!(tasks, ["cartpole", "mountain-car"]);
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(
+        each(&summary["tasks"], "task"),
+        ["cartpole", "mountain-car"]
+    );
     assert_eq!(summary["aggregate"]["comparisons"], 2);
     let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
     assert!(
@@ -429,21 +419,12 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
         "{}",
         text(&run)
     );
-    let all: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results/summary.json")).unwrap()).unwrap();
-    let tasks: Vec<&str> = all["tasks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["task"].as_str().unwrap())
-        .collect();
-    assert_eq!(tasks, ["cartpole"]);
+    let all = json(&out.join("results/summary.json"));
+    assert_eq!(each(&all["tasks"], "task"), ["cartpole"]);
     // Without --trajectories, `--task all` runs the protocol's dataset sizes.
-    let sizes: Vec<u64> = all["tasks"][0]["sizes"]
-        .as_array()
-        .unwrap()
+    let sizes: Vec<u64> = each(&all["tasks"][0]["sizes"], "trajectories")
         .iter()
-        .map(|s| s["trajectories"].as_u64().unwrap())
+        .map(|s| s.as_u64().unwrap())
         .collect();
     assert_eq!(sizes, [1, 4, 7, 10]);
     for n in [1, 4, 7, 10] {
@@ -603,10 +584,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
         sweep.to_str().unwrap(),
     ]);
     assert!(run.status.success(), "{}", text(&run));
-    let read = |p: &Path| -> serde_json::Value {
-        serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
-    };
-    let swept = read(&sweep.join("summary.json"));
+    let swept = json(&sweep.join("summary.json"));
 
     // Split the runs into two directories, one seed missing, and merge them again.
     let (a, b) = (out.join("a"), out.join("b"));
@@ -644,7 +622,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
         text(&report)
     );
     assert_eq!(
-        read(&merged.join("summary.json")),
+        json(&merged.join("summary.json")),
         swept,
         "the sweep's own summary"
     );
@@ -662,7 +640,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
 
     // The same run with another result: refused, naming both files.
     let dup = b.join("trajectories-1/runs/gail-seed0.json");
-    let mut changed = read(&dup);
+    let mut changed = json(&dup);
     changed["final_score"] = serde_json::json!(0.123);
     std::fs::write(&dup, serde_json::to_vec(&changed).unwrap()).unwrap();
     let conflict = merge();
@@ -745,8 +723,7 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
         "{}",
         text(&migrate)
     );
-    let migrated: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let migrated = json(&path);
     assert_eq!(migrated["expert"], expert);
     assert!(compare(&["report", dir]).status.success());
 
