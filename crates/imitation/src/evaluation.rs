@@ -101,8 +101,8 @@ pub enum ActionMode {
 }
 
 /// Runs `episodes` full episodes of `snapshot` in environments from `make_env`; episode `i`
-/// resets with seed `first_seed + i` (wrapping past `u64::MAX`). Episodes run in parallel; results do not depend on the
-/// thread count.
+/// resets with seed `first_seed + i` (wrapping past `u64::MAX`). Episodes run in parallel;
+/// results do not depend on the thread count.
 ///
 /// # Errors
 /// Propagates an environment error (only possible if the policy produced a non-finite action).
@@ -113,18 +113,21 @@ pub fn evaluate<E: Env>(
     first_seed: u64,
     mode: ActionMode,
 ) -> Result<EvalStats, envs_core::EnvError> {
+    over_seeds(episodes, first_seed, |seed| {
+        run_episode(snapshot, &mut make_env(), seed, mode, |_, _, _| {})
+    })
+}
+
+/// The statistics of `episodes` episodes run in parallel by `run(seed)`, episode `i` with seed
+/// `first_seed + i` (wrapping past `u64::MAX`), in seed order whatever the thread count.
+fn over_seeds(
+    episodes: usize,
+    first_seed: u64,
+    run: impl Fn(u64) -> Result<Episode, envs_core::EnvError> + Sync,
+) -> Result<EvalStats, envs_core::EnvError> {
     let runs = (0..episodes as u64)
         .into_par_iter()
-        .map(|i| {
-            let mut env = make_env();
-            run_episode(
-                snapshot,
-                &mut env,
-                first_seed.wrapping_add(i),
-                mode,
-                |_, _, _| {},
-            )
-        })
+        .map(|i| run(first_seed.wrapping_add(i)))
         .collect::<Result<Vec<_>, _>>()?;
     Ok(EvalStats::from_episodes(&runs))
 }
@@ -218,20 +221,15 @@ pub fn evaluate_random<E: Env>(
     episodes: usize,
     first_seed: u64,
 ) -> Result<EvalStats, envs_core::EnvError> {
-    let runs = (0..episodes as u64)
-        .into_par_iter()
-        .map(|i| {
-            let seed = first_seed.wrapping_add(i);
-            let mut rng = nn::Rng::seed_from_u64(seed ^ 0xA5A5_A5A5);
-            let uniform = |_: &[f32], action: &mut [f32]| {
-                for a in action {
-                    *a = rng.random_range(-1.0..=1.0);
-                }
-            };
-            run_episode_with(&mut make_env(), seed, uniform, |_, _, _| {})
-        })
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok(EvalStats::from_episodes(&runs))
+    over_seeds(episodes, first_seed, |seed| {
+        let mut rng = nn::Rng::seed_from_u64(seed ^ 0xA5A5_A5A5);
+        let uniform = |_: &[f32], action: &mut [f32]| {
+            for a in action {
+                *a = rng.random_range(-1.0..=1.0);
+            }
+        };
+        run_episode_with(&mut make_env(), seed, uniform, |_, _, _| {})
+    })
 }
 
 /// The paper's scaled score: `(R - R_random) / (R_expert - R_random)`, so the expert scores 1
