@@ -13,6 +13,13 @@ fn compare(args: &[&str]) -> Output {
         .expect("the compare binary runs")
 }
 
+/// A command line of the binary: `flags` (separated by spaces), then `--out out`.
+fn args_into<'a>(flags: &'a str, out: &'a Path) -> Vec<&'a str> {
+    let mut args: Vec<&str> = flags.split(' ').collect();
+    args.extend(["--out", out.to_str().unwrap()]);
+    args
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ebgail-compare-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -39,18 +46,10 @@ fn each<'a>(array: &'a serde_json::Value, key: &str) -> Vec<&'a serde_json::Valu
 #[test]
 fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let out = scratch("sweep");
-    let args = [
-        "--task",
-        "cartpole",
-        "--learners",
-        "ebgail",
-        "--seeds",
-        "2",
-        "--budget",
-        "10000",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let args = args_into(
+        "--task cartpole --learners ebgail --seeds 2 --budget 10000",
+        &out,
+    );
     let first = compare(&args);
     assert!(first.status.success(), "{}", text(&first));
     // One dataset size: its comparison in its own folder.
@@ -160,15 +159,10 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
 #[test]
 fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics() {
     let out = scratch("grid");
-    let run = compare(&[
-        "--task",
-        "cartpole",
-        "--trajectories",
-        "1,4",
-        "--quick",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let run = compare(&args_into(
+        "--task cartpole --trajectories 1,4 --quick",
+        &out,
+    ));
     let log = text(&run);
     assert!(run.status.success(), "{log}");
     assert!(
@@ -239,16 +233,10 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
     assert!(sheet.contains("cartpole (50k steps)"), "{sheet}");
     // `compare plan` on the finished grid: 16 runs, all finished, one JSON line each.
-    let plan = compare(&[
-        "plan",
-        "--task",
-        "cartpole",
-        "--trajectories",
-        "1,4",
-        "--quick",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let plan = compare(&args_into(
+        "plan --task cartpole --trajectories 1,4 --quick",
+        &out,
+    ));
     let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&plan.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -280,22 +268,13 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     // after its first run and restarted, then merged: the single-process sweep's summary.
     let sharded = scratch("grid-shards");
     let shard_args = |k: usize| -> Vec<String> {
-        [
-            "--task",
-            "cartpole",
-            "--trajectories",
-            "1,4",
-            "--quick",
-            "--threads",
-            "1",
-            "--out",
-            sharded.to_str().unwrap(),
-            "--shard",
-            &format!("{k}/3"),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        let flags = "--task cartpole --trajectories 1,4 --quick --threads 1";
+        let mut args: Vec<String> = args_into(flags, &sharded)
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        args.extend(["--shard".to_owned(), format!("{k}/3")]);
+        args
     };
     let spawn = |k: usize| {
         Command::new(env!("CARGO_BIN_EXE_compare"))
@@ -356,20 +335,8 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
 #[test]
 fn several_tasks_share_one_sheet_and_each_keeps_its_own_folder() {
     let out = scratch("tasks");
-    let run = compare(&[
-        "--task",
-        "cartpole,mountain-car",
-        "--trajectories",
-        "1",
-        "--learners",
-        "bc,ebgail",
-        "--seeds",
-        "2",
-        "--budget",
-        "5000",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let flags = "--task cartpole,mountain-car --trajectories 1 --learners bc,ebgail --seeds 2";
+    let run = compare(&args_into(&format!("{flags} --budget 5000"), &out));
     assert!(run.status.success(), "{}", text(&run));
     for task in ["cartpole", "mountain-car"] {
         assert!(out.join(task).join("trajectories-1/summary.json").exists());
@@ -399,20 +366,10 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
     for file in ["meta.json", "policy.json", "demos.npz"] {
         std::fs::copy(committed.join(file), experts.join("cartpole").join(file)).unwrap();
     }
-    let run = compare(&[
-        "--task",
-        "all",
-        "--learners",
-        "bc",
-        "--seeds",
-        "1",
-        "--budget",
-        "5000",
-        "--experts",
-        experts.to_str().unwrap(),
-        "--out",
-        out.join("results").to_str().unwrap(),
-    ]);
+    let results = out.join("results");
+    let mut args = args_into("--task all --learners bc --seeds 1 --budget 5000", &results);
+    args.extend(["--experts", experts.to_str().unwrap()]);
+    let run = compare(&args);
     assert!(run.status.success(), "{}", text(&run));
     assert!(
         text(&run).contains("acrobot: skipped, no expert"),
@@ -569,20 +526,8 @@ fn expert_flags_are_checked_before_anything_is_trained() {
 fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
     let out = scratch("report");
     let sweep = out.join("sweep");
-    let run = compare(&[
-        "--task",
-        "cartpole",
-        "--trajectories",
-        "1,4",
-        "--learners",
-        "bc,gail",
-        "--seeds",
-        "2",
-        "--budget",
-        "5000",
-        "--out",
-        sweep.to_str().unwrap(),
-    ]);
+    let flags = "--task cartpole --trajectories 1,4 --learners bc,gail --seeds 2 --budget 5000";
+    let run = compare(&args_into(flags, &sweep));
     assert!(run.status.success(), "{}", text(&run));
     let swept = json(&sweep.join("summary.json"));
 
@@ -662,20 +607,8 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
     let out = scratch("identity");
     let dir = out.to_str().unwrap();
     let sweep = |extra: &[&str]| {
-        let mut args = vec![
-            "--task",
-            "cartpole",
-            "--trajectories",
-            "1",
-            "--learners",
-            "bc",
-            "--seeds",
-            "2",
-            "--budget",
-            "5000",
-            "--out",
-            dir,
-        ];
+        let flags = "--task cartpole --trajectories 1 --learners bc --seeds 2 --budget 5000";
+        let mut args = args_into(flags, &out);
         args.extend_from_slice(extra);
         compare(&args)
     };
