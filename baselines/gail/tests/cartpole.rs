@@ -2,38 +2,14 @@
 //! budget.
 
 use gail::{GailConfig, gail};
-use imitation::{ActionMode, Learner, evaluate};
-use testkit::committed_expert_context;
+use testkit::{adversarial_score_after, committed_expert_context, config_error};
 
 #[test]
 fn gail_beats_random_on_cartpole_within_a_small_budget() {
     let (ctx, expert) = committed_expert_context("cartpole", 4, 7);
     let config = GailConfig::for_family(ctx.spec.family);
     let mut learner = gail(&config, &ctx).unwrap();
-    let mut score = f64::NAN;
-    for it in 0..ITERATIONS {
-        let report = learner.train_iteration().unwrap();
-        let rm = report.reward_model.unwrap();
-        let eval = evaluate(
-            &learner.snapshot(),
-            || envs::make("cartpole").unwrap(),
-            10,
-            1_000_000,
-            ActionMode::Deterministic,
-        )
-        .unwrap();
-        score = expert.scaled_score(eval.mean_return);
-        eprintln!(
-            "it {it}: train return {:?} D expert {:.3} policy {:.3} loss {:.3} reward {:.3} eval {:.1} score {:.3}",
-            report.train_return,
-            rm.expert_score,
-            rm.policy_score,
-            rm.loss,
-            rm.mean_reward,
-            eval.mean_return,
-            score
-        );
-    }
+    let score = adversarial_score_after(&mut learner, &expert, ITERATIONS, "D");
     assert!(score > THRESHOLD, "scaled score {score}");
 }
 
@@ -44,14 +20,8 @@ fn a_bad_config_is_a_config_error_naming_the_field() {
         lr: f32::NAN,
         ..GailConfig::for_family(ctx.spec.family)
     };
-    match gail(&config, &ctx) {
-        Err(imitation::LearnerError::Config { learner, reason }) => {
-            assert_eq!(learner, "gail");
-            assert!(reason.contains("lr"), "{reason}");
-        }
-        Err(other) => panic!("expected a config error, got {other}"),
-        Ok(_) => panic!("a NaN learning rate was accepted"),
-    }
+    let reason = config_error(gail(&config, &ctx), "gail");
+    assert!(reason.contains("lr"), "{reason}");
 }
 
 // Measured (seed 7, 4 trajectories, 5,000 steps x 10 envs per iteration, dev test profile;

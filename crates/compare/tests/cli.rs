@@ -13,6 +13,13 @@ fn compare(args: &[&str]) -> Output {
         .expect("the compare binary runs")
 }
 
+/// A command line of the binary: `flags` (separated by spaces), then `--out out`.
+fn args_into<'a>(flags: &'a str, out: &'a Path) -> Vec<&'a str> {
+    let mut args: Vec<&str> = flags.split(' ').collect();
+    args.extend(["--out", out.to_str().unwrap()]);
+    args
+}
+
 fn scratch(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ebgail-compare-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
@@ -27,27 +34,27 @@ fn text(o: &Output) -> String {
     )
 }
 
+fn json(path: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(path).unwrap()).unwrap()
+}
+
+/// Field `key` of every element of the JSON array `array`.
+fn each<'a>(array: &'a serde_json::Value, key: &str) -> Vec<&'a serde_json::Value> {
+    array.as_array().unwrap().iter().map(|x| &x[key]).collect()
+}
+
 #[test]
 fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let out = scratch("sweep");
-    let args = [
-        "--task",
-        "cartpole",
-        "--learners",
-        "ebgail",
-        "--seeds",
-        "2",
-        "--budget",
-        "10000",
-        "--out",
-        out.to_str().unwrap(),
-    ];
+    let args = args_into(
+        "--task cartpole --learners ebgail --seeds 2 --budget 10000",
+        &out,
+    );
     let first = compare(&args);
     assert!(first.status.success(), "{}", text(&first));
     // One dataset size: its comparison in its own folder.
     let size = out.join("trajectories-10");
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(size.join("summary.json")).unwrap()).unwrap();
+    let summary = json(&size.join("summary.json"));
     assert_eq!(summary["task"], "cartpole");
     assert_eq!(summary["budget"], 10000);
     assert_eq!(summary["trajectories"], 10);
@@ -92,8 +99,7 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
         "{}",
         text(&second)
     );
-    let again: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(size.join("summary.json")).unwrap()).unwrap();
+    let again = json(&size.join("summary.json"));
     assert_eq!(again, summary);
     assert!(
         text(&second).contains("2 finished, 0 to run"),
@@ -122,9 +128,7 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
     let log = text(&fourth);
     assert!(fourth.status.success(), "{log}");
     assert!(log.contains("ebgail seed 0: scaled score"), "{log}");
-    let run: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(size.join("runs/ebgail-seed0.json")).unwrap())
-            .unwrap();
+    let run = json(&size.join("runs/ebgail-seed0.json"));
     assert_eq!(run["settings"]["overrides"][0], "ebgail.margin=10");
     assert!(run["cpu_seconds"].as_f64().unwrap() > 0.0, "{run}");
     // Where the time went: every part of an adversarial iteration, and the evaluations, took
@@ -155,15 +159,10 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
 #[test]
 fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics() {
     let out = scratch("grid");
-    let run = compare(&[
-        "--task",
-        "cartpole",
-        "--trajectories",
-        "1,4",
-        "--quick",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let run = compare(&args_into(
+        "--task cartpole --trajectories 1,4 --quick",
+        &out,
+    ));
     let log = text(&run);
     assert!(run.status.success(), "{log}");
     assert!(
@@ -177,17 +176,13 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
         }
         assert_eq!(std::fs::read_dir(size.join("runs")).unwrap().count(), 8);
     }
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    let summary = json(&out.join("summary.json"));
     let sizes = summary["tasks"][0]["sizes"].as_array().unwrap();
     assert_eq!(summary["tasks"][0]["task"], "cartpole");
     assert_eq!(sizes.len(), 2);
     for (size, n) in sizes.iter().zip([1, 4]) {
         // The per-size schema, unchanged inside the combined summary.
-        let alone: serde_json::Value = serde_json::from_slice(
-            &std::fs::read(out.join(format!("trajectories-{n}/summary.json"))).unwrap(),
-        )
-        .unwrap();
+        let alone = json(&out.join(format!("trajectories-{n}/summary.json")));
         assert_eq!(size, &alone);
         assert_eq!(size["trajectories"], n);
         for l in size["learners"].as_array().unwrap() {
@@ -213,23 +208,17 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     let aggregate = &summary["aggregate"];
     assert_eq!(aggregate["comparisons"], 2);
     assert_eq!(aggregate["resamples"], 10000);
-    let learners: Vec<&str> = aggregate["learners"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|l| l["name"].as_str().unwrap())
-        .collect();
-    assert_eq!(learners, ["bc", "gcl", "gail", "ebgail"]);
+    assert_eq!(
+        each(&aggregate["learners"], "name"),
+        ["bc", "gcl", "gail", "ebgail"]
+    );
     for l in aggregate["learners"].as_array().unwrap() {
         assert_eq!(l["runs"], 4, "{l}");
     }
-    let over: Vec<&str> = aggregate["improvement"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|i| i["over"].as_str().unwrap())
-        .collect();
-    assert_eq!(over, ["bc", "gcl", "gail"]);
+    assert_eq!(
+        each(&aggregate["improvement"], "over"),
+        ["bc", "gcl", "gail"]
+    );
     for i in aggregate["improvement"].as_array().unwrap() {
         let p = &i["probability"];
         let (lo, hi) = (p["lo"].as_f64().unwrap(), p["hi"].as_f64().unwrap());
@@ -244,16 +233,10 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
     assert!(sheet.contains("cartpole (50k steps)"), "{sheet}");
     // `compare plan` on the finished grid: 16 runs, all finished, one JSON line each.
-    let plan = compare(&[
-        "plan",
-        "--task",
-        "cartpole",
-        "--trajectories",
-        "1,4",
-        "--quick",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let plan = compare(&args_into(
+        "plan --task cartpole --trajectories 1,4 --quick",
+        &out,
+    ));
     let lines: Vec<serde_json::Value> = String::from_utf8_lossy(&plan.stdout)
         .lines()
         .map(|l| serde_json::from_str(l).unwrap())
@@ -285,22 +268,13 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     // after its first run and restarted, then merged: the single-process sweep's summary.
     let sharded = scratch("grid-shards");
     let shard_args = |k: usize| -> Vec<String> {
-        [
-            "--task",
-            "cartpole",
-            "--trajectories",
-            "1,4",
-            "--quick",
-            "--threads",
-            "1",
-            "--out",
-            sharded.to_str().unwrap(),
-            "--shard",
-            &format!("{k}/3"),
-        ]
-        .iter()
-        .map(|s| s.to_string())
-        .collect()
+        let flags = "--task cartpole --trajectories 1,4 --quick --threads 1";
+        let mut args: Vec<String> = args_into(flags, &sharded)
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        args.extend(["--shard".to_owned(), format!("{k}/3")]);
+        args
     };
     let spawn = |k: usize| {
         Command::new(env!("CARGO_BIN_EXE_compare"))
@@ -349,8 +323,7 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
         strip(&mut v);
         v
     };
-    let merged_summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(sharded.join("summary.json")).unwrap()).unwrap();
+    let merged_summary = json(&sharded.join("summary.json"));
     assert_eq!(
         without_times(merged_summary),
         without_times(summary.clone()),
@@ -362,34 +335,18 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
 #[test]
 fn several_tasks_share_one_sheet_and_each_keeps_its_own_folder() {
     let out = scratch("tasks");
-    let run = compare(&[
-        "--task",
-        "cartpole,mountain-car",
-        "--trajectories",
-        "1",
-        "--learners",
-        "bc,ebgail",
-        "--seeds",
-        "2",
-        "--budget",
-        "5000",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let flags = "--task cartpole,mountain-car --trajectories 1 --learners bc,ebgail --seeds 2";
+    let run = compare(&args_into(&format!("{flags} --budget 5000"), &out));
     assert!(run.status.success(), "{}", text(&run));
     for task in ["cartpole", "mountain-car"] {
         assert!(out.join(task).join("trajectories-1/summary.json").exists());
         assert!(out.join(task).join("figure2.svg").exists());
     }
-    let summary: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    let tasks: Vec<&str> = summary["tasks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| t["task"].as_str().unwrap())
-        .collect();
-    assert_eq!(tasks, ["cartpole", "mountain-car"]);
+    let summary = json(&out.join("summary.json"));
+    assert_eq!(
+        each(&summary["tasks"], "task"),
+        ["cartpole", "mountain-car"]
+    );
     assert_eq!(summary["aggregate"]["comparisons"], 2);
     let sheet = std::fs::read_to_string(out.join("figure2.svg")).unwrap();
     assert!(
@@ -409,41 +366,22 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
     for file in ["meta.json", "policy.json", "demos.npz"] {
         std::fs::copy(committed.join(file), experts.join("cartpole").join(file)).unwrap();
     }
-    let run = compare(&[
-        "--task",
-        "all",
-        "--learners",
-        "bc",
-        "--seeds",
-        "1",
-        "--budget",
-        "5000",
-        "--experts",
-        experts.to_str().unwrap(),
-        "--out",
-        out.join("results").to_str().unwrap(),
-    ]);
+    let results = out.join("results");
+    let mut args = args_into("--task all --learners bc --seeds 1 --budget 5000", &results);
+    args.extend(["--experts", experts.to_str().unwrap()]);
+    let run = compare(&args);
     assert!(run.status.success(), "{}", text(&run));
     assert!(
         text(&run).contains("acrobot: skipped, no expert"),
         "{}",
         text(&run)
     );
-    let all: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("results/summary.json")).unwrap()).unwrap();
-    let tasks: Vec<&str> = all["tasks"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s["task"].as_str().unwrap())
-        .collect();
-    assert_eq!(tasks, ["cartpole"]);
+    let all = json(&out.join("results/summary.json"));
+    assert_eq!(each(&all["tasks"], "task"), ["cartpole"]);
     // Without --trajectories, `--task all` runs the protocol's dataset sizes.
-    let sizes: Vec<u64> = all["tasks"][0]["sizes"]
-        .as_array()
-        .unwrap()
+    let sizes: Vec<u64> = each(&all["tasks"][0]["sizes"], "trajectories")
         .iter()
-        .map(|s| s["trajectories"].as_u64().unwrap())
+        .map(|s| s.as_u64().unwrap())
         .collect();
     assert_eq!(sizes, [1, 4, 7, 10]);
     for n in [1, 4, 7, 10] {
@@ -463,76 +401,67 @@ fn task_all_skips_tasks_without_experts_and_draws_one_sheet() {
 
 #[test]
 fn bad_input_names_the_problem_and_the_fix() {
-    let cases: [(&[&str], &str); 23] = [
+    // Flags of a sweep on cart-pole, after `--task cartpole`.
+    let sweep: [(&[&str], &str); 18] = [
+        (&["--shard", "3/3"], "expected K/N with 0 <= K < N"),
+        (&["--learners", "bc,bc"], "names `bc` twice"),
+        (&["--trajectories", "1,4,1"], "names a count twice"),
         (
-            &["--task", "cartpole", "--shard", "3/3"],
-            "expected K/N with 0 <= K < N",
-        ),
-        (
-            &["--task", "cartpole", "--learners", "bc,bc"],
-            "names `bc` twice",
-        ),
-        (
-            &["--task", "cartpole", "--trajectories", "1,4,1"],
-            "names a count twice",
-        ),
-        (
-            &["--task", "cartpole", "--trajectories", "0"],
+            &["--trajectories", "0"],
             "--trajectories takes positive counts",
         ),
+        (
+            &["--learners", "ebgail,dagger"],
+            "invalid value 'dagger' for '--learners",
+        ),
+        (&["--budget=0"], "invalid value '0' for '--budget"),
+        (
+            &["--set", "ebgail.hidden=[100,0]"],
+            "ebgail.hidden must be a list of positive layer widths, got [100, 0]",
+        ),
+        (
+            &["--set", "gail.adversarial.trpo.value.hidden=[0]"],
+            "gail.adversarial.trpo.value.hidden must be a list of positive layer widths",
+        ),
+        (
+            &["--set", "gcl.adversarial.trpo.max_kl=0"],
+            "gcl.adversarial.trpo.max_kl must be positive and finite, got 0",
+        ),
+        (
+            &["--set", "ebgail.adversarial.trpo.gamma=1.5"],
+            "ebgail.adversarial.trpo.gamma must be in [0, 1], got 1.5",
+        ),
+        (
+            &["--set", "bc.lr=-1"],
+            "bc.lr must be positive and finite, got -1",
+        ),
+        (&["--seeds", "0"], "invalid value '0' for '--seeds"),
+        (
+            &["--quick", "--out", "Cargo.toml"],
+            "creating the output directory Cargo.toml",
+        ),
+        (&["--trajectories", "1,99"], "--trajectories 99"),
+        (
+            &["--experts", "/nonexistent"],
+            "compare -- expert --task cartpole",
+        ),
+        (
+            &["--set", "gail.adversarial.reward_update=2"],
+            "no field `reward_update`",
+        ),
+        (
+            &["--learners", "bc", "--set", "gail.lr=0.1"],
+            "`gail` is not one of this sweep's learners",
+        ),
+        (&["--warm-start", "dagger"], "--warm-start"),
+    ];
+    let whole: [(&[&str], &str); 5] = [
         (&["--task", "cartpole,cartpole"], "names `cartpole` twice"),
         (
             &["--seeds", "3", "random"],
             "--seeds is a comparison option",
         ),
         (&["--task", "cartpol"], "valid tasks: cartpole"),
-        (
-            &["--task", "cartpole", "--learners", "ebgail,dagger"],
-            "invalid value 'dagger' for '--learners",
-        ),
-        (
-            &["--task", "cartpole", "--budget=0"],
-            "invalid value '0' for '--budget",
-        ),
-        (
-            &["--task", "cartpole", "--set", "ebgail.hidden=[100,0]"],
-            "ebgail.hidden must be a list of positive layer widths, got [100, 0]",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "gail.adversarial.trpo.value.hidden=[0]",
-            ],
-            "gail.adversarial.trpo.value.hidden must be a list of positive layer widths",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "gcl.adversarial.trpo.max_kl=0",
-            ],
-            "gcl.adversarial.trpo.max_kl must be positive and finite, got 0",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "ebgail.adversarial.trpo.gamma=1.5",
-            ],
-            "ebgail.adversarial.trpo.gamma must be in [0, 1], got 1.5",
-        ),
-        (
-            &["--task", "cartpole", "--set", "bc.lr=-1"],
-            "bc.lr must be positive and finite, got -1",
-        ),
-        (
-            &["--task", "cartpole", "--seeds", "0"],
-            "invalid value '0' for '--seeds",
-        ),
         (
             &["--threads", "100000", "--task", "cartpole"],
             "100000 is not in 1..=1024",
@@ -547,45 +476,15 @@ fn bad_input_names_the_problem_and_the_fix() {
             ],
             "episode seeds pass 2^64",
         ),
-        (
-            &["--task", "cartpole", "--quick", "--out", "Cargo.toml"],
-            "creating the output directory Cargo.toml",
-        ),
-        (
-            &["--task", "cartpole", "--trajectories", "1,99"],
-            "--trajectories 99",
-        ),
-        (
-            &["--task", "cartpole", "--experts", "/nonexistent"],
-            "compare -- expert --task cartpole",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--set",
-                "gail.adversarial.reward_update=2",
-            ],
-            "no field `reward_update`",
-        ),
-        (
-            &[
-                "--task",
-                "cartpole",
-                "--learners",
-                "bc",
-                "--set",
-                "gail.lr=0.1",
-            ],
-            "`gail` is not one of this sweep's learners",
-        ),
-        (
-            &["--task", "cartpole", "--warm-start", "dagger"],
-            "--warm-start",
-        ),
     ];
-    for (args, expected) in cases {
-        let out = compare(args);
+    let sweep =
+        sweep.map(|(flags, expected)| ([&["--task", "cartpole"], flags].concat(), expected));
+    for (args, expected) in whole
+        .map(|(args, expected)| (args.to_vec(), expected))
+        .into_iter()
+        .chain(sweep)
+    {
+        let out = compare(&args);
         assert!(!out.status.success(), "{args:?} should fail");
         assert!(text(&out).contains(expected), "{args:?}: {}", text(&out));
     }
@@ -627,25 +526,10 @@ fn expert_flags_are_checked_before_anything_is_trained() {
 fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
     let out = scratch("report");
     let sweep = out.join("sweep");
-    let run = compare(&[
-        "--task",
-        "cartpole",
-        "--trajectories",
-        "1,4",
-        "--learners",
-        "bc,gail",
-        "--seeds",
-        "2",
-        "--budget",
-        "5000",
-        "--out",
-        sweep.to_str().unwrap(),
-    ]);
+    let flags = "--task cartpole --trajectories 1,4 --learners bc,gail --seeds 2 --budget 5000";
+    let run = compare(&args_into(flags, &sweep));
     assert!(run.status.success(), "{}", text(&run));
-    let read = |p: &Path| -> serde_json::Value {
-        serde_json::from_slice(&std::fs::read(p).unwrap()).unwrap()
-    };
-    let swept = read(&sweep.join("summary.json"));
+    let swept = json(&sweep.join("summary.json"));
 
     // Split the runs into two directories, one seed missing, and merge them again.
     let (a, b) = (out.join("a"), out.join("b"));
@@ -683,7 +567,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
         text(&report)
     );
     assert_eq!(
-        read(&merged.join("summary.json")),
+        json(&merged.join("summary.json")),
         swept,
         "the sweep's own summary"
     );
@@ -701,7 +585,7 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
 
     // The same run with another result: refused, naming both files.
     let dup = b.join("trajectories-1/runs/gail-seed0.json");
-    let mut changed = read(&dup);
+    let mut changed = json(&dup);
     changed["final_score"] = serde_json::json!(0.123);
     std::fs::write(&dup, serde_json::to_vec(&changed).unwrap()).unwrap();
     let conflict = merge();
@@ -723,20 +607,8 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
     let out = scratch("identity");
     let dir = out.to_str().unwrap();
     let sweep = |extra: &[&str]| {
-        let mut args = vec![
-            "--task",
-            "cartpole",
-            "--trajectories",
-            "1",
-            "--learners",
-            "bc",
-            "--seeds",
-            "2",
-            "--budget",
-            "5000",
-            "--out",
-            dir,
-        ];
+        let flags = "--task cartpole --trajectories 1 --learners bc --seeds 2 --budget 5000";
+        let mut args = args_into(flags, &out);
         args.extend_from_slice(extra);
         compare(&args)
     };
@@ -784,8 +656,7 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
         "{}",
         text(&migrate)
     );
-    let migrated: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&path).unwrap()).unwrap();
+    let migrated = json(&path);
     assert_eq!(migrated["expert"], expert);
     assert!(compare(&["report", dir]).status.success());
 

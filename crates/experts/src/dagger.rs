@@ -18,7 +18,9 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use envs::{BoxedEnv, Controller, Env, EnvSpec, derive_seed};
-use imitation::{ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode};
+use imitation::{
+    ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode, run_episode_with,
+};
 use nn::{ConfigError, check};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -173,44 +175,36 @@ fn labelled_episode(
     seed: u64,
     data: &mut Demonstrations,
 ) -> Result<u64> {
-    let act_dim = env.spec().act_dim;
-    let mut label = vec![0.0f32; act_dim];
+    let mut label = vec![0.0f32; env.spec().act_dim];
     let start = data.rews.len();
-    let terminated = match actor {
+    let episode = match actor {
         Actor::Student(snapshot) => {
-            let episode = run_episode(snapshot, env, seed, ActionMode::Stochastic, |obs, _, r| {
+            run_episode(snapshot, env, seed, ActionMode::Stochastic, |obs, _, r| {
                 teacher.act(obs, &mut label);
                 data.obs.extend_from_slice(obs);
                 data.acts.extend_from_slice(&label);
                 data.rews.push(r);
-            })?;
-            episode.terminated
+            })?
         }
         Actor::NoisyTeacher(std) => {
             let mut rng = nn::Rng::seed_from_u64(seed);
             let noise = Normal::new(0.0, std).context("teacher noise")?;
-            let mut obs = vec![0.0f32; env.spec().obs_dim];
-            let mut action = vec![0.0f32; act_dim];
-            env.reset(seed, &mut obs);
-            loop {
-                teacher.act(&obs, &mut label);
-                data.obs.extend_from_slice(&obs);
+            let noisy_teacher = |obs: &[f32], action: &mut [f32]| {
+                teacher.act(obs, &mut label);
                 data.acts.extend_from_slice(&label);
                 for (a, &l) in action.iter_mut().zip(&label) {
                     *a = (l + noise.sample(&mut rng)).clamp(-1.0, 1.0);
                 }
-                let step = env.step(&action, &mut obs)?;
-                data.rews.push(step.reward);
-                // The horizon ends an episode even for an env without `Checked`'s time limit.
-                if step.done() || data.rews.len() - start >= env.spec().horizon {
-                    break step.terminated;
-                }
-            }
+            };
+            run_episode_with(env, seed, noisy_teacher, |obs, _, r| {
+                data.obs.extend_from_slice(obs);
+                data.rews.push(r);
+            })?
         }
     };
     data.episode_starts.push(start);
-    data.episode_terminated.push(terminated);
-    Ok((data.rews.len() - start) as u64)
+    data.episode_terminated.push(episode.terminated);
+    Ok(episode.length as u64)
 }
 
 /// The BC learner fitted to `data` until its validation loss stops falling.
@@ -272,6 +266,40 @@ mod tests {
         for (obs, act) in data.obs.chunks(spec.obs_dim).zip(&data.acts) {
             LinearTeacher.act(obs, &mut label);
             assert_eq!(label[0], *act);
+        }
+    }
+
+    /// A noisy-teacher episode and a student's episode give bit for bit the dataset they gave
+    /// before the episode loops were shared (captured at commit eab04ac): every observation,
+    /// label, reward, episode start and ending. The student is a fixed snapshot (no BC fit),
+    /// so only the loops are under test.
+    #[test]
+    fn labelled_episodes_give_the_recorded_bits() {
+        let mut env = envs::make("cartpole-swingup").unwrap();
+        let spec = env.spec().clone();
+        let student = PolicySnapshot {
+            policy: nn::GaussianPolicy::new(
+                &nn::GaussianPolicyConfig::new(spec.obs_dim, spec.act_dim),
+                &mut nn::Rng::seed_from_u64(4),
+            ),
+            obs_normalizer: nn::Normalizer::new(spec.obs_dim, nn::NormalizerConfig::default()),
+        };
+        let mut data = Demonstrations::empty(spec.obs_dim, spec.act_dim);
+        for (actor, seed) in [(Actor::NoisyTeacher(0.5), 1), (Actor::Student(&student), 3)] {
+            labelled_episode(&mut env, &LinearTeacher, actor, seed, &mut data).unwrap();
+        }
+        let mut h = envs::Fnv::default();
+        h.f32s(&data.obs);
+        h.f32s(&data.acts);
+        h.f32s(&data.rews);
+        for (&s, &t) in data.episode_starts.iter().zip(&data.episode_terminated) {
+            h.bytes(&(s as u64).to_le_bytes());
+            h.bytes(&[u8::from(t)]);
+        }
+        let got = h.finish();
+        eprintln!("labelled episodes: {got:#018x} ({} rows)", data.len());
+        if testkit::same_float_paths_as_the_recording() {
+            assert_eq!(got, 0xabf6_3259_d774_aeac, "{got:#018x}");
         }
     }
 

@@ -15,6 +15,7 @@
 
 mod checked;
 mod error;
+mod fnv;
 mod protocol;
 mod seed;
 mod spec;
@@ -22,6 +23,7 @@ mod vec_env;
 
 pub use checked::Checked;
 pub use error::EnvError;
+pub use fnv::Fnv;
 pub use protocol::{ExpertCriterion, StartingPolicy, TaskProtocol};
 pub use seed::{EnvRng, derive_seed};
 pub use spec::{EnvSpec, TaskFamily};

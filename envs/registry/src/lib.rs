@@ -15,7 +15,7 @@ pub use envs_classic::control::{Controller, teacher};
 // errors, the vectorised env, and the seeding. The two left out, `VecStep` and `EpisodeSummary`
 // (what `VecEnv` returns), are named only in `trpo`, which depends on `envs_core` itself.
 pub use envs_core::{
-    Autoreset, Checked, Env, EnvError, EnvRng, EnvSpec, ExpertCriterion, StartingPolicy, Step,
+    Autoreset, Checked, Env, EnvError, EnvRng, EnvSpec, ExpertCriterion, Fnv, StartingPolicy, Step,
     TaskFamily, TaskProtocol, VecEnv, derive_seed,
 };
 
