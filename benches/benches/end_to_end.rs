@@ -10,7 +10,6 @@
 //! Run: `cargo bench -p benches --bench main -- end_to_end`.
 
 use std::path::Path;
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use criterion::{BenchmarkId, Criterion, Throughput};
@@ -45,8 +44,7 @@ pub fn benches(c: &mut Criterion) {
                 continue;
             }
         };
-        let make_env: imitation::EnvFactory =
-            Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
+        let make_env = envs::factory(task).expect("registered");
         let ctx = LearnerContext::with_protocol(spec.clone(), expert.demos.clone(), 0, make_env);
         group.throughput(Throughput::Elements(ctx.steps_per_iteration as u64));
         if spec.family == envs::TaskFamily::Locomotion {

@@ -18,8 +18,6 @@
 //! which run the same TRPO on a learned reward and must also swing up first, cannot be expected
 //! to hold the links up either.
 
-use std::sync::Arc;
-
 use anyhow::Result;
 use envs::{Checked, Env, EnvError, EnvSpec, Step, VecEnv};
 use envs_classic::{Acrobot, AcrobotState};
@@ -102,8 +100,7 @@ fn main() -> Result<()> {
     println!("expert from upright: {}", balance(&expert.snapshot)?);
 
     let demos = expert.demos.first_episodes(10)?;
-    let make_env: imitation::EnvFactory =
-        Arc::new(|| Box::new(envs::make("acrobot").expect("registered")) as Box<dyn Env>);
+    let make_env = envs::factory("acrobot")?;
     let ctx = LearnerContext::with_protocol(spec, demos, 0, make_env);
     let cloned = bc::fit(&bc::BcConfig::default(), &ctx)?;
     println!("behavioural cloning from upright: {}", balance(&cloned)?);

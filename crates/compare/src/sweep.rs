@@ -1059,8 +1059,7 @@ fn train_and_score(
     let (learner_name, seed) = (run.learner.as_str(), run.seed);
     let settings = &cell.settings;
     let task = ready.spec.name;
-    let make_env: imitation::EnvFactory =
-        Arc::new(move || Box::new(envs::make(task).expect("registered")) as Box<dyn Env>);
+    let make_env = envs::factory(task)?;
     let ctx = LearnerContext::with_protocol(
         ready.spec.clone(),
         ready.demos.clone().expect("cells are prepared for running"),
@@ -1433,8 +1432,7 @@ mod tests {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experts/cartpole");
         let expert = Expert::load(&dir, &spec).unwrap();
         let demos = expert.demos.first_episodes(2).unwrap();
-        let make_env: imitation::EnvFactory =
-            Arc::new(|| Box::new(envs::make("cartpole").unwrap()) as Box<dyn Env>);
+        let make_env = envs::factory("cartpole").unwrap();
         LearnerContext::with_protocol(spec, demos, 3, make_env)
     }
 

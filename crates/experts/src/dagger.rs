@@ -214,10 +214,7 @@ fn fit_student(
     config: &bc::BcConfig,
     seed: u64,
 ) -> Result<PolicySnapshot> {
-    let name = spec.name;
-    let make_env: imitation::EnvFactory = std::sync::Arc::new(move || {
-        Box::new(envs::make(name).expect("task exists")) as Box<dyn Env>
-    });
+    let make_env = envs::factory(spec.name)?;
     let ctx = LearnerContext::with_protocol(spec.clone(), data.clone(), seed, make_env);
     Ok(bc::fit(config, &ctx)?)
 }

@@ -55,7 +55,7 @@
 //! - With absorbing states, `Auto` reward forms resolve as for demonstrations that do not
 //!   terminate ([`AdversarialConfig::resolve_auto`]).
 
-use envs_core::{Env, EnvSpec, TaskFamily, VecEnv};
+use envs_core::{BoxedEnv, EnvSpec, TaskFamily, VecEnv};
 use faer::{Mat, MatRef};
 use nn::check::{self, ConfigError};
 use nn::{Normalizer, NormalizerConfig};
@@ -270,7 +270,7 @@ pub struct Adversarial<R> {
     reward_model: R,
     config: AdversarialConfig,
     agent: Agent,
-    envs: VecEnv<Box<dyn Env>>,
+    envs: VecEnv<BoxedEnv>,
     /// The thinned expert pairs, then with absorbing states one zero pair (the absorbing state
     /// and action in raw units) per demonstration that ended by termination.
     expert: Pairs,
@@ -657,7 +657,7 @@ pub fn pairs_matrix(obs: &[f32], acts: &[f32], obs_dim: usize, act_dim: usize) -
 
 #[cfg(test)]
 mod tests {
-    use std::sync::Arc;
+    use envs_core::Env;
 
     use super::*;
 
@@ -727,7 +727,7 @@ mod tests {
             seed: SEED,
             steps_per_iteration: 40,
             num_envs: 2,
-            make_env: Arc::new(move || Box::new(envs::make(task).unwrap()) as Box<dyn Env>),
+            make_env: envs::factory(task).unwrap(),
         }
     }
 

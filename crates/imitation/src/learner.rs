@@ -1,15 +1,10 @@
 //! The one trait every learner implements, and what the harness hands it.
 
-use std::sync::Arc;
-
-use envs_core::{Env, EnvSpec};
+use envs_core::{EnvFactory, EnvSpec};
 use serde::{Deserialize, Serialize};
 use trpo::TrpoStats;
 
 use crate::{Demonstrations, PolicySnapshot};
-
-/// Builds a fresh, checked copy of the task (e.g. `|| envs::make("cartpole").unwrap()`).
-pub type EnvFactory = Arc<dyn Fn() -> Box<dyn Env> + Send + Sync>;
 
 /// Everything a learner may use: the task, the demonstrations it imitates, its seed, and the
 /// sampling protocol. Nothing here reveals the task's true reward to the learner (the
@@ -26,7 +21,7 @@ pub struct LearnerContext {
     pub steps_per_iteration: usize,
     /// Environment copies sampled in parallel.
     pub num_envs: usize,
-    /// Makes environments.
+    /// Makes checked copies of the task (`envs::factory`).
     pub make_env: EnvFactory,
 }
 

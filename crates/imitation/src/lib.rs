@@ -29,8 +29,8 @@ pub use evaluation::{
 };
 pub use expert::{Expert, ExpertError, ExpertMeta, ReturnSummary, TrainingRecord};
 pub use learner::{
-    EnvFactory, IterationReport, Learner, LearnerContext, LearnerError, RewardModelStats,
-    SupervisedStats, TimeSpent,
+    IterationReport, Learner, LearnerContext, LearnerError, RewardModelStats, SupervisedStats,
+    TimeSpent,
 };
 pub use reward_network::{RewardModelConfig, adversarial_learner, check_network, reward_network};
 

@@ -3,7 +3,6 @@
 //! this CPU takes the floating-point paths the committed numbers were recorded on.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 
 use envs::{Env, Fnv};
 use imitation::{
@@ -31,7 +30,7 @@ pub fn committed_expert_context(
     let expert = Expert::load(&dir, &spec).unwrap();
     let name = spec.name;
     let demos = expert.demos.first_episodes(trajectories).unwrap();
-    let make_env = Arc::new(move || Box::new(envs::make(name).unwrap()) as Box<dyn Env>);
+    let make_env = envs::factory(name).unwrap();
     let ctx = LearnerContext::with_protocol(spec, demos, seed, make_env);
     (ctx, expert)
 }

@@ -118,6 +118,15 @@ impl<E: Env> Env for Checked<E> {
     }
 }
 
+/// A task as the registry hands it out: any task behind a box, inside [`Checked`], so that its
+/// actions are validated and clipped and its episodes end at the horizon.
+pub type BoxedEnv = Checked<Box<dyn crate::Env>>;
+
+/// Makes fresh copies of one task, each a [`BoxedEnv`] (e.g. `envs::factory("cartpole")`). The
+/// type, not a comment, guarantees that every copy a learner steps has the time limit: a raw
+/// task that never terminates (the swimmer) cannot reach an episode loop.
+pub type EnvFactory = std::sync::Arc<dyn Fn() -> BoxedEnv + Send + Sync>;
+
 #[cfg(test)]
 mod tests {
     use super::*;

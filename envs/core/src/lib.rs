@@ -21,7 +21,7 @@ mod seed;
 mod spec;
 mod vec_env;
 
-pub use checked::Checked;
+pub use checked::{BoxedEnv, Checked, EnvFactory};
 pub use error::EnvError;
 pub use fnv::Fnv;
 pub use protocol::{ExpertCriterion, StartingPolicy, TaskProtocol};

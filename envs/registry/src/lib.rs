@@ -15,12 +15,9 @@ pub use envs_classic::control::{Controller, teacher};
 // errors, the vectorised env, and the seeding. The two left out, `VecStep` and `EpisodeSummary`
 // (what `VecEnv` returns), are named only in `trpo`, which depends on `envs_core` itself.
 pub use envs_core::{
-    Autoreset, Checked, Env, EnvError, EnvRng, EnvSpec, ExpertCriterion, Fnv, StartingPolicy, Step,
-    TaskFamily, TaskProtocol, VecEnv, derive_seed,
+    Autoreset, BoxedEnv, Checked, Env, EnvError, EnvFactory, EnvRng, EnvSpec, ExpertCriterion, Fnv,
+    StartingPolicy, Step, TaskFamily, TaskProtocol, VecEnv, derive_seed,
 };
-
-/// The environment type [`make`] returns.
-pub type BoxedEnv = Checked<Box<dyn Env>>;
 
 /// Every registered task name: the five basic tasks, then the seven locomotion tasks.
 pub fn task_names() -> Vec<&'static str> {
@@ -42,6 +39,25 @@ pub fn protocol(name: &str) -> Result<TaskProtocol, EnvError> {
             name: name.to_owned(),
             valid: task_names(),
         })
+}
+
+/// A factory of checked copies of the task registered under `name` (what a learner's context,
+/// `imitation::LearnerContext::make_env`, holds): the name is checked here, once, so that
+/// making a copy cannot fail.
+///
+/// # Errors
+/// [`EnvError::UnknownTask`], listing the valid names, if there is no such task.
+pub fn factory(name: &str) -> Result<EnvFactory, EnvError> {
+    let name = task_names()
+        .into_iter()
+        .find(|&known| known == name)
+        .ok_or_else(|| EnvError::UnknownTask {
+            name: name.to_owned(),
+            valid: task_names(),
+        })?;
+    Ok(std::sync::Arc::new(move || {
+        make(name).expect("a registered name")
+    }))
 }
 
 /// Builds the task registered under `name`, wrapped in [`Checked`].
@@ -102,6 +118,29 @@ mod tests {
             protocol("cartpol"),
             Err(EnvError::UnknownTask { .. })
         ));
+    }
+
+    /// A factory refuses an unknown name up front, and its copies carry the time limit: the
+    /// swimmer, which never terminates, is truncated at its horizon.
+    #[test]
+    fn a_factory_checks_the_name_once_and_makes_time_limited_copies() {
+        assert!(matches!(factory("cartpol"), Err(EnvError::UnknownTask { .. })));
+        let make = factory("swimmer").unwrap();
+        let mut env = make();
+        let spec = env.spec().clone();
+        let mut obs = vec![0.0; spec.obs_dim];
+        env.reset(0, &mut obs);
+        let action = vec![0.0; spec.act_dim];
+        let mut steps = 0;
+        loop {
+            let step = env.step(&action, &mut obs).unwrap();
+            steps += 1;
+            assert!(!step.terminated);
+            if step.truncated {
+                break;
+            }
+        }
+        assert_eq!(steps, spec.horizon);
     }
 
     #[test]
