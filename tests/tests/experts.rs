@@ -246,7 +246,7 @@ fn gait_of<T: envs_locomotion::task::Task>(task: &str, episodes: usize) -> Optio
 /// Ant's leg radius (under the Ant's 150 N m per kilogram a foot digs in by most of its
 /// radius for a step; see the envs-locomotion tests), no body moves faster than 40 m/s (a
 /// blow-up reaches hundreds; the Half-Cheetah's fastest foot moves at 28), and the robot makes forward progress. Prints each gait for the docs
-/// (`cargo test -p e2e-tests locomotion -- --nocapture`).
+/// (`cargo test -p tests locomotion -- --nocapture`).
 #[test]
 fn locomotion_experts_move_forward_without_exploiting_the_physics() {
     use envs_locomotion::{

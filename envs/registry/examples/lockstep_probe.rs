@@ -2,7 +2,7 @@
 //! copies (`VecEnv::copies`) and the threads meet at a spin barrier after every step, with
 //! nothing else in the loop. What the Python binding's vector env is measured against.
 //!
-//! `cargo run --release -p envs --example lockstep_probe -- hopper 16 2 3000`
+//! `cargo run --release -p envs-registry --example lockstep_probe -- hopper 16 2 3000`
 //! (task, copies, threads, steps; constant actions of 0.3)
 
 use std::sync::atomic::{AtomicU64, Ordering};

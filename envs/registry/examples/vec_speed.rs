@@ -2,7 +2,7 @@
 //! random actions drawn outside the timed loop's physics (as a learner's sampler would hand
 //! them over), and how often the copies were spread over the pool.
 //!
-//! `cargo run --release -p envs --example vec_speed -- hopper 16 2 20000`
+//! `cargo run --release -p envs-registry --example vec_speed -- hopper 16 2 20000`
 //! (task, copies, threads, vectorised steps)
 
 use rand::{Rng, SeedableRng};
