@@ -1072,6 +1072,38 @@ mod tests {
     }
 
     /// Both sides in one matrix, expert rows first, whatever size `out` had before.
+    /// Rows are `[s | a]`, and with absorbing states `[s | a | 0]` followed by the absorbing
+    /// pairs `[0 | 0 | 1]`, for two observations and two actions (so that a component's index
+    /// within its step counts).
+    #[test]
+    fn pair_rows_hold_each_step_s_state_and_actions() {
+        let obs = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let acts = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0];
+        let rows = |m: Mat<f32>| -> Vec<Vec<f32>> {
+            (0..m.nrows())
+                .map(|i| (0..m.ncols()).map(|j| m[(i, j)]).collect())
+                .collect()
+        };
+        assert_eq!(
+            rows(pairs_matrix(&obs, &acts, 2, 2)),
+            [
+                [1.0, 2.0, 10.0, 20.0],
+                [3.0, 4.0, 30.0, 40.0],
+                [5.0, 6.0, 50.0, 60.0]
+            ]
+        );
+        assert_eq!(
+            rows(absorbing_pairs_matrix(&obs, &acts, 2, 2, 2)),
+            [
+                [1.0, 2.0, 10.0, 20.0, 0.0],
+                [3.0, 4.0, 30.0, 40.0, 0.0],
+                [5.0, 6.0, 50.0, 60.0, 0.0],
+                [0.0, 0.0, 0.0, 0.0, 1.0],
+                [0.0, 0.0, 0.0, 0.0, 1.0]
+            ]
+        );
+    }
+
     #[test]
     fn a_stacked_batch_is_the_expert_rows_then_the_policy_rows() {
         let expert = Mat::from_fn(2, 3, |i, j| (10 * i + j) as f32);

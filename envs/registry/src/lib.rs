@@ -124,7 +124,10 @@ mod tests {
     /// swimmer, which never terminates, is truncated at its horizon.
     #[test]
     fn a_factory_checks_the_name_once_and_makes_time_limited_copies() {
-        assert!(matches!(factory("cartpol"), Err(EnvError::UnknownTask { .. })));
+        assert!(matches!(
+            factory("cartpol"),
+            Err(EnvError::UnknownTask { .. })
+        ));
         let make = factory("swimmer").unwrap();
         let mut env = make();
         let spec = env.spec().clone();
