@@ -14,7 +14,8 @@
 # tree's target/ (mtimes kept, so the dependencies are not rebuilt); cargo-mutants runs there
 # with --in-place. Results: $MUTANTS_OUT/NAME/mutants.out/{caught,missed,timeout,unviable}.txt
 # and outcomes.json, NAME being the file's path with / as -. MUTANTS_OUT defaults to
-# /tmp/mutants-out; MUTANTS_TIMEOUT (seconds per mutant's tests, default 120). `--lib` goes to
+# /tmp/mutants-out; MUTANTS_TIMEOUT (seconds per mutant's tests, default 120); MUTANTS_NICE
+# (default 10). `--lib` goes to
 # every cargo call, so that only the library's unit-test binary is built per mutant.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -67,7 +68,7 @@ for file in "${files[@]}"; do
     echo "== $file (package $package) -> $out/$name"
     # cargo-mutants exits 2 when some mutants were missed and 3 on timeouts: the counts are the
     # result, not a failure of the script.
-    (cd "$scratch" && nice -n 10 cargo mutants --in-place -d "$scratch" -p "$package" \
+    (cd "$scratch" && nice -n "${MUTANTS_NICE:-10}" cargo mutants --in-place -d "$scratch" -p "$package" \
         -f "$file" --test-package "$package" --timeout "$timeout" --build-timeout 600 \
         -o "$out/$name" --cargo-arg=--lib $iterate) || true
 done
