@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
-use crate::{grid, migrate, report, sweep};
+use crate::{grid, learners, migrate, report, sweep};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -29,7 +29,7 @@ struct SweepArgs {
     task: Option<String>,
     /// Comma-separated learners (default: bc,gcl,gail,ebgail; also ebgail-paper, gail-logit).
     #[arg(long, value_enum, value_delimiter = ',')]
-    learners: Option<Vec<sweep::LearnerName>>,
+    learners: Option<Vec<learners::LearnerName>>,
     /// Seeds per learner, `0..N` (the paper ran 10; at most 100,000).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..=sweep::MAX_SEEDS))]
     seeds: Option<u64>,

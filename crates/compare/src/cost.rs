@@ -10,6 +10,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
+use crate::learners::LearnerName;
 use crate::sweep::RunResult;
 
 /// Every run file in the `trajectories-*/runs/` directories of a task's output directory (all
@@ -46,7 +47,7 @@ pub fn runs_under(task_out: &Path) -> Vec<RunResult> {
 /// Measured costs per (task, learner).
 #[derive(Default)]
 pub struct CostModel {
-    measured: BTreeMap<(String, String), Measured>,
+    measured: BTreeMap<(String, LearnerName), Measured>,
 }
 
 #[derive(Default, Clone, Copy)]
@@ -106,7 +107,7 @@ impl CostModel {
             let cost = run.cpu_seconds.filter(|c| c.is_finite());
             let m = model
                 .measured
-                .entry((run.settings.task.clone(), run.learner.clone()))
+                .entry((run.settings.task.clone(), run.learner))
                 .or_default();
             m.cpu_seconds += cost.unwrap_or(run.wall_seconds);
             m.env_steps = m.env_steps.saturating_add(run.env_steps);
@@ -118,21 +119,26 @@ impl CostModel {
 
     /// Estimated CPU seconds of one run of `learner` on `task` with `budget` steps, if the task
     /// has been measured.
-    pub fn run_seconds(&self, task: &str, learner: &str, budget: u64) -> Option<f64> {
-        let own = self.measured.get(&(task.to_owned(), learner.to_owned()));
-        if learner == "bc" {
+    pub fn run_seconds(&self, task: &str, learner: LearnerName, budget: u64) -> Option<f64> {
+        let own = self.measured.get(&(task.to_owned(), learner));
+        if !learner.takes_env_steps() {
             return own.map(|m| m.cpu_seconds / m.runs as f64);
         }
         let per_step = match own.filter(|m| m.env_steps > 0) {
             Some(m) => m.cpu_seconds / m.env_steps as f64,
             None => {
-                let (cpu, steps) = self
+                let mut others: Vec<(LearnerName, &Measured)> = self
                     .measured
                     .iter()
-                    .filter(|((t, l), m)| t == task && l != "bc" && m.env_steps > 0)
-                    .fold((0.0, 0u64), |(c, s), (_, m)| {
-                        (c + m.cpu_seconds, s + m.env_steps)
-                    });
+                    .filter(|((t, l), m)| t == task && l.takes_env_steps() && m.env_steps > 0)
+                    .map(|((_, l), m)| (*l, m))
+                    .collect();
+                // Summed in the order of the names' spellings, the order plans have always
+                // used, so that an estimate's rounding is the same from version to version.
+                others.sort_by_key(|(l, _)| l.as_str());
+                let (cpu, steps) = others.iter().fold((0.0, 0u64), |(c, s), (_, m)| {
+                    (c + m.cpu_seconds, s + m.env_steps)
+                });
                 if steps == 0 {
                     return None;
                 }
@@ -145,7 +151,7 @@ impl CostModel {
     /// The estimate for `pending` runs, each `(task, learner, budget)`.
     pub fn estimate<'a>(
         &self,
-        pending: impl IntoIterator<Item = (&'a str, &'a str, u64)>,
+        pending: impl IntoIterator<Item = (&'a str, LearnerName, u64)>,
     ) -> Estimate {
         let mut estimate = Estimate {
             cpu_seconds: 0.0,
@@ -164,5 +170,39 @@ impl CostModel {
             }
         }
         estimate
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_unmeasured_learner_is_priced_at_the_others_summed_in_the_order_of_their_names() {
+        let mut model = CostModel::default();
+        // Seconds whose sum rounds differently in the order of the variants (gcl, gail, ebgail)
+        // and in the order of the spellings (ebgail, gail, gcl), over four steps in all, so
+        // that dividing by them keeps the difference.
+        for (learner, cpu_seconds, env_steps) in [
+            (LearnerName::Gcl, 0.1, 1),
+            (LearnerName::Gail, 0.7, 1),
+            (LearnerName::Ebgail, 0.2, 2),
+            (LearnerName::Bc, 5.0, 0),
+        ] {
+            let measured = Measured {
+                cpu_seconds,
+                env_steps,
+                runs: 1,
+                wall_only: 0,
+            };
+            model.measured.insert(("t".into(), learner), measured);
+        }
+        let spelled = ((0.0 + 0.2) + 0.7) + 0.1;
+        assert_ne!(spelled, ((0.0 + 0.1) + 0.7) + 0.2);
+        let estimate = model.run_seconds("t", LearnerName::EbgailPaper, 1);
+        assert_eq!(estimate, Some(spelled / 4.0));
+        // BC is priced per run, at its own cost, and no one else's.
+        assert_eq!(model.run_seconds("t", LearnerName::Bc, 10), Some(5.0));
+        assert_eq!(model.run_seconds("u", LearnerName::Gail, 10), None);
     }
 }

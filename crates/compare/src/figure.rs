@@ -14,6 +14,7 @@ use std::fmt::Write as _;
 use anyhow::{Context, Result};
 
 use crate::grid::{Aggregate, TaskGrid};
+use crate::learners::LearnerName;
 use crate::sweep::{RunResult, Summary};
 
 /// Size of a one-task figure, and of each panel of a sheet.
@@ -26,19 +27,6 @@ const TOP: f64 = 40.0;
 const BOTTOM: f64 = 60.0;
 /// Pixels per SVG unit in the PNGs (sharp on high-density screens and in papers).
 const PNG_SCALE: f32 = 2.0;
-/// One colour per learner of `sweep::LEARNERS`, in that order.
-const COLORS: &[&str] = &[
-    "#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860",
-];
-
-/// The colour of a learner, the same in every figure whatever the order of `--learners`.
-fn color_of(learner: &str) -> &'static str {
-    let k = crate::sweep::LEARNERS
-        .iter()
-        .position(|&l| l == learner)
-        .unwrap_or(COLORS.len() - 1);
-    COLORS[k % COLORS.len()]
-}
 
 /// Where a panel sits on its page.
 #[derive(Clone, Copy)]
@@ -168,7 +156,7 @@ fn scores_panel(out: &mut String, panel: Panel, summary: &Summary, title: &str) 
     let slot = panel.plot_width() / summary.learners.len().max(1) as f64;
     let names_y = panel.y + HEIGHT - BOTTOM;
     for (k, l) in summary.learners.iter().enumerate() {
-        let color = color_of(&l.name);
+        let color = l.name.color();
         let cx = panel.x + LEFT + slot * (k as f64 + 0.5);
         let (top, base) = (y(l.mean.max(0.0)), y(l.mean.min(0.0)));
         let _ = writeln!(
@@ -195,7 +183,7 @@ fn scores_panel(out: &mut String, panel: Panel, summary: &Summary, title: &str) 
             out,
             "<text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\">{}</text><text x=\"{cx:.1}\" y=\"{:.1}\" text-anchor=\"middle\" fill=\"#444\">{:.2} ± {:.2}</text>",
             names_y + 18.0,
-            escape(&l.name),
+            escape(l.name.as_str()),
             names_y + 34.0,
             l.mean,
             l.std
@@ -205,17 +193,17 @@ fn scores_panel(out: &mut String, panel: Panel, summary: &Summary, title: &str) 
 
 /// Mean scaled score over seeds against environment steps, one line per learner (learners that
 /// use no environment steps, like BC, are drawn flat at their final mean).
-pub fn curves_svg(task: &str, budget: u64, learners: &[String], runs: &[RunResult]) -> String {
+pub fn curves_svg(task: &str, budget: u64, learners: &[LearnerName], runs: &[RunResult]) -> String {
     let mut series = Vec::new();
-    for name in learners {
-        let mine: Vec<&RunResult> = runs.iter().filter(|r| &r.learner == name).collect();
+    for &name in learners {
+        let mine: Vec<&RunResult> = runs.iter().filter(|r| r.learner == name).collect();
         let mut points = crate::sweep::mean_curve(&mine);
         if points.iter().all(|p| p.0 == 0) {
             let final_mean =
                 mine.iter().map(|r| r.final_score).sum::<f64>() / mine.len().max(1) as f64;
             points = vec![(0, final_mean), (budget, final_mean)];
         }
-        series.push((name.clone(), points));
+        series.push((name, points));
     }
     let range = y_range(series.iter().flat_map(|(_, p)| p.iter().map(|q| q.1)));
     let panel = Panel::ORIGIN;
@@ -245,7 +233,7 @@ pub fn curves_svg(task: &str, budget: u64, learners: &[String], runs: &[RunResul
         HEIGHT - 16.0
     );
     for (k, (name, points)) in series.iter().enumerate() {
-        let color = color_of(name);
+        let color = name.color();
         let path: Vec<String> = points
             .iter()
             .map(|&(s, v)| format!("{:.1},{:.1}", x(s), y(v)))
@@ -262,7 +250,7 @@ pub fn curves_svg(task: &str, budget: u64, learners: &[String], runs: &[RunResul
             TOP + 8.0 + 16.0 * k as f64,
             LEFT + 26.0,
             TOP + 12.0 + 16.0 * k as f64,
-            escape(name)
+            escape(name.as_str())
         );
     }
     page(WIDTH, HEIGHT, &out)
@@ -296,27 +284,18 @@ mod sheet {
 pub fn figure2_svg(tasks: &[TaskGrid]) -> String {
     use sheet::*;
     let mut body = String::new();
-    let mut learners: Vec<&str> = Vec::new();
-    for l in tasks
-        .iter()
-        .flat_map(|t| &t.sizes)
-        .flat_map(|s| &s.learners)
-    {
-        if !learners.contains(&l.name.as_str()) {
-            learners.push(&l.name);
-        }
-    }
+    let learners = crate::grid::learners_in(tasks.iter().flat_map(|t| &t.sizes));
     // The legend, once for the sheet.
     let mut x = LEFT;
-    for name in &learners {
+    for name in learners {
         let _ = writeln!(
             body,
             "<rect x=\"{x:.1}\" y=\"16\" width=\"26\" height=\"5\" fill=\"{}\"/><text x=\"{:.1}\" y=\"24\" font-size=\"{TITLE}\">{}</text>",
-            color_of(name),
+            name.color(),
             x + 32.0,
-            escape(&display_name(name))
+            escape(name.display_name())
         );
-        x += 44.0 + 11.0 * display_name(name).len() as f64;
+        x += 44.0 + 11.0 * name.display_name().len() as f64;
     }
     for (k, task) in tasks.iter().enumerate() {
         let (px, py) = ((k % COLUMNS) as f64 * W, LEGEND + (k / COLUMNS) as f64 * H);
@@ -325,17 +304,6 @@ pub fn figure2_svg(tasks: &[TaskGrid]) -> String {
     let columns = tasks.len().clamp(1, COLUMNS);
     let rows = tasks.len().div_ceil(COLUMNS).max(1);
     page(columns as f64 * W, LEGEND + rows as f64 * H, &body)
-}
-
-/// The learner's name as figures show it.
-fn display_name(name: &str) -> String {
-    match name {
-        "bc" => "BC".into(),
-        "gcl" => "GCL".into(),
-        "gail" => "GAIL".into(),
-        "ebgail" => "EB-GAIL".into(),
-        other => other.into(),
-    }
 }
 
 fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
@@ -415,14 +383,8 @@ fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
         px + 15.0,
         py + TOP + ph / 2.0
     );
-    let mut names: Vec<&str> = Vec::new();
-    for l in task.sizes.iter().flat_map(|s| &s.learners) {
-        if !names.contains(&l.name.as_str()) {
-            names.push(&l.name);
-        }
-    }
-    for name in names {
-        let color = color_of(name);
+    for name in crate::grid::learners_in(&task.sizes) {
+        let color = name.color();
         let series: Vec<(usize, (f64, f64, f64))> = task
             .sizes
             .iter()
@@ -561,7 +523,7 @@ pub fn aggregate_svg(a: &Aggregate) -> String {
         (lo, hi),
         a.learners
             .iter()
-            .map(|l| (display_name(&l.name), color_of(&l.name), l.iqm))
+            .map(|l| (l.name.display_name().to_owned(), l.name.color(), l.iqm))
             .collect(),
         &[0.0, 1.0],
     );
@@ -572,8 +534,8 @@ pub fn aggregate_svg(a: &Aggregate) -> String {
             .iter()
             .map(|i| {
                 (
-                    format!("X = {}", display_name(&i.over)),
-                    color_of(&i.over),
+                    format!("X = {}", i.over.display_name()),
+                    i.over.color(),
                     i.probability,
                 )
             })
@@ -665,7 +627,7 @@ mod tests {
                 .iter()
                 .enumerate()
                 .map(|(k, &m)| LearnerSummary {
-                    name: crate::sweep::LEARNERS[k].to_owned(),
+                    name: LearnerName::ALL[k],
                     scores: vec![m - 0.05, m + 0.05],
                     mean: m,
                     std: 0.05,
@@ -723,7 +685,7 @@ mod tests {
                 .map(|&(n, m)| {
                     let mut s = summary(task, &[m]);
                     s.trajectories = n;
-                    s.learners[0].name = "ebgail".into();
+                    s.learners[0].name = LearnerName::Ebgail;
                     s.learners[0].iqm = Some(stats::Interval {
                         point: m,
                         lo: m - 0.1,
@@ -778,15 +740,13 @@ mod tests {
 
     #[test]
     fn a_learner_keeps_its_colour_whatever_the_order_of_learners() {
-        assert_eq!(color_of("ebgail"), COLORS[3]);
-        assert_eq!(color_of("gail"), COLORS[2]);
         let mut two = summary("t", &[0.5, 0.9]);
-        two.learners[0].name = "ebgail".into();
-        two.learners[1].name = "gail".into();
+        two.learners[0].name = LearnerName::Ebgail;
+        two.learners[1].name = LearnerName::Gail;
         let svg = scores_svg(&two);
         let first_bar = svg.find("<rect x=").unwrap();
-        let ebgail_colour = svg[first_bar..].find(COLORS[3]).unwrap();
-        let gail_colour = svg[first_bar..].find(COLORS[2]).unwrap();
+        let ebgail_colour = svg[first_bar..].find("#c44e52").unwrap();
+        let gail_colour = svg[first_bar..].find("#55a868").unwrap();
         assert!(
             ebgail_colour < gail_colour,
             "EB-GAIL's bar comes first, in its own colour"
@@ -800,10 +760,10 @@ mod tests {
             resamples: 10_000,
             confidence: 0.95,
             seed: 0,
-            learners: ["bc", "gail", "ebgail"]
-                .iter()
-                .map(|n| crate::grid::AggregateLearner {
-                    name: (*n).into(),
+            learners: [LearnerName::Bc, LearnerName::Gail, LearnerName::Ebgail]
+                .into_iter()
+                .map(|name| crate::grid::AggregateLearner {
+                    name,
                     comparisons: 3,
                     runs: 15,
                     iqm: stats::Interval {
@@ -813,11 +773,11 @@ mod tests {
                     },
                 })
                 .collect(),
-            improvement: ["bc", "gail"]
-                .iter()
-                .map(|n| crate::grid::Improvement {
-                    learner: "ebgail".into(),
-                    over: (*n).into(),
+            improvement: [LearnerName::Bc, LearnerName::Gail]
+                .into_iter()
+                .map(|over| crate::grid::Improvement {
+                    learner: LearnerName::Ebgail,
+                    over,
                     comparisons: 3,
                     probability: stats::Interval {
                         point: 0.6,

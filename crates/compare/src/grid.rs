@@ -13,6 +13,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
+use crate::learners::{self, LearnerName};
 use crate::sweep::{Summary, write_figure};
 use imitation::write_atomically;
 
@@ -55,7 +56,7 @@ pub struct Aggregate {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct AggregateLearner {
     /// Learner name.
-    pub name: String,
+    pub name: LearnerName,
     /// Comparisons it ran in.
     pub comparisons: usize,
     /// Its runs in all.
@@ -69,9 +70,9 @@ pub struct AggregateLearner {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Improvement {
     /// The learner said to improve (EB-GAIL).
-    pub learner: String,
+    pub learner: LearnerName,
     /// The learner it is compared with.
-    pub over: String,
+    pub over: LearnerName,
     /// Comparisons both ran in.
     pub comparisons: usize,
     /// The probability with its interval.
@@ -83,7 +84,21 @@ pub struct Improvement {
 const PLATEAU_TOLERANCE: f64 = 0.03;
 
 /// The learner whose improvement over the others the aggregate reports: the paper's.
-const OURS: &str = "ebgail";
+const OURS: LearnerName = LearnerName::Ebgail;
+
+/// The learners of `summaries`, each once, in the order they first appear (a summary lists
+/// its learners in its sweep's order).
+pub(crate) fn learners_in<'a>(
+    summaries: impl IntoIterator<Item = &'a Summary>,
+) -> Vec<LearnerName> {
+    let mut names = Vec::new();
+    for l in summaries.into_iter().flat_map(|s| &s.learners) {
+        if !names.contains(&l.name) {
+            names.push(l.name);
+        }
+    }
+    names
+}
 
 /// The aggregate statistics of `tasks`' comparisons.
 ///
@@ -92,14 +107,9 @@ const OURS: &str = "ebgail";
 pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
     let bootstrap = stats::Bootstrap::default();
     let comparisons: Vec<&Summary> = tasks.iter().flat_map(|t| &t.sizes).collect();
-    let mut names: Vec<&str> = Vec::new();
-    for l in comparisons.iter().flat_map(|s| &s.learners) {
-        if !names.contains(&l.name.as_str()) {
-            names.push(&l.name);
-        }
-    }
+    let names = learners_in(comparisons.iter().copied());
     // One stratum per comparison the learner has scores in.
-    let strata = |name: &str| -> Vec<Vec<f64>> {
+    let strata = |name: LearnerName| -> Vec<Vec<f64>> {
         comparisons
             .iter()
             .filter_map(|s| s.learners.iter().find(|l| l.name == name))
@@ -114,7 +124,7 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
             continue;
         }
         learners.push(AggregateLearner {
-            name: name.to_owned(),
+            name,
             comparisons: mine.len(),
             runs: mine.iter().map(Vec::len).sum(),
             iqm: bootstrap
@@ -129,7 +139,7 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
             let (ours, theirs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = comparisons
                 .iter()
                 .filter_map(|s| {
-                    let find = |n: &str| {
+                    let find = |n: LearnerName| {
                         s.learners
                             .iter()
                             .find(|l| l.name == n && !l.scores.is_empty())
@@ -141,8 +151,8 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
                 continue;
             }
             improvement.push(Improvement {
-                learner: OURS.to_owned(),
-                over: other.to_owned(),
+                learner: OURS,
+                over: other,
                 comparisons: ours.len(),
                 probability: bootstrap
                     .probability_of_improvement(&ours, &theirs)
@@ -211,22 +221,12 @@ pub fn print_aggregate(a: &Aggregate) {
 /// The grid as Markdown: per task and dataset size each learner's IQM over seeds with its 95%
 /// interval, then the aggregate rows (what the README shows).
 pub fn markdown_table(g: &GridSummary) -> String {
-    let mut names: Vec<&str> = Vec::new();
-    for l in g
-        .tasks
-        .iter()
-        .flat_map(|t| &t.sizes)
-        .flat_map(|s| &s.learners)
-    {
-        if !names.contains(&l.name.as_str()) {
-            names.push(&l.name);
-        }
-    }
+    let names = learners_in(g.tasks.iter().flat_map(|t| &t.sizes));
     let pct = 100.0 * g.aggregate.confidence;
     let mut out = format!(
         "Scaled score (expert 1, random 0): IQM over seeds [{pct:.0}% bootstrap interval].\n\n\
          | task | trajectories | budget | seeds | {} |\n|---|---|---|---|{}\n",
-        names.join(" | "),
+        learners::joined(&names, " | "),
         "---|".repeat(names.len())
     );
     for t in &g.tasks {
@@ -234,7 +234,7 @@ pub fn markdown_table(g: &GridSummary) -> String {
             let seeds = s.learners.iter().map(|l| l.scores.len()).max().unwrap_or(0);
             let cells: Vec<String> = names
                 .iter()
-                .map(|n| match s.learners.iter().find(|l| l.name == *n) {
+                .map(|&n| match s.learners.iter().find(|l| l.name == n) {
                     Some(l) => match l.iqm {
                         Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
                         None => format!("{:.2}", l.mean),

@@ -11,6 +11,7 @@ pub mod cli;
 pub mod cost;
 pub mod figure;
 pub mod grid;
+pub mod learners;
 pub mod migrate;
 pub mod overrides;
 pub mod report;

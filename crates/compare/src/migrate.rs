@@ -77,7 +77,7 @@ pub fn migrate(
             let (expert, id, family) = &experts[&task];
             if run.config.is_none() && assume_current_config {
                 run.config = Some(crate::sweep::config_json(
-                    &run.learner,
+                    run.learner,
                     *family,
                     &run.settings.overrides,
                 )?);

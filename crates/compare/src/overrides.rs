@@ -1,6 +1,9 @@
 //! `--set LEARNER.PATH=VALUE`: one hyperparameter of one learner changed for a sweep, e.g.
 //! `--set gail.adversarial.reward_updates=2` or `--set ebgail.margin=10`.
 //!
+//! `LEARNER` is a [`LearnerName`]; an unknown one is an error naming the flag and listing the
+//! valid names.
+//!
 //! `PATH` names a field of the learner's config struct as it serialises (`GailConfig`,
 //! `EbGailConfig`, `GclConfig`, `BcConfig`; nested structs by dots), and `VALUE` is JSON
 //! (`2`, `0.01`, `true`, `[64, 64]`, `"Paper"`), or a bare word taken as a string. The
@@ -13,11 +16,13 @@ use serde::Serialize;
 use serde::de::DeserializeOwned;
 use serde_json::Value;
 
+use crate::learners::LearnerName;
+
 /// One parsed `--set`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Override {
-    /// The learner it applies to (a name from `--learners`).
-    pub learner: String,
+    /// The learner it applies to.
+    pub learner: LearnerName,
     /// Field names from the config's root.
     pub path: Vec<String>,
     /// The new value.
@@ -29,7 +34,7 @@ pub struct Override {
 /// Parses `LEARNER.PATH=VALUE`.
 ///
 /// # Errors
-/// If the text has no `=`, no learner or no field.
+/// If the text has no `=`, no learner or no field, or names no learner the harness knows.
 pub fn parse(text: &str) -> Result<Override> {
     let form = "expected LEARNER.FIELD=VALUE, e.g. gail.adversarial.reward_updates=2";
     let (key, value) = text
@@ -41,6 +46,7 @@ pub fn parse(text: &str) -> Result<Override> {
     if learner.is_empty() || path.is_empty() || path.iter().any(String::is_empty) {
         bail!("--set {text}: {form}");
     }
+    let learner: LearnerName = learner.parse().map_err(|e| anyhow!("--set {text}: {e}"))?;
     let value = value.trim();
     let value = serde_json::from_str(value).unwrap_or_else(|_| Value::String(value.to_owned()));
     Ok(Override {
@@ -56,7 +62,7 @@ pub fn parse(text: &str) -> Result<Override> {
 /// # Errors
 /// If a path does not name a field of the config, or the value does not fit the field.
 pub fn apply<T: Serialize + DeserializeOwned>(
-    learner: &str,
+    learner: LearnerName,
     config: T,
     overrides: &[Override],
 ) -> Result<T> {
@@ -160,22 +166,26 @@ mod tests {
             "absorbing is left out while off"
         );
         let on = apply(
-            "gail",
+            LearnerName::Gail,
             default.clone(),
             &set(&["gail.adversarial.absorbing=true"]),
         )
         .unwrap();
         assert!(on.adversarial.absorbing);
         let off = apply(
-            "gail",
+            LearnerName::Gail,
             default.clone(),
             &set(&["gail.adversarial.absorbing=false"]),
         )
         .unwrap();
         assert_eq!(off, default);
-        let err = apply("gail", default, &set(&["gail.adversarial.absorbin=true"]))
-            .unwrap_err()
-            .to_string();
+        let err = apply(
+            LearnerName::Gail,
+            default,
+            &set(&["gail.adversarial.absorbin=true"]),
+        )
+        .unwrap_err()
+        .to_string();
         assert!(
             err.contains("no field `absorbin`") && err.contains("reward_updates"),
             "{err}"
@@ -190,7 +200,7 @@ mod tests {
             "gail.hidden=[64, 32]",
             "ebgail.margin=10",
         ]);
-        let changed = apply("gail", default.clone(), &overrides).unwrap();
+        let changed = apply(LearnerName::Gail, default.clone(), &overrides).unwrap();
         assert_eq!(changed.adversarial.reward_updates, 2);
         assert_eq!(changed.hidden, vec![64, 32]);
         let rest = gail::GailConfig {
@@ -203,7 +213,7 @@ mod tests {
         };
         assert_eq!(rest, default, "only the two named fields moved");
         let eb = apply(
-            "ebgail",
+            LearnerName::Ebgail,
             ebgail::EbGailConfig::for_family(TaskFamily::Basic),
             &overrides,
         )
@@ -214,7 +224,7 @@ mod tests {
             "gail's override stays gail's"
         );
         let paper = apply(
-            "ebgail",
+            LearnerName::Ebgail,
             ebgail::EbGailConfig::for_family(TaskFamily::Basic),
             &set(&["ebgail.reward=Paper"]),
         )
@@ -225,7 +235,7 @@ mod tests {
     #[test]
     fn a_bad_override_names_the_flag_and_the_problem() {
         let default = || gail::GailConfig::for_family(TaskFamily::Basic);
-        let err = |texts: &[&str]| apply("gail", default(), &set(texts)).unwrap_err();
+        let err = |texts: &[&str]| apply(LearnerName::Gail, default(), &set(texts)).unwrap_err();
         let unknown = format!("{:#}", err(&["gail.adversarial.reward_update=2"]));
         assert!(
             unknown.contains("--set gail.adversarial.reward_update=2")
@@ -247,5 +257,15 @@ mod tests {
                 "{malformed}: {message}"
             );
         }
+        let unknown = parse("dagger.lr=2").unwrap_err().to_string();
+        assert!(
+            unknown.starts_with("--set dagger.lr=2: unknown learner `dagger`")
+                && unknown.contains("bc, gcl, gail, ebgail, ebgail-paper, gail-logit"),
+            "{unknown}"
+        );
+        assert_eq!(
+            parse(" gail-logit.lr=2").unwrap().learner,
+            LearnerName::GailLogit
+        );
     }
 }

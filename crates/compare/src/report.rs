@@ -15,6 +15,7 @@ use anyhow::{Context, Result, bail};
 use envs::Env;
 
 use crate::grid::{self, TaskGrid};
+use crate::learners::LearnerName;
 use crate::sweep::{self, Cell, RunResult, SweepSettings};
 
 /// One run file, read.
@@ -75,18 +76,12 @@ pub(crate) fn run_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// No run files; an unreadable run file; two files for one run that disagree; runs of one
 /// comparison made with different settings; a task without an expert in `experts_dir`.
 pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::GridSummary> {
-    // (task, trajectories) -> (learner, seed) -> the run.
-    let mut cells: BTreeMap<(usize, usize), BTreeMap<(usize, u64), Found>> = BTreeMap::new();
+    // (task, trajectories) -> (learner, seed) -> the run; learners sort in the order results
+    // are shown.
+    let mut cells: BTreeMap<(usize, usize), BTreeMap<(LearnerName, u64), Found>> = BTreeMap::new();
     let order = envs::task_names();
     let task_index = |t: &str| order.iter().position(|o| *o == t).unwrap_or(order.len());
-    let learner_index = |l: &str| {
-        sweep::LEARNERS
-            .iter()
-            .position(|o| *o == l)
-            .unwrap_or(sweep::LEARNERS.len())
-    };
     let mut names: BTreeMap<usize, String> = BTreeMap::new();
-    let mut learner_names: BTreeMap<usize, String> = BTreeMap::new();
     for dir in dirs {
         for path in run_files(dir)? {
             let bytes =
@@ -95,13 +90,11 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
                 .with_context(|| format!("run file {}", path.display()))?;
             let t = task_index(&run.settings.task);
             names.insert(t, run.settings.task.clone());
-            let l = learner_index(&run.learner);
-            learner_names.insert(l, run.learner.clone());
             let cell = cells.entry((t, run.settings.trajectories)).or_default();
-            match cell.get(&(l, run.seed)) {
+            match cell.get(&(run.learner, run.seed)) {
                 Some(other) => same_run(other, &path, &run)?,
                 None => {
-                    cell.insert((l, run.seed), Found { path, run });
+                    cell.insert((run.learner, run.seed), Found { path, run });
                 }
             }
         }
@@ -138,17 +131,12 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
             check_scored_against(found, expert_id, experts_dir)?;
             check_shaped_alike(first, found)?;
         }
-        let mut learners: Vec<String> = Vec::new();
-        for ((l, _), _) in runs.iter() {
-            if !learners.contains(&learner_names[l]) {
-                learners.push(learner_names[l].clone());
-            }
-        }
+        let mut learners: Vec<LearnerName> = runs.keys().map(|&(l, _)| l).collect();
+        learners.dedup();
         let seeds = runs.keys().map(|(_, s)| s + 1).max().unwrap_or(0);
-        for learner in &learners {
-            let l = learner_index(learner);
+        for &learner in &learners {
             for seed in 0..seeds {
-                if !runs.contains_key(&(l, seed)) {
+                if !runs.contains_key(&(learner, seed)) {
                     missing.push(format!(
                         "{task} ({trajectories} traj.) {learner} seed {seed}"
                     ));

@@ -23,15 +23,8 @@ use imitation::{
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::{Deserialize, Serialize};
 
+use crate::learners::{self, LearnerName};
 use crate::overrides::{self, Override};
-
-/// Every learner the harness knows, in the order results are shown. `ebgail-paper` is EB-GAIL
-/// with the paper's reward `-D` instead of the default (see the `ebgail` crate docs), and
-/// `gail-logit` GAIL with the sign-neutral logit reward; neither is in the default set.
-pub const LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail", "ebgail-paper", "gail-logit"];
-
-/// The learners a sweep runs when `--learners` is not given: the paper's four.
-pub const DEFAULT_LEARNERS: &[&str] = &["bc", "gcl", "gail", "ebgail"];
 
 /// Options of one sweep over one task.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -39,7 +32,7 @@ pub struct SweepSettings {
     /// Task name.
     pub task: String,
     /// Learners to run.
-    pub learners: Vec<String>,
+    pub learners: Vec<LearnerName>,
     /// Seeds `0..seeds`.
     pub seeds: u64,
     /// Expert trajectories given to every learner.
@@ -81,7 +74,7 @@ impl SweepSettings {
         let protocol = envs::protocol(spec.name)?;
         Ok(Self {
             task: spec.name.to_owned(),
-            learners: DEFAULT_LEARNERS.iter().map(|s| s.to_string()).collect(),
+            learners: LearnerName::DEFAULT.to_vec(),
             seeds: 5,
             trajectories: protocol.default_trajectories,
             budget: protocol.budget,
@@ -113,7 +106,7 @@ pub struct RunResult {
     #[serde(default)]
     pub expert: String,
     /// Learner name.
-    pub learner: String,
+    pub learner: LearnerName,
     /// Seed.
     pub seed: u64,
     /// The settings it ran under (a rerun with other settings does not reuse it).
@@ -185,9 +178,6 @@ impl RunResult {
         let s = &self.settings;
         if !envs::task_names().contains(&s.task.as_str()) {
             bail!("settings.task {:?} is not a task of this compare", s.task);
-        }
-        if !LEARNERS.contains(&self.learner.as_str()) {
-            bail!("learner {:?} is none of {LEARNERS:?}", self.learner);
         }
         if !(1..=MAX_SEEDS).contains(&s.seeds) {
             bail!("settings.seeds is {}, outside 1..={MAX_SEEDS}", s.seeds);
@@ -307,7 +297,7 @@ impl RunTime {
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct LearnerSummary {
     /// Learner name.
-    pub name: String,
+    pub name: LearnerName,
     /// One scaled score per seed.
     pub scores: Vec<f64>,
     /// Mean of `scores`.
@@ -373,56 +363,59 @@ impl LearnerConfig {
     }
 }
 
-/// The config of the learner called `name` (see [`LEARNERS`]).
+/// The config of the learner `name`: its family's defaults, with the reward form that the
+/// variants `gail-logit` and `ebgail-paper` stand for, and `name`'s overrides applied.
 ///
 /// # Errors
-/// An unknown name, or an override that does not fit the config (naming the `--set` flag).
-fn learner_config(name: &str, family: TaskFamily, overrides: &[Override]) -> Result<LearnerConfig> {
-    Ok(match name {
-        "bc" => LearnerConfig::Bc(overrides::apply(
+/// An override that does not fit the config (naming the `--set` flag).
+fn learner_config(
+    name: LearnerName,
+    family: TaskFamily,
+    overrides: &[Override],
+) -> Result<LearnerConfig> {
+    let gail_with = |reward| -> Result<LearnerConfig> {
+        let default = gail::GailConfig {
+            reward,
+            ..gail::GailConfig::for_family(family)
+        };
+        Ok(LearnerConfig::Gail(overrides::apply(
+            name, default, overrides,
+        )?))
+    };
+    let ebgail_with = |reward| -> Result<LearnerConfig> {
+        let default = ebgail::EbGailConfig {
+            reward,
+            ..ebgail::EbGailConfig::for_family(family)
+        };
+        Ok(LearnerConfig::EbGail(overrides::apply(
+            name, default, overrides,
+        )?))
+    };
+    match name {
+        LearnerName::Bc => Ok(LearnerConfig::Bc(overrides::apply(
             name,
             bc::BcConfig::for_family(family),
             overrides,
-        )?),
-        "gcl" => LearnerConfig::Gcl(overrides::apply(
+        )?)),
+        LearnerName::Gcl => Ok(LearnerConfig::Gcl(overrides::apply(
             name,
             gcl::GclConfig::for_family(family),
             overrides,
-        )?),
-        "gail" | "gail-logit" => {
-            let default = gail::GailConfig {
-                reward: match name {
-                    "gail-logit" => gail::RewardForm::Logit,
-                    _ => gail::RewardForm::Auto,
-                },
-                ..gail::GailConfig::for_family(family)
-            };
-            LearnerConfig::Gail(overrides::apply(name, default, overrides)?)
-        }
-        "ebgail" | "ebgail-paper" => {
-            let default = ebgail::EbGailConfig {
-                reward: match name {
-                    "ebgail-paper" => ebgail::RewardForm::Paper,
-                    _ => ebgail::RewardForm::Auto,
-                },
-                ..ebgail::EbGailConfig::for_family(family)
-            };
-            LearnerConfig::EbGail(overrides::apply(name, default, overrides)?)
-        }
-        other => bail!(
-            "unknown learner `{other}`; valid learners: {}",
-            LEARNERS.join(", ")
-        ),
-    })
+        )?)),
+        LearnerName::Gail => gail_with(gail::RewardForm::Auto),
+        LearnerName::GailLogit => gail_with(gail::RewardForm::Logit),
+        LearnerName::Ebgail => ebgail_with(ebgail::RewardForm::Auto),
+        LearnerName::EbgailPaper => ebgail_with(ebgail::RewardForm::Paper),
+    }
 }
 
 /// The config (as recorded in run files) of the learner `name` on a task of `family` with the
 /// `--set` flags `overrides` (their text, as [`SweepSettings::overrides`] holds them).
 ///
 /// # Errors
-/// An unknown learner, or a flag that does not parse or fit the config.
+/// A flag that does not parse or fit the config.
 pub fn config_json(
-    name: &str,
+    name: LearnerName,
     family: TaskFamily,
     overrides: &[String],
 ) -> Result<serde_json::Value> {
@@ -459,7 +452,11 @@ fn build(
 
 /// BC's config for `ctx` with the `bc.` overrides applied.
 fn bc_config(ctx: &LearnerContext, overrides: &[Override]) -> Result<bc::BcConfig> {
-    overrides::apply("bc", bc::BcConfig::for_family(ctx.spec.family), overrides)
+    overrides::apply(
+        LearnerName::Bc,
+        bc::BcConfig::for_family(ctx.spec.family),
+        overrides,
+    )
 }
 
 /// Checks `--set` before anything runs: each names a learner of this sweep and a field of its
@@ -476,7 +473,7 @@ pub fn check_overrides(settings: &SweepSettings) -> Result<Vec<Override>> {
                 "--set {}: `{}` is not one of this sweep's learners ({})",
                 o.text,
                 o.learner,
-                settings.learners.join(", ")
+                learners::joined(&settings.learners, ", ")
             );
         }
     }
@@ -484,13 +481,13 @@ pub fn check_overrides(settings: &SweepSettings) -> Result<Vec<Override>> {
         .with_context(|| format!("--task {}", settings.task))?
         .spec()
         .family;
-    for learner in &settings.learners {
+    for &learner in &settings.learners {
         let config = learner_config(learner, family, &parsed)?;
         // The learners' own range checks, run here so that a bad `--set` fails in the first
         // second, not when its first run starts an hour into the sweep.
         if let Err(e) = config.validate() {
             let flagged = parsed.iter().find(|o| {
-                &o.learner == learner
+                o.learner == learner
                     && (e.field == o.path.join(".")
                         || e.field.starts_with(&format!("{}.", o.path.join("."))))
             });
@@ -519,51 +516,17 @@ fn behaviour_cloned(ctx: &LearnerContext, overrides: &[Override]) -> Result<Poli
     Ok(bc::fit(&bc_config(ctx, overrides)?, ctx)?)
 }
 
-/// A learner the harness knows, as `--learners` names it (see [`LEARNERS`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum LearnerName {
-    /// Behavioural cloning.
-    Bc,
-    /// Guided cost learning.
-    Gcl,
-    /// GAIL.
-    Gail,
-    /// EB-GAIL.
-    Ebgail,
-    /// EB-GAIL with the paper's reward `-D`.
-    EbgailPaper,
-    /// GAIL with the sign-neutral logit reward.
-    GailLogit,
-}
-
-impl LearnerName {
-    /// The name, as in `--learners`, run files and [`LEARNERS`].
-    pub fn as_str(self) -> &'static str {
-        match self {
-            LearnerName::Bc => "bc",
-            LearnerName::Gcl => "gcl",
-            LearnerName::Gail => "gail",
-            LearnerName::Ebgail => "ebgail",
-            LearnerName::EbgailPaper => "ebgail-paper",
-            LearnerName::GailLogit => "gail-logit",
-        }
-    }
-}
-
-/// `--learners` as the run files name them, each once.
+/// `--learners`, checked: each learner once.
 ///
 /// # Errors
 /// A learner named twice (it would count twice in every mean).
-pub fn learner_list(names: &[LearnerName]) -> Result<Vec<String>> {
+pub fn learner_list(names: &[LearnerName]) -> Result<Vec<LearnerName>> {
     for (k, n) in names.iter().enumerate() {
         if names[..k].contains(n) {
-            bail!(
-                "--learners names `{}` twice; each learner runs once per seed",
-                n.as_str()
-            );
+            bail!("--learners names `{n}` twice; each learner runs once per seed");
         }
     }
-    Ok(names.iter().map(|n| n.as_str().to_owned()).collect())
+    Ok(names.to_vec())
 }
 
 /// One comparison of a grid: one task at one dataset size, written under `out`
@@ -584,7 +547,7 @@ pub fn cell_dir(task_out: &Path, trajectories: usize) -> PathBuf {
 /// One (learner, seed) run of a cell, finished or not.
 struct PlannedRun {
     cell: usize,
-    learner: String,
+    learner: LearnerName,
     seed: u64,
     path: PathBuf,
     /// The learner's config, built once: it is both what a finished run must match (as
@@ -751,7 +714,7 @@ pub fn print_runs(
     let mut unknown = 0;
     for (index, run) in plan.iter().enumerate() {
         let s = &cells[run.cell].settings;
-        let estimate = costs.run_seconds(&s.task, &run.learner, s.budget);
+        let estimate = costs.run_seconds(&s.task, run.learner, s.budget);
         if run.done.is_none() {
             match estimate {
                 Some(e) => total += e,
@@ -898,7 +861,7 @@ fn prepare(
                 .and_then(|()| std::fs::remove_file(&probe))
                 .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
         }
-        for learner in &settings.learners {
+        for &learner in &settings.learners {
             let built = learner_config(learner, spec.family, &overrides)?;
             let config = serde_json::to_value(&built)?;
             for seed in 0..settings.seeds {
@@ -910,7 +873,7 @@ fn prepare(
                 };
                 plan.push(PlannedRun {
                     cell: index,
-                    learner: learner.clone(),
+                    learner,
                     seed,
                     path,
                     learner_config: built.clone(),
@@ -939,21 +902,21 @@ fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Resu
     let costs = cost_model(cells, &[]);
     let work: Vec<RunWork> = plan
         .iter()
-        .map(|r| RunWork::of(&costs, &cells[r.cell].settings, &r.learner))
+        .map(|r| RunWork::of(&costs, &cells[r.cell].settings, r.learner))
         .collect();
     let fallback = RunWork::fallback(&work);
     let work: Vec<RunWork> = work
         .iter()
         .zip(plan.iter())
-        .map(|(w, r)| match (w.measured, r.learner.as_str()) {
+        .map(|(w, r)| match (w.measured, r.learner.takes_env_steps()) {
             (true, _) => *w,
             // An unmeasured BC run: no steps, a second or so.
-            (false, "bc") => RunWork {
+            (false, false) => RunWork {
                 ms_per_step: 0.0,
                 ms_per_run: 1e3,
                 measured: false,
             },
-            (false, _) => fallback,
+            (false, true) => fallback,
         })
         .collect();
     let work_of = |k: usize| work[k];
@@ -1008,15 +971,16 @@ struct RunWork {
 }
 
 impl RunWork {
-    fn of(costs: &crate::cost::CostModel, settings: &SweepSettings, learner: &str) -> Self {
+    fn of(costs: &crate::cost::CostModel, settings: &SweepSettings, learner: LearnerName) -> Self {
         let budget = settings.budget.max(1);
-        match (learner, costs.run_seconds(&settings.task, learner, budget)) {
-            ("bc", Some(s)) => RunWork {
+        let seconds = costs.run_seconds(&settings.task, learner, budget);
+        match (learner.takes_env_steps(), seconds) {
+            (false, Some(s)) => RunWork {
                 ms_per_step: 0.0,
                 ms_per_run: 1e3 * s,
                 measured: true,
             },
-            (_, Some(s)) => RunWork {
+            (true, Some(s)) => RunWork {
                 ms_per_step: 1e3 * s / budget as f64,
                 ms_per_run: 0.0,
                 measured: true,
@@ -1062,7 +1026,7 @@ fn train_and_score(
     bar: &ProgressBar,
     bar_ms_per_step: f64,
 ) -> Result<RunResult> {
-    let (learner_name, seed) = (run.learner.as_str(), run.seed);
+    let seed = run.seed;
     let settings = &cell.settings;
     let task = ready.spec.name;
     let make_env: imitation::EnvFactory =
@@ -1115,7 +1079,7 @@ fn train_and_score(
     Ok(RunResult {
         format: RUN_FORMAT,
         expert: ready.expert_id.clone(),
-        learner: learner_name.to_owned(),
+        learner: run.learner,
         seed,
         settings: settings.clone(),
         final_return: eval.mean_return,
@@ -1157,7 +1121,7 @@ fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
     let costs = cost_model(cells, &[]);
     let pending = plan.iter().filter(|r| r.done.is_none()).map(|r| {
         let s = &cells[r.cell].settings;
-        (s.task.as_str(), r.learner.as_str(), s.budget)
+        (s.task.as_str(), r.learner, s.budget)
     });
     let estimate = costs.estimate(pending);
     let tasks: Vec<&str> = {
@@ -1280,8 +1244,8 @@ fn read_run(
         Stale::OtherExpert
     } else if !shaped_alike {
         Stale::OtherSettings
-    } else if relevant_overrides(&run.settings, &run.learner)
-        != relevant_overrides(settings, &run.learner)
+    } else if relevant_overrides(&run.settings, run.learner)
+        != relevant_overrides(settings, run.learner)
     {
         Stale::OtherOverrides
     } else if run.config.as_ref() != Some(config) {
@@ -1293,14 +1257,16 @@ fn read_run(
 }
 
 /// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
-/// adversarial learners start from BC's policy.
-fn relevant_overrides<'a>(settings: &'a SweepSettings, learner: &str) -> Vec<&'a str> {
+/// adversarial learners start from BC's policy. A flag that does not parse (a run file may
+/// hold anything) changes no learner's runs.
+fn relevant_overrides(settings: &SweepSettings, learner: LearnerName) -> Vec<&str> {
+    let from_bc = settings.warm_start == WarmStart::Bc;
     settings
         .overrides
         .iter()
-        .filter(|text| {
-            let target = text.split('.').next().unwrap_or_default();
-            target == learner || (target == "bc" && settings.warm_start == WarmStart::Bc)
+        .filter(|text| match overrides::parse(text) {
+            Ok(o) => o.learner == learner || (o.learner == LearnerName::Bc && from_bc),
+            Err(_) => false,
         })
         .map(String::as_str)
         .collect()
@@ -1312,14 +1278,14 @@ pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResu
     let learners = settings
         .learners
         .iter()
-        .map(|name| {
-            let runs: Vec<&RunResult> = results.iter().filter(|r| &r.learner == name).collect();
+        .map(|&name| {
+            let runs: Vec<&RunResult> = results.iter().filter(|r| r.learner == name).collect();
             let scores: Vec<f64> = runs.iter().map(|r| r.final_score).collect();
             let n = scores.len().max(1) as f64;
             let mean = scores.iter().sum::<f64>() / n;
             let std = (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n).sqrt();
             LearnerSummary {
-                name: name.clone(),
+                name,
                 mean,
                 std,
                 returns: runs.iter().map(|r| r.final_return).collect(),
@@ -1457,10 +1423,10 @@ mod tests {
     fn the_progress_bar_weighs_each_run_by_its_measured_cost() {
         let spec = envs::make("cartpole").unwrap().spec().clone();
         let settings = SweepSettings::defaults(&spec).unwrap();
-        let run = |learner: &str, cpu: f64, steps: u64| RunResult {
+        let run = |learner: LearnerName, cpu: f64, steps: u64| RunResult {
             format: RUN_FORMAT,
             expert: String::new(),
-            learner: learner.into(),
+            learner,
             seed: 0,
             settings: SweepSettings {
                 budget: steps,
@@ -1477,40 +1443,61 @@ mod tests {
             curve: Vec::new(),
             config: None,
         };
-        let costs =
-            crate::cost::CostModel::from_runs([run("bc", 2.0, 0), run("gail", 30.0, 300_000)]);
-        let gail = RunWork::of(&costs, &settings, "gail");
+        let costs = crate::cost::CostModel::from_runs([
+            run(LearnerName::Bc, 2.0, 0),
+            run(LearnerName::Gail, 30.0, 300_000),
+        ]);
+        let gail = RunWork::of(&costs, &settings, LearnerName::Gail);
         assert!((gail.ms_per_step - 0.1).abs() < 1e-12, "{gail:?}");
         assert!((gail.total_ms(settings.budget) - 30_000.0).abs() < 1e-6);
         // BC takes no steps: its bar share is its own measured time, whatever the budget.
-        let bc = RunWork::of(&costs, &settings, "bc");
+        let bc = RunWork::of(&costs, &settings, LearnerName::Bc);
         assert_eq!((bc.ms_per_step, bc.ms_per_run), (0.0, 2_000.0));
         // A learner with no run of its own is priced at its task's other learners' cost.
-        assert_eq!(RunWork::of(&costs, &settings, "ebgail"), gail);
-        let unmeasured = RunWork::of(&crate::cost::CostModel::default(), &settings, "gail");
+        assert_eq!(RunWork::of(&costs, &settings, LearnerName::Ebgail), gail);
+        let unmeasured = RunWork::of(
+            &crate::cost::CostModel::default(),
+            &settings,
+            LearnerName::Gail,
+        );
         assert!(!unmeasured.measured);
         let fallback = RunWork::fallback(&[gail, bc, unmeasured]);
         assert_eq!(fallback.ms_per_step, gail.ms_per_step);
     }
 
     #[test]
-    fn the_learner_names_clap_accepts_are_the_harness_s() {
-        use clap::ValueEnum;
-        let names: Vec<String> = LearnerName::value_variants()
-            .iter()
-            .map(|n| n.to_possible_value().unwrap().get_name().to_owned())
-            .collect();
-        assert_eq!(names, LEARNERS);
-        for n in LearnerName::value_variants() {
-            assert_eq!(n.to_possible_value().unwrap().get_name(), n.as_str());
-        }
+    fn a_learner_s_runs_depend_on_its_own_flags_and_bc_s_when_started_from_bc() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let mut settings = SweepSettings {
+            overrides: ["gail.lr=0.1", " bc.lr=0.002", "gcl.lr=0.1", "no-such.lr=1"]
+                .map(String::from)
+                .to_vec(),
+            ..SweepSettings::defaults(&spec).unwrap()
+        };
+        // A flag counts for the learner `--set` applies it to (names trimmed, as it parses
+        // them); one that names no learner counts for none.
+        settings.warm_start = WarmStart::None;
+        assert_eq!(
+            relevant_overrides(&settings, LearnerName::Gail),
+            ["gail.lr=0.1"]
+        );
+        assert_eq!(
+            relevant_overrides(&settings, LearnerName::Bc),
+            [" bc.lr=0.002"]
+        );
+        assert!(relevant_overrides(&settings, LearnerName::GailLogit).is_empty());
+        settings.warm_start = WarmStart::Bc;
+        assert_eq!(
+            relevant_overrides(&settings, LearnerName::Gail),
+            ["gail.lr=0.1", " bc.lr=0.002"]
+        );
     }
 
     #[test]
     fn a_bc_warm_start_hands_every_adversarial_learner_bc_s_policy() {
         let ctx = cartpole_context();
         let cloned = actions(&behaviour_cloned(&ctx, &[]).unwrap());
-        for name in ["gcl", "gail", "ebgail"] {
+        for name in [LearnerName::Gcl, LearnerName::Gail, LearnerName::Ebgail] {
             let config = || learner_config(name, ctx.spec.family, &[]).unwrap();
             let warm = build(config(), &ctx, WarmStart::Bc, &[]).unwrap();
             assert_eq!(actions(&warm.snapshot()), cloned, "{name}");
@@ -1551,7 +1538,7 @@ mod tests {
         let run = RunResult {
             format: RUN_FORMAT,
             expert: "e1".into(),
-            learner: "gcl".into(),
+            learner: LearnerName::Gcl,
             seed: 0,
             settings: settings.clone(),
             final_return: 1.0,

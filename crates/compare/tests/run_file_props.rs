@@ -52,7 +52,7 @@ fn reported(run: &RunResult) {
     }
     let companion = valid();
     let settings = sweep::SweepSettings {
-        learners: vec![run.learner.clone(), companion.learner.clone()],
+        learners: vec![run.learner, companion.learner],
         ..run.settings.clone()
     };
     let runs = [run.clone(), companion];
@@ -72,7 +72,7 @@ fn reported(run: &RunResult) {
         assert!(!svg.contains("NaN") && !svg.contains("inf"), "{svg}");
     }
     let costs = CostModel::from_runs(runs.iter().cloned());
-    for learner in [&run.learner, &runs[1].learner] {
+    for learner in [run.learner, runs[1].learner] {
         if let Some(s) = costs.run_seconds(&run.settings.task, learner, run.settings.budget) {
             finite("estimated seconds", s);
         }
@@ -368,7 +368,6 @@ fn a_run_file_outside_its_ranges_is_refused_naming_the_field() {
     type Edit = fn(&mut RunResult);
     let cases: Vec<(&str, Edit)> = vec![
         ("settings.task", |r| r.settings.task = "walker2".into()),
-        ("learner", |r| r.learner = "dagger".into()),
         ("settings.seeds", |r| r.settings.seeds = 0),
         ("settings.seeds", |r| {
             r.settings.seeds = sweep::MAX_SEEDS + 1
@@ -406,5 +405,21 @@ fn a_run_file_outside_its_ranges_is_refused_naming_the_field() {
         let bytes = serde_json::to_vec(&run).unwrap();
         let err = format!("{:#}", RunResult::from_json(&bytes).unwrap_err());
         assert!(err.contains(field), "{field}: {err}");
+    }
+    // A learner the harness does not know cannot even be held by a run: the file is refused
+    // as it is read, naming the name and the valid ones, whether it is the run's learner or
+    // one of its sweep's.
+    let text = String::from_utf8(valid_bytes()).unwrap();
+    for (name, unknown) in [
+        ("\"learner\": \"gail\"", "\"learner\": \"dagger\""),
+        ("\"gcl\",", "\"dagger\","),
+    ] {
+        assert_eq!(text.matches(name).count(), 1, "{name}");
+        let bad = text.replace(name, unknown);
+        let err = format!("{:#}", RunResult::from_json(bad.as_bytes()).unwrap_err());
+        assert!(
+            err.contains("`dagger`") && err.contains("`ebgail-paper`"),
+            "{unknown}: {err}"
+        );
     }
 }

@@ -34,5 +34,8 @@ pub fn default_experts_dir() -> std::path::PathBuf {
 /// Every learner `--learners` accepts.
 #[pyfunction]
 pub fn learners() -> Vec<&'static str> {
-    compare::sweep::LEARNERS.to_vec()
+    compare::learners::LearnerName::ALL
+        .iter()
+        .map(|n| n.as_str())
+        .collect()
 }
