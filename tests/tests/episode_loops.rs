@@ -9,9 +9,8 @@
 use std::path::PathBuf;
 
 use envs::{Env, Fnv};
-use imitation::{
-    ActionMode, EVALUATION_SEED, EvalStats, Expert, evaluate, evaluate_random, run_episode,
-};
+use imitation::{EVALUATION_SEED, EvalStats, Expert, evaluate, evaluate_random, run_episode};
+use nn::ActionMode;
 use testkit::same_float_paths_as_the_recording;
 
 fn committed(task: &str) -> (Expert, envs::EnvSpec) {

@@ -3,7 +3,8 @@
 use std::path::PathBuf;
 
 use envs::Env;
-use imitation::{ActionMode, Expert, evaluate};
+use imitation::{Expert, evaluate};
+use nn::ActionMode;
 use testkit::same_float_paths_as_the_recording;
 
 fn experts_dir() -> PathBuf {

@@ -21,7 +21,8 @@
 use anyhow::Result;
 use envs::{Checked, Env, EnvError, EnvSpec, Step, VecEnv};
 use envs_classic::{Acrobot, AcrobotState};
-use imitation::{ActionMode, Expert, LearnerContext, PolicySnapshot, evaluate};
+use imitation::{Expert, LearnerContext, PolicySnapshot, evaluate};
+use nn::ActionMode;
 use rand::{Rng, SeedableRng};
 use trpo::{Agent, TrpoConfig, collect, steps_per_env, trpo_step};
 
@@ -116,7 +117,7 @@ fn main() -> Result<()> {
             &agent.policy,
             &agent.obs_normalizer,
             steps,
-            false,
+            nn::ActionMode::Stochastic,
             &mut rng,
         )?;
         trpo_step(&mut agent, &batch, &batch.rewards, &config, &mut rng);

@@ -17,10 +17,11 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use envs::{Env, EnvSpec, Fnv, StartingPolicy, TaskFamily};
 use imitation::{
-    ActionMode, Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, ExpertMeta, Learner,
-    LearnerContext, PolicySnapshot, RewardModel, evaluate, write_atomically,
+    Adversarial, EVALUATION_EPISODES, EVALUATION_SEED, Expert, ExpertMeta, Learner, LearnerContext,
+    PolicySnapshot, RewardModel, evaluate, write_atomically,
 };
 use indicatif::{ProgressBar, ProgressStyle};
+use nn::ActionMode;
 use serde::{Deserialize, Serialize};
 
 use crate::learners::{self, LearnerName};

@@ -18,9 +18,8 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use envs::{BoxedEnv, Controller, Env, EnvSpec, derive_seed};
-use imitation::{
-    ActionMode, Demonstrations, LearnerContext, PolicySnapshot, run_episode, run_episode_with,
-};
+use imitation::{Demonstrations, LearnerContext, PolicySnapshot, run_episode, run_episode_with};
+use nn::ActionMode;
 use nn::{ConfigError, check};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};

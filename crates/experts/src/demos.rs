@@ -3,7 +3,8 @@
 
 use anyhow::{Context, Result};
 use envs::{BoxedEnv, Env, EnvSpec, ExpertCriterion};
-use imitation::{ActionMode, Demonstrations, PolicySnapshot, run_episode};
+use imitation::{Demonstrations, PolicySnapshot, run_episode};
+use nn::ActionMode;
 
 use crate::mean;
 use crate::recipe::Judge;

@@ -2,7 +2,8 @@
 
 use anyhow::Result;
 use envs::BoxedEnv;
-use imitation::{ActionMode, Episode, PolicySnapshot, run_episode};
+use imitation::{Episode, PolicySnapshot, run_episode};
+use nn::ActionMode;
 
 use crate::mean;
 use crate::recipe::{Judge, Recipe};

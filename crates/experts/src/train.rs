@@ -7,9 +7,10 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use envs::{Env, EnvSpec, VecEnv, derive_seed};
 use imitation::{
-    ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, EvalStats, ExpertMeta, PolicySnapshot,
-    ReturnSummary, TrainingRecord, evaluate_random, write_atomically,
+    EVALUATION_EPISODES, EVALUATION_SEED, EvalStats, ExpertMeta, PolicySnapshot, ReturnSummary,
+    TrainingRecord, evaluate_random, write_atomically,
 };
+use nn::ActionMode;
 use rand::SeedableRng;
 use trpo::{Agent, true_reward_iteration};
 

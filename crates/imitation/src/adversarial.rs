@@ -543,7 +543,7 @@ impl<R: RewardModel> Learner for Adversarial<R> {
             &self.agent.policy,
             &self.agent.obs_normalizer,
             self.steps_per_env,
-            false,
+            nn::ActionMode::Stochastic,
             &mut self.rng,
         )
         .map_err(|source| LearnerError::Env { learner, source })?;
@@ -1370,7 +1370,7 @@ mod tests {
             &twin.agent.policy,
             &twin.agent.obs_normalizer,
             twin.steps_per_env,
-            false,
+            nn::ActionMode::Stochastic,
             &mut twin.rng,
         )
         .unwrap();

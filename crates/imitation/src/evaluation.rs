@@ -3,7 +3,8 @@
 
 use envs_core::Env;
 use faer::Mat;
-use nn::{GaussianPolicy, MlpCache, Normalizer, Persist};
+
+use nn::{ActionMode, GaussianPolicy, MlpCache, Normalizer, Persist};
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -89,15 +90,6 @@ impl EvalStats {
             terminated: episodes.iter().map(|e| e.terminated).collect(),
         }
     }
-}
-
-/// How actions are chosen during an evaluation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum ActionMode {
-    /// The mean action (the protocol's scoring).
-    Deterministic,
-    /// Samples, with a generator seeded per episode.
-    Stochastic,
 }
 
 /// Runs `episodes` full episodes of `snapshot` in environments from `make_env`; episode `i`

@@ -24,7 +24,7 @@ pub use adversarial::{
 };
 pub use demonstrations::{ACTION_LIMIT, DemoError, Demonstrations, Pairs};
 pub use evaluation::{
-    ActionMode, EVALUATION_EPISODES, EVALUATION_SEED, Episode, EvalStats, PolicySnapshot, evaluate,
+    EVALUATION_EPISODES, EVALUATION_SEED, Episode, EvalStats, PolicySnapshot, evaluate,
     evaluate_random, run_episode, run_episode_with, scaled_score,
 };
 pub use expert::{Expert, ExpertError, ExpertMeta, ReturnSummary, TrainingRecord};

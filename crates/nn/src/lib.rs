@@ -40,7 +40,9 @@ pub use io::{NnError, Persist};
 pub use mlp::{Mlp, MlpCache, MlpConfig};
 pub use normalizer::{Normalizer, NormalizerConfig};
 pub use optim::{Adam, AdamConfig, Sgd};
-pub use policy::{FisherOperator, GaussianPolicy, GaussianPolicyConfig, fisher_vector_product};
+pub use policy::{
+    ActionMode, FisherOperator, GaussianPolicy, GaussianPolicyConfig, fisher_vector_product,
+};
 pub use trainer::MlpTrainer;
 
 /// The project-wide random number generator: small, fast, with a stable stream across

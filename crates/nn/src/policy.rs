@@ -17,6 +17,15 @@ use crate::mlp::{Mlp, MlpCache, MlpConfig, PARALLEL_MIN_ROWS, check_finite};
 /// `ln(2π)`.
 const LN_2PI: f64 = 1.837_877_066_409_345_5;
 
+/// How a [`GaussianPolicy`] chooses actions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ActionMode {
+    /// The mean action (the protocol's scoring, and evaluation generally).
+    Deterministic,
+    /// Samples from the Gaussian (training, and stochastic evaluation).
+    Stochastic,
+}
+
 /// How to build a [`GaussianPolicy`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GaussianPolicyConfig {

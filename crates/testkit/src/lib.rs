@@ -6,9 +6,9 @@ use std::path::PathBuf;
 
 use envs::{Env, Fnv};
 use imitation::{
-    ActionMode, EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext, LearnerError,
-    evaluate,
+    EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext, LearnerError, evaluate,
 };
+use nn::ActionMode;
 
 /// The committed expert of `task` (loaded from the repository's `experts/<task>/`) and a
 /// protocol context (`LearnerContext::with_protocol`) holding its first `trajectories`

@@ -51,7 +51,7 @@ pub fn true_reward_iteration<E: Env>(
         &agent.policy,
         &agent.obs_normalizer,
         per_env,
-        false,
+        nn::ActionMode::Stochastic,
         rng,
     )?;
     let stats = trpo_step(agent, &batch, &batch.rewards, config, rng);

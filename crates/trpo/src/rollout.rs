@@ -2,7 +2,7 @@
 
 use envs_core::{Env, EpisodeSummary, VecEnv};
 use faer::Mat;
-use nn::{GaussianPolicy, MlpCache, Normalizer};
+use nn::{ActionMode, GaussianPolicy, MlpCache, Normalizer};
 
 /// How step `t` of a [`Rollouts`] batch continues; see [`crate::StepEnd`], which this becomes
 /// once values are known.
@@ -79,8 +79,8 @@ pub fn rows_to_mat(rows: &[f32], dim: usize, normalizer: Option<&Normalizer>) ->
 /// `steps_per_env` steps and returns the batch, trajectory by trajectory.
 ///
 /// The policy is evaluated once per step for all copies together (one batched forward pass),
-/// while the copies step in parallel inside [`VecEnv::step`]. With `deterministic` the mean
-/// action is taken instead of a sample.
+/// while the copies step in parallel inside [`VecEnv::step`]; `mode` says whether it samples
+/// its actions (training) or takes the mean.
 ///
 /// # Errors
 /// Only if the environment rejects an action, which a finite policy cannot cause; a non-finite
@@ -90,7 +90,7 @@ pub fn collect<E: Env>(
     policy: &GaussianPolicy,
     normalizer: &Normalizer,
     steps_per_env: usize,
-    deterministic: bool,
+    mode: ActionMode,
     rng: &mut nn::Rng,
 ) -> Result<Rollouts, envs_core::EnvError> {
     let n = envs.num_envs();
@@ -109,10 +109,9 @@ pub fn collect<E: Env>(
         let current = envs.observations();
         obs_t.extend_from_slice(current);
         let x = rows_to_mat(current, obs_dim, Some(normalizer));
-        let a = if deterministic {
-            policy.mean_action_with(x.as_ref(), &mut cache).to_owned()
-        } else {
-            policy.sample_with(x.as_ref(), rng, &mut cache)
+        let a = match mode {
+            ActionMode::Deterministic => policy.mean_action_with(x.as_ref(), &mut cache).to_owned(),
+            ActionMode::Stochastic => policy.sample_with(x.as_ref(), rng, &mut cache),
         };
         for i in 0..n {
             for j in 0..act_dim {
@@ -248,7 +247,15 @@ mod tests {
         let mut rng = nn::Rng::seed_from_u64(1);
         let policy = GaussianPolicy::new(&GaussianPolicyConfig::new(2, 1), &mut rng);
         let normalizer = Normalizer::new(2, NormalizerConfig::default());
-        let batch = collect(&mut envs, &policy, &normalizer, 5, true, &mut rng).unwrap();
+        let batch = collect(
+            &mut envs,
+            &policy,
+            &normalizer,
+            5,
+            ActionMode::Deterministic,
+            &mut rng,
+        )
+        .unwrap();
         (batch, policy, normalizer)
     }
 

@@ -29,7 +29,7 @@ fn trpo_balances_the_cart_pole_for_the_whole_horizon() {
                 &agent.policy,
                 &agent.obs_normalizer,
                 spec.horizon,
-                true,
+                nn::ActionMode::Deterministic,
                 &mut rng,
             )
             .unwrap();
