@@ -2,6 +2,9 @@
 //! `box2d/double_pendulum_env.py`, model `double_pendulum.xml.mako`, "Acrobot Swing Up" in the
 //! rllab benchmark).
 
+use envs_core::{ExpertCriterion, StartingPolicy, TaskProtocol};
+
+use crate::task::basic;
 use envs_core::EnvRng;
 use rand_distr::{Distribution, StandardNormal};
 use rapier2d::prelude::*;
@@ -172,6 +175,16 @@ impl ClassicModel for AcrobotModel {
 
 impl ClassicTask for AcrobotTask {
     const NAME: &'static str = "acrobot";
+    // The pump and the balance take every learner 3M steps to plateau. The reward is minus the
+    // tip's distance to the upright target (2 m away when hanging).
+    const PROTOCOL: TaskProtocol = basic(
+        3_000_000,
+        StartingPolicy::Random,
+        ExpertCriterion::Held {
+            steps: 100,
+            min_mean_reward: -0.3,
+        },
+    );
     const OBS_DIM: usize = 6;
     const ACTION_SCALE: f32 = TORQUE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;

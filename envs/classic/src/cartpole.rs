@@ -3,6 +3,9 @@
 //! The rapier model here is shared with [`crate::CartpoleSwingup`], which only changes the reset
 //! distribution, the reward and the termination.
 
+use envs_core::{ExpertCriterion::FullHorizon, StartingPolicy, TaskProtocol};
+
+use crate::task::basic;
 use envs_core::EnvRng;
 use rand::Rng;
 use rapier2d::prelude::*;
@@ -148,6 +151,7 @@ const RESET_FRACTION: f32 = 0.05;
 
 impl ClassicTask for CartpoleTask {
     const NAME: &'static str = "cartpole";
+    const PROTOCOL: TaskProtocol = basic(300_000, StartingPolicy::Random, FullHorizon(1.0));
     const OBS_DIM: usize = 4;
     const ACTION_SCALE: f32 = FORCE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;

@@ -1,6 +1,9 @@
 //! `cartpole-swingup`: swing the pole up from hanging and keep it up (rllab
 //! `box2d/cartpole_swingup_env.py`, same model as [`crate::Cartpole`]).
 
+use envs_core::{ExpertCriterion, StartingPolicy, TaskProtocol};
+
+use crate::task::basic;
 use envs_core::EnvRng;
 use rand::Rng;
 
@@ -36,6 +39,18 @@ const MAX_CART_POS: f32 = 3.0;
 
 impl ClassicTask for CartpoleSwingupTask {
     const NAME: &'static str = "cartpole-swingup";
+    // From a random policy no adversarial learner held the pole up in 3M steps (scaled scores
+    // 0.14-0.60 over 5 seeds); started from BC's policy, which swings the pole up but lets it
+    // fall, GAIL and EB-GAIL held it within 100k steps, so this task starts from cloning and
+    // gets 1M. The reward is cos(theta): upright is 1.
+    const PROTOCOL: TaskProtocol = basic(
+        1_000_000,
+        StartingPolicy::Cloned,
+        ExpertCriterion::Held {
+            steps: 100,
+            min_mean_reward: 0.95,
+        },
+    );
     const OBS_DIM: usize = 5;
     const ACTION_SCALE: f32 = FORCE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;

@@ -1,6 +1,9 @@
 //! `double-pendulum`: balance two poles stacked on a cart (rllab
 //! `mujoco/inverted_double_pendulum_env.py`, model `inverted_double_pendulum.xml`).
 
+use envs_core::{ExpertCriterion::FullHorizon, StartingPolicy, TaskProtocol};
+
+use crate::task::basic;
 use envs_core::EnvRng;
 use rand::Rng;
 use rapier2d::prelude::*;
@@ -162,6 +165,7 @@ impl ClassicModel for DoublePendulumModel {
 
 impl ClassicTask for DoublePendulumTask {
     const NAME: &'static str = "double-pendulum";
+    const PROTOCOL: TaskProtocol = basic(300_000, StartingPolicy::Random, FullHorizon(1.0));
     const OBS_DIM: usize = 8;
     const ACTION_SCALE: f32 = GEAR;
     const CONTROL_DT: f32 = CONTROL_DT;

@@ -32,7 +32,6 @@ mod cartpole_swingup;
 pub mod control;
 mod double_pendulum;
 mod mountain_car;
-mod protocol;
 mod sim;
 mod task;
 
@@ -45,7 +44,6 @@ pub use double_pendulum::{
 pub use mountain_car::{
     MountainCar, MountainCarModel, MountainCarState, MountainCarTask, track_height,
 };
-pub use protocol::protocol;
 pub use task::{Classic, ClassicModel, ClassicTask, DEFAULT_SUBSTEPS, State};
 
 /// Physical parameters of the cart-pole model, shared by both cart-pole tasks.
@@ -84,25 +82,27 @@ pub mod double_pendulum_params {
     pub use crate::task::DEFAULT_SUBSTEPS;
 }
 
-use envs_core::Env;
+use envs_core::{Env, TaskEntry, TaskProtocol, task_table};
+
+/// Every task of this crate, in the order the registry lists them. Registering a task is its
+/// file (a [`ClassicTask`], with its protocol) and one line here.
+pub const TASKS: [TaskEntry; 5] = [
+    task::entry::<CartpoleTask>(),
+    task::entry::<CartpoleSwingupTask>(),
+    task::entry::<MountainCarTask>(),
+    task::entry::<AcrobotTask>(),
+    task::entry::<DoublePendulumTask>(),
+];
 
 /// Names of the tasks this crate provides.
-pub const TASK_NAMES: &[&str] = &[
-    Cartpole::NAME,
-    CartpoleSwingup::NAME,
-    MountainCar::NAME,
-    Acrobot::NAME,
-    DoublePendulum::NAME,
-];
+pub const TASK_NAMES: &[&str] = &task_table::names(&TASKS);
 
 /// Builds the raw (unwrapped) task registered under `name`, or `None` if this crate has none.
 pub fn make_raw(name: &str) -> Option<Box<dyn Env>> {
-    Some(match name {
-        Cartpole::NAME => Box::new(Cartpole::new()),
-        CartpoleSwingup::NAME => Box::new(CartpoleSwingup::new()),
-        MountainCar::NAME => Box::new(MountainCar::new()),
-        Acrobot::NAME => Box::new(Acrobot::new()),
-        DoublePendulum::NAME => Box::new(DoublePendulum::new()),
-        _ => return None,
-    })
+    task_table::find(&TASKS, name).map(|task| (task.make)())
+}
+
+/// The protocol of the task registered under `name`, or `None` if this crate has none.
+pub fn protocol(name: &str) -> Option<TaskProtocol> {
+    task_table::find(&TASKS, name).map(|task| task.protocol)
 }

@@ -1,6 +1,9 @@
 //! `mountain-car`: drive an under-powered car out of a valley (rllab `box2d/mountain_car_env.py`,
 //! model `mountain_car.xml.mako`).
 
+use envs_core::{ExpertCriterion, StartingPolicy, TaskProtocol};
+
+use crate::task::basic;
 use envs_core::EnvRng;
 use rand::Rng;
 use rapier2d::prelude::*;
@@ -216,6 +219,14 @@ impl ClassicModel for MountainCarModel {
 
 impl ClassicTask for MountainCarTask {
     const NAME: &'static str = "mountain-car";
+    const PROTOCOL: TaskProtocol = basic(
+        300_000,
+        StartingPolicy::Random,
+        ExpertCriterion::ReachGoal {
+            index: 0,
+            goal: GOAL_X,
+        },
+    );
     const OBS_DIM: usize = 2;
     const ACTION_SCALE: f32 = FORCE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;

@@ -36,6 +36,9 @@ pub type State<T> = <<T as ClassicTask>::Model as ClassicModel>::State;
 pub trait ClassicTask: Send + 'static {
     /// Registry name.
     const NAME: &'static str;
+    /// What the paper's protocol asks of this task (its dataset sizes, budget, starting
+    /// policy and expert criterion).
+    const PROTOCOL: envs_core::TaskProtocol;
     /// Observation length.
     const OBS_DIM: usize;
     /// What an action of 1 means: the force (N) or torque (N m) of the actuator.
@@ -144,5 +147,34 @@ impl<T: ClassicTask> Env for Classic<T> {
             terminated: T::is_terminal(&state),
             ..Step::default()
         })
+    }
+}
+
+/// The registry's entry of the basic task `T`.
+pub const fn entry<T: ClassicTask>() -> envs_core::TaskEntry {
+    envs_core::TaskEntry {
+        name: T::NAME,
+        make: make_boxed::<T>,
+        protocol: T::PROTOCOL,
+    }
+}
+
+fn make_boxed<T: ClassicTask>() -> Box<dyn Env> {
+    Box::new(Classic::<T>::new())
+}
+
+/// A basic task's protocol: Figure 2's sizes 1, 4, 7, 10 (a one-size comparison uses 10), with
+/// its budget, starting policy and expert criterion.
+pub(crate) const fn basic(
+    budget: u64,
+    start: envs_core::StartingPolicy,
+    expert: envs_core::ExpertCriterion,
+) -> envs_core::TaskProtocol {
+    envs_core::TaskProtocol {
+        dataset_sizes: &[1, 4, 7, 10],
+        default_trajectories: 10,
+        budget,
+        start,
+        expert,
     }
 }

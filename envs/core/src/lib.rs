@@ -24,7 +24,11 @@ mod vec_env;
 pub use checked::{BoxedEnv, Checked, EnvFactory};
 pub use error::EnvError;
 pub use fnv::Fnv;
-pub use protocol::{ExpertCriterion, StartingPolicy, TaskProtocol};
+pub use protocol::{ExpertCriterion, StartingPolicy, TaskEntry, TaskProtocol};
+/// Helpers for a task crate's `TASKS` table.
+pub mod task_table {
+    pub use crate::protocol::{find, names};
+}
 pub use seed::{EnvRng, derive_seed};
 pub use spec::{EnvSpec, TaskFamily};
 pub use vec_env::{Autoreset, EpisodeSummary, VecEnv, VecStep};

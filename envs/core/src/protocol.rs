@@ -69,3 +69,31 @@ impl TaskProtocol {
         self.dataset_sizes.iter().copied().max().unwrap_or(0)
     }
 }
+
+/// One task as its crate lists it for the registry: its name, a constructor of the raw task,
+/// and its protocol. A task crate's `TASKS` table is the one place a task is registered.
+#[derive(Clone, Copy)]
+pub struct TaskEntry {
+    /// The registry name (`cartpole`, `hopper`, ...).
+    pub name: &'static str,
+    /// Builds the raw task (the registry wraps it in `Checked`).
+    pub make: fn() -> Box<dyn crate::Env>,
+    /// What the paper's protocol asks of it.
+    pub protocol: TaskProtocol,
+}
+
+/// The names of `entries`, in order (for a task crate's `TASK_NAMES`).
+pub const fn names<const N: usize>(entries: &[TaskEntry; N]) -> [&'static str; N] {
+    let mut names = [""; N];
+    let mut i = 0;
+    while i < N {
+        names[i] = entries[i].name;
+        i += 1;
+    }
+    names
+}
+
+/// The entry named `name` among `entries`.
+pub fn find(entries: &[TaskEntry], name: &str) -> Option<TaskEntry> {
+    entries.iter().find(|e| e.name == name).copied()
+}

@@ -39,6 +39,7 @@ pub type Ant = Locomotion<AntTask>;
 
 impl Task for AntTask {
     const NAME: &'static str = "ant";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::locomotion(1500.0);
     const OBS_DIM: usize = 27;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration {

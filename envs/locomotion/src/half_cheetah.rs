@@ -66,6 +66,7 @@ fn body(
 
 impl Task for HalfCheetahTask {
     const NAME: &'static str = "half-cheetah";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::locomotion(1000.0);
     const OBS_DIM: usize = 17;
     const EXCLUDED_QPOS: usize = 1;
     const INTEGRATION: Integration = Integration {

@@ -29,6 +29,7 @@ pub type Hopper = Locomotion<HopperTask>;
 
 impl Task for HopperTask {
     const NAME: &'static str = "hopper";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::locomotion(1500.0);
     const OBS_DIM: usize = 11;
     const EXCLUDED_QPOS: usize = 1;
     const VELOCITY_CLIP: Option<f32> = Some(10.0);

@@ -198,6 +198,7 @@ fn bodies() -> Vec<Body> {
 
 impl Task for HumanoidTask {
     const NAME: &'static str = "humanoid";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::humanoid(5600.0);
     const OBS_DIM: usize = 45;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration {

@@ -18,14 +18,13 @@
 //! tolerances the tests hold them to. Tasks are handed out raw by [`make_raw`]; the registry
 //! wraps them in `Checked` (clipping, horizon 1000, blow-up check).
 
-use envs_core::Env;
+use envs_core::{Env, TaskEntry, TaskProtocol, task_table};
 
 pub mod ant;
 pub mod half_cheetah;
 pub mod hopper;
 pub mod humanoid;
 pub mod model;
-pub mod protocol;
 pub mod simple_humanoid;
 pub mod swimmer;
 pub mod task;
@@ -38,33 +37,33 @@ pub use ant::Ant;
 pub use half_cheetah::HalfCheetah;
 pub use hopper::Hopper;
 pub use humanoid::Humanoid;
-pub use protocol::protocol;
 pub use simple_humanoid::SimpleHumanoid;
 pub use swimmer::Swimmer;
 pub use task::Locomotion;
 pub use walker::Walker;
 
-/// Names of the tasks this crate provides (only robots that are finished and tested).
-pub const TASK_NAMES: &[&str] = &[
-    "swimmer",
-    "hopper",
-    "walker",
-    "half-cheetah",
-    "ant",
-    "simple-humanoid",
-    "humanoid",
+/// Every task of this crate, in the order the registry lists them (only robots that are
+/// finished and tested). Registering a task is its file (a [`task::Task`], with its protocol)
+/// and one line here.
+pub const TASKS: [TaskEntry; 7] = [
+    task::entry::<swimmer::SwimmerTask>(),
+    task::entry::<hopper::HopperTask>(),
+    task::entry::<walker::WalkerTask>(),
+    task::entry::<half_cheetah::HalfCheetahTask>(),
+    task::entry::<ant::AntTask>(),
+    task::entry::<simple_humanoid::SimpleHumanoidTask>(),
+    task::entry::<humanoid::HumanoidTask>(),
 ];
+
+/// Names of the tasks this crate provides.
+pub const TASK_NAMES: &[&str] = &task_table::names(&TASKS);
 
 /// Builds the raw (unwrapped) task registered under `name`, or `None` if this crate has none.
 pub fn make_raw(name: &str) -> Option<Box<dyn Env>> {
-    Some(match name {
-        "hopper" => Box::new(Hopper::new()),
-        "ant" => Box::new(Ant::new()),
-        "half-cheetah" => Box::new(HalfCheetah::new()),
-        "walker" => Box::new(Walker::new()),
-        "swimmer" => Box::new(Swimmer::new()),
-        "humanoid" => Box::new(Humanoid::new()),
-        "simple-humanoid" => Box::new(SimpleHumanoid::new()),
-        _ => return None,
-    })
+    task_table::find(&TASKS, name).map(|task| (task.make)())
+}
+
+/// The protocol of the task registered under `name`, or `None` if this crate has none.
+pub fn protocol(name: &str) -> Option<TaskProtocol> {
+    task_table::find(&TASKS, name).map(|task| task.protocol)
 }

@@ -208,6 +208,7 @@ fn bodies() -> Vec<Body> {
 
 impl Task for SimpleHumanoidTask {
     const NAME: &'static str = "simple-humanoid";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::humanoid(5600.0);
     const OBS_DIM: usize = 31;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration {

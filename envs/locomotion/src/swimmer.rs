@@ -78,6 +78,7 @@ pub(crate) fn fluid_forces(bodies: &mut RigidBodySet, velocities: &[BodyVelocity
 
 impl Task for SwimmerTask {
     const NAME: &'static str = "swimmer";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::locomotion(40.0);
     const OBS_DIM: usize = 8;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration::new(0.04, 4, 2);

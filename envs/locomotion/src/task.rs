@@ -22,6 +22,9 @@ pub enum ResetNoise {
 pub trait Task: Send + 'static {
     /// Registry name.
     const NAME: &'static str;
+    /// What the paper's protocol asks of this task (its dataset sizes, budget, starting
+    /// policy and expert criterion).
+    const PROTOCOL: envs_core::TaskProtocol;
     /// Observation length.
     const OBS_DIM: usize;
     /// Leading `qpos` entries the observation leaves out (gymnasium's
@@ -226,5 +229,46 @@ impl<T: Task> Env for Locomotion<T> {
             truncated: false,
             diverged: false,
         })
+    }
+}
+
+/// The registry's entry of the locomotion task `T`.
+pub const fn entry<T: Task>() -> envs_core::TaskEntry {
+    envs_core::TaskEntry {
+        name: T::NAME,
+        make: make_boxed::<T>,
+        protocol: T::PROTOCOL,
+    }
+}
+
+fn make_boxed<T: Task>() -> Box<dyn envs_core::Env> {
+    Box::new(Locomotion::<T>::new())
+}
+
+/// A locomotion task's protocol: Figure 2's sizes 4, 11, 18, 25 (25 for a one-size
+/// comparison) and 5M steps from a random policy. Its expert must run to the time limit in 90%
+/// of its episodes with a mean return of at least `min_mean_return`: about 0.5 m/s forward on
+/// average over 1000 steps on top of the alive bonus (1 per step for Hopper, Walker and Ant; 5
+/// for the humanoids, whose forward term is weighted 1.25), and 0.04 m/s for the slow Swimmer.
+pub(crate) const fn locomotion(min_mean_return: f64) -> envs_core::TaskProtocol {
+    envs_core::TaskProtocol {
+        dataset_sizes: &[4, 11, 18, 25],
+        default_trajectories: 25,
+        budget: 5_000_000,
+        start: envs_core::StartingPolicy::Random,
+        expert: envs_core::ExpertCriterion::Walks {
+            full_horizon: 0.9,
+            min_mean_return,
+        },
+    }
+}
+
+/// [`locomotion`] with the humanoids' dataset sizes: GAIL's 80, 160, 240 (the paper gives them
+/// "more" without a number), 80 for a one-size comparison.
+pub(crate) const fn humanoid(min_mean_return: f64) -> envs_core::TaskProtocol {
+    envs_core::TaskProtocol {
+        dataset_sizes: &[80, 160, 240],
+        default_trajectories: 80,
+        ..locomotion(min_mean_return)
     }
 }

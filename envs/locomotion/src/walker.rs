@@ -28,6 +28,7 @@ pub type Walker = Locomotion<WalkerTask>;
 
 impl Task for WalkerTask {
     const NAME: &'static str = "walker";
+    const PROTOCOL: envs_core::TaskProtocol = crate::task::locomotion(1500.0);
     const OBS_DIM: usize = 17;
     const EXCLUDED_QPOS: usize = 1;
     const VELOCITY_CLIP: Option<f32> = Some(10.0);

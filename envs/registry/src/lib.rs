@@ -7,8 +7,10 @@
 //! assert_eq!(env.spec().obs_dim, 4);
 //! ```
 //! [`make`] hands tasks out wrapped in [`Checked`] (validation, clipping to `[-1, 1]`, the
-//! horizon, blow-up detection), so every caller sees the same conventions. To add a task, give it
-//! a name in its crate's `TASK_NAMES` and a branch in its `make_raw`; nothing here changes.
+//! horizon, blow-up detection), so every caller sees the same conventions; [`protocol`] gives
+//! what the paper's protocol asks of each, and [`factory`] makes copies for a learner. A task is
+//! registered by one line in its crate's `TASKS` table (`envs_classic::TASKS`,
+//! `envs_locomotion::TASKS`); nothing here changes.
 
 pub use envs_classic::control::{Controller, teacher};
 // What a caller of `make` needs besides it: the task's interface and spec, the wrapper and its
