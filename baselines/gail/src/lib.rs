@@ -548,4 +548,21 @@ mod tests {
         assert_eq!(resolve([true, false, false]), RewardMap::PositiveNegLogD);
         assert_eq!(resolve([false; 3]), RewardMap::PositiveNegLogD);
     }
+
+    /// Each form but `Auto` names its own map, and the model calls itself by its learner's name.
+    #[test]
+    fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
+        assert_eq!(RewardForm::Auto.fixed(), None);
+        for (form, map) in [
+            (RewardForm::PositiveNegLogD, RewardMap::PositiveNegLogD),
+            (RewardForm::LogOneMinusD, RewardMap::LogOneMinusD),
+            (RewardForm::Logit, RewardMap::Logit),
+        ] {
+            assert_eq!(form.fixed(), Some(map));
+        }
+        let config = GailConfig::for_family(envs_core::TaskFamily::Basic);
+        let model = Discriminator::new(2, &config, RewardMap::PositiveNegLogD, 0);
+        assert_eq!(model.name(), GailConfig::LEARNER);
+        assert_eq!(model.name(), "gail");
+    }
 }

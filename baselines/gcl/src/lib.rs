@@ -732,4 +732,119 @@ mod tests {
         assert_eq!(resolve([true, false, false]), RewardMap::BatchShifted);
         assert_eq!(resolve([false; 3]), RewardMap::BatchShifted);
     }
+
+    /// Each form but `Auto` names its own map, and the model calls itself by its learner's name.
+    #[test]
+    fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
+        assert_eq!(RewardForm::Auto.fixed(), None);
+        for (form, map) in [
+            (RewardForm::BatchShifted, RewardMap::BatchShifted),
+            (RewardForm::BatchShiftedDown, RewardMap::BatchShiftedDown),
+            (RewardForm::NegCost, RewardMap::NegCost),
+        ] {
+            assert_eq!(form.fixed(), Some(map));
+        }
+        let config = GclConfig::for_family(envs_core::TaskFamily::Basic);
+        let model = CostModel::new(2, &config, RewardMap::BatchShifted, 0);
+        assert_eq!(model.name(), GclConfig::LEARNER);
+        assert_eq!(model.name(), "gcl");
+    }
+
+    /// `log q = log(½ π + ½ q_demo)` row by row, expert rows first, from hand values; `π` stands
+    /// in for the density where the batch has none.
+    #[test]
+    fn the_sampling_density_is_the_even_mixture_of_policy_and_demonstrations() {
+        let (policy, expert) = (Mat::<f32>::zeros(2, 1), Mat::<f32>::zeros(1, 1));
+        let (policy_lp, expert_lp) = ([0.0f32, -1.0], [-2.0f32]);
+        let (demo_policy, demo_expert) = ([-3.0f32, -1.0], [0.0f32]);
+        let mut batch = RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &policy_lp,
+            expert_log_prob: &expert_lp,
+            demo_log_prob: Some(DemoLogProb {
+                policy: &demo_policy,
+                expert: &demo_expert,
+            }),
+        };
+        let mix = |a: f64, b: f64| (0.5 * a.exp() + 0.5 * b.exp()).ln();
+        let want = [mix(-2.0, 0.0), mix(0.0, -3.0), mix(-1.0, -1.0)];
+        for (got, want) in fused_log_density(&batch).iter().zip(want) {
+            assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        }
+        batch.demo_log_prob = None;
+        let alone = fused_log_density(&batch);
+        assert!(
+            alone
+                .iter()
+                .zip([-2.0, 0.0, -1.0])
+                .all(|(g, w)| (g - w).abs() < 1e-12)
+        );
+    }
+
+    /// The loss and gradient each objective hands the cost network, against central differences
+    /// of its loss in every cost (expert rows first, so the boundary between the sides counts).
+    #[test]
+    fn each_objective_s_cost_gradient_matches_finite_differences() {
+        let (policy, expert) = (Mat::<f32>::zeros(3, 1), Mat::<f32>::zeros(2, 1));
+        let (policy_lp, expert_lp) = ([-0.5f32, -1.5, 0.2], [-1.0f32, 0.3]);
+        let batch = RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &policy_lp,
+            expert_log_prob: &expert_lp,
+            demo_log_prob: None,
+        };
+        let costs = [0.4f32, -0.7, 1.1, -0.2, 0.6];
+        for objective in [CostObjective::MaxEnt, CostObjective::Logistic] {
+            let config = GclConfig {
+                objective,
+                ..GclConfig::for_family(TaskFamily::Basic)
+            };
+            let model = CostModel::new(1, &config, RewardMap::BatchShifted, 0);
+            let (_, gradient) = model.loss_and_gradient(&costs, &batch);
+            let h = 1e-2f32;
+            for j in 0..costs.len() {
+                let (mut plus, mut minus) = (costs, costs);
+                plus[j] += h;
+                minus[j] -= h;
+                let numeric = (model.loss_and_gradient(&plus, &batch).0
+                    - model.loss_and_gradient(&minus, &batch).0)
+                    / (2.0 * f64::from(h));
+                assert!(
+                    (gradient[j] - numeric).abs() < 1e-3,
+                    "{objective:?}, cost {j}: {} vs {numeric}",
+                    gradient[j]
+                );
+            }
+        }
+    }
+
+    /// Far in either tail (`z = -c - log π` of ±800, where `e^z` overflows f64) the logistic loss
+    /// and its gradient stay finite, with each row's gradient within its side's weight.
+    #[test]
+    fn the_logistic_loss_is_finite_far_in_both_tails() {
+        for c in [800.0f32, -800.0] {
+            let (loss, gradient) = logistic_loss(&[c, c], &[0.0, 0.0], 1);
+            assert!(loss.is_finite(), "c = {c}: loss {loss}");
+            for g in gradient {
+                assert!(g.is_finite() && g.abs() <= 1.0, "c = {c}: gradient {g}");
+            }
+        }
+    }
+
+    /// By default GCL is given BC's density of the demonstrations; with `DemoDensity::Policy` it
+    /// has none (its importance weights use the policy alone).
+    #[test]
+    fn the_default_density_is_behavioural_cloning_s() {
+        let (ctx, _) = testkit::committed_expert_context("cartpole", 1, 0);
+        let default = GclConfig::for_family(ctx.spec.family);
+        assert_eq!(default.demo_density, DemoDensity::BehaviouralCloning);
+        assert!(gcl(&default, &ctx).unwrap().demo_density().is_some());
+        let policy = GclConfig {
+            demo_density: DemoDensity::Policy,
+            ..default
+        };
+        assert!(gcl(&policy, &ctx).unwrap().demo_density().is_none());
+    }
 }

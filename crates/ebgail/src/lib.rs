@@ -542,6 +542,40 @@ mod tests {
     /// (no gradient) and one reconstructed exactly (`D = 0`: the norm has no gradient there,
     /// and central differences of the symmetric `[m - |h|]^+` are 0 too). A sign or a factor of
     /// 2 wrong would give a relative error of 1 or more; the bound is 1e-4.
+    /// On the zero auto-encoder, whose energy is each row's norm: the margin loss of eq. 2 worked
+    /// by hand; a policy row exactly at the margin adds no gradient, as one above it does not;
+    /// and a transposed (row-strided) view is scored like its contiguous copy.
+    #[test]
+    fn the_margin_loss_by_hand_on_known_energies() {
+        let mut config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
+        config.hidden = vec![3];
+        assert_eq!(config.margin, 5.0);
+        let zero = nn::Mlp::from_parts(vec![2, 3, 2], Activation::Tanh, vec![0.0; 17]).unwrap();
+        let mut model = EnergyModel::new(2, &config, RewardMap::SoftHinge, 0);
+        model.net = MlpTrainer::from_net(zero, config.lr).unwrap();
+        let rows = |r: &[[f32; 2]]| Mat::from_fn(r.len(), 2, |i, j| r[i][j]);
+        // Expert energies 1 and 5, policy energies 10, 1 and 5.
+        let expert = rows(&[[1.0, 0.0], [3.0, 4.0]]);
+        let policy = rows(&[[6.0, 8.0], [0.0, -1.0], [-4.0, 3.0]]);
+        // mean(1, 5) + mean([5 - 10]^+, [5 - 1]^+, [5 - 5]^+) = 3 + 4/3.
+        let loss = model.loss(expert.as_ref(), policy.as_ref());
+        assert!((loss - (3.0 + 4.0 / 3.0)).abs() < 1e-6, "{loss}");
+        let both = rows(&[[1.0, 0.0], [3.0, 4.0], [6.0, 8.0], [0.0, -1.0], [-4.0, 3.0]]);
+        let (mut energies, mut d_out) = (Vec::new(), Mat::new());
+        let y = Mat::<f32>::zeros(5, 2);
+        let same =
+            model.margin_loss_gradient(both.as_ref(), y.as_ref(), 2, &mut energies, &mut d_out);
+        assert!((same - loss).abs() < 1e-6);
+        assert_eq!(energies, [1.0, 5.0, 10.0, 1.0, 5.0]);
+        let row = |i: usize| [d_out[(i, 0)], d_out[(i, 1)]];
+        // Expert rows: (y - x) / D / n_E; the policy row below the margin: -(y - x) / D / n_pi.
+        assert_eq!(row(0), [-0.5, 0.0]);
+        assert_eq!(row(3), [0.0, -1.0 / 3.0]);
+        assert_eq!((row(2), row(4)), ([0.0, 0.0], [0.0, 0.0]));
+        let transposed = both.transpose().to_owned();
+        assert_eq!(model.energy(transposed.transpose()), energies);
+    }
+
     #[test]
     fn the_margin_loss_gradient_matches_finite_differences() {
         let config = EbGailConfig {
@@ -643,5 +677,23 @@ mod tests {
                 !field.contains('.')
             );
         }
+    }
+
+    /// Each form but `Auto` names its own map, and the model calls itself by its learner's name.
+    #[test]
+    fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
+        assert_eq!(RewardForm::Auto.fixed(), None);
+        for (form, map) in [
+            (RewardForm::Paper, RewardMap::Paper),
+            (RewardForm::Shifted, RewardMap::Shifted),
+            (RewardForm::Hinge, RewardMap::Hinge),
+            (RewardForm::SoftHinge, RewardMap::SoftHinge),
+        ] {
+            assert_eq!(form.fixed(), Some(map));
+        }
+        let config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
+        let model = EnergyModel::new(2, &config, RewardMap::Paper, 0);
+        assert_eq!(model.name(), EbGailConfig::LEARNER);
+        assert_eq!(model.name(), "ebgail");
     }
 }

@@ -385,6 +385,11 @@ impl<R: RewardModel> Adversarial<R> {
         Ok(())
     }
 
+    /// The demonstrations' density given by [`Adversarial::set_demo_density`], if any.
+    pub fn demo_density(&self) -> Option<&PolicySnapshot> {
+        self.demo_density.as_ref()
+    }
+
     /// Continues from `snapshot`'s policy (behavioural cloning's, say) instead of the random
     /// initial one. Its observation statistics come along frozen: they are what the policy's
     /// weights were fitted to, and moving them would change the function being refined.
@@ -1268,7 +1273,9 @@ mod tests {
         density
             .obs_normalizer
             .update(Mat::from_fn(3, od, |i, j| (i * od + j) as f32).as_ref());
+        assert!(learner.demo_density().is_none());
         learner.set_demo_density(density.clone()).unwrap();
+        assert!(learner.demo_density().is_some());
         let batch = batch_shaped(od, ad);
         let inputs = learner.policy_inputs(&batch);
         let stats = learner.update_reward_model(&batch, inputs.as_ref());
