@@ -821,9 +821,13 @@ mod tests {
     }
 
     /// Far in either tail (`z = -c - log π` of ±800, where `e^z` overflows f64) the logistic loss
-    /// and its gradient stay finite, with each row's gradient within its side's weight.
+    /// and its gradient stay finite, with each row's gradient within its side's weight; and the
+    /// policy's log-probability enters the logit with its sign (an expert row with `c = 0` and
+    /// `log π = -ln 3` has `z = ln 3`, loss `softplus(-ln 3) = ln(4/3)`).
     #[test]
     fn the_logistic_loss_is_finite_far_in_both_tails() {
+        let (loss, _) = logistic_loss(&[0.0], &[-(3.0f64).ln()], 1);
+        assert!((loss - (4.0f64 / 3.0).ln()).abs() < 1e-12, "{loss}");
         for c in [800.0f32, -800.0] {
             let (loss, gradient) = logistic_loss(&[c, c], &[0.0, 0.0], 1);
             assert!(loss.is_finite(), "c = {c}: loss {loss}");
