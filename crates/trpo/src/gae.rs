@@ -1,19 +1,31 @@
 //! Generalised advantage estimation (Schulman et al. 2016, "High-dimensional continuous control
 //! using generalized advantage estimation", eq. 16).
 
-/// How the trajectory continues after a step: what its TD target bootstraps from.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StepEnd {
+/// How the trajectory goes on after a step: what its TD target bootstraps from. A cut
+/// episode carries `C`: while collecting, the index of the state it was cut in among the
+/// batch's cut observations (`Boundary<usize>`, as [`crate::Rollouts`] records it); for
+/// [`gae`], that state's value estimate `V(s_{t+1})` (`Boundary<f32>`, by
+/// [`Boundary::map_cut`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Boundary<C = usize> {
     /// The next step of the batch is the next step of the same episode.
     Continues,
     /// The episode ended inside the MDP: the value after it is 0, no bootstrap.
     Terminated,
     /// The episode was cut (time limit, or the end of the sampling window) in a non-terminal
-    /// state whose value estimate is given: bootstrap from it.
-    Cut {
-        /// V(s_{t+1}) of the state the episode was cut in.
-        next_value: f32,
-    },
+    /// state: bootstrap from it.
+    Cut(C),
+}
+
+impl<C> Boundary<C> {
+    /// The same boundary with a cut's payload mapped by `f`.
+    pub fn map_cut<D>(self, f: impl FnOnce(C) -> D) -> Boundary<D> {
+        match self {
+            Boundary::Continues => Boundary::Continues,
+            Boundary::Terminated => Boundary::Terminated,
+            Boundary::Cut(c) => Boundary::Cut(f(c)),
+        }
+    }
 }
 
 /// Advantages `A_t` and value targets `A_t + V(s_t)` for one batch.
@@ -28,19 +40,19 @@ pub struct Advantages {
 /// Computes GAE over a batch of consecutive steps.
 ///
 /// `rewards[t]`, `values[t] = V(s_t)` and `ends[t]` describe step `t`; steps of one episode are
-/// consecutive, and an episode boundary is any `ends[t]` other than [`StepEnd::Continues`].
+/// consecutive, and an episode boundary is any `ends[t]` other than [`Boundary::Continues`].
 /// With `delta_t = r_t + gamma V(s_{t+1}) - V(s_t)` (`V(s_{t+1})` being `values[t + 1]`, 0 after
 /// a termination, or the given `next_value` after a cut):
 /// `A_t = delta_t + gamma lambda A_{t+1}` inside an episode, `A_t = delta_t` at its last step.
 /// Sums run in f64 so that 1000-step episodes lose no precision.
 ///
 /// # Panics
-/// If the slices differ in length, or the last step says [`StepEnd::Continues`] (the batch must
+/// If the slices differ in length, or the last step says [`Boundary::Continues`] (the batch must
 /// end on an episode boundary or a cut).
 pub fn gae(
     rewards: &[f32],
     values: &[f32],
-    ends: &[StepEnd],
+    ends: &[Boundary<f32>],
     gamma: f64,
     lambda: f64,
 ) -> Advantages {
@@ -48,7 +60,7 @@ pub fn gae(
     assert_eq!(values.len(), n, "gae: values and rewards differ in length");
     assert_eq!(ends.len(), n, "gae: ends and rewards differ in length");
     assert!(
-        n == 0 || ends[n - 1] != StepEnd::Continues,
+        n == 0 || ends[n - 1] != Boundary::Continues,
         "gae: the last step of a batch must end its episode or be a cut"
     );
     let mut advantages = vec![0.0f32; n];
@@ -56,9 +68,9 @@ pub fn gae(
     let mut next_advantage = 0.0f64;
     for t in (0..n).rev() {
         let (next_value, continues) = match ends[t] {
-            StepEnd::Continues => (f64::from(values[t + 1]), true),
-            StepEnd::Terminated => (0.0, false),
-            StepEnd::Cut { next_value } => (f64::from(next_value), false),
+            Boundary::Continues => (f64::from(values[t + 1]), true),
+            Boundary::Terminated => (0.0, false),
+            Boundary::Cut(next_value) => (f64::from(next_value), false),
         };
         let delta = f64::from(rewards[t]) + gamma * next_value - f64::from(values[t]);
         let a = if continues {
@@ -123,11 +135,11 @@ mod tests {
         let rewards = [1.0, 2.0, 3.0, 0.0, 1.0];
         let values = [0.5, 1.0, 1.5, 2.0, 4.0];
         let ends = [
-            StepEnd::Continues,
-            StepEnd::Continues,
-            StepEnd::Terminated,
-            StepEnd::Continues,
-            StepEnd::Cut { next_value: 10.0 },
+            Boundary::Continues,
+            Boundary::Continues,
+            Boundary::Terminated,
+            Boundary::Continues,
+            Boundary::Cut(10.0),
         ];
         let out = gae(&rewards, &values, &ends, 0.9, 0.5);
         close(&out.advantages, &[2.76125, 3.025, 1.5, 4.3, 6.0]);
@@ -139,7 +151,11 @@ mod tests {
         // With lambda = 1 and a terminated episode, A_t + V_t is the discounted return.
         let rewards = [1.0, 1.0, 1.0];
         let values = [0.3, -2.0, 7.0];
-        let ends = [StepEnd::Continues, StepEnd::Continues, StepEnd::Terminated];
+        let ends = [
+            Boundary::Continues,
+            Boundary::Continues,
+            Boundary::Terminated,
+        ];
         let out = gae(&rewards, &values, &ends, 0.5, 1.0);
         close(&out.returns, &[1.75, 1.5, 1.0]);
     }
@@ -156,7 +172,7 @@ mod tests {
         gae(
             &[1.0, 1.0],
             &[0.0, 0.0],
-            &[StepEnd::Terminated, StepEnd::Continues],
+            &[Boundary::Terminated, Boundary::Continues],
             0.9,
             0.5,
         );

@@ -4,18 +4,7 @@ use envs_core::{Env, EpisodeSummary, VecEnv};
 use faer::Mat;
 use nn::{ActionMode, GaussianPolicy, MlpCache, Normalizer};
 
-/// How step `t` of a [`Rollouts`] batch continues; see [`crate::StepEnd`], which this becomes
-/// once values are known.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Boundary {
-    /// The next row is the next step of the same episode.
-    Continues,
-    /// The episode terminated: no bootstrap.
-    Terminated,
-    /// The episode was cut (time limit or end of the sampling window): bootstrap from the value
-    /// of row `.0` of [`Rollouts::cut_obs`].
-    Cut(usize),
-}
+use crate::Boundary;
 
 /// One batch of experience, trajectory by trajectory: the rows of each environment copy are
 /// contiguous and in time order, so GAE can run over the whole batch at once.
@@ -184,7 +173,7 @@ mod tests {
     use rand::SeedableRng;
 
     use super::*;
-    use crate::{StepEnd, gae};
+    use crate::gae;
 
     /// Copy `id` observes `(id, t)` at step `t` of its episode and earns `10 id + t` for
     /// stepping from it; its episodes last `length` steps and end by termination or, if not
@@ -323,16 +312,10 @@ mod tests {
         let value = |o: &[f32]| o[1];
         let values: Vec<f32> = batch.obs.chunks(2).map(value).collect();
         let cut_values: Vec<f32> = batch.cut_obs.chunks(2).map(value).collect();
-        let ends: Vec<StepEnd> = batch
+        let ends: Vec<Boundary<f32>> = batch
             .boundaries
             .iter()
-            .map(|b| match *b {
-                Boundary::Continues => StepEnd::Continues,
-                Boundary::Terminated => StepEnd::Terminated,
-                Boundary::Cut(k) => StepEnd::Cut {
-                    next_value: cut_values[k],
-                },
-            })
+            .map(|b| b.map_cut(|k| cut_values[k]))
             .collect();
         let adv = gae(&batch.rewards, &values, &ends, 0.5, 1.0);
         assert_eq!(

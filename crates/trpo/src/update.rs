@@ -8,11 +8,10 @@ use nn::{
 use rand::SeedableRng;
 use serde::{Deserialize, Serialize};
 
-use crate::rollout::{Boundary, Rollouts};
+use crate::Boundary;
+use crate::rollout::Rollouts;
 use crate::value::{ValueConfig, ValueFunction};
-use crate::{
-    Advantages, StepEnd, backtracking_line_search, conjugate_gradient, dot, gae, standardize,
-};
+use crate::{Advantages, backtracking_line_search, conjugate_gradient, dot, gae, standardize};
 
 /// TRPO's hyperparameters. Defaults are those of GAIL's code (Ho & Ermon 2016), which the
 /// EB-GAIL paper's protocol follows (`TASKS.md`).
@@ -370,18 +369,16 @@ fn batch_advantages(
             crate::rollout::rows_to_mat(&batch.cut_obs, batch.obs_dim, Some(&agent.obs_normalizer));
         agent.value.predict(cut.as_ref())
     };
-    let ends: Vec<StepEnd> = batch
+    let ends: Vec<Boundary<f32>> = batch
         .boundaries
         .iter()
         .map(|b| match *b {
-            Boundary::Continues => StepEnd::Continues,
+            // With absorbing states a termination leads on to the absorbing state's value.
             Boundary::Terminated => match terminal_value {
-                None => StepEnd::Terminated,
-                Some(next_value) => StepEnd::Cut { next_value },
+                None => Boundary::Terminated,
+                Some(next_value) => Boundary::Cut(next_value),
             },
-            Boundary::Cut(k) => StepEnd::Cut {
-                next_value: cut_values[k],
-            },
+            other => other.map_cut(|k| cut_values[k]),
         })
         .collect();
     gae(rewards, &values, &ends, config.gamma, config.lambda)
