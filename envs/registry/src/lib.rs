@@ -18,7 +18,7 @@ pub use envs_classic::control::{Controller, teacher};
 // (what `VecEnv` returns), are named only in `trpo`, which depends on `envs_core` itself.
 pub use envs_core::{
     Autoreset, BoxedEnv, Checked, Env, EnvError, EnvFactory, EnvRng, EnvSpec, ExpertCriterion, Fnv,
-    StartingPolicy, Step, TaskFamily, TaskProtocol, VecEnv, derive_seed,
+    StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, derive_seed,
 };
 
 /// Every registered task name: the five basic tasks, then the seven locomotion tasks.
