@@ -492,8 +492,7 @@ mod tests {
 
     #[test]
     fn bad_configs_name_the_field() {
-        type Edit = fn(&mut GailConfig);
-        let cases: [(Edit, &str); 6] = [
+        let cases: &[(testkit::ConfigEdit<GailConfig>, &str)] = &[
             (|c| c.lr = f32::NAN, "lr"),
             (|c| c.lr = -1e-3, "lr"),
             (|c| c.hidden = vec![100, 0], "hidden"),
@@ -507,62 +506,25 @@ mod tests {
                 "adversarial.trpo.lambda",
             ),
         ];
-        let ok = GailConfig::for_family(TaskFamily::Basic);
-        assert!(ok.validate().is_ok());
-        assert!(
-            GailConfig::for_family(TaskFamily::Locomotion)
-                .validate()
-                .is_ok()
+        testkit::assert_bad_configs_name_their_fields(
+            &GailConfig::for_family(envs_core::TaskFamily::Basic),
+            &GailConfig::for_family(envs_core::TaskFamily::Locomotion),
+            cases,
         );
-        for (edit, field) in cases {
-            let mut config = ok.clone();
-            edit(&mut config);
-            assert_eq!(config.validate().unwrap_err().field, field);
-            assert_eq!(
-                Discriminator::try_new(5, &config, RewardMap::Logit, 0).is_err(),
-                !field.contains('.')
-            );
-        }
     }
 
-    /// Demonstrations of three one-step episodes, `terminated` of which ended by termination.
-    fn demos(terminated: [bool; 3]) -> imitation::Demonstrations {
-        imitation::Demonstrations {
-            obs_dim: 1,
-            act_dim: 1,
-            obs: vec![0.0; 3],
-            acts: vec![0.0; 3],
-            rews: vec![0.0; 3],
-            episode_starts: vec![0, 1, 2],
-            episode_terminated: terminated.to_vec(),
-        }
-    }
-
-    /// `Auto` takes the never-positive `log(1 - D)` where most demonstrations terminate and
-    /// the never-negative `-log D` where they are cut by the time limit.
-    #[test]
-    fn auto_pays_for_ending_only_where_the_demonstrations_terminate() {
-        let config = AdversarialConfig::for_family(TaskFamily::Basic);
-        let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
-        assert_eq!(resolve([true, true, false]), RewardMap::LogOneMinusD);
-        assert_eq!(resolve([true, false, false]), RewardMap::PositiveNegLogD);
-        assert_eq!(resolve([false; 3]), RewardMap::PositiveNegLogD);
-    }
-
-    /// Each form but `Auto` names its own map, and the model calls itself by its learner's name.
+    /// Each form but `Auto` names its own map, `Auto`'s two choices, and the model's name.
     #[test]
     fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
-        assert_eq!(RewardForm::Auto.fixed(), None);
-        for (form, map) in [
-            (RewardForm::PositiveNegLogD, RewardMap::PositiveNegLogD),
-            (RewardForm::LogOneMinusD, RewardMap::LogOneMinusD),
-            (RewardForm::Logit, RewardMap::Logit),
-        ] {
-            assert_eq!(form.fixed(), Some(map));
-        }
-        let config = GailConfig::for_family(envs_core::TaskFamily::Basic);
-        let model = Discriminator::new(2, &config, RewardMap::PositiveNegLogD, 0);
-        assert_eq!(model.name(), GailConfig::LEARNER);
-        assert_eq!(model.name(), "gail");
+        testkit::assert_forms_and_name(
+            &GailConfig::for_family(envs_core::TaskFamily::Basic),
+            RewardForm::Auto,
+            &[
+                (RewardForm::PositiveNegLogD, RewardMap::PositiveNegLogD),
+                (RewardForm::LogOneMinusD, RewardMap::LogOneMinusD),
+                (RewardForm::Logit, RewardMap::Logit),
+            ],
+            (RewardMap::LogOneMinusD, RewardMap::PositiveNegLogD),
+        );
     }
 }

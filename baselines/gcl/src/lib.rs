@@ -673,8 +673,7 @@ mod tests {
 
     #[test]
     fn bad_configs_name_the_field() {
-        type Edit = fn(&mut GclConfig);
-        let cases: [(Edit, &str); 6] = [
+        let cases: &[(testkit::ConfigEdit<GclConfig>, &str)] = &[
             (|c| c.lr = f32::INFINITY, "lr"),
             (|c| c.hidden = vec![0], "hidden"),
             (|c| c.adversarial.minibatch = 0, "adversarial.minibatch"),
@@ -691,63 +690,26 @@ mod tests {
                 "adversarial.trpo.value.minibatch",
             ),
         ];
-        let ok = GclConfig::for_family(TaskFamily::Basic);
-        assert!(ok.validate().is_ok());
-        assert!(
-            GclConfig::for_family(TaskFamily::Locomotion)
-                .validate()
-                .is_ok()
+        testkit::assert_bad_configs_name_their_fields(
+            &GclConfig::for_family(envs_core::TaskFamily::Basic),
+            &GclConfig::for_family(envs_core::TaskFamily::Locomotion),
+            cases,
         );
-        for (edit, field) in cases {
-            let mut config = ok.clone();
-            edit(&mut config);
-            assert_eq!(config.validate().unwrap_err().field, field);
-            assert_eq!(
-                CostModel::try_new(5, &config, RewardMap::NegCost, 0).is_err(),
-                !field.contains('.')
-            );
-        }
     }
 
-    /// Demonstrations of three one-step episodes, `terminated` of which ended by termination.
-    fn demos(terminated: [bool; 3]) -> imitation::Demonstrations {
-        imitation::Demonstrations {
-            obs_dim: 1,
-            act_dim: 1,
-            obs: vec![0.0; 3],
-            acts: vec![0.0; 3],
-            rews: vec![0.0; 3],
-            episode_starts: vec![0, 1, 2],
-            episode_terminated: terminated.to_vec(),
-        }
-    }
-
-    /// `Auto` shifts the cost down (every step costs) where most demonstrations terminate and
-    /// up (every step pays) where they are cut by the time limit.
-    #[test]
-    fn auto_pays_for_ending_only_where_the_demonstrations_terminate() {
-        let config = AdversarialConfig::for_family(TaskFamily::Basic);
-        let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
-        assert_eq!(resolve([true, true, false]), RewardMap::BatchShiftedDown);
-        assert_eq!(resolve([true, false, false]), RewardMap::BatchShifted);
-        assert_eq!(resolve([false; 3]), RewardMap::BatchShifted);
-    }
-
-    /// Each form but `Auto` names its own map, and the model calls itself by its learner's name.
+    /// Each form but `Auto` names its own map, `Auto`'s two choices, and the model's name.
     #[test]
     fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
-        assert_eq!(RewardForm::Auto.fixed(), None);
-        for (form, map) in [
-            (RewardForm::BatchShifted, RewardMap::BatchShifted),
-            (RewardForm::BatchShiftedDown, RewardMap::BatchShiftedDown),
-            (RewardForm::NegCost, RewardMap::NegCost),
-        ] {
-            assert_eq!(form.fixed(), Some(map));
-        }
-        let config = GclConfig::for_family(envs_core::TaskFamily::Basic);
-        let model = CostModel::new(2, &config, RewardMap::BatchShifted, 0);
-        assert_eq!(model.name(), GclConfig::LEARNER);
-        assert_eq!(model.name(), "gcl");
+        testkit::assert_forms_and_name(
+            &GclConfig::for_family(envs_core::TaskFamily::Basic),
+            RewardForm::Auto,
+            &[
+                (RewardForm::BatchShifted, RewardMap::BatchShifted),
+                (RewardForm::BatchShiftedDown, RewardMap::BatchShiftedDown),
+                (RewardForm::NegCost, RewardMap::NegCost),
+            ],
+            (RewardMap::BatchShiftedDown, RewardMap::BatchShifted),
+        );
     }
 
     /// `log q = log(½ π + ½ q_demo)` row by row, expert rows first, from hand values; `π` stands

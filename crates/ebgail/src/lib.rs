@@ -23,7 +23,7 @@
 //!    [`EnergyModel::margin_loss_gradient`].
 //! 5. *A TRPO step on the reward `-D`, objective `E[-D] - lambda H(pi)`*: the batch is
 //!    relabelled by [`RewardModel::reward`] (the [`RewardForm`]), then
-//!    [`trpo::trpo_step_with_terminal_value`] takes the step. `lambda` is
+//!    [`trpo::trpo_step_timed`] takes the step. `lambda` is
 //!    [`trpo::TrpoConfig::entropy_coef`] (`adversarial.trpo.entropy_coef`), 0 for every
 //!    learner.
 //!
@@ -435,7 +435,6 @@ fn column<'a>(m: MatRef<'a, f32>, j: usize) -> &'a [f32] {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use imitation::Demonstrations;
     use nn::Activation;
     use rand::{Rng, SeedableRng};
 
@@ -619,34 +618,9 @@ mod tests {
         assert!(relative < 1e-4, "relative error {relative}");
     }
 
-    /// Demonstrations of three one-step episodes, `terminated` of which ended by termination.
-    fn demos(terminated: [bool; 3]) -> Demonstrations {
-        Demonstrations {
-            obs_dim: 1,
-            act_dim: 1,
-            obs: vec![0.0; 3],
-            acts: vec![0.0; 3],
-            rews: vec![0.0; 3],
-            episode_starts: vec![0, 1, 2],
-            episode_terminated: terminated.to_vec(),
-        }
-    }
-
-    /// `Auto` keeps the paper's `-D` where most demonstrations terminate (ending is what the
-    /// expert does) and takes the smooth hinge where they are cut by the time limit.
-    #[test]
-    fn auto_is_the_paper_form_for_terminating_and_the_soft_hinge_for_time_limited_demos() {
-        let config = AdversarialConfig::for_family(envs_core::TaskFamily::Basic);
-        let resolve = |t| config.resolve_auto(RewardForm::Auto, &demos(t));
-        assert_eq!(resolve([true, true, false]), RewardMap::Paper);
-        assert_eq!(resolve([true, false, false]), RewardMap::SoftHinge);
-        assert_eq!(resolve([false; 3]), RewardMap::SoftHinge);
-    }
-
     #[test]
     fn every_field_out_of_range_is_named() {
-        type Edit = fn(&mut EbGailConfig);
-        let cases: [(Edit, &str); 7] = [
+        let cases: &[(testkit::ConfigEdit<EbGailConfig>, &str)] = &[
             (|c| c.hidden = vec![100, 0], "hidden"),
             (|c| c.lr = 0.0, "lr"),
             (|c| c.lr = f32::NAN, "lr"),
@@ -661,39 +635,26 @@ mod tests {
                 "adversarial.trpo.value.hidden",
             ),
         ];
-        let ok = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
-        assert!(ok.validate().is_ok());
-        assert!(
-            EbGailConfig::for_family(envs_core::TaskFamily::Locomotion)
-                .validate()
-                .is_ok()
+        testkit::assert_bad_configs_name_their_fields(
+            &EbGailConfig::for_family(envs_core::TaskFamily::Basic),
+            &EbGailConfig::for_family(envs_core::TaskFamily::Locomotion),
+            cases,
         );
-        for (edit, field) in cases {
-            let mut config = ok.clone();
-            edit(&mut config);
-            assert_eq!(config.validate().unwrap_err().field, field);
-            assert_eq!(
-                EnergyModel::try_new(4, &config, RewardMap::Paper, 0).is_err(),
-                !field.contains('.')
-            );
-        }
     }
 
-    /// Each form but `Auto` names its own map, and the model calls itself by its learner's name.
+    /// Each form but `Auto` names its own map, `Auto`'s two choices, and the model's name.
     #[test]
     fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
-        assert_eq!(RewardForm::Auto.fixed(), None);
-        for (form, map) in [
-            (RewardForm::Paper, RewardMap::Paper),
-            (RewardForm::Shifted, RewardMap::Shifted),
-            (RewardForm::Hinge, RewardMap::Hinge),
-            (RewardForm::SoftHinge, RewardMap::SoftHinge),
-        ] {
-            assert_eq!(form.fixed(), Some(map));
-        }
-        let config = EbGailConfig::for_family(envs_core::TaskFamily::Basic);
-        let model = EnergyModel::new(2, &config, RewardMap::Paper, 0);
-        assert_eq!(model.name(), EbGailConfig::LEARNER);
-        assert_eq!(model.name(), "ebgail");
+        testkit::assert_forms_and_name(
+            &EbGailConfig::for_family(envs_core::TaskFamily::Basic),
+            RewardForm::Auto,
+            &[
+                (RewardForm::Paper, RewardMap::Paper),
+                (RewardForm::Shifted, RewardMap::Shifted),
+                (RewardForm::Hinge, RewardMap::Hinge),
+                (RewardForm::SoftHinge, RewardMap::SoftHinge),
+            ],
+            (RewardMap::Paper, RewardMap::SoftHinge),
+        );
     }
 }

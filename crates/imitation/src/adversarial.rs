@@ -666,8 +666,17 @@ mod tests {
 
     use super::*;
 
-    /// Pays 1 for a real row and 3 for an absorbing one (`1 + 2 * indicator`), learning nothing.
-    struct Probe;
+    /// Pays `base + per_indicator * (last input)`, learning nothing: with absorbing states and
+    /// [`PROBE`], 1 for a real row and 3 for an absorbing one.
+    struct Probe {
+        base: f32,
+        per_indicator: f32,
+    }
+
+    const PROBE: Probe = Probe {
+        base: 1.0,
+        per_indicator: 2.0,
+    };
 
     impl RewardModel for Probe {
         fn name(&self) -> &'static str {
@@ -679,7 +688,7 @@ mod tests {
         fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
             let last = inputs.ncols() - 1;
             (0..inputs.nrows())
-                .map(|i| 1.0 + 2.0 * inputs[(i, last)])
+                .map(|i| self.base + self.per_indicator * inputs[(i, last)])
                 .collect()
         }
     }
@@ -754,7 +763,7 @@ mod tests {
     }
 
     fn probe_learner(terminated: [bool; 3], absorbing: bool) -> Adversarial<Probe> {
-        learner(Probe, terminated, absorbing)
+        learner(PROBE, terminated, absorbing)
     }
 
     /// The expert pairs the driver thins from `demos(terminated)` (its first draws).
@@ -1061,7 +1070,7 @@ mod tests {
             edit(&mut config);
             let direct = config.validate().unwrap_err();
             assert_eq!(format!("adversarial.{}", direct.field), field);
-            match Adversarial::new(Probe, config, &ctx) {
+            match Adversarial::new(PROBE, config, &ctx) {
                 Err(LearnerError::Config { learner, reason }) => {
                     assert_eq!(learner, "probe");
                     assert!(reason.starts_with(&format!("{field} must be")), "{reason}");
@@ -1339,19 +1348,11 @@ mod tests {
     /// the mean of the finished episodes' true returns.
     #[test]
     fn an_iteration_s_time_parts_fit_in_its_wall_time_and_its_mean_reward_is_the_rewards() {
-        struct Quarter;
-        impl RewardModel for Quarter {
-            fn name(&self) -> &'static str {
-                "quarter"
-            }
-            fn update(&mut self, _: &RewardBatch<'_>) -> RewardModelStats {
-                RewardModelStats::default()
-            }
-            fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
-                vec![0.25; inputs.nrows()]
-            }
-        }
-        let mut one = learner(Quarter, [true, false, true], false);
+        let quarter = || Probe {
+            base: 0.25,
+            per_indicator: 0.0,
+        };
+        let mut one = learner(quarter(), [true, false, true], false);
         let start = std::time::Instant::now();
         let report = one.train_iteration().unwrap();
         let wall = start.elapsed().as_secs_f64();
@@ -1371,7 +1372,7 @@ mod tests {
         assert_eq!(report.reward_model.unwrap().mean_reward, 0.25);
         // The training return is the mean return of the episodes the iteration finished: those
         // of the same first collection by a twin learner.
-        let mut twin = learner(Quarter, [true, false, true], false);
+        let mut twin = learner(quarter(), [true, false, true], false);
         let batch = collect(
             &mut twin.envs,
             &twin.agent.policy,

@@ -6,7 +6,8 @@ use std::path::PathBuf;
 
 use envs::{Env, Fnv};
 use imitation::{
-    EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext, LearnerError, evaluate,
+    AutoRewardForm, EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext,
+    LearnerError, RewardModel, RewardModelConfig, evaluate,
 };
 use nn::ActionMode;
 
@@ -195,5 +196,64 @@ pub fn same_float_paths_as_the_recording() -> bool {
     #[cfg(not(target_arch = "x86_64"))]
     {
         false
+    }
+}
+
+/// The map a reward-model config's form resolves to.
+pub type MapOf<C> = <<C as RewardModelConfig>::Form as AutoRewardForm>::Map;
+
+/// Checks a reward model's forms and name: `auto` (the config's `Auto`) names no map by itself
+/// and becomes `ending` where ending episodes should pay and `living` elsewhere (the rule that
+/// picks between them is `AdversarialConfig::resolve_auto`'s, tested in `imitation`); every
+/// other form names its own map (`fixed`); and a model built from `config` calls itself by its
+/// learner's name.
+///
+/// # Panics
+/// If any of these does not hold.
+pub fn assert_forms_and_name<C: RewardModelConfig>(
+    config: &C,
+    auto: C::Form,
+    fixed: &[(C::Form, MapOf<C>)],
+    (ending, living): (MapOf<C>, MapOf<C>),
+) where
+    C::Form: std::fmt::Debug,
+{
+    assert_eq!(auto.fixed(), None);
+    assert_eq!(C::Form::PAYS_FOR_ENDING, ending);
+    assert_eq!(C::Form::PAYS_FOR_LIVING, living);
+    for &(form, map) in fixed {
+        assert_eq!(form.fixed(), Some(map), "{form:?}");
+    }
+    let model = config.build_model(2, ending, 0).unwrap();
+    assert_eq!(model.name(), C::LEARNER);
+}
+
+/// An edit of a config that puts one field out of its range.
+pub type ConfigEdit<C> = fn(&mut C);
+
+/// Checks that `default` and `locomotion` (a reward model's defaults for the two families)
+/// pass validation, and that each edit of `cases` makes `validate` fail naming its field; the
+/// model's own fields (those without a `.`) also make building the model fail, the loop's and
+/// the policy step's (`adversarial.*`) only validation.
+///
+/// # Panics
+/// If any of these does not hold.
+pub fn assert_bad_configs_name_their_fields<C: RewardModelConfig + Clone>(
+    default: &C,
+    locomotion: &C,
+    cases: &[(ConfigEdit<C>, &str)],
+) {
+    assert!(default.validate().is_ok());
+    assert!(locomotion.validate().is_ok());
+    for &(edit, field) in cases {
+        let mut config = default.clone();
+        edit(&mut config);
+        assert_eq!(config.validate().unwrap_err().field, field);
+        let map = C::Form::PAYS_FOR_LIVING;
+        assert_eq!(
+            config.build_model(5, map, 0).is_err(),
+            !field.contains('.'),
+            "{field}"
+        );
     }
 }

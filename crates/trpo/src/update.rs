@@ -212,28 +212,14 @@ pub fn trpo_step(
     config: &TrpoConfig,
     rng: &mut nn::Rng,
 ) -> TrpoStats {
-    trpo_step_with_terminal_value(agent, batch, rewards, None, config, rng)
+    trpo_step_timed(agent, batch, rewards, None, config, rng).0
 }
 
 /// [`trpo_step`] where a terminated episode does not end at value 0 but goes on in a state
 /// worth `terminal_value`, which its last step bootstraps from like a cut episode from its last
 /// state's value (the absorbing state of Kostrikov et al. 2019, whose learned reward the
-/// imitation driver turns into this value). `None` is the task's own MDP: [`trpo_step`].
-///
-/// # Panics
-/// If `rewards` does not have one entry per step.
-pub fn trpo_step_with_terminal_value(
-    agent: &mut Agent,
-    batch: &Rollouts,
-    rewards: &[f32],
-    terminal_value: Option<f32>,
-    config: &TrpoConfig,
-    rng: &mut nn::Rng,
-) -> TrpoStats {
-    trpo_step_timed(agent, batch, rewards, terminal_value, config, rng).0
-}
-
-/// [`trpo_step_with_terminal_value`], also returning where its time went.
+/// imitation driver turns into this value; `None` is the task's own MDP), also returning where
+/// its time went.
 ///
 /// # Panics
 /// If `rewards` does not have one entry per step.
