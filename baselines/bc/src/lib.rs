@@ -146,15 +146,15 @@ pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
         });
     }
     let mut obs_normalizer = Normalizer::new(ctx.spec.obs_dim, NormalizerConfig::default());
-    let train_obs = rows(&train.obs, train.obs_dim);
+    let train_obs = nn::rows_to_mat(&train.obs, train.obs_dim, None);
     obs_normalizer.update(train_obs.as_ref());
     obs_normalizer.freeze();
     let split = |pairs: &Pairs| {
-        let mut obs = rows(&pairs.obs, pairs.obs_dim);
+        let mut obs = nn::rows_to_mat(&pairs.obs, pairs.obs_dim, None);
         obs_normalizer.normalize(obs.as_mut());
         Split {
             obs,
-            acts: rows(&pairs.acts, pairs.act_dim),
+            acts: nn::rows_to_mat(&pairs.acts, pairs.act_dim, None),
         }
     };
     let (train, valid) = (split(&train), split(&valid));
@@ -314,12 +314,6 @@ fn squared_error(y: MatRef<'_, f32>, t: MatRef<'_, f32>) -> f64 {
         }
     }
     s / (y.nrows() * y.ncols()).max(1) as f64
-}
-
-/// A row-major flat buffer as a matrix with `width` columns.
-fn rows(flat: &[f32], width: usize) -> Mat<f32> {
-    let n = flat.len() / width.max(1);
-    Mat::from_fn(n, width, |i, j| flat[i * width + j])
 }
 
 #[cfg(test)]

@@ -38,7 +38,7 @@ pub use activation::{Activation, TANH_APPROX_MAX_ABS_ERROR, tanh_approx, tanh_in
 pub use check::ConfigError;
 pub use io::{NnError, Persist};
 pub use mlp::{Mlp, MlpCache, MlpConfig};
-pub use normalizer::{Normalizer, NormalizerConfig};
+pub use normalizer::{Normalizer, NormalizerConfig, rows_to_mat};
 pub use optim::{Adam, AdamConfig, Sgd};
 pub use policy::{
     ActionMode, FisherOperator, GaussianPolicy, GaussianPolicyConfig, fisher_vector_product,

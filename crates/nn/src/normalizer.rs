@@ -1,6 +1,6 @@
 //! Running per-dimension mean and variance, used to normalise observations.
 
-use faer::{MatMut, MatRef};
+use faer::{Mat, MatMut, MatRef};
 use serde::{Deserialize, Serialize};
 
 use crate::io::{self, NnError, Persist};
@@ -256,4 +256,13 @@ impl Persist for Normalizer {
         }
         Ok(())
     }
+}
+/// Copies row-major data into a (column-major) faer matrix, normalising each row if asked.
+pub fn rows_to_mat(rows: &[f32], dim: usize, normalizer: Option<&Normalizer>) -> Mat<f32> {
+    let n = rows.len() / dim.max(1);
+    let mut m = Mat::from_fn(n, dim, |i, j| rows[i * dim + j]);
+    if let Some(norm) = normalizer {
+        norm.normalize(m.as_mut());
+    }
+    m
 }

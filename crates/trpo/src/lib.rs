@@ -18,7 +18,7 @@ mod value;
 pub use cg::{CgSolution, conjugate_gradient, dot};
 pub use gae::{Advantages, Boundary, gae, standardize};
 pub use line_search::{LineSearchOutcome, backtracking_line_search};
-pub use rollout::{Rollouts, collect, rows_to_mat};
+pub use rollout::{Rollouts, collect};
 pub use update::{Agent, TrpoConfig, TrpoSeconds, TrpoStats, trpo_step, trpo_step_timed};
 pub use value::{ValueConfig, ValueFunction};
 

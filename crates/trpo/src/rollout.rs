@@ -2,7 +2,7 @@
 
 use envs_core::{Env, EpisodeSummary, VecEnv};
 use faer::Mat;
-use nn::{ActionMode, GaussianPolicy, MlpCache, Normalizer};
+use nn::{ActionMode, GaussianPolicy, MlpCache, Normalizer, rows_to_mat};
 
 use crate::Boundary;
 
@@ -52,16 +52,6 @@ impl Rollouts {
     pub fn acts_mat(&self) -> Mat<f32> {
         rows_to_mat(&self.acts, self.act_dim, None)
     }
-}
-
-/// Copies row-major data into a (column-major) faer matrix, normalising each row if asked.
-pub fn rows_to_mat(rows: &[f32], dim: usize, normalizer: Option<&Normalizer>) -> Mat<f32> {
-    let n = rows.len() / dim.max(1);
-    let mut m = Mat::from_fn(n, dim, |i, j| rows[i * dim + j]);
-    if let Some(norm) = normalizer {
-        norm.normalize(m.as_mut());
-    }
-    m
 }
 
 /// Runs `policy` (on observations normalised by `normalizer`) in every copy of `envs` for

@@ -330,7 +330,7 @@ pub fn trpo_step_timed(
 
     // 5. Baseline and observation statistics for the next iteration.
     stats.value_loss = agent.value.fit(obs.as_ref(), &adv.returns, rng);
-    let raw = crate::rollout::rows_to_mat(&batch.obs, batch.obs_dim, None);
+    let raw = nn::rows_to_mat(&batch.obs, batch.obs_dim, None);
     agent.obs_normalizer.update(raw.as_ref());
     seconds.value_fit = lap();
     (stats, seconds)
@@ -351,8 +351,7 @@ fn batch_advantages(
     let cut_values = if batch.cut_obs.is_empty() {
         Vec::new()
     } else {
-        let cut =
-            crate::rollout::rows_to_mat(&batch.cut_obs, batch.obs_dim, Some(&agent.obs_normalizer));
+        let cut = nn::rows_to_mat(&batch.cut_obs, batch.obs_dim, Some(&agent.obs_normalizer));
         agent.value.predict(cut.as_ref())
     };
     let ends: Vec<Boundary<f32>> = batch
@@ -384,7 +383,7 @@ fn subsample_rows(m: MatRef<'_, f32>, fraction: f64) -> Mat<f32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::rows_to_mat;
+    use nn::rows_to_mat;
 
     /// Two episodes of one-dimensional states: steps 0-2 terminate, steps 3-4 are cut by the
     /// time limit in a state (0.7) whose value the baseline estimates.
