@@ -40,7 +40,7 @@
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardMaps,
     RewardModel, RewardModelConfig, RewardModelStats,
 };
 use nn::MlpTrainer;
@@ -50,11 +50,7 @@ use serde::{Deserialize, Serialize};
 
 /// How the discriminator's output becomes the policy's reward (see the crate docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum RewardForm {
-    /// [`RewardForm::LogOneMinusD`] if most demonstrations end by termination (ending is what
-    /// the expert does) and absorbing states are off, else [`RewardForm::PositiveNegLogD`];
-    /// resolved by [`gail`].
-    Auto,
+pub enum RewardMap {
     /// `r = -log D = softplus(-z)`, positive: GAIL's code, survival-friendly.
     PositiveNegLogD,
     /// `r = log(1 - D) = -softplus(z)`, negative: rewards ending episodes early.
@@ -64,30 +60,16 @@ pub enum RewardForm {
     Logit,
 }
 
-/// The reward a [`Discriminator`] gives: a [`RewardForm`] other than `Auto`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RewardMap {
-    /// `r = -log D = softplus(-z)`.
-    PositiveNegLogD,
-    /// `r = log(1 - D) = -softplus(z)`.
-    LogOneMinusD,
-    /// `r = -z`.
-    Logit,
-}
-
-impl AutoRewardForm for RewardForm {
-    type Map = RewardMap;
-    fn fixed(self) -> Option<RewardMap> {
-        match self {
-            RewardForm::Auto => None,
-            RewardForm::PositiveNegLogD => Some(RewardMap::PositiveNegLogD),
-            RewardForm::LogOneMinusD => Some(RewardMap::LogOneMinusD),
-            RewardForm::Logit => Some(RewardMap::Logit),
-        }
-    }
+/// `Auto` is [`RewardMap::LogOneMinusD`] if most demonstrations end by termination (ending is
+/// what the expert does) and absorbing states are off, else [`RewardMap::PositiveNegLogD`];
+/// resolved by [`gail`].
+impl RewardMaps for RewardMap {
     const PAYS_FOR_ENDING: RewardMap = RewardMap::LogOneMinusD;
     const PAYS_FOR_LIVING: RewardMap = RewardMap::PositiveNegLogD;
 }
+
+/// GAIL's reward form as its config states it: a [`RewardMap`] or `Auto`.
+pub type RewardForm = imitation::RewardForm<RewardMap>;
 
 /// GAIL's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -117,7 +99,7 @@ impl GailConfig {
 }
 
 impl RewardModelConfig for GailConfig {
-    type Form = RewardForm;
+    type Map = RewardMap;
     type Model = Discriminator;
     const LEARNER: &'static str = "gail";
 
@@ -513,17 +495,11 @@ mod tests {
         );
     }
 
-    /// Each form but `Auto` names its own map, `Auto`'s two choices, and the model's name.
+    /// `Auto` is the default and its two choices are these; the model's name is its learner's.
     #[test]
-    fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
-        testkit::assert_forms_and_name(
+    fn auto_s_choices_and_the_model_s_name() {
+        testkit::assert_auto_choices_and_name(
             &GailConfig::for_family(envs_core::TaskFamily::Basic),
-            RewardForm::Auto,
-            &[
-                (RewardForm::PositiveNegLogD, RewardMap::PositiveNegLogD),
-                (RewardForm::LogOneMinusD, RewardMap::LogOneMinusD),
-                (RewardForm::Logit, RewardMap::Logit),
-            ],
             (RewardMap::LogOneMinusD, RewardMap::PositiveNegLogD),
         );
     }

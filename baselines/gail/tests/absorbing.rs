@@ -73,7 +73,7 @@ fn with_absorbing_states_a_positive_reward_learns_to_reach_mountain_cars_flag() 
         let (ctx, expert) = committed_expert_context("mountain-car", 4, 7);
         let mut config = GailConfig::for_family(ctx.spec.family);
         config.adversarial.absorbing = absorbing;
-        config.reward = RewardForm::PositiveNegLogD;
+        config.reward = RewardForm::Fixed(RewardMap::PositiveNegLogD);
         let mut learner = gail(&config, &ctx).unwrap();
         let mut returns = Vec::new();
         for _ in 0..12 {

@@ -58,7 +58,7 @@
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardMaps,
     RewardModel, RewardModelConfig, RewardModelStats,
 };
 use nn::MlpTrainer;
@@ -68,11 +68,7 @@ use serde::{Deserialize, Serialize};
 
 /// How the learned cost becomes the policy's reward (see the crate docs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum RewardForm {
-    /// [`RewardForm::BatchShiftedDown`] if most demonstrations end by termination (ending is
-    /// what the expert does) and absorbing states are off, else [`RewardForm::BatchShifted`];
-    /// resolved by [`gcl`].
-    Auto,
+pub enum RewardMap {
     /// `r = max c - c` over the relabelled batch: the maximum-entropy reward `-c`, shifted to
     /// be non-negative.
     BatchShifted,
@@ -83,30 +79,16 @@ pub enum RewardForm {
     NegCost,
 }
 
-/// The reward a [`CostModel`] gives: a [`RewardForm`] other than `Auto`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RewardMap {
-    /// `r = max c - c` over the relabelled batch.
-    BatchShifted,
-    /// `r = min c - c` over the relabelled batch.
-    BatchShiftedDown,
-    /// `r = -c`.
-    NegCost,
-}
-
-impl AutoRewardForm for RewardForm {
-    type Map = RewardMap;
-    fn fixed(self) -> Option<RewardMap> {
-        match self {
-            RewardForm::Auto => None,
-            RewardForm::BatchShifted => Some(RewardMap::BatchShifted),
-            RewardForm::BatchShiftedDown => Some(RewardMap::BatchShiftedDown),
-            RewardForm::NegCost => Some(RewardMap::NegCost),
-        }
-    }
+/// `Auto` is [`RewardMap::BatchShiftedDown`] if most demonstrations end by termination (ending
+/// is what the expert does) and absorbing states are off, else [`RewardMap::BatchShifted`];
+/// resolved by [`gcl`].
+impl RewardMaps for RewardMap {
     const PAYS_FOR_ENDING: RewardMap = RewardMap::BatchShiftedDown;
     const PAYS_FOR_LIVING: RewardMap = RewardMap::BatchShifted;
 }
+
+/// GCL's reward form as its config states it: a [`RewardMap`] or `Auto`.
+pub type RewardForm = imitation::RewardForm<RewardMap>;
 
 /// What stands for the demonstrations' own density `q_demo(a|s)` in the sampling density
 /// `q = ½ π + ½ q_demo` of the importance weights (see the crate docs).
@@ -176,7 +158,7 @@ impl GclConfig {
 /// BC's density ([`DemoDensity::BehaviouralCloning`]) is fitted with BC's defaults, which need
 /// no check.
 impl RewardModelConfig for GclConfig {
-    type Form = RewardForm;
+    type Map = RewardMap;
     type Model = CostModel;
     const LEARNER: &'static str = "gcl";
 
@@ -697,17 +679,11 @@ mod tests {
         );
     }
 
-    /// Each form but `Auto` names its own map, `Auto`'s two choices, and the model's name.
+    /// `Auto` is the default and its two choices are these; the model's name is its learner's.
     #[test]
-    fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
-        testkit::assert_forms_and_name(
+    fn auto_s_choices_and_the_model_s_name() {
+        testkit::assert_auto_choices_and_name(
             &GclConfig::for_family(envs_core::TaskFamily::Basic),
-            RewardForm::Auto,
-            &[
-                (RewardForm::BatchShifted, RewardMap::BatchShifted),
-                (RewardForm::BatchShiftedDown, RewardMap::BatchShiftedDown),
-                (RewardForm::NegCost, RewardMap::NegCost),
-            ],
             (RewardMap::BatchShiftedDown, RewardMap::BatchShifted),
         );
     }

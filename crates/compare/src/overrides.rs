@@ -229,7 +229,10 @@ mod tests {
             &set(&["ebgail.reward=Paper"]),
         )
         .unwrap();
-        assert_eq!(paper.reward, ebgail::RewardForm::Paper);
+        assert_eq!(
+            paper.reward,
+            ebgail::RewardForm::Fixed(ebgail::RewardMap::Paper)
+        );
     }
 
     #[test]

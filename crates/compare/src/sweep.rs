@@ -404,9 +404,11 @@ fn learner_config(
             overrides,
         )?)),
         LearnerName::Gail => gail_with(gail::RewardForm::Auto),
-        LearnerName::GailLogit => gail_with(gail::RewardForm::Logit),
+        LearnerName::GailLogit => gail_with(gail::RewardForm::Fixed(gail::RewardMap::Logit)),
         LearnerName::Ebgail => ebgail_with(ebgail::RewardForm::Auto),
-        LearnerName::EbgailPaper => ebgail_with(ebgail::RewardForm::Paper),
+        LearnerName::EbgailPaper => {
+            ebgail_with(ebgail::RewardForm::Fixed(ebgail::RewardMap::Paper))
+        }
     }
 }
 

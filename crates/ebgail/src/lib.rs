@@ -47,7 +47,7 @@
 
 use faer::{Mat, MatRef};
 use imitation::{
-    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardBatch,
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardBatch, RewardMaps,
     RewardModel, RewardModelConfig, RewardModelStats,
 };
 use nn::MlpTrainer;
@@ -57,10 +57,7 @@ use serde::{Deserialize, Serialize};
 
 /// How the energy becomes the policy's reward.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub enum RewardForm {
-    /// [`RewardForm::Paper`] if most demonstrations end by termination and absorbing states
-    /// are off, else [`RewardForm::SoftHinge`].
-    Auto,
+pub enum RewardMap {
     /// `r = -D`, eq. 3 of the paper.
     Paper,
     /// `r = m - D`: eq. 3 shifted by the margin, positive where the policy passes for the expert
@@ -75,33 +72,15 @@ pub enum RewardForm {
     SoftHinge,
 }
 
-/// The reward an [`EnergyModel`] gives: a [`RewardForm`] other than `Auto`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RewardMap {
-    /// `r = -D`.
-    Paper,
-    /// `r = m - D`.
-    Shifted,
-    /// `r = [m - D]^+`.
-    Hinge,
-    /// `r = softplus(m - D)`.
-    SoftHinge,
-}
-
-impl AutoRewardForm for RewardForm {
-    type Map = RewardMap;
-    fn fixed(self) -> Option<RewardMap> {
-        match self {
-            RewardForm::Auto => None,
-            RewardForm::Paper => Some(RewardMap::Paper),
-            RewardForm::Shifted => Some(RewardMap::Shifted),
-            RewardForm::Hinge => Some(RewardMap::Hinge),
-            RewardForm::SoftHinge => Some(RewardMap::SoftHinge),
-        }
-    }
+/// `Auto` is [`RewardMap::Paper`] if most demonstrations end by termination and absorbing
+/// states are off, else [`RewardMap::SoftHinge`].
+impl RewardMaps for RewardMap {
     const PAYS_FOR_ENDING: RewardMap = RewardMap::Paper;
     const PAYS_FOR_LIVING: RewardMap = RewardMap::SoftHinge;
 }
+
+/// EB-GAIL's reward form as its config states it: a [`RewardMap`] or `Auto`.
+pub type RewardForm = imitation::RewardForm<RewardMap>;
 
 /// EB-GAIL's hyperparameters; defaults from the paper's Appendix A.2 unless stated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -133,7 +112,7 @@ impl EbGailConfig {
 }
 
 impl RewardModelConfig for EbGailConfig {
-    type Form = RewardForm;
+    type Map = RewardMap;
     type Model = EnergyModel;
     const LEARNER: &'static str = "ebgail";
 
@@ -642,18 +621,11 @@ mod tests {
         );
     }
 
-    /// Each form but `Auto` names its own map, `Auto`'s two choices, and the model's name.
+    /// `Auto` is the default and its two choices are these; the model's name is its learner's.
     #[test]
-    fn each_fixed_form_is_its_map_and_the_model_is_named_as_its_learner() {
-        testkit::assert_forms_and_name(
+    fn auto_s_choices_and_the_model_s_name() {
+        testkit::assert_auto_choices_and_name(
             &EbGailConfig::for_family(envs_core::TaskFamily::Basic),
-            RewardForm::Auto,
-            &[
-                (RewardForm::Paper, RewardMap::Paper),
-                (RewardForm::Shifted, RewardMap::Shifted),
-                (RewardForm::Hinge, RewardMap::Hinge),
-                (RewardForm::SoftHinge, RewardMap::SoftHinge),
-            ],
             (RewardMap::Paper, RewardMap::SoftHinge),
         );
     }

@@ -220,11 +220,11 @@ impl AdversarialConfig {
     /// The reward map of `form`: its own, or if it is `Auto` the one
     /// [`AdversarialConfig::auto_reward_pays_for_ending`] picks for these demonstrations (the
     /// one rule GAIL, EB-GAIL and GCL resolve `Auto` by).
-    pub fn resolve_auto<F: AutoRewardForm>(&self, form: F, demos: &Demonstrations) -> F::Map {
-        match form.fixed() {
-            Some(map) => map,
-            None if self.auto_reward_pays_for_ending(demos) => F::PAYS_FOR_ENDING,
-            None => F::PAYS_FOR_LIVING,
+    pub fn resolve_auto<M: RewardMaps>(&self, form: RewardForm<M>, demos: &Demonstrations) -> M {
+        match form {
+            RewardForm::Fixed(map) => map,
+            RewardForm::Auto if self.auto_reward_pays_for_ending(demos) => M::PAYS_FOR_ENDING,
+            RewardForm::Auto => M::PAYS_FOR_LIVING,
         }
     }
 
@@ -250,19 +250,47 @@ impl AdversarialConfig {
     }
 }
 
-/// A reward model's choice of reward form as its config states it: one of the model's reward
-/// maps, or `Auto`, which [`AdversarialConfig::resolve_auto`] resolves from the
-/// demonstrations. A model holds a [`AutoRewardForm::Map`], which has no `Auto`, so an
-/// unresolved form cannot reach it.
-pub trait AutoRewardForm: Copy + PartialEq {
-    /// The reward maps a model can apply: every form but `Auto`.
-    type Map: Copy + PartialEq + std::fmt::Debug;
-    /// The map this form names, `None` for `Auto`.
-    fn fixed(self) -> Option<Self::Map>;
+/// The reward maps of one reward model (every way it turns its output into the policy's
+/// reward), with the two that `Auto` chooses between.
+pub trait RewardMaps: Copy + PartialEq + std::fmt::Debug {
     /// What `Auto` becomes where ending episodes should pay: a never-positive reward.
-    const PAYS_FOR_ENDING: Self::Map;
+    const PAYS_FOR_ENDING: Self;
     /// What `Auto` becomes elsewhere: a never-negative reward, so staying alive never costs.
-    const PAYS_FOR_LIVING: Self::Map;
+    const PAYS_FOR_LIVING: Self;
+}
+
+/// A reward form as a learner's config states it: one of its model's maps, or `Auto`, which
+/// [`AdversarialConfig::resolve_auto`] resolves from the demonstrations. A model holds a map,
+/// so an unresolved form cannot reach it. Written as `"Auto"` or as the map's own name
+/// (`"reward": "Paper"`), the spelling of a plain enum of all of them.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RewardForm<M> {
+    /// Chosen from the demonstrations (see [`AdversarialConfig::resolve_auto`]).
+    Auto,
+    /// This map.
+    Fixed(M),
+}
+
+impl<M: Serialize> Serialize for RewardForm<M> {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        match self {
+            RewardForm::Auto => serializer.serialize_unit_variant("RewardForm", 0, "Auto"),
+            RewardForm::Fixed(map) => map.serialize(serializer),
+        }
+    }
+}
+
+impl<'de, M: serde::de::DeserializeOwned> Deserialize<'de> for RewardForm<M> {
+    fn deserialize<D: serde::Deserializer<'de>>(deserializer: D) -> Result<Self, D::Error> {
+        use serde::de::{Error, IntoDeserializer, value};
+        let name = String::deserialize(deserializer)?;
+        if name == "Auto" {
+            return Ok(RewardForm::Auto);
+        }
+        let map: Result<M, value::Error> = M::deserialize(name.as_str().into_deserializer());
+        map.map(RewardForm::Fixed)
+            .map_err(|e| D::Error::custom(format!("{e}, or `Auto`")))
+    }
 }
 
 /// An adversarial imitation learner: the shared loop around one [`RewardModel`].
@@ -957,30 +985,38 @@ mod tests {
         );
     }
 
-    /// A stand-in for a reward model's form enum and its maps.
-    #[derive(Clone, Copy, Debug, PartialEq)]
-    enum Form {
-        Auto,
-        Fixed(Map),
-    }
-
-    #[derive(Clone, Copy, Debug, PartialEq)]
+    /// A stand-in for a reward model's maps.
+    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
     enum Map {
         Ending,
         Living,
         Other,
     }
 
-    impl AutoRewardForm for Form {
-        type Map = Map;
-        fn fixed(self) -> Option<Map> {
-            match self {
-                Form::Auto => None,
-                Form::Fixed(map) => Some(map),
-            }
-        }
+    impl RewardMaps for Map {
         const PAYS_FOR_ENDING: Map = Map::Ending;
         const PAYS_FOR_LIVING: Map = Map::Living;
+    }
+
+    type Form = RewardForm<Map>;
+
+    /// A form is written as `"Auto"` or its map's name, read back the same, and a name that is
+    /// neither is refused listing both kinds.
+    #[test]
+    fn a_reward_form_is_written_as_auto_or_its_map_s_name() {
+        for (form, text) in [
+            (Form::Auto, "\"Auto\""),
+            (Form::Fixed(Map::Ending), "\"Ending\""),
+            (Form::Fixed(Map::Other), "\"Other\""),
+        ] {
+            assert_eq!(serde_json::to_string(&form).unwrap(), text);
+            assert_eq!(serde_json::from_str::<Form>(text).unwrap(), form);
+        }
+        let err = serde_json::from_str::<Form>("\"Endng\"")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`Ending`") && err.contains("`Auto`"), "{err}");
+        assert!(serde_json::from_str::<Form>("3").is_err());
     }
 
     /// `Auto` takes the form that pays for ending where most demonstrations terminate (2 of 3)

@@ -19,8 +19,8 @@ pub mod npz;
 mod reward_network;
 
 pub use adversarial::{
-    Adversarial, AdversarialConfig, AutoRewardForm, DemoLogProb, InputNormalization, RewardBatch,
-    RewardModel, absorbing_pairs_matrix, absorbing_state_value, pairs_matrix,
+    Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch, RewardForm,
+    RewardMaps, RewardModel, absorbing_pairs_matrix, absorbing_state_value, pairs_matrix,
 };
 pub use demonstrations::{ACTION_LIMIT, DemoError, Demonstrations, Pairs};
 pub use evaluation::{

@@ -9,7 +9,8 @@ use nn::{Activation, MlpTrainer};
 use rand::SeedableRng;
 
 use crate::{
-    Adversarial, AdversarialConfig, AutoRewardForm, LearnerContext, LearnerError, RewardModel,
+    Adversarial, AdversarialConfig, LearnerContext, LearnerError, RewardForm, RewardMaps,
+    RewardModel,
 };
 
 /// The network of a reward model: `dim` inputs, the `hidden` tanh layers, `outputs` linear
@@ -43,8 +44,8 @@ pub fn check_network(hidden: &[usize], lr: f32) -> Result<(), ConfigError> {
 
 /// The config of a reward model, as the shared builder [`adversarial_learner`] needs it.
 pub trait RewardModelConfig {
-    /// How the model's output becomes the policy's reward.
-    type Form: AutoRewardForm;
+    /// The ways the model's output becomes the policy's reward.
+    type Map: RewardMaps;
     /// The model this config builds.
     type Model: RewardModel;
     /// The learner's name in errors (`gail`, `ebgail`, `gcl`).
@@ -60,7 +61,7 @@ pub trait RewardModelConfig {
     fn adversarial(&self) -> &AdversarialConfig;
 
     /// The reward form as configured, which the builder resolves if it is `Auto`.
-    fn reward_form(&self) -> Self::Form;
+    fn reward_form(&self) -> RewardForm<Self::Map>;
 
     /// A fresh model over rows of width `dim` that applies `reward`, its weights seeded with
     /// `seed`.
@@ -70,7 +71,7 @@ pub trait RewardModelConfig {
     fn build_model(
         &self,
         dim: usize,
-        reward: <Self::Form as AutoRewardForm>::Map,
+        reward: Self::Map,
         seed: u64,
     ) -> Result<Self::Model, ConfigError>;
 

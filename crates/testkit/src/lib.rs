@@ -6,8 +6,8 @@ use std::path::PathBuf;
 
 use envs::{Env, Fnv};
 use imitation::{
-    AutoRewardForm, EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext,
-    LearnerError, RewardModel, RewardModelConfig, evaluate,
+    EVALUATION_SEED, Expert, IterationReport, Learner, LearnerContext, LearnerError, RewardForm,
+    RewardMaps, RewardModel, RewardModelConfig, evaluate,
 };
 use nn::ActionMode;
 
@@ -199,31 +199,20 @@ pub fn same_float_paths_as_the_recording() -> bool {
     }
 }
 
-/// The map a reward-model config's form resolves to.
-pub type MapOf<C> = <<C as RewardModelConfig>::Form as AutoRewardForm>::Map;
-
-/// Checks a reward model's forms and name: `auto` (the config's `Auto`) names no map by itself
-/// and becomes `ending` where ending episodes should pay and `living` elsewhere (the rule that
-/// picks between them is `AdversarialConfig::resolve_auto`'s, tested in `imitation`); every
-/// other form names its own map (`fixed`); and a model built from `config` calls itself by its
-/// learner's name.
+/// Checks a reward model's choice for `Auto` (`ending` where ending episodes should pay,
+/// `living` elsewhere; the rule that picks between them is `AdversarialConfig::resolve_auto`'s,
+/// tested in `imitation`), that its config's default form is `Auto`, and that a model built
+/// from `config` calls itself by its learner's name.
 ///
 /// # Panics
 /// If any of these does not hold.
-pub fn assert_forms_and_name<C: RewardModelConfig>(
+pub fn assert_auto_choices_and_name<C: RewardModelConfig>(
     config: &C,
-    auto: C::Form,
-    fixed: &[(C::Form, MapOf<C>)],
-    (ending, living): (MapOf<C>, MapOf<C>),
-) where
-    C::Form: std::fmt::Debug,
-{
-    assert_eq!(auto.fixed(), None);
-    assert_eq!(C::Form::PAYS_FOR_ENDING, ending);
-    assert_eq!(C::Form::PAYS_FOR_LIVING, living);
-    for &(form, map) in fixed {
-        assert_eq!(form.fixed(), Some(map), "{form:?}");
-    }
+    (ending, living): (C::Map, C::Map),
+) {
+    assert_eq!(config.reward_form(), RewardForm::Auto);
+    assert_eq!(C::Map::PAYS_FOR_ENDING, ending);
+    assert_eq!(C::Map::PAYS_FOR_LIVING, living);
     let model = config.build_model(2, ending, 0).unwrap();
     assert_eq!(model.name(), C::LEARNER);
 }
@@ -249,7 +238,7 @@ pub fn assert_bad_configs_name_their_fields<C: RewardModelConfig + Clone>(
         let mut config = default.clone();
         edit(&mut config);
         assert_eq!(config.validate().unwrap_err().field, field);
-        let map = C::Form::PAYS_FOR_LIVING;
+        let map = C::Map::PAYS_FOR_LIVING;
         assert_eq!(
             config.build_model(5, map, 0).is_err(),
             !field.contains('.'),
