@@ -503,4 +503,26 @@ mod tests {
             (RewardMap::LogOneMinusD, RewardMap::PositiveNegLogD),
         );
     }
+
+    /// A form is written as `"Auto"` or its map's name (as the configs of committed runs hold
+    /// it), read back the same, and a name that is neither is refused listing both kinds.
+    #[test]
+    fn a_reward_form_is_written_as_auto_or_its_map_s_name() {
+        for (form, text) in [
+            (RewardForm::Auto, "\"Auto\""),
+            (RewardForm::Fixed(RewardMap::Logit), "\"Logit\""),
+            (
+                RewardForm::Fixed(RewardMap::PositiveNegLogD),
+                "\"PositiveNegLogD\"",
+            ),
+        ] {
+            assert_eq!(serde_json::to_string(&form).unwrap(), text);
+            assert_eq!(serde_json::from_str::<RewardForm>(text).unwrap(), form);
+        }
+        let err = serde_json::from_str::<RewardForm>("\"Logitt\"")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("`Logit`") && err.contains("`Auto`"), "{err}");
+        assert!(serde_json::from_str::<RewardForm>("3").is_err());
+    }
 }

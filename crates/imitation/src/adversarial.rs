@@ -985,39 +985,13 @@ mod tests {
         );
     }
 
-    /// A stand-in for a reward model's maps.
-    #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-    enum Map {
-        Ending,
-        Living,
-        Other,
+    /// A stand-in for a reward model's maps: `true` pays for ending, `false` for living.
+    impl RewardMaps for bool {
+        const PAYS_FOR_ENDING: bool = true;
+        const PAYS_FOR_LIVING: bool = false;
     }
 
-    impl RewardMaps for Map {
-        const PAYS_FOR_ENDING: Map = Map::Ending;
-        const PAYS_FOR_LIVING: Map = Map::Living;
-    }
-
-    type Form = RewardForm<Map>;
-
-    /// A form is written as `"Auto"` or its map's name, read back the same, and a name that is
-    /// neither is refused listing both kinds.
-    #[test]
-    fn a_reward_form_is_written_as_auto_or_its_map_s_name() {
-        for (form, text) in [
-            (Form::Auto, "\"Auto\""),
-            (Form::Fixed(Map::Ending), "\"Ending\""),
-            (Form::Fixed(Map::Other), "\"Other\""),
-        ] {
-            assert_eq!(serde_json::to_string(&form).unwrap(), text);
-            assert_eq!(serde_json::from_str::<Form>(text).unwrap(), form);
-        }
-        let err = serde_json::from_str::<Form>("\"Endng\"")
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains("`Ending`") && err.contains("`Auto`"), "{err}");
-        assert!(serde_json::from_str::<Form>("3").is_err());
-    }
+    type Form = RewardForm<bool>;
 
     /// `Auto` takes the form that pays for ending where most demonstrations terminate (2 of 3)
     /// and the one that pays for living where most are cut by the time limit (1 of 3, or none);
@@ -1032,11 +1006,11 @@ mod tests {
         let terminating = demos([true, true, false]);
         let time_limited = demos([true, false, false]);
         let never = demos([false; 3]);
-        assert_eq!(off.resolve_auto(Form::Auto, &terminating), Map::Ending);
-        assert_eq!(off.resolve_auto(Form::Auto, &time_limited), Map::Living);
-        assert_eq!(off.resolve_auto(Form::Auto, &never), Map::Living);
-        assert_eq!(on.resolve_auto(Form::Auto, &terminating), Map::Living);
-        for map in [Map::Ending, Map::Living, Map::Other] {
+        assert!(off.resolve_auto(Form::Auto, &terminating));
+        assert!(!off.resolve_auto(Form::Auto, &time_limited));
+        assert!(!off.resolve_auto(Form::Auto, &never));
+        assert!(!on.resolve_auto(Form::Auto, &terminating));
+        for map in [true, false] {
             for demos in [&terminating, &never] {
                 assert_eq!(off.resolve_auto(Form::Fixed(map), demos), map);
                 assert_eq!(on.resolve_auto(Form::Fixed(map), demos), map);
