@@ -418,6 +418,22 @@ impl<R: RewardModel> Adversarial<R> {
         self.demo_density.as_ref()
     }
 
+    /// One iteration's batch: the current policy, sampling, over every copy.
+    fn collect_batch(&mut self) -> Result<Rollouts, LearnerError> {
+        collect(
+            &mut self.envs,
+            &self.agent.policy,
+            &self.agent.obs_normalizer,
+            self.steps_per_env,
+            nn::ActionMode::Stochastic,
+            &mut self.rng,
+        )
+        .map_err(|source| LearnerError::Env {
+            learner: self.reward_model.name(),
+            source,
+        })
+    }
+
     /// Continues from `snapshot`'s policy (behavioural cloning's, say) instead of the random
     /// initial one. Its observation statistics come along frozen: they are what the policy's
     /// weights were fitted to, and moving them would change the function being refined.
@@ -564,22 +580,13 @@ impl<R: RewardModel> Learner for Adversarial<R> {
     }
 
     fn train_iteration(&mut self) -> Result<IterationReport, LearnerError> {
-        let learner = self.reward_model.name();
         let mut clock = std::time::Instant::now();
         let mut lap = || {
             let seconds = clock.elapsed().as_secs_f64();
             clock = std::time::Instant::now();
             seconds
         };
-        let batch = collect(
-            &mut self.envs,
-            &self.agent.policy,
-            &self.agent.obs_normalizer,
-            self.steps_per_env,
-            nn::ActionMode::Stochastic,
-            &mut self.rng,
-        )
-        .map_err(|source| LearnerError::Env { learner, source })?;
+        let batch = self.collect_batch()?;
         let collection = lap();
         self.time_spent.physics += batch.physics_seconds;
         self.time_spent.policy += collection - batch.physics_seconds;
@@ -1383,15 +1390,7 @@ mod tests {
         // The training return is the mean return of the episodes the iteration finished: those
         // of the same first collection by a twin learner.
         let mut twin = learner(quarter(), [true, false, true], false);
-        let batch = collect(
-            &mut twin.envs,
-            &twin.agent.policy,
-            &twin.agent.obs_normalizer,
-            twin.steps_per_env,
-            nn::ActionMode::Stochastic,
-            &mut twin.rng,
-        )
-        .unwrap();
+        let batch = twin.collect_batch().unwrap();
         let returns: Vec<f64> = batch.finished.iter().map(|e| e.episode_return).collect();
         assert!(returns.len() >= 2, "{returns:?}");
         let mean = returns.iter().sum::<f64>() / returns.len() as f64;
