@@ -1000,6 +1000,28 @@ mod tests {
 
     type Form = RewardForm<bool>;
 
+    /// A form reads `"Auto"` as `Auto` and any other name as its map's (GAIL's test covers the
+    /// round trip on real maps).
+    #[test]
+    fn a_reward_form_reads_auto_or_a_map_s_name() {
+        #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+        enum Named {
+            Ending,
+            Living,
+        }
+        let read = |text: &str| serde_json::from_str::<RewardForm<Named>>(text);
+        assert_eq!(read("\"Auto\"").unwrap(), RewardForm::Auto);
+        assert_eq!(
+            read("\"Living\"").unwrap(),
+            RewardForm::Fixed(Named::Living)
+        );
+        assert_eq!(
+            read("\"Ending\"").unwrap(),
+            RewardForm::Fixed(Named::Ending)
+        );
+        assert!(read("\"auto\"").is_err());
+    }
+
     /// `Auto` takes the form that pays for ending where most demonstrations terminate (2 of 3)
     /// and the one that pays for living where most are cut by the time limit (1 of 3, or none);
     /// with absorbing states always the latter; any other form is kept as it is.
