@@ -17,14 +17,14 @@
 //!
 //! ## The reward and termination
 //! The policy wants `D` small (to look like the expert). Two rewards with that ranking:
-//! - [`RewardForm::PositiveNegLogD`]: `r = -log D = softplus(-z)`, always positive.
+//! - [`RewardMap::PositiveNegLogD`]: `r = -log D = softplus(-z)`, always positive.
 //!   This is what GAIL's code uses. On tasks that end on failure (cart-pole, Hopper, Walker,
 //!   ...) a positive reward makes every extra step alive worth something, so the policy learns
 //!   to survive (a bias that happens to agree with these tasks' experts).
-//! - [`RewardForm::LogOneMinusD`]: `r = log(1 - D) = -softplus(z)`, the minimax objective's own
+//! - [`RewardMap::LogOneMinusD`]: `r = log(1 - D) = -softplus(z)`, the minimax objective's own
 //!   term, always negative: on a task that ends on failure it teaches the policy to end
 //!   episodes early. Right where ending the episode is the goal (mountain car's flag).
-//! - [`RewardForm::Logit`]: `r = log(1 - D) - log D = -z`, zero where the discriminator cannot
+//! - [`RewardMap::Logit`]: `r = log(1 - D) - log D = -z`, zero where the discriminator cannot
 //!   tell: no sign bias either way (AIRL's reward; `compare --learners gail-logit`).
 //! - [`RewardForm::Auto`] (default) picks `LogOneMinusD` when most demonstrations end by
 //!   termination and `PositiveNegLogD` otherwise ([`AdversarialConfig::resolve_auto`]), as

@@ -42,11 +42,11 @@
 //! ## The reward's offset
 //! `L_cost` does not change when a constant is added to `c`, so the cost's level is arbitrary
 //! and drifts during training. On a task that ends on failure that level decides whether living
-//! longer is rewarded: [`RewardForm::BatchShifted`] pays `r = max_batch c - c`,
+//! longer is rewarded: [`RewardMap::BatchShifted`] pays `r = max_batch c - c`,
 //! never negative, so every step alive is worth at least zero (survival-friendly, like GAIL's
 //! `-log D`). Where ending is the goal (mountain car's flag), the mirror image
-//! [`RewardForm::BatchShiftedDown`] pays `r = min_batch c - c`, never positive, so every step
-//! costs (like GAIL's `log(1 - D)`). [`RewardForm::NegCost`] pays the raw `-c`. Because the
+//! [`RewardMap::BatchShiftedDown`] pays `r = min_batch c - c`, never positive, so every step
+//! costs (like GAIL's `log(1 - D)`). [`RewardMap::NegCost`] pays the raw `-c`. Because the
 //! shifts are per batch, [`RewardModel::reward`] of a batch depends on the whole batch, not on
 //! each row alone. The default [`RewardForm::Auto`] uses `BatchShiftedDown` when most
 //! demonstrations end by termination and `BatchShifted` otherwise

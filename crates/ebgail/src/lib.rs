@@ -38,8 +38,8 @@
 //! the expert terminates at the flag), since it pays the policy to stay out. The default
 //! [`RewardForm::Auto`] reads the answer from the demonstrations
 //! ([`AdversarialConfig::resolve_auto`]): if most expert episodes terminate, termination is what
-//! the expert does and the paper's `-D` is kept ([`RewardForm::Paper`]); otherwise the smooth
-//! hinge `softplus(m - D)` ([`RewardForm::SoftHinge`]), never negative and still decreasing in
+//! the expert does and the paper's `-D` is kept ([`RewardMap::Paper`]); otherwise the smooth
+//! hinge `softplus(m - D)` ([`RewardMap::SoftHinge`]), never negative and still decreasing in
 //! `D`. With absorbing states (`adversarial.absorbing`, see [`imitation::Adversarial`]) the
 //! learned energy of the absorbing state decides whether ending pays, and `Auto` takes the
 //! smooth hinge whatever the demonstrations do. The measurements behind this are in
