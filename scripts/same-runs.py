@@ -4,7 +4,9 @@ TASK/trajectories-N folders, as `compare --out` writes them) against the file of
 under COMMITTED, field by field, leaving out what depends on the machine's load (wall and CPU
 seconds, the cost split). Prints one line per differing file and a count; exits 1 if any
 differs or has no counterpart. The thread count a run records is left out too: results do
-not depend on it (runs written before it was recorded lack the field).
+not depend on it (runs written before it was recorded lack the field), and so is the seed
+count of the sweep that made a run (`settings.seeds`), which a run's numbers do not depend on
+either: seed 3 of a 5-seed sweep is seed 3 of a 10-seed one.
 
     scripts/same-runs.py /tmp/rerun/cartpole docs/results/figure2/cartpole
 """
@@ -29,6 +31,8 @@ def main(rerun: Path, committed: Path) -> int:
             bad += 1
             continue
         a, b = json.loads(new.read_text()), json.loads(old.read_text())
+        for run in (a, b):
+            run.get("settings", {}).pop("seeds", None)
         fields = (set(a) | set(b)) - TIMING
         differ = sorted(k for k in fields if a.get(k) != b.get(k))
         if differ:
