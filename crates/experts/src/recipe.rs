@@ -1,6 +1,6 @@
 //! What "expert" means for each task ([`Criterion`]) and how one is trained ([`Recipe`]).
 
-use envs::{EnvError, EnvSpec, ExpertCriterion, TaskFamily};
+use envs::{EnvError, EnvSpec, ExpertCriterion, Sampling, TaskFamily};
 use imitation::Episode;
 use nn::{ConfigError, check};
 use trpo::TrpoConfig;
@@ -192,10 +192,14 @@ impl Recipe {
 /// [`EnvError::UnknownTask`] for a task without a protocol.
 pub fn recipe(spec: &EnvSpec) -> Result<Recipe, EnvError> {
     let criterion = envs::protocol(spec.name)?.expert;
+    let Sampling {
+        steps_per_iteration,
+        num_envs,
+    } = spec.family.sampling();
     Ok(match spec.family {
         TaskFamily::Basic => Recipe {
-            num_envs: 10,
-            steps_per_iteration: 5_000,
+            num_envs,
+            steps_per_iteration,
             max_iterations: 300,
             eval_every: 2,
             // As many as the final evaluation: "every episode" must hold on 50, not on 10.
@@ -206,8 +210,8 @@ pub fn recipe(spec: &EnvSpec) -> Result<Recipe, EnvError> {
             trpo: TrpoConfig::default(),
         },
         TaskFamily::Locomotion => Recipe {
-            num_envs: 50,
-            steps_per_iteration: 50_000,
+            num_envs,
+            steps_per_iteration,
             max_iterations: 500,
             eval_every: 5,
             selection_episodes: 10,

@@ -26,19 +26,18 @@ pub struct LearnerContext {
 }
 
 impl LearnerContext {
-    /// A context with the protocol's sampling settings for the task's family (`TASKS.md`):
-    /// 5,000 steps per iteration over 10 copies on basic tasks (one horizon each), 50,000 over
-    /// 50 on locomotion.
+    /// A context with the protocol's sampling settings for the task's family
+    /// ([`envs_core::TaskFamily::sampling`]).
     pub fn with_protocol(
         spec: EnvSpec,
         demos: Demonstrations,
         seed: u64,
         make_env: EnvFactory,
     ) -> Self {
-        let (steps_per_iteration, num_envs) = match spec.family {
-            envs_core::TaskFamily::Basic => (5_000, 10),
-            envs_core::TaskFamily::Locomotion => (50_000, 50),
-        };
+        let envs_core::Sampling {
+            steps_per_iteration,
+            num_envs,
+        } = spec.family.sampling();
         Self {
             spec,
             demos,

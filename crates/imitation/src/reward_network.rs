@@ -18,7 +18,8 @@ use crate::{
 /// its weights drawn from a generator seeded with `seed`.
 ///
 /// # Errors
-/// [`ConfigError`] naming `dim` if it is 0, `hidden` or `lr` ([`check_network`]).
+/// [`ConfigError`] naming `dim` if it is 0, `hidden` or `lr` ([`check_network`]), or `sizes`
+/// if `outputs` is 0 (a model's own constant, not a config field).
 pub fn reward_network(
     dim: usize,
     hidden: &[usize],
@@ -112,4 +113,21 @@ pub fn adversarial_learner<C: RewardModelConfig>(
         .build_model(dim, reward, envs_core::derive_seed(ctx.seed, 10))
         .map_err(bad)?;
     Adversarial::new(model, adversarial.clone(), ctx)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_network_has_the_asked_shape_and_every_bad_width_is_named() {
+        let net = reward_network(3, &[8, 4], 2, 1e-3, 0).unwrap();
+        // 3*8+8 + 8*4+4 + 4*2+2 weights and biases.
+        assert_eq!(net.net().num_params(), 32 + 36 + 10);
+        let field = |r: Result<MlpTrainer, ConfigError>| r.unwrap_err().field;
+        assert_eq!(field(reward_network(0, &[8], 1, 1e-3, 0)), "dim");
+        assert_eq!(field(reward_network(3, &[8, 0], 1, 1e-3, 0)), "hidden");
+        assert_eq!(field(reward_network(3, &[8], 1, 0.0, 0)), "lr");
+        assert_eq!(field(reward_network(3, &[8], 0, 1e-3, 0)), "sizes");
+    }
 }

@@ -30,7 +30,7 @@ pub mod task_table {
     pub use crate::protocol::{find, names};
 }
 pub use seed::{EnvRng, derive_seed};
-pub use spec::{EnvSpec, TaskFamily};
+pub use spec::{EnvSpec, Sampling, TaskFamily};
 pub use vec_env::{Autoreset, EpisodeSummary, VecEnv, VecStep};
 
 /// The outcome of one control step.

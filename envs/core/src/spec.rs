@@ -8,6 +8,33 @@ pub enum TaskFamily {
     Locomotion,
 }
 
+/// How a task of a family is sampled per TRPO iteration, for its expert and every learner alike
+/// (`TASKS.md`, after GAIL's protocol).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Sampling {
+    /// Environment steps per iteration.
+    pub steps_per_iteration: usize,
+    /// Environment copies stepped side by side.
+    pub num_envs: usize,
+}
+
+impl TaskFamily {
+    /// 5,000 steps over 10 copies on basic tasks (one horizon of 500 each), 50,000 over 50 on
+    /// locomotion (one horizon of 1,000 each).
+    pub const fn sampling(self) -> Sampling {
+        match self {
+            Self::Basic => Sampling {
+                steps_per_iteration: 5_000,
+                num_envs: 10,
+            },
+            Self::Locomotion => Sampling {
+                steps_per_iteration: 50_000,
+                num_envs: 50,
+            },
+        }
+    }
+}
+
 /// What a learner needs to know about a task before it sees an observation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvSpec {

@@ -18,7 +18,7 @@ pub use envs_classic::control::{Controller, teacher};
 // (what `VecEnv` returns), are named only in `trpo`, which depends on `envs_core` itself.
 pub use envs_core::{
     Autoreset, BoxedEnv, Checked, Env, EnvError, EnvFactory, EnvRng, EnvSpec, ExpertCriterion, Fnv,
-    StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, derive_seed,
+    Sampling, StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, derive_seed,
 };
 
 /// Every registered task name: the five basic tasks, then the seven locomotion tasks.
@@ -103,6 +103,13 @@ mod tests {
             assert!(p.dataset_sizes.windows(2).all(|w| w[0] < w[1]), "{name}");
             assert!(p.dataset_sizes.contains(&p.default_trajectories), "{name}");
             assert!(p.budget > 0, "{name}");
+            // The protocol's batch is one full horizon per copy, on both families.
+            let sampling = spec.family.sampling();
+            assert_eq!(
+                sampling.steps_per_iteration,
+                sampling.num_envs * spec.horizon,
+                "{name}"
+            );
             match p.expert {
                 ExpertCriterion::ReachGoal { index, goal } => {
                     assert!(index < spec.obs_dim && goal.is_finite(), "{name}")
