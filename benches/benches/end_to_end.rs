@@ -7,7 +7,8 @@
 //! Needs the committed experts (their demonstrations feed the reward models); a task without
 //! one is skipped with a message.
 //!
-//! Run: `cargo bench -p benches --bench main -- end_to_end`.
+//! Run: `cargo bench -p benches --bench main -- end_to_end`. `EBGAIL_BENCH_TASKS=hopper,walker`
+//! measures other tasks than the default cart-pole and Ant (any registered task with an expert).
 
 use std::path::Path;
 use std::time::{Duration, Instant};
@@ -35,8 +36,12 @@ pub fn benches(c: &mut Criterion) {
     let mut group = c.benchmark_group("end_to_end");
     group.sample_size(10);
     let experts = Path::new(env!("CARGO_MANIFEST_DIR")).join("../experts");
-    for task in ["cartpole", "ant"] {
-        let spec = envs::make(task).expect("registered").spec().clone();
+    let tasks = std::env::var("EBGAIL_BENCH_TASKS").unwrap_or_else(|_| "cartpole,ant".into());
+    for task in tasks.split(',') {
+        let spec = match envs::make(task) {
+            Ok(env) => env.spec().clone(),
+            Err(e) => panic!("EBGAIL_BENCH_TASKS: {e}"),
+        };
         let expert = match Expert::load(&experts.join(task), &spec) {
             Ok(e) => e,
             Err(e) => {

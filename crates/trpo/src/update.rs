@@ -134,7 +134,9 @@ pub struct TrpoSeconds {
     pub natural_gradient: f64,
     /// The line search: a surrogate and a KL per candidate step.
     pub line_search: f64,
-    /// The value function's refit and the observation statistics' update.
+    /// The value function's refit and the observation statistics' update: the wall seconds
+    /// they added to the step. The refit runs beside the natural gradient and the line search,
+    /// so on one thread this is all of it and on two only what they did not hide.
     pub value_fit: f64,
 }
 
@@ -201,7 +203,8 @@ impl Agent {
 /// 2. Policy gradient `g` of the surrogate `mean(ratio * A) + entropy_coef * H` at the old policy.
 /// 3. Natural direction `x = F^-1 g` by conjugate gradient on the exact Fisher-vector product.
 /// 4. Full step `x * sqrt(2 max_kl / x^T F x)`, then the backtracking line search.
-/// 5. Value function refit; observation statistics updated with this batch.
+/// 5. Value function refit (beside steps 2-4, which do not need it); observation statistics
+///    updated with this batch.
 ///
 /// # Panics
 /// If `rewards` does not have one entry per step.
@@ -252,24 +255,62 @@ pub fn trpo_step_timed(
     }
     seconds.advantages = lap();
 
+    // Steps 2-4 read and move the policy, step 5 refits the baseline: neither needs the
+    // other, so they run side by side. On two threads the refit (one long chain of small Adam
+    // steps) then hides behind the policy step's batched passes. Only the refit draws from
+    // `rng`, so the numbers are the same as running them in turn.
+    let Agent { policy, value, .. } = &mut *agent;
+    let ((mut stats, policy_seconds), value_loss) = rayon::join(
+        || policy_step(policy, obs.as_ref(), acts.as_ref(), &advantages, config),
+        || value.fit(obs.as_ref(), &adv.returns, rng),
+    );
+    stats.value_loss = value_loss;
+    stats.mean_reward = rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / n.max(1) as f64;
+    seconds.natural_gradient = policy_seconds.natural_gradient;
+    seconds.line_search = policy_seconds.line_search;
+
+    // 5. Observation statistics for the next iteration.
+    let raw = nn::rows_to_mat(&batch.obs, batch.obs_dim, None);
+    agent.obs_normalizer.update(raw.as_ref());
+    // The refit's part is the wall time it added beyond the policy step: all of it on one
+    // thread, what the policy step did not hide on two.
+    let policy_part = seconds.natural_gradient + seconds.line_search;
+    seconds.value_fit = (lap() - policy_part).max(0.0);
+    (stats, seconds)
+}
+
+/// Steps 2-4 of [`trpo_step`]: the natural gradient of the surrogate at `policy` and the line
+/// search along it, which leaves `policy` at the accepted step. Returns the step's statistics
+/// (all but the value loss and the mean reward) and the seconds of the two parts.
+fn policy_step(
+    policy: &mut GaussianPolicy,
+    obs: MatRef<'_, f32>,
+    acts: MatRef<'_, f32>,
+    advantages: &[f32],
+    config: &TrpoConfig,
+) -> (TrpoStats, TrpoSeconds) {
+    let mut seconds = TrpoSeconds::default();
+    let started = std::time::Instant::now();
+    let n = obs.nrows();
+
     // 2. Gradient of the surrogate at the old policy (ratio = 1 there).
-    let old = agent.policy.clone();
-    let old_logp = old.log_prob(obs.as_ref(), acts.as_ref());
+    let old = policy.clone();
+    let old_logp = old.log_prob(obs, acts);
     let weights: Vec<f32> = advantages.iter().map(|&a| a / n as f32).collect();
     let mut g = vec![0.0f32; old.num_params()];
     let mut cache = MlpCache::new();
-    old.grad_weighted_log_prob(obs.as_ref(), acts.as_ref(), &weights, &mut g, &mut cache);
+    old.grad_weighted_log_prob(obs, acts, &weights, &mut g, &mut cache);
     let mean_params = old.mean_net().num_params();
     for gl in &mut g[mean_params..] {
         // dH/dl_j = 1 for a diagonal Gaussian.
         *gl += config.entropy_coef as f32;
     }
     let surrogate = |policy: &GaussianPolicy, cache: &mut MlpCache| -> f64 {
-        let logp = policy.log_prob_with(obs.as_ref(), acts.as_ref(), cache);
+        let logp = policy.log_prob_with(obs, acts, cache);
         let s: f64 = logp
             .iter()
             .zip(&old_logp)
-            .zip(&advantages)
+            .zip(advantages)
             .map(|((&l, &lo), &a)| f64::from(l - lo).exp() * f64::from(a))
             .sum::<f64>()
             / n as f64;
@@ -278,7 +319,7 @@ pub fn trpo_step_timed(
     let surrogate_before = surrogate(&old, &mut cache);
 
     // 3. Natural gradient direction.
-    let fisher_obs = subsample_rows(obs.as_ref(), config.fisher_fraction);
+    let fisher_obs = subsample_rows(obs, config.fisher_fraction);
     let mut fisher = FisherOperator::new(&old, fisher_obs.as_ref(), config.damping);
     let cg = conjugate_gradient(
         |v, out| fisher.apply(v, out),
@@ -289,12 +330,11 @@ pub fn trpo_step_timed(
     let mut fx = vec![0.0f32; g.len()];
     fisher.apply(&cg.x, &mut fx);
     let x_f_x = dot(&cg.x, &fx);
-    seconds.natural_gradient = lap();
+    seconds.natural_gradient = started.elapsed().as_secs_f64();
 
     // 4. Scale to the trust region and search along the step.
     let mut stats = TrpoStats {
         cg_residual: cg.residual_norm,
-        mean_reward: rewards.iter().map(|&r| f64::from(r)).sum::<f64>() / n.max(1) as f64,
         ..TrpoStats::default()
     };
     if x_f_x.is_finite() && x_f_x > 0.0 {
@@ -316,23 +356,17 @@ pub fn trpo_step_timed(
             |p| {
                 candidate.set_params(p);
                 let s = surrogate(&candidate, &mut cache);
-                (s, f64::from(old.kl(&candidate, obs.as_ref())))
+                (s, f64::from(old.kl(&candidate, obs)))
             },
         );
-        agent.policy.set_params(&params);
+        policy.set_params(&params);
         stats.accepted = outcome.accepted;
         stats.kl = outcome.kl;
         stats.surrogate_gain = outcome.surrogate_gain;
         stats.line_search_steps = outcome.candidates;
     }
-    stats.entropy = f64::from(agent.policy.entropy());
-    seconds.line_search = lap();
-
-    // 5. Baseline and observation statistics for the next iteration.
-    stats.value_loss = agent.value.fit(obs.as_ref(), &adv.returns, rng);
-    let raw = nn::rows_to_mat(&batch.obs, batch.obs_dim, None);
-    agent.obs_normalizer.update(raw.as_ref());
-    seconds.value_fit = lap();
+    stats.entropy = f64::from(policy.entropy());
+    seconds.line_search = started.elapsed().as_secs_f64() - seconds.natural_gradient;
     (stats, seconds)
 }
 
@@ -505,6 +539,46 @@ mod tests {
             },
             ..TrpoConfig::default()
         }
+    }
+
+    /// The policy step and the value refit run side by side; on one thread or two, three steps
+    /// leave the policy, the baseline and every statistic the same to the bit.
+    #[test]
+    fn the_overlapped_refit_gives_the_same_bits_on_one_and_two_threads() {
+        let config = TrpoConfig {
+            value: ValueConfig {
+                epochs: 3,
+                ..ValueConfig::default()
+            },
+            ..small()
+        };
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| {
+                let (mut agent, batch) = toy(&config);
+                let mut rng = nn::Rng::seed_from_u64(9);
+                let stats: Vec<TrpoStats> = (0..3)
+                    .map(|_| trpo_step(&mut agent, &batch, &batch.rewards, &config, &mut rng))
+                    .collect();
+                let probe = rows_to_mat(&batch.obs, 2, Some(&agent.obs_normalizer));
+                let values: Vec<u32> = agent
+                    .value
+                    .predict(probe.as_ref())
+                    .iter()
+                    .map(|v| v.to_bits())
+                    .collect();
+                let params: Vec<u32> = agent.policy.params().iter().map(|p| p.to_bits()).collect();
+                (params, values, stats)
+            })
+        };
+        let (one, two) = (run(1), run(2));
+        assert!(one.2.iter().all(|s| s.accepted && s.value_loss > 0.0));
+        assert_eq!(one.0, two.0, "policy");
+        assert_eq!(one.1, two.1, "baseline");
+        assert_eq!(one.2, two.2, "statistics");
     }
 
     /// One step on a batch: the full step's measured KL is the quadratic model's `max_kl` and
