@@ -9,6 +9,7 @@ mod end_to_end;
 mod env_steps;
 mod locomotion_steps;
 mod mlp;
+mod peak;
 mod trpo_step;
 
 criterion_group!(
@@ -18,6 +19,7 @@ criterion_group!(
     locomotion_steps::benches,
     discriminators::benches,
     trpo_step::benches,
-    end_to_end::benches
+    end_to_end::benches,
+    peak::benches
 );
 criterion_main!(benches);
