@@ -52,7 +52,9 @@ if [ -n "$tasks" ]; then
             *) extra=(--trajectories 4,11,18,25) ;;
           esac
         fi
+        # The calibration runs price the runs of tasks the grid has not run yet (plan, ETA).
         "$bin" --threads 1 --task "$t" "${grid[@]}" "${extra[@]}" --out "$out/$t" \
+          --costs-from docs/results/calibration \
           > "$out/.log-$t.txt" 2>&1 || echo "$t failed: see $out/.log-$t.txt" >&2
       done
     ) &

@@ -65,6 +65,10 @@ struct SweepArgs {
     /// Directory holding one folder per expert.
     #[arg(long, default_value_os_t = experts::default_experts_dir())]
     experts: std::path::PathBuf,
+    /// More finished runs to estimate costs from, for the plan and the ETA (e.g. the short
+    /// calibration runs of tasks the grid has not run yet), as result directories; repeatable.
+    #[arg(long = "costs-from")]
+    costs_from: Vec<std::path::PathBuf>,
 }
 
 #[derive(Subcommand, Debug)]
@@ -78,10 +82,6 @@ enum Command {
         /// `json` (every run) or `count` (just their number).
         #[arg(long, value_enum, default_value = "json")]
         format: sweep::PlanFormat,
-        /// More finished runs to estimate costs from (e.g. short calibration runs of tasks the
-        /// grid has not run yet), as result directories; repeatable.
-        #[arg(long = "costs-from")]
-        costs_from: Vec<std::path::PathBuf>,
     },
     /// Summaries, tables and figures of finished runs, merged from result directories (the
     /// shards or blocks of a grid); lists missing runs and refuses conflicting ones.
@@ -254,13 +254,9 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
                 );
             }
         }
-        Command::Plan {
-            sweep,
-            format,
-            costs_from,
-        } => {
+        Command::Plan { sweep, format } => {
             let grid = grid_cells(&sweep)?;
-            sweep::print_runs(&grid.cells, &sweep.experts, format, &costs_from)?;
+            sweep::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)?;
         }
         Command::Migrate {
             dirs,
@@ -404,9 +400,9 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         several,
     } = grid_cells(args)?;
     if let Some(shard) = args.shard {
-        return sweep::run_shard(&cells, &args.experts, shard);
+        return sweep::run_shard(&cells, &args.experts, shard, &args.costs_from);
     }
-    let summaries = sweep::run_grid(&cells, &args.experts)?;
+    let summaries = sweep::run_grid(&cells, &args.experts, &args.costs_from)?;
     let mut tasks = Vec::new();
     for (name, task_out) in task_dirs {
         let mut sizes: Vec<sweep::Summary> = summaries

@@ -608,11 +608,17 @@ struct ReadyCell {
 /// Runs (or resumes) every comparison of a grid, one run at a time, and writes each cell's
 /// results. Everything a run needs (the expert, enough demonstrations, the overrides, a
 /// writable output directory) is checked for every cell before the first run starts, and the
-/// plan (runs, finished runs, estimated CPU-hours) is printed first.
-pub fn run_grid(cells: &[Cell], experts_dir: &Path) -> Result<Vec<Summary>> {
+/// plan (runs, finished runs, estimated CPU-hours) is printed first. Costs are estimated from
+/// the cells' finished runs and those in `costs_from`.
+pub fn run_grid(
+    cells: &[Cell],
+    experts_dir: &Path,
+    costs_from: &[PathBuf],
+) -> Result<Vec<Summary>> {
     let (ready, mut plan) = prepare(cells, experts_dir, true)?;
-    print_plan(cells, &plan);
-    execute(cells, &ready, &mut plan)?;
+    let costs = cost_model(cells, costs_from);
+    print_plan(cells, &plan, &costs);
+    execute(cells, &ready, &mut plan, &costs)?;
     let mut summaries = Vec::with_capacity(cells.len());
     for (index, cell) in cells.iter().enumerate() {
         let results: Vec<RunResult> = plan
@@ -667,7 +673,12 @@ impl std::str::FromStr for Shard {
 ///
 /// # Errors
 /// As [`run_grid`].
-pub fn run_shard(cells: &[Cell], experts_dir: &Path, shard: Shard) -> Result<()> {
+pub fn run_shard(
+    cells: &[Cell],
+    experts_dir: &Path,
+    shard: Shard,
+    costs_from: &[PathBuf],
+) -> Result<()> {
     let (ready, plan) = prepare(cells, experts_dir, true)?;
     let total = plan.len();
     let mut mine: Vec<PlannedRun> = plan
@@ -677,8 +688,9 @@ pub fn run_shard(cells: &[Cell], experts_dir: &Path, shard: Shard) -> Result<()>
         .map(|(_, run)| run)
         .collect();
     print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
-    print_plan(cells, &mine);
-    execute(cells, &ready, &mut mine)?;
+    let costs = cost_model(cells, costs_from);
+    print_plan(cells, &mine, &costs);
+    execute(cells, &ready, &mut mine, &costs)?;
     println!(
         "shard {}/{}: done; merge the shards with `compare report DIR`",
         shard.index, shard.count
@@ -892,14 +904,18 @@ fn prepare(
 }
 
 /// Runs every unfinished run of `plan`, one at a time, writing each as it finishes.
-fn execute(cells: &[Cell], ready: &[ReadyCell], plan: &mut [PlannedRun]) -> Result<()> {
+fn execute(
+    cells: &[Cell],
+    ready: &[ReadyCell],
+    plan: &mut [PlannedRun],
+    costs: &crate::cost::CostModel,
+) -> Result<()> {
     // The bar counts estimated CPU milliseconds, from the measured cost of each task and
     // learner (per step; BC per run), so that its ETA weighs an Ant step above a cart-pole
     // step and a BC run at its own few seconds.
-    let costs = cost_model(cells, &[]);
     let work: Vec<RunWork> = plan
         .iter()
-        .map(|r| RunWork::of(&costs, &cells[r.cell].settings, r.learner))
+        .map(|r| RunWork::of(costs, &cells[r.cell].settings, r.learner))
         .collect();
     let fallback = RunWork::fallback(&work);
     let work: Vec<RunWork> = work
@@ -1112,9 +1128,8 @@ pub fn write_cell(cell: &Cell, summary: &Summary, results: &[RunResult]) -> Resu
 
 /// The plan, before anything runs: runs in all, finished, and the CPU-hours still to go,
 /// estimated from the measured cost of finished runs of the same task and learner.
-fn print_plan(cells: &[Cell], plan: &[PlannedRun]) {
+fn print_plan(cells: &[Cell], plan: &[PlannedRun], costs: &crate::cost::CostModel) {
     let finished = plan.iter().filter(|r| r.done.is_some()).count();
-    let costs = cost_model(cells, &[]);
     let pending = plan.iter().filter(|r| r.done.is_none()).map(|r| {
         let s = &cells[r.cell].settings;
         (s.task.as_str(), r.learner, s.budget)

@@ -685,3 +685,54 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// `--costs-from` lends the cost of finished runs elsewhere to a grid that has none of its own:
+/// `plan` then estimates every run, and so does the sweep's own plan line.
+#[test]
+fn costs_from_other_results_estimate_a_grid_with_no_finished_runs() {
+    let committed =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../docs/results/figure2/cartpole");
+    let out = scratch("costs-from");
+    let flags = "plan --task cartpole --learners gail --seeds 1 --trajectories 1";
+    let totals = |extra: &[&str]| -> serde_json::Value {
+        let mut args = args_into(flags, &out);
+        args.extend(extra);
+        let o = compare(&args);
+        assert!(o.status.success(), "{}", text(&o));
+        let last = String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .last()
+            .unwrap()
+            .to_owned();
+        serde_json::from_str(&last).unwrap()
+    };
+    let alone = totals(&[]);
+    assert_eq!(alone["runs_without_an_estimate"], 1);
+    assert_eq!(alone["estimated_cpu_hours_to_run"], 0.0);
+    let lent = totals(&["--costs-from", committed.to_str().unwrap()]);
+    assert_eq!(lent["runs_without_an_estimate"], 0);
+    // One GAIL run of 300,000 cart-pole steps: seconds of CPU, not hours.
+    let hours = lent["estimated_cpu_hours_to_run"].as_f64().unwrap();
+    assert!(hours > 1.0 / 3600.0 && hours < 0.1, "{lent}");
+
+    let sweep = compare(&[
+        "--task",
+        "cartpole",
+        "--learners",
+        "bc",
+        "--seeds",
+        "1",
+        "--trajectories",
+        "1",
+        "--quick",
+        "--out",
+        out.to_str().unwrap(),
+        "--costs-from",
+        committed.to_str().unwrap(),
+    ]);
+    assert!(sweep.status.success(), "{}", text(&sweep));
+    let said = text(&sweep);
+    let plan = said.lines().find(|l| l.starts_with("plan:")).unwrap();
+    assert!(!plan.contains("not yet measured"), "{plan}");
+    assert!(plan.contains("estimated"), "{plan}");
+}
