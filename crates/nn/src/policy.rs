@@ -276,6 +276,15 @@ impl GaussianPolicy {
         } else {
             self.mean.forward(obs, cache)
         };
+        self.log_prob_of_means(mu, acts)
+    }
+
+    /// [`GaussianPolicy::log_prob`] from the mean actions `mu` this policy gives the states
+    /// (its mean network's output on them), for a caller that already has them.
+    ///
+    /// # Panics
+    /// If `acts` is not the shape of `mu`.
+    pub fn log_prob_of_means(&self, mu: MatRef<'_, f32>, acts: MatRef<'_, f32>) -> Vec<f32> {
         assert_eq!(
             (acts.nrows(), acts.ncols()),
             (mu.nrows(), mu.ncols()),
@@ -315,12 +324,39 @@ impl GaussianPolicy {
             other.act_dim(),
             "kl: policies differ in action width"
         );
-        let n = obs.nrows();
-        if n == 0 {
+        if obs.nrows() == 0 {
             return 0.0;
         }
         let mu1 = self.mean.predict(obs);
         let mu2 = other.mean.predict(obs);
+        self.kl_of_means(other, mu1.as_ref(), mu2.as_ref())
+    }
+
+    /// [`GaussianPolicy::kl`] from the mean actions of both policies on the same states
+    /// (`mu1` this policy's, `mu2` the other's), for a caller that already has them.
+    ///
+    /// # Panics
+    /// If the policies differ in action width or the means in shape.
+    pub fn kl_of_means(
+        &self,
+        other: &GaussianPolicy,
+        mu1: MatRef<'_, f32>,
+        mu2: MatRef<'_, f32>,
+    ) -> f32 {
+        assert_eq!(
+            self.act_dim(),
+            other.act_dim(),
+            "kl: policies differ in action width"
+        );
+        assert_eq!(
+            (mu1.nrows(), mu1.ncols()),
+            (mu2.nrows(), mu2.ncols()),
+            "kl: means differ in shape"
+        );
+        let n = mu1.nrows();
+        if n == 0 {
+            return 0.0;
+        }
         let mut total = 0.0f64;
         for j in 0..self.act_dim() {
             let (l1, l2) = (self.log_std[j] as f64, other.log_std[j] as f64);

@@ -295,7 +295,10 @@ fn policy_step(
 
     // 2. Gradient of the surrogate at the old policy (ratio = 1 there).
     let old = policy.clone();
-    let old_logp = old.log_prob(obs, acts);
+    // The old policy's means serve its log-probabilities, the surrogate before the step and
+    // every candidate's KL; computed once, they are what each of those recomputed before.
+    let old_means = old.mean_net().predict(obs);
+    let old_logp = old.log_prob_of_means(old_means.as_ref(), acts);
     let weights: Vec<f32> = advantages.iter().map(|&a| a / n as f32).collect();
     let mut g = vec![0.0f32; old.num_params()];
     let mut cache = MlpCache::new();
@@ -305,8 +308,8 @@ fn policy_step(
         // dH/dl_j = 1 for a diagonal Gaussian.
         *gl += config.entropy_coef as f32;
     }
-    let surrogate = |policy: &GaussianPolicy, cache: &mut MlpCache| -> f64 {
-        let logp = policy.log_prob_with(obs, acts, cache);
+    // The surrogate of a policy whose log-probabilities of the batch's actions are `logp`.
+    let surrogate = |policy: &GaussianPolicy, logp: &[f32]| -> f64 {
         let s: f64 = logp
             .iter()
             .zip(&old_logp)
@@ -316,7 +319,7 @@ fn policy_step(
             / n as f64;
         s + config.entropy_coef * f64::from(policy.entropy())
     };
-    let surrogate_before = surrogate(&old, &mut cache);
+    let surrogate_before = surrogate(&old, &old_logp);
 
     // 3. Natural gradient direction.
     let fisher_obs = subsample_rows(obs, config.fisher_fraction);
@@ -355,8 +358,10 @@ fn policy_step(
             config.line_search_steps,
             |p| {
                 candidate.set_params(p);
-                let s = surrogate(&candidate, &mut cache);
-                (s, f64::from(old.kl(&candidate, obs)))
+                let means = candidate.mean_net().predict(obs);
+                let logp = candidate.log_prob_of_means(means.as_ref(), acts);
+                let kl = old.kl_of_means(&candidate, old_means.as_ref(), means.as_ref());
+                (surrogate(&candidate, &logp), f64::from(kl))
             },
         );
         policy.set_params(&params);
