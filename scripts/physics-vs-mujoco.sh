@@ -18,5 +18,8 @@ if [[ ! -x "$dir/bin/python" ]]; then
     "$dir/bin/pip" install -q "gymnasium[mujoco]==1.4.0"
 fi
 cargo build --release -q -p envs-locomotion --example step_profile
-taskset -c "${CORE:-0}" "$dir/bin/python" scripts/physics-vs-mujoco.py \
-    target/release/examples/step_profile "$@"
+# From a scratch folder: MuJoCo writes MUJOCO_LOG.TXT into the working directory.
+root="$(pwd)"
+cd "$(mktemp -d)"
+taskset -c "${CORE:-0}" "$dir/bin/python" "$root/scripts/physics-vs-mujoco.py" \
+    "$root/target/release/examples/step_profile" "$@"
