@@ -1,0 +1,28 @@
+#!/usr/bin/env bash
+# Where do the adversarial learners' curves flatten on Ant? (issue on Figure 2's budgets and the
+# issue on the learners' shortfalls.) At the protocol's 5M steps the committed curves are still
+# rising steeply (GAIL +0.38, EB-GAIL +0.29 over the last 1M), so block 3's Ant runs wait for
+# this. EB-GAIL, then GAIL, SEEDS seeds each (default 2), 10M steps, 25 trajectories, one
+# thread each in two processes (EB-GAIL and GAIL side by side), into
+# docs/results/experiments/ant-10m/; resumable (finished runs are skipped, only runs in flight
+# are lost). About 35-40 minutes of one core per run. Ends with the report, whose plateau check
+# says whether each learner's mean curve still moved by 0.03 or more over the last 2M steps.
+#
+#   scripts/ant-budget.sh          # seeds 0-1
+#   SEEDS=5 scripts/ant-budget.sh  # seeds 0-4, reusing the finished ones
+set -euo pipefail
+cd "$(dirname "$0")/.."
+bin="${BIN:-}"
+if [ -z "$bin" ]; then
+  cargo build --release -p compare
+  bin="$(mktemp -d)/compare"
+  cp target/release/compare "$bin" # a rebuild during the runs must not replace this binary
+fi
+out=docs/results/experiments/ant-10m
+mkdir -p "$out"
+for learner in ebgail gail; do
+  "$bin" --threads 1 --task ant --learners "$learner" --seeds "${SEEDS:-2}" --budget 10000000 \
+    --out "$out" --costs-from docs/results/figure2/ant > "$out/.log-$learner.txt" 2>&1 &
+done
+wait
+"$bin" report "$out"
