@@ -272,3 +272,44 @@ fn fisher_vector_product_equals_kl_hessian() {
     let vfv: f64 = v.iter().zip(&fv).map(|(a, b)| *a as f64 * *b as f64).sum();
     assert!(vfv > 0.0);
 }
+
+/// TRPO's step computes each policy's means once and passes them to `log_prob_of_means` and
+/// `kl_of_means`; its results stay those of `log_prob` and `kl` only while these are the same
+/// arithmetic, on one row block and on a row-blocked batch alike.
+#[test]
+fn log_prob_and_kl_of_given_means_are_the_same_bits() {
+    let (p, q) = (policy(1), policy(2));
+    for n in [7, 5_000] {
+        let x = obs(n, 3);
+        let mut rng = Rng::seed_from_u64(4);
+        let acts = p.sample(x.as_ref(), &mut rng);
+        let (mu_p, mu_q) = (
+            p.mean_net().predict(x.as_ref()),
+            q.mean_net().predict(x.as_ref()),
+        );
+        let bits = |v: Vec<f32>| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(
+            bits(p.log_prob(x.as_ref(), acts.as_ref())),
+            bits(p.log_prob_of_means(mu_p.as_ref(), acts.as_ref())),
+            "{n} rows"
+        );
+        let (kl, kl_means) = (
+            p.kl(&q, x.as_ref()),
+            p.kl_of_means(&q, mu_p.as_ref(), mu_q.as_ref()),
+        );
+        assert!(kl > 0.0, "{n} rows");
+        assert_eq!(kl.to_bits(), kl_means.to_bits(), "{n} rows");
+    }
+}
+
+#[test]
+#[should_panic(expected = "kl: means differ in shape")]
+fn kl_of_means_of_different_batches_is_refused() {
+    let (p, q) = (policy(1), policy(2));
+    let (a, b) = (obs(5, 3), obs(6, 3));
+    let (mu_a, mu_b) = (
+        p.mean_net().predict(a.as_ref()),
+        q.mean_net().predict(b.as_ref()),
+    );
+    p.kl_of_means(&q, mu_a.as_ref(), mu_b.as_ref());
+}
