@@ -9,12 +9,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # BIN=path uses an already built compare instead of building one.
-bin="${BIN:-}"
-if [ -z "$bin" ]; then
-  cargo build --release -p compare
-  bin="$(mktemp -d)/compare"
-  cp target/release/compare "$bin"
-fi
+source scripts/compare-binary.sh
+bin="$(compare_binary)"
 # `--set` for each learner of a comma-separated list.
 sets_for() { local IFS=,; for l in $1; do printf -- '--set\n%s.adversarial.absorbing=true\n' "$l"; done; }
 run() { # TASK LEARNERS

@@ -12,12 +12,9 @@
 #   SEEDS=5 scripts/ant-budget.sh  # seeds 0-4, reusing the finished ones
 set -euo pipefail
 cd "$(dirname "$0")/.."
-bin="${BIN:-}"
-if [ -z "$bin" ]; then
-  cargo build --release -p compare
-  bin="$(mktemp -d)/compare"
-  cp target/release/compare "$bin" # a rebuild during the runs must not replace this binary
-fi
+# BIN=path uses an already built compare instead of building one.
+source scripts/compare-binary.sh
+bin="$(compare_binary)"
 out=docs/results/experiments/ant-10m
 mkdir -p "$out"
 for learner in ebgail gail; do

@@ -12,9 +12,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 lambda="${1:?usage: scripts/entropy-sweep.sh LAMBDA}"
-cargo build --release -p compare
-bin="$(mktemp -d)/compare"
-cp target/release/compare "$bin" # a rebuild during the sweep must not replace the running binary
+# BIN=path uses an already built compare instead of building one.
+source scripts/compare-binary.sh
+bin="$(compare_binary)"
 tasks=(cartpole-swingup double-pendulum hopper)
 for learner in gail ebgail; do
   (

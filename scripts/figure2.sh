@@ -29,12 +29,8 @@ case "$block" in
 esac
 tasks="${TASKS:-$tasks}"
 # BIN=path uses an already built compare instead of building one.
-bin="${BIN:-}"
-if [ -z "$bin" ]; then
-  cargo build --release -p compare
-  bin="$(mktemp -d)/compare"
-  cp target/release/compare "$bin" # a rebuild during the block must not replace the running binary
-fi
+source scripts/compare-binary.sh
+bin="$(compare_binary)"
 if [ -n "$tasks" ]; then
   IFS=, read -r -a list <<< "$tasks"
   jobs="${JOBS:-2}"

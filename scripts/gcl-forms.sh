@@ -18,12 +18,9 @@ case "$form" in
   one-update) set_flag="gcl.adversarial.reward_updates=1" ;;
   *) echo "unknown form $form: logistic or one-update" >&2; exit 2 ;;
 esac
-bin="${BIN:-}"
-if [ -z "$bin" ]; then
-  cargo build --release -p compare
-  bin="$(mktemp -d)/compare"
-  cp target/release/compare "$bin" # a rebuild during the runs must not replace this binary
-fi
+# BIN=path uses an already built compare instead of building one.
+source scripts/compare-binary.sh
+bin="$(compare_binary)"
 out="docs/results/experiments/gcl-ant-$form"
 "$bin" --threads 1 --task ant --learners gcl --seeds 5 --set "$set_flag" --out "$out" \
   --shard 0/2 &
