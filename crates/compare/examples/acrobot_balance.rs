@@ -1,4 +1,4 @@
-//! Why the imitation learners do not hold the acrobot up: a diagnostic, about 30 seconds on one
+//! Why the imitation learners do not hold the acrobot up: a diagnostic, about a minute on one
 //! core.
 //!
 //! ```text
@@ -11,8 +11,11 @@
 //! episode for
 //! 1. the committed expert and behavioural cloning trained on its 10 demonstrations, each run
 //!    deterministically from 20 such starts; and
-//! 2. TRPO with the task's *true* reward and the learners' default settings, trained on these
-//!    upright starts only, every 20 iterations of 5,000 steps.
+//! 2. the expert again, sampling its actions with the log-stds TRPO's policies reach (is
+//!    exploration noise what breaks the balance?);
+//! 3. TRPO with the task's *true* reward and the learners' default settings, trained on these
+//!    upright starts only, every 20 iterations of 5,000 steps; and
+//! 4. the same TRPO started from the expert's weights with the learners' initial log-std of 0.
 //!
 //! If TRPO cannot learn to balance from upright with the true reward, the adversarial learners,
 //! which run the same TRPO on a learned reward and must also swing up first, cannot be expected
@@ -99,6 +102,15 @@ fn main() -> Result<()> {
     let spec = envs::make("acrobot")?.spec().clone();
     let expert = Expert::load(std::path::Path::new("experts/acrobot"), &spec)?;
     println!("expert from upright: {}", balance(&expert.snapshot)?);
+    for log_std in [-3.0, -2.5, -2.0] {
+        let mut noisy = expert.snapshot.clone();
+        noisy.policy.log_std_mut()[0] = log_std;
+        let eval = evaluate(&noisy, UprightStart::boxed, 20, 7, ActionMode::Stochastic)?;
+        println!(
+            "expert sampling its actions with log-std {log_std}: {:.3} per step",
+            eval.mean_return / HORIZON as f64
+        );
+    }
 
     let demos = expert.demos.first_episodes(10)?;
     let make_env = envs::factory("acrobot")?;
@@ -107,11 +119,35 @@ fn main() -> Result<()> {
     println!("behavioural cloning from upright: {}", balance(&cloned)?);
 
     let config = TrpoConfig::default();
+    let from_scratch = Agent::new(6, 1, &config, 0);
+    train_upright("TRPO on the true reward", from_scratch, &config, ITERATIONS)?;
+
+    // The expert's weights and observation statistics with the learners' initial log-std: if
+    // TRPO could not keep a balance it is handed, the fault would be in the update itself.
+    let mut from_expert = Agent::new(6, 1, &config, 0);
+    from_expert.policy = expert.snapshot.policy.clone();
+    from_expert.policy.log_std_mut()[0] = config.init_log_std;
+    from_expert.obs_normalizer = expert.snapshot.obs_normalizer.clone();
+    train_upright(
+        "TRPO on the true reward from the expert's weights",
+        from_expert,
+        &config,
+        ITERATIONS / 2,
+    )
+}
+
+/// Trains `agent` by TRPO on the true reward from upright starts, printing the balance every
+/// 20 iterations.
+fn train_upright(
+    label: &str,
+    mut agent: Agent,
+    config: &TrpoConfig,
+    iterations: usize,
+) -> Result<()> {
     let mut envs = VecEnv::new(10, 1, UprightStart::boxed);
-    let mut agent = Agent::new(6, 1, &config, 0);
     let mut rng = nn::Rng::seed_from_u64(2);
     let steps = steps_per_env(&envs, 5_000);
-    for iteration in 1..=ITERATIONS {
+    for iteration in 1..=iterations {
         let batch = collect(
             &mut envs,
             &agent.policy,
@@ -120,15 +156,16 @@ fn main() -> Result<()> {
             nn::ActionMode::Stochastic,
             &mut rng,
         )?;
-        trpo_step(&mut agent, &batch, &batch.rewards, &config, &mut rng);
+        trpo_step(&mut agent, &batch, &batch.rewards, config, &mut rng);
         if iteration % 20 == 0 {
             let snapshot = PolicySnapshot {
                 policy: agent.policy.clone(),
                 obs_normalizer: agent.obs_normalizer.clone(),
             };
             println!(
-                "TRPO on the true reward, iteration {iteration} ({} steps): {}",
+                "{label}, iteration {iteration} ({} steps, log-std {:.2}): {}",
                 iteration * steps * 10,
+                agent.policy.log_std()[0],
                 balance(&snapshot)?
             );
         }
