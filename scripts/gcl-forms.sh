@@ -6,17 +6,24 @@
 #                                   # (gcl.objective=Logistic), 5 seeds, 25 trajectories
 #   scripts/gcl-forms.sh one-update # the sample-based form with one cost update per policy
 #                                   # step instead of 10 (gcl.adversarial.reward_updates=1)
+#   scripts/gcl-forms.sh policy-steps
+#                                   # the sample-based form with K policy steps per cost
+#                                   # update (K=5 by default; gcl.adversarial.
+#                                   # policy_steps_per_reward_update=K), the policy's catch-up
+#                                   # between cost updates that guided cost learning assumes
 #
 # Writes docs/results/experiments/gcl-ant-FORM/. Two processes of one thread each (seeds 0-2
 # and 3-4 go to different run files); resumable: finished runs are skipped. About 15 minutes
 # of one core per run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-form="${1:?usage: scripts/gcl-forms.sh logistic|one-update}"
+form="${1:?usage: scripts/gcl-forms.sh logistic|one-update|policy-steps}"
 case "$form" in
   logistic) set_flag="gcl.objective=Logistic" ;;
   one-update) set_flag="gcl.adversarial.reward_updates=1" ;;
-  *) echo "unknown form $form: logistic or one-update" >&2; exit 2 ;;
+  policy-steps) set_flag="gcl.adversarial.policy_steps_per_reward_update=${K:-5}"
+    form="policy-steps-${K:-5}" ;;
+  *) echo "unknown form $form: logistic, one-update or policy-steps" >&2; exit 2 ;;
 esac
 # BIN=path uses an already built compare instead of building one.
 source scripts/compare-binary.sh

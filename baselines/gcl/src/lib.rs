@@ -25,7 +25,9 @@
 //! The policy maximises `-c` with TRPO through the shared adversarial driver (Finn et al. use
 //! guided policy search; the EB-GAIL paper's comparison trains every learner's policy the same
 //! way), with the entropy weight `adversarial.trpo.entropy_coef` = 0. Finn et al.'s cost
-//! regularisers (lcr, mono) are not used.
+//! regularisers (lcr, mono) are not used. Their policy is re-optimised between cost updates;
+//! `adversarial.policy_steps_per_reward_update = k` gives ours k TRPO steps per cost update
+//! (default 1, the EB-GAIL paper's alternation).
 //!
 //! ## The logistic form (GAN-GCL)
 //! [`CostObjective::Logistic`] trains the same cost network as GAN-GCL does (Finn, Christiano,

@@ -9,6 +9,11 @@
 //! rewards = reward_model.reward(rollouts)                       // relabel
 //! trpo_step(policy, rollouts, rewards)                          // step 5
 //! ```
+//! With [`AdversarialConfig::policy_steps_per_reward_update`] = k > 1 (default 1), steps 3-4
+//! run only on iterations 0, k, 2k, ...: the policy takes k steps on each reward, as OpenAI
+//! baselines' GAIL does with `g_step = 3` and as Finn et al.'s GCL does with its inner policy
+//! optimisation. The reward's input statistics fold in a policy batch only on those iterations
+//! too, so the reward the k steps climb is one fixed function.
 //! Reward models see state-action pairs normalised by running statistics that start from the
 //! expert data and fold in every policy batch ([`InputNormalization::Running`], the default):
 //! frozen expert statistics ([`InputNormalization::Expert`]) make every off-expert state of a
@@ -162,8 +167,21 @@ pub struct AdversarialConfig {
     /// recorded with earlier runs read back equal and those runs stay reusable.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub absorbing: bool,
+    /// Policy steps per reward-model update (see the module docs). Default 1: the paper's
+    /// Algorithm 1 alternates one of each. Left out of the serialised config while 1, as
+    /// `absorbing` is.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub policy_steps_per_reward_update: usize,
     /// The policy step.
     pub trpo: TrpoConfig,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(k: &usize) -> bool {
+    *k == 1
 }
 
 /// How reward-model inputs are normalised.
@@ -186,6 +204,7 @@ impl AdversarialConfig {
             reward_updates: 10,
             input_normalization: InputNormalization::Running,
             absorbing: false,
+            policy_steps_per_reward_update: 1,
             expert_thinning: match family {
                 TaskFamily::Basic => 5,
                 TaskFamily::Locomotion => 20,
@@ -236,6 +255,10 @@ impl AdversarialConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         check::at_least_one("minibatch", self.minibatch)?;
         check::at_least_one("reward_updates", self.reward_updates)?;
+        check::at_least_one(
+            "policy_steps_per_reward_update",
+            self.policy_steps_per_reward_update,
+        )?;
         check::at_least_one("expert_thinning", self.expert_thinning)?;
         self.trpo.validate().map_err(|e| e.within("trpo"))?;
         // The absorbing state's value is r_abs / (1 - gamma).
@@ -316,6 +339,11 @@ pub struct Adversarial<R> {
     rng: nn::Rng,
     /// Wall seconds per part of training so far ([`Learner::time_spent`]).
     time_spent: TimeSpent,
+    /// Iterations trained so far.
+    iterations: usize,
+    /// The statistics of the last reward-model update, reported again by the iterations
+    /// that do not update it.
+    last_update: RewardModelStats,
 }
 
 impl<R: RewardModel> Adversarial<R> {
@@ -386,6 +414,8 @@ impl<R: RewardModel> Adversarial<R> {
             demo_density: None,
             rng,
             time_spent: TimeSpent::default(),
+            iterations: 0,
+            last_update: RewardModelStats::default(),
         })
     }
 
@@ -470,7 +500,9 @@ impl<R: RewardModel> Adversarial<R> {
     /// Normalised reward-model rows of a batch of rollouts, one per step, then with absorbing
     /// states one absorbing row per terminated episode (first folding the steps into the
     /// running statistics, unless they are frozen).
-    fn policy_inputs(&mut self, batch: &Rollouts) -> Mat<f32> {
+    /// The batch's reward-model rows, normalised; `fold_in` first merges their statistics into
+    /// the running ones.
+    fn policy_inputs(&mut self, batch: &Rollouts, fold_in: bool) -> Mat<f32> {
         let (od, ad) = (batch.obs_dim, batch.act_dim);
         let absorbing = if self.config.absorbing {
             let terminated = |b: &&Boundary| **b == Boundary::Terminated;
@@ -479,8 +511,10 @@ impl<R: RewardModel> Adversarial<R> {
             0
         };
         let mut m = raw_inputs(&self.config, &batch.obs, &batch.acts, od, ad, absorbing);
-        self.input_normalizer
-            .update(m.as_ref().submatrix(0, 0, batch.len(), od + ad));
+        if fold_in {
+            self.input_normalizer
+                .update(m.as_ref().submatrix(0, 0, batch.len(), od + ad));
+        }
         self.input_normalizer
             .normalize(m.as_mut().subcols_mut(0, od + ad));
         m
@@ -590,8 +624,15 @@ impl<R: RewardModel> Learner for Adversarial<R> {
         let collection = lap();
         self.time_spent.physics += batch.physics_seconds;
         self.time_spent.policy += collection - batch.physics_seconds;
-        let inputs = self.policy_inputs(&batch);
-        let mut reward_stats = self.update_reward_model(&batch, inputs.as_ref());
+        let update = self
+            .iterations
+            .is_multiple_of(self.config.policy_steps_per_reward_update);
+        self.iterations += 1;
+        let inputs = self.policy_inputs(&batch, update);
+        if update {
+            self.last_update = self.update_reward_model(&batch, inputs.as_ref());
+        }
+        let mut reward_stats = self.last_update;
         self.time_spent.reward_model += lap();
         let (rewards, terminal_value) = self.relabel(inputs.as_ref(), batch.len());
         self.time_spent.relabel += lap();
@@ -726,6 +767,81 @@ mod tests {
                 .map(|i| self.base + self.per_indicator * inputs[(i, last)])
                 .collect()
         }
+    }
+
+    /// Counts its updates, reports the count as its loss and pays 1 everywhere.
+    struct Counting {
+        updates: usize,
+    }
+
+    impl RewardModel for Counting {
+        fn name(&self) -> &'static str {
+            "counting"
+        }
+        fn update(&mut self, _: &RewardBatch<'_>) -> RewardModelStats {
+            self.updates += 1;
+            RewardModelStats {
+                loss: self.updates as f64,
+                ..RewardModelStats::default()
+            }
+        }
+        fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+            vec![1.0; inputs.nrows()]
+        }
+    }
+
+    /// With 3 policy steps per reward update, the model takes its 10 minibatch updates and the
+    /// input statistics take in the policy's batch on iterations 0, 3 and 6 only; the
+    /// iterations in between report the last update's statistics.
+    #[test]
+    fn with_three_policy_steps_per_update_the_reward_changes_every_third_iteration() {
+        let config = AdversarialConfig {
+            policy_steps_per_reward_update: 3,
+            ..AdversarialConfig::for_family(TaskFamily::Basic)
+        };
+        let mut learner =
+            Adversarial::new(Counting { updates: 0 }, config, &context([false; 3])).unwrap();
+        let (mut updates, mut folded_in, mut losses) = (vec![], vec![], vec![]);
+        for _ in 0..7 {
+            let count = learner.input_normalizer.count();
+            let report = learner.train_iteration().unwrap();
+            updates.push(learner.reward_model.updates);
+            folded_in.push(learner.input_normalizer.count() > count);
+            losses.push(report.reward_model.unwrap().loss);
+        }
+        assert_eq!(updates, [10, 10, 10, 20, 20, 20, 30]);
+        assert_eq!(folded_in, [true, false, false, true, false, false, true]);
+        assert_eq!(losses, [10.0, 10.0, 10.0, 20.0, 20.0, 20.0, 30.0]);
+    }
+
+    /// 1 (the paper's alternation) is the default and is left out of the serialised config,
+    /// so the configs of runs recorded before the option keep their fingerprints; another
+    /// value is written and read back; 0 is refused by name.
+    #[test]
+    fn policy_steps_per_reward_update_defaults_to_one_and_is_written_only_when_not_one() {
+        let config = AdversarialConfig::for_family(TaskFamily::Locomotion);
+        assert_eq!(config.policy_steps_per_reward_update, 1);
+        let json = serde_json::to_value(&config).unwrap();
+        assert!(
+            json.get("policy_steps_per_reward_update").is_none(),
+            "{json}"
+        );
+        let three = AdversarialConfig {
+            policy_steps_per_reward_update: 3,
+            ..config.clone()
+        };
+        let json = serde_json::to_value(&three).unwrap();
+        assert_eq!(json["policy_steps_per_reward_update"], 3);
+        assert_eq!(
+            serde_json::from_value::<AdversarialConfig>(json).unwrap(),
+            three
+        );
+        let zero = AdversarialConfig {
+            policy_steps_per_reward_update: 0,
+            ..config
+        };
+        let err = zero.validate().unwrap_err().to_string();
+        assert!(err.contains("policy_steps_per_reward_update"), "{err}");
     }
 
     /// Cart-pole-shaped demonstrations (4 observations, 1 action): episodes of 12, 10 and 8
@@ -917,7 +1033,7 @@ mod tests {
         let mut learner = probe_learner([true, false, true], true);
         let before = learner.input_normalizer.clone();
         let batch = batch();
-        let inputs = learner.policy_inputs(&batch);
+        let inputs = learner.policy_inputs(&batch, true);
         assert_eq!(inputs.shape(), (9, 6));
         let mut steps = before;
         steps.update(pairs_matrix(&batch.obs, &batch.acts, 4, 1).as_ref());
@@ -934,7 +1050,7 @@ mod tests {
         assert!((0..7).all(|i| inputs[(i, 5)] == 0.0));
         // Without absorbing states the rows are the steps alone, `[s | a]`.
         let mut off = probe_learner([true, false, true], false);
-        assert_eq!(off.policy_inputs(&batch).shape(), (7, 5));
+        assert_eq!(off.policy_inputs(&batch, true).shape(), (7, 5));
     }
 
     /// The probe pays 1 per step and 3 in the absorbing state, so a terminated episode
@@ -943,7 +1059,7 @@ mod tests {
     fn relabelling_gives_the_steps_rewards_and_the_absorbing_state_value() {
         let mut learner = probe_learner([true, false, true], true);
         let batch = batch();
-        let inputs = learner.policy_inputs(&batch);
+        let inputs = learner.policy_inputs(&batch, true);
         let (rewards, terminal) = learner.relabel(inputs.as_ref(), batch.len());
         assert_eq!(rewards, vec![1.0; 7]);
         assert_eq!(terminal, Some(600.0));
@@ -951,7 +1067,7 @@ mod tests {
         let mut cut = batch.clone();
         cut.boundaries[2] = Boundary::Cut(0);
         cut.boundaries[4] = Boundary::Cut(1);
-        let inputs = learner.policy_inputs(&cut);
+        let inputs = learner.policy_inputs(&cut, true);
         assert_eq!(
             learner.relabel(inputs.as_ref(), cut.len()),
             (vec![1.0; 7], None)
@@ -1325,7 +1441,7 @@ mod tests {
         learner.set_demo_density(density.clone()).unwrap();
         assert!(learner.demo_density().is_some());
         let batch = batch_shaped(od, ad);
-        let inputs = learner.policy_inputs(&batch);
+        let inputs = learner.policy_inputs(&batch, true);
         let stats = learner.update_reward_model(&batch, inputs.as_ref());
         let (mb, updates) = (learner.config.minibatch, learner.config.reward_updates);
         assert_eq!(stats.loss, updates as f64);
