@@ -5,7 +5,9 @@
 //! task and learner; BC takes no environment steps, so it is estimated per run. A learner not
 //! yet measured on a task borrows the per-step cost of the task's other adversarial learners.
 //! Runs written before CPU time was recorded count at their wall time, which undercounts runs
-//! that used more than one thread; the estimate says how many such runs it rests on.
+//! that used more than one thread and overcounts runs that shared a core; so a task and
+//! learner with any CPU-timed run is priced from its CPU-timed runs alone, and the estimate says
+//! how many wall-timed runs it still rests on.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -50,12 +52,38 @@ pub struct CostModel {
     measured: BTreeMap<(String, LearnerName), Measured>,
 }
 
+/// The runs of one task and learner, those with a CPU time apart from those without.
 #[derive(Default, Clone, Copy)]
 struct Measured {
-    cpu_seconds: f64,
+    cpu_timed: Sums,
+    wall_timed: Sums,
+}
+
+#[derive(Default, Clone, Copy, Debug, PartialEq)]
+struct Sums {
+    seconds: f64,
     env_steps: u64,
     runs: usize,
-    wall_only: usize,
+}
+
+impl Measured {
+    /// The runs the estimate rests on: the CPU-timed ones if there are any.
+    fn priced_by(&self) -> &Sums {
+        if self.cpu_timed.runs > 0 {
+            &self.cpu_timed
+        } else {
+            &self.wall_timed
+        }
+    }
+
+    /// How many of [`Measured::priced_by`]'s runs were timed by wall clock only.
+    fn wall_only(&self) -> usize {
+        if self.cpu_timed.runs > 0 {
+            0
+        } else {
+            self.wall_timed.runs
+        }
+    }
 }
 
 /// An estimate of the CPU time of some runs.
@@ -109,10 +137,14 @@ impl CostModel {
                 .measured
                 .entry((run.settings.task.clone(), run.learner))
                 .or_default();
-            m.cpu_seconds += cost.unwrap_or(run.wall_seconds);
-            m.env_steps = m.env_steps.saturating_add(run.env_steps);
-            m.runs += 1;
-            m.wall_only += usize::from(cost.is_none());
+            let sums = if cost.is_some() {
+                &mut m.cpu_timed
+            } else {
+                &mut m.wall_timed
+            };
+            sums.seconds += cost.unwrap_or(run.wall_seconds);
+            sums.env_steps = sums.env_steps.saturating_add(run.env_steps);
+            sums.runs += 1;
         }
         model
     }
@@ -120,24 +152,28 @@ impl CostModel {
     /// Estimated CPU seconds of one run of `learner` on `task` with `budget` steps, if the task
     /// has been measured.
     pub fn run_seconds(&self, task: &str, learner: LearnerName, budget: u64) -> Option<f64> {
-        let own = self.measured.get(&(task.to_owned(), learner));
+        let own = self
+            .measured
+            .get(&(task.to_owned(), learner))
+            .map(Measured::priced_by);
         if !learner.takes_env_steps() {
-            return own.map(|m| m.cpu_seconds / m.runs as f64);
+            return own.map(|m| m.seconds / m.runs as f64);
         }
         let per_step = match own.filter(|m| m.env_steps > 0) {
-            Some(m) => m.cpu_seconds / m.env_steps as f64,
+            Some(m) => m.seconds / m.env_steps as f64,
             None => {
-                let mut others: Vec<(LearnerName, &Measured)> = self
+                let mut others: Vec<(LearnerName, &Sums)> = self
                     .measured
                     .iter()
-                    .filter(|((t, l), m)| t == task && l.takes_env_steps() && m.env_steps > 0)
-                    .map(|((_, l), m)| (*l, m))
+                    .map(|((t, l), m)| (t, *l, m.priced_by()))
+                    .filter(|(t, l, m)| *t == task && l.takes_env_steps() && m.env_steps > 0)
+                    .map(|(_, l, m)| (l, m))
                     .collect();
                 // Summed in the order of the names' spellings, the order plans have always
                 // used, so that an estimate's rounding is the same from version to version.
                 others.sort_by_key(|(l, _)| l.as_str());
                 let (cpu, steps) = others.iter().fold((0.0, 0u64), |(c, s), (_, m)| {
-                    (c + m.cpu_seconds, s + m.env_steps)
+                    (c + m.seconds, s + m.env_steps)
                 });
                 if steps == 0 {
                     return None;
@@ -157,8 +193,8 @@ impl CostModel {
             cpu_seconds: 0.0,
             estimated: 0,
             unknown: 0,
-            measured_runs: self.measured.values().map(|m| m.runs).sum(),
-            wall_only: self.measured.values().map(|m| m.wall_only).sum(),
+            measured_runs: self.measured.values().map(|m| m.priced_by().runs).sum(),
+            wall_only: self.measured.values().map(Measured::wall_only).sum(),
         };
         for (task, learner, budget) in pending {
             match self.run_seconds(task, learner, budget) {
@@ -176,6 +212,61 @@ impl CostModel {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sweep::{RUN_FORMAT, SweepSettings};
+    use envs::Env;
+
+    /// A finished GAIL run on cart-pole of `steps` steps and `wall` seconds, with `cpu` CPU
+    /// seconds if it recorded them.
+    fn gail_run(wall: f64, cpu: Option<f64>, steps: u64) -> RunResult {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        RunResult {
+            format: RUN_FORMAT,
+            expert: String::new(),
+            learner: LearnerName::Gail,
+            seed: 0,
+            settings: SweepSettings::defaults(&spec).unwrap(),
+            final_return: 0.0,
+            final_score: 0.0,
+            env_steps: steps,
+            iterations: 1,
+            wall_seconds: wall,
+            cpu_seconds: cpu,
+            threads: None,
+            time_spent: None,
+            curve: Vec::new(),
+            config: None,
+        }
+    }
+
+    /// A run that shared its core took 100 s of wall time for 10 s of CPU time; once the task
+    /// and learner have one CPU-timed run, the wall-timed ones no longer price it (10 s per
+    /// 1,000 steps, not (10 + 100) / 2,000), and the estimate rests on no wall-timed run.
+    #[test]
+    fn cpu_timed_runs_price_a_learner_without_its_wall_timed_ones() {
+        let wall_only = CostModel::from_runs([gail_run(100.0, None, 1000)]);
+        assert_eq!(
+            wall_only.run_seconds("cartpole", LearnerName::Gail, 1000),
+            Some(100.0)
+        );
+        let estimate = wall_only.estimate([("cartpole", LearnerName::Gail, 1000)]);
+        assert_eq!((estimate.measured_runs, estimate.wall_only), (1, 1));
+
+        let both = CostModel::from_runs([
+            gail_run(100.0, None, 1000),
+            gail_run(100.0, Some(10.0), 1000),
+        ]);
+        assert_eq!(
+            both.run_seconds("cartpole", LearnerName::Gail, 1000),
+            Some(10.0)
+        );
+        // So does a learner that borrows GAIL's cost.
+        assert_eq!(
+            both.run_seconds("cartpole", LearnerName::Ebgail, 2000),
+            Some(20.0)
+        );
+        let estimate = both.estimate([("cartpole", LearnerName::Gail, 1000)]);
+        assert_eq!((estimate.measured_runs, estimate.wall_only), (1, 0));
+    }
 
     #[test]
     fn an_unmeasured_learner_is_priced_at_the_others_summed_in_the_order_of_their_names() {
@@ -190,10 +281,12 @@ mod tests {
             (LearnerName::Bc, 5.0, 0),
         ] {
             let measured = Measured {
-                cpu_seconds,
-                env_steps,
-                runs: 1,
-                wall_only: 0,
+                cpu_timed: Sums {
+                    seconds: cpu_seconds,
+                    env_steps,
+                    runs: 1,
+                },
+                wall_timed: Sums::default(),
             };
             model.measured.insert(("t".into(), learner), measured);
         }
