@@ -11,19 +11,23 @@
 #                                   # update (K=5 by default; gcl.adversarial.
 #                                   # policy_steps_per_reward_update=K), the policy's catch-up
 #                                   # between cost updates that guided cost learning assumes
+#   scripts/gcl-forms.sh lcr        # the sample-based form with Finn et al.'s local-constancy
+#                                   # regulariser of weight W (W=0.1 by default;
+#                                   # gcl.lcr_weight=W)
 #
 # Writes docs/results/experiments/gcl-ant-FORM/. Two processes of one thread each (seeds 0-2
 # and 3-4 go to different run files); resumable: finished runs are skipped. About 15 minutes
 # of one core per run.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-form="${1:?usage: scripts/gcl-forms.sh logistic|one-update|policy-steps}"
+form="${1:?usage: scripts/gcl-forms.sh logistic|one-update|policy-steps|lcr}"
 case "$form" in
   logistic) set_flag="gcl.objective=Logistic" ;;
   one-update) set_flag="gcl.adversarial.reward_updates=1" ;;
   policy-steps) set_flag="gcl.adversarial.policy_steps_per_reward_update=${K:-5}"
     form="policy-steps-${K:-5}" ;;
-  *) echo "unknown form $form: logistic, one-update or policy-steps" >&2; exit 2 ;;
+  lcr) set_flag="gcl.lcr_weight=${W:-0.1}"; form="lcr-${W:-0.1}" ;;
+  *) echo "unknown form $form: logistic, one-update, policy-steps or lcr" >&2; exit 2 ;;
 esac
 # BIN=path uses an already built compare instead of building one.
 source scripts/compare-binary.sh

@@ -80,6 +80,7 @@ fn updates(c: &mut Criterion) {
                                 policy_log_prob: &log_prob,
                                 expert_log_prob: &log_prob,
                                 demo_log_prob: None,
+                                triples: None,
                             }))
                         },
                         BatchSize::SmallInput,

@@ -319,6 +319,7 @@ mod tests {
                 policy_log_prob: &logp,
                 expert_log_prob: &logp,
                 demo_log_prob: None,
+                triples: None,
             });
             assert_eq!(stats.loss.to_bits(), loss.to_bits());
             assert_eq!(stats.expert_score.to_bits(), expert_score.to_bits());
@@ -341,6 +342,7 @@ mod tests {
                 policy_log_prob: &logp,
                 expert_log_prob: &logp,
                 demo_log_prob: None,
+                triples: None,
             });
         }
         let after = d.loss(expert.as_ref(), policy.as_ref());
@@ -453,6 +455,7 @@ mod tests {
                 policy_log_prob: &logp,
                 expert_log_prob: &logp,
                 demo_log_prob: None,
+                triples: None,
             });
             let mut both = expert.clone();
             both.resize_with(128, 3, |i, j| policy[(i - 64, j)]);

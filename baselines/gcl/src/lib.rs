@@ -24,10 +24,23 @@
 //!
 //! The policy maximises `-c` with TRPO through the shared adversarial driver (Finn et al. use
 //! guided policy search; the EB-GAIL paper's comparison trains every learner's policy the same
-//! way), with the entropy weight `adversarial.trpo.entropy_coef` = 0. Finn et al.'s cost
-//! regularisers (lcr, mono) are not used. Their policy is re-optimised between cost updates;
+//! way), with the entropy weight `adversarial.trpo.entropy_coef` = 0. Their policy is
+//! re-optimised between cost updates;
 //! `adversarial.policy_steps_per_reward_update = k` gives ours k TRPO steps per cost update
 //! (default 1, the EB-GAIL paper's alternation).
+//!
+//! ## The local-constancy regulariser
+//! Finn et al. (section 4.2) regularise the cost by how it changes along trajectories. Their
+//! `g_lcr` penalises the cost's second difference along each trajectory, so that it changes at
+//! a locally constant rate; with [`GclConfig::lcr_weight`] = `w > 0` each update adds
+//! ```text
+//! w · mean over runs (c(x_{t+1}) - 2 c(x_t) + c(x_{t-1}))²
+//! ```
+//! over `adversarial.minibatch` runs of three consecutive steps from the policy's batch and as
+//! many from the demonstrations ([`imitation::Triples`]), both sides pooled. Default 0 (off, the
+//! EB-GAIL paper's GCL). Their `g_mono`, which asks the cost to fall along every demonstration,
+//! assumes tasks that approach a goal; the locomotion tasks, whose expert repeats a gait, have
+//! no such progress, so it is not offered.
 //!
 //! ## The logistic form (GAN-GCL)
 //! [`CostObjective::Logistic`] trains the same cost network as GAN-GCL does (Finn, Christiano,
@@ -138,6 +151,10 @@ pub struct GclConfig {
     /// What the cost minimises. Default [`CostObjective::MaxEnt`].
     #[serde(default, skip_serializing_if = "CostObjective::is_max_ent")]
     pub objective: CostObjective,
+    /// Weight of Finn et al.'s local-constancy regulariser (see the crate docs). Default 0,
+    /// off; left out of the serialised config while 0, so that earlier runs stay reusable.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub lcr_weight: f64,
     /// The adversarial loop (minibatch 64 per side, cost updates per iteration, expert
     /// thinning, TRPO settings).
     pub adversarial: AdversarialConfig,
@@ -152,9 +169,14 @@ impl GclConfig {
             reward: RewardForm::Auto,
             demo_density: DemoDensity::BehaviouralCloning,
             objective: CostObjective::MaxEnt,
+            lcr_weight: 0.0,
             adversarial: AdversarialConfig::for_family(family),
         }
     }
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// BC's density ([`DemoDensity::BehaviouralCloning`]) is fitted with BC's defaults, which need
@@ -166,7 +188,8 @@ impl RewardModelConfig for GclConfig {
 
     /// The fields [`CostModel`] uses.
     fn validate_model(&self) -> Result<(), ConfigError> {
-        imitation::check_network(&self.hidden, self.lr)
+        imitation::check_network(&self.hidden, self.lr)?;
+        nn::check::non_negative("lcr_weight", self.lcr_weight)
     }
 
     fn adversarial(&self) -> &AdversarialConfig {
@@ -192,6 +215,9 @@ pub struct CostModel {
     net: MlpTrainer,
     form: RewardMap,
     objective: CostObjective,
+    lcr_weight: f64,
+    /// Runs of three steps per side for the regulariser, 0 when it is off.
+    lcr_runs: usize,
     /// Both sides of the last update, stacked; kept so that same-sized updates do not allocate.
     x: Mat<f32>,
 }
@@ -220,6 +246,12 @@ impl CostModel {
             net: imitation::reward_network(dim, &config.hidden, 1, config.lr, seed)?,
             form: reward,
             objective: config.objective,
+            lcr_weight: config.lcr_weight,
+            lcr_runs: if config.lcr_weight > 0.0 {
+                config.adversarial.minibatch
+            } else {
+                0
+            },
             x: Mat::new(),
         })
     }
@@ -281,10 +313,22 @@ impl RewardModel for CostModel {
     fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
         let (ne, np) = (batch.expert.nrows(), batch.policy.nrows());
         batch.stack_into(&mut self.x);
+        let runs = match batch.triples.filter(|_| self.lcr_weight > 0.0) {
+            Some(t) => {
+                append_rows(&mut self.x, t.expert);
+                append_rows(&mut self.x, t.policy);
+                [t.expert.nrows() / 3, t.policy.nrows() / 3]
+            }
+            None => [0, 0],
+        };
         let out = self.net.forward(self.x.as_ref());
-        let costs: Vec<f32> = (0..ne + np).map(|i| out[(i, 0)]).collect();
-        let (loss, gradient) = self.loss_and_gradient(&costs, batch);
-        let d_c = Mat::from_fn(ne + np, 1, |j, _| gradient[j] as f32);
+        let all: Vec<f32> = (0..out.nrows()).map(|i| out[(i, 0)]).collect();
+        let costs = &all[..ne + np];
+        let (mut loss, mut gradient) = self.loss_and_gradient(costs, batch);
+        let (lcr, lcr_gradient) = lcr_loss(&all[ne + np..], runs, self.lcr_weight);
+        loss += lcr;
+        gradient.extend(lcr_gradient);
+        let d_c = Mat::from_fn(gradient.len(), 1, |j, _| gradient[j] as f32);
         self.net.descend(d_c.as_ref());
         RewardModelStats {
             loss,
@@ -292,6 +336,10 @@ impl RewardModel for CostModel {
             policy_score: mean(&costs[ne..]),
             mean_reward: 0.0,
         }
+    }
+
+    fn triples_per_update(&self) -> usize {
+        self.lcr_runs
     }
 
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
@@ -404,6 +452,44 @@ pub fn logistic_loss(costs: &[f32], log_pi: &[f64], n_expert: usize) -> (f64, Ve
     (loss, gradient)
 }
 
+/// Appends the rows of `rows` to `x` (same width).
+fn append_rows(x: &mut Mat<f32>, rows: MatRef<'_, f32>) {
+    let top = x.nrows();
+    x.resize_with(top + rows.nrows(), x.ncols(), |_, _| 0.0);
+    for j in 0..rows.ncols() {
+        for i in 0..rows.nrows() {
+            x[(top + i, j)] = rows[(i, j)];
+        }
+    }
+}
+
+/// The local-constancy penalty `w · mean_runs (c_next - 2 c_t + c_prev)²` over the costs of
+/// `runs[0] + runs[1]` runs of three (each side laid out as [`imitation::Triples`], the sides
+/// one after the other), and `dL/dc` of every one of those costs. In f64.
+pub fn lcr_loss(costs: &[f32], runs: [usize; 2], weight: f64) -> (f64, Vec<f64>) {
+    let total = runs[0] + runs[1];
+    assert_eq!(costs.len(), 3 * total, "lcr_loss: three costs per run");
+    let mut gradient = vec![0.0; costs.len()];
+    if total == 0 {
+        return (0.0, gradient);
+    }
+    let scale = weight / total as f64;
+    let mut loss = 0.0;
+    let mut side_start = 0;
+    for n in runs {
+        for i in 0..n {
+            let [prev, now, next] = [i, n + i, 2 * n + i].map(|k| side_start + k);
+            let d = f64::from(costs[next]) - 2.0 * f64::from(costs[now]) + f64::from(costs[prev]);
+            loss += scale * d * d;
+            gradient[prev] += 2.0 * scale * d;
+            gradient[now] -= 4.0 * scale * d;
+            gradient[next] += 2.0 * scale * d;
+        }
+        side_start += 3 * n;
+    }
+    (loss, gradient)
+}
+
 /// `log Σ exp(x_i)`, shifted by the maximum so that nothing overflows.
 pub fn log_sum_exp(x: &[f64]) -> f64 {
     let top = x.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -417,7 +503,7 @@ pub fn log_sum_exp(x: &[f64]) -> f64 {
 mod tests {
     use super::*;
     use envs_core::TaskFamily;
-    use imitation::DemoLogProb;
+    use imitation::{DemoLogProb, Triples};
     use nn::Activation;
     use rand::{Rng, SeedableRng};
 
@@ -501,6 +587,7 @@ mod tests {
             policy_log_prob: &log_pi,
             expert_log_prob: &log_pi,
             demo_log_prob: None,
+            triples: None,
         };
         let before = model.loss(&batch);
         for _ in 0..200 {
@@ -515,6 +602,110 @@ mod tests {
         // Chance is 2 ln 2 = 1.386; a separating cost goes well below it.
         assert!(before > 1.0 && after < 0.5 * before, "{before} -> {after}");
         assert!(ce + 1.0 < cp, "expert cost {ce}, policy cost {cp}");
+    }
+
+    #[test]
+    fn the_lcr_penalty_matches_hand_values_and_its_gradient_finite_differences() {
+        // One expert run (0, 1, 3): second difference 1; one policy run (2, 2, 2): 0. With
+        // weight 0.5 over 2 runs: 0.5 * (1 + 0) / 2 = 0.25, gradient 0.5 * (1, -2, 1) on the
+        // expert run and 0 on the policy run.
+        let (loss, g) = lcr_loss(&[0.0, 1.0, 3.0, 2.0, 2.0, 2.0], [1, 1], 0.5);
+        assert!((loss - 0.25).abs() < 1e-12, "{loss}");
+        assert_eq!(g, [0.5, -1.0, 0.5, 0.0, 0.0, 0.0]);
+        // Two expert runs interleaved (prevs, then nows, then nexts), one policy run.
+        let costs = [0.3f32, -0.2, 0.5, 1.1, -0.7, 0.9, 2.0, 0.1, -1.3];
+        let (l0, exact) = lcr_loss(&costs, [2, 1], 0.7);
+        for j in 0..costs.len() {
+            let mut c = costs;
+            c[j] += 1e-3;
+            let numeric = (lcr_loss(&c, [2, 1], 0.7).0 - l0) / 1e-3;
+            assert!(
+                (numeric - exact[j]).abs() < 2e-3,
+                "{j}: {numeric} vs {}",
+                exact[j]
+            );
+        }
+        assert_eq!(lcr_loss(&[], [0, 0], 1.0), (0.0, vec![]));
+    }
+
+    /// With weight 0 the model asks for no runs and ignores any it is given (the same
+    /// parameters bit for bit); with weight 1 it asks for a minibatch of them per side, and
+    /// 200 updates on runs whose costs start curved leave them nearly straight.
+    #[test]
+    fn the_lcr_term_straightens_the_cost_along_runs_and_is_off_at_weight_zero() {
+        let off = GclConfig::for_family(TaskFamily::Basic);
+        let on = GclConfig {
+            lcr_weight: 1.0,
+            ..off.clone()
+        };
+        let (expert, policy) = batches(64, 3, 9);
+        let logp = vec![-1.0f32; 64];
+        // Runs along a parabola through input space: x_t = (t, t^2, 0) / 4 for t = -1, 0, 1.
+        let n = 8;
+        let runs = |shift: f32| {
+            Mat::from_fn(3 * n, 3, move |r, j| {
+                let t = (r / n) as f32 - 1.0 + shift * (r % n) as f32;
+                [t / 4.0, t * t / 4.0, 0.0][j]
+            })
+        };
+        let (expert_runs, policy_runs) = (runs(0.05), runs(-0.05));
+        let batch = |triples| RewardBatch {
+            policy: policy.as_ref(),
+            expert: expert.as_ref(),
+            policy_log_prob: &logp,
+            expert_log_prob: &logp,
+            demo_log_prob: None,
+            triples,
+        };
+        let triples = Some(Triples {
+            policy: policy_runs.as_ref(),
+            expert: expert_runs.as_ref(),
+        });
+        let mut given = CostModel::new(3, &off, RewardMap::BatchShifted, 4);
+        let mut plain = CostModel::new(3, &off, RewardMap::BatchShifted, 4);
+        assert_eq!(given.triples_per_update(), 0);
+        for _ in 0..5 {
+            given.update(&batch(triples));
+            plain.update(&batch(None));
+        }
+        assert_eq!(given.net.net().params(), plain.net.net().params());
+
+        let curvature = |model: &CostModel| {
+            let c = [&expert_runs, &policy_runs]
+                .map(|m| model.cost(m.as_ref()))
+                .concat();
+            lcr_loss(&c, [n, n], 1.0).0
+        };
+        let mut model = CostModel::new(3, &on, RewardMap::BatchShifted, 4);
+        assert_eq!(model.triples_per_update(), 64);
+        let mut unregularised = CostModel::new(3, &off, RewardMap::BatchShifted, 4);
+        for _ in 0..200 {
+            model.update(&batch(triples));
+            unregularised.update(&batch(triples));
+        }
+        let (with, without) = (curvature(&model), curvature(&unregularised));
+        assert!(
+            with < 0.1 * without,
+            "curvature {with} with lcr, {without} without"
+        );
+    }
+
+    #[test]
+    fn lcr_weight_is_left_out_of_a_recorded_config_at_zero_and_must_not_be_negative() {
+        let default = GclConfig::for_family(TaskFamily::Locomotion);
+        let json = serde_json::to_value(&default).unwrap();
+        assert!(json.get("lcr_weight").is_none(), "{json}");
+        let on = GclConfig {
+            lcr_weight: 0.1,
+            ..default.clone()
+        };
+        assert_eq!(serde_json::to_value(&on).unwrap()["lcr_weight"], 0.1);
+        let negative = GclConfig {
+            lcr_weight: -1.0,
+            ..default
+        };
+        let err = negative.validate_model().unwrap_err().to_string();
+        assert!(err.contains("lcr_weight"), "{err}");
     }
 
     #[test]
@@ -543,6 +734,7 @@ mod tests {
             policy_log_prob: &logp,
             expert_log_prob: &logp,
             demo_log_prob: None,
+            triples: None,
         };
         let mut model = CostModel::new(5, &config, RewardMap::BatchShifted, 2);
         let before = model.loss(&batch);
@@ -623,6 +815,7 @@ mod tests {
                 policy: &demo_policy,
                 expert: &demo_expert,
             }),
+            triples: None,
         };
         let expert_weight = |model: &CostModel, demo: bool| {
             let b = batch(demo);
@@ -706,6 +899,7 @@ mod tests {
                 policy: &demo_policy,
                 expert: &demo_expert,
             }),
+            triples: None,
         };
         let mix = |a: f64, b: f64| (0.5 * a.exp() + 0.5 * b.exp()).ln();
         let want = [mix(-2.0, 0.0), mix(0.0, -3.0), mix(-1.0, -1.0)];
@@ -734,6 +928,7 @@ mod tests {
             policy_log_prob: &policy_lp,
             expert_log_prob: &expert_lp,
             demo_log_prob: None,
+            triples: None,
         };
         let costs = [0.4f32, -0.7, 1.1, -0.2, 0.6];
         for objective in [CostObjective::MaxEnt, CostObjective::Logistic] {

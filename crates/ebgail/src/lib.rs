@@ -430,6 +430,7 @@ mod tests {
             policy_log_prob: &lp,
             expert_log_prob: &lp,
             demo_log_prob: None,
+            triples: None,
         })
     }
 

@@ -87,6 +87,14 @@ pub trait RewardModel: Send {
     /// The reward of each normalised row (as [`RewardModel::update`] sees them), as the policy
     /// should maximise it.
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32>;
+
+    /// How many runs of three consecutive steps per side each update wants
+    /// ([`RewardBatch::triples`], for terms on how the reward changes along a trajectory, such
+    /// as GCL's local-constancy regulariser). Default 0: none are drawn, and the driver's
+    /// random draws are those of a model without them.
+    fn triples_per_update(&self) -> usize {
+        0
+    }
 }
 
 /// The two sides of one reward-model update.
@@ -103,6 +111,20 @@ pub struct RewardBatch<'a> {
     /// the demonstrations' density, when the learner was given one
     /// ([`Adversarial::set_demo_density`]; GCL's importance weights).
     pub demo_log_prob: Option<DemoLogProb<'a>>,
+    /// Runs of three consecutive steps of one episode, when the model asks for them
+    /// ([`RewardModel::triples_per_update`]).
+    pub triples: Option<Triples<'a>>,
+}
+
+/// Runs of three consecutive steps `t - 1, t, t + 1` of single episodes, normalised like the
+/// other rows: with `n` runs, rows `i`, `n + i` and `2n + i` of a side are one run's three
+/// pairs. A side whose episodes are all shorter than three steps has no rows.
+#[derive(Clone, Copy)]
+pub struct Triples<'a> {
+    /// From the policy's batch.
+    pub policy: MatRef<'a, f32>,
+    /// From the demonstrations, unthinned (thinning would leave no consecutive steps).
+    pub expert: MatRef<'a, f32>,
 }
 
 /// Each row's log-density under the fixed estimate of the demonstrations' policy.
@@ -344,6 +366,59 @@ pub struct Adversarial<R> {
     /// The statistics of the last reward-model update, reported again by the iterations
     /// that do not update it.
     last_update: RewardModelStats,
+    /// Every demonstration step's raw reward-model row and the steps that can centre a run
+    /// of three, when the model asks for runs ([`RewardModel::triples_per_update`]).
+    expert_steps: Option<ConsecutiveSteps>,
+}
+
+/// Raw reward-model rows of whole episodes, and the rows `t` whose `t - 1` and `t + 1` are
+/// steps of the same episode.
+struct ConsecutiveSteps {
+    raw: Mat<f32>,
+    centres: Vec<usize>,
+}
+
+impl ConsecutiveSteps {
+    fn of(config: &AdversarialConfig, demos: &Demonstrations) -> Self {
+        let (od, ad) = (demos.obs_dim, demos.act_dim);
+        let raw = raw_inputs(config, &demos.obs, &demos.acts, od, ad, 0);
+        let centres = (0..demos.num_episodes())
+            .flat_map(|e| {
+                let steps = demos.episode(e);
+                steps.start + 1..steps.end.saturating_sub(1).max(steps.start + 1)
+            })
+            .collect();
+        Self { raw, centres }
+    }
+}
+
+/// The rows `t` of `batch` whose `t - 1` and `t + 1` are steps of the same episode.
+fn triple_centres(batch: &Rollouts) -> Vec<usize> {
+    let continues = |i: usize| batch.boundaries[i] == Boundary::Continues;
+    (1..batch.len().saturating_sub(1))
+        .filter(|&i| continues(i - 1) && continues(i))
+        .collect()
+}
+
+/// `n` runs of three rows of `rows` centred on rows drawn from `centres` by `rng`, laid out as
+/// [`Triples`] says, into `out`; no rows if there are no centres.
+fn draw_triples(
+    rows: MatRef<'_, f32>,
+    centres: &[usize],
+    n: usize,
+    rng: &mut nn::Rng,
+    out: &mut Mat<f32>,
+) {
+    let n = if centres.is_empty() { 0 } else { n };
+    out.resize_with(3 * n, rows.ncols(), |_, _| 0.0);
+    for r in 0..n {
+        let t = centres[rng.random_range(0..centres.len())];
+        for (k, step) in [t - 1, t, t + 1].into_iter().enumerate() {
+            for j in 0..rows.ncols() {
+                out[(k * n + r, j)] = rows[(step, j)];
+            }
+        }
+    }
 }
 
 impl<R: RewardModel> Adversarial<R> {
@@ -387,6 +462,8 @@ impl<R: RewardModel> Adversarial<R> {
         }
         expert.obs.resize((real + absorbing) * od, 0.0);
         expert.acts.resize((real + absorbing) * ad, 0.0);
+        let expert_steps = (reward_model.triples_per_update() > 0)
+            .then(|| ConsecutiveSteps::of(&config, &ctx.demos));
 
         let make = ctx.make_env.clone();
         let envs = VecEnv::new(
@@ -416,6 +493,7 @@ impl<R: RewardModel> Adversarial<R> {
             time_spent: TimeSpent::default(),
             iterations: 0,
             last_update: RewardModelStats::default(),
+            expert_steps,
         })
     }
 
@@ -552,6 +630,13 @@ impl<R: RewardModel> Adversarial<R> {
         // The same observations under the demonstration density's own statistics.
         let (mut demo_pol_obs, mut demo_exp_obs) = (Mat::<f32>::zeros(mb, od), Mat::zeros(mb, od));
         let mut stats = RewardModelStats::default();
+        let triples = self.reward_model.triples_per_update();
+        let policy_centres = if triples > 0 {
+            triple_centres(batch)
+        } else {
+            Vec::new()
+        };
+        let (mut pol_triples, mut exp_triples) = (Mat::<f32>::new(), Mat::<f32>::new());
         for _ in 0..self.config.reward_updates {
             for r in 0..mb {
                 let i = self.rng.random_range(0..inputs.nrows());
@@ -584,6 +669,19 @@ impl<R: RewardModel> Adversarial<R> {
                     log_prob(&exp_obs, &mut demo_exp_obs, &exp_act),
                 )
             });
+            if let Some(steps) = &self.expert_steps {
+                let rng = &mut self.rng;
+                draw_triples(inputs, &policy_centres, triples, rng, &mut pol_triples);
+                draw_triples(
+                    steps.raw.as_ref(),
+                    &steps.centres,
+                    triples,
+                    rng,
+                    &mut exp_triples,
+                );
+                self.input_normalizer
+                    .normalize(exp_triples.as_mut().subcols_mut(0, normalized));
+            }
             self.agent.obs_normalizer.normalize(pol_obs.as_mut());
             self.agent.obs_normalizer.normalize(exp_obs.as_mut());
             let policy_log_prob = self
@@ -602,6 +700,10 @@ impl<R: RewardModel> Adversarial<R> {
                 demo_log_prob: demo_log_prob
                     .as_ref()
                     .map(|(policy, expert)| DemoLogProb { policy, expert }),
+                triples: self.expert_steps.as_ref().map(|_| Triples {
+                    policy: pol_triples.as_ref(),
+                    expert: exp_triples.as_ref(),
+                }),
             });
         }
         stats
@@ -1025,6 +1127,93 @@ mod tests {
         }
     }
 
+    /// In [`batch`] only row 1 has a step of its own episode on either side (rows 0-2 are one
+    /// episode; 3 and 4 end alone; 5-6 is two steps); the demonstrations of 12, 10 and 8 steps
+    /// centre runs on every step but their first and last.
+    #[test]
+    fn runs_of_three_are_centred_only_inside_episodes() {
+        assert_eq!(triple_centres(&batch()), [1]);
+        let config = AdversarialConfig::for_family(TaskFamily::Basic);
+        let steps = ConsecutiveSteps::of(&config, &demos([true, false, true]));
+        let expected: Vec<usize> = (1..11).chain(13..21).chain(23..29).collect();
+        assert_eq!(steps.centres, expected);
+        assert_eq!(steps.raw.shape(), (30, 5));
+    }
+
+    /// Each run is rows `t - 1, t, t + 1` of one drawn centre, at `i`, `n + i` and `2n + i`;
+    /// with no centre there are no rows.
+    #[test]
+    fn drawn_triples_are_laid_out_run_by_run() {
+        let rows = Mat::from_fn(30, 2, |i, j| (i * 10 + j) as f32);
+        let mut rng = nn::Rng::seed_from_u64(3);
+        let mut out = Mat::new();
+        draw_triples(rows.as_ref(), &[5, 20], 3, &mut rng, &mut out);
+        assert_eq!(out.shape(), (9, 2));
+        for i in 0..3 {
+            let t = out[(3 + i, 0)] as usize / 10;
+            assert!(t == 5 || t == 20, "centre {t}");
+            assert_eq!(row(&out, i), row(&rows, t - 1));
+            assert_eq!(row(&out, 3 + i), row(&rows, t));
+            assert_eq!(row(&out, 6 + i), row(&rows, t + 1));
+        }
+        draw_triples(rows.as_ref(), &[], 3, &mut rng, &mut out);
+        assert_eq!(out.shape(), (0, 2));
+    }
+
+    /// Records the runs of three it is given.
+    struct WantsTriples {
+        seen: Vec<(usize, usize, Vec<f32>)>,
+    }
+
+    impl RewardModel for WantsTriples {
+        fn name(&self) -> &'static str {
+            "wants-triples"
+        }
+        fn update(&mut self, batch: &RewardBatch<'_>) -> RewardModelStats {
+            let t = batch.triples.expect("asked for triples");
+            let first_column = (0..t.expert.nrows()).map(|i| t.expert[(i, 0)]).collect();
+            self.seen
+                .push((t.policy.nrows(), t.expert.nrows(), first_column));
+            RewardModelStats::default()
+        }
+        fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+            vec![1.0; inputs.nrows()]
+        }
+        fn triples_per_update(&self) -> usize {
+            4
+        }
+    }
+
+    /// A model that asks for 4 runs gets 12 rows a side in each of its 10 updates, and each
+    /// expert run is three consecutive demonstration steps: the first observation, `i` at step
+    /// `i` of the demonstrations, is normalised by one affine map, so its three values are
+    /// equally spaced and rising. For a model that does not ask, the driver keeps no
+    /// demonstration steps and draws no runs.
+    #[test]
+    fn a_model_that_asks_for_runs_of_three_gets_consecutive_steps() {
+        let config = AdversarialConfig::for_family(TaskFamily::Basic);
+        let model = WantsTriples { seen: Vec::new() };
+        let mut learner = Adversarial::new(model, config, &context([false; 3])).unwrap();
+        learner.train_iteration().unwrap();
+        let seen = &learner.reward_model.seen;
+        assert_eq!(seen.len(), 10);
+        for (policy_rows, expert_rows, x) in seen {
+            assert_eq!((*policy_rows, *expert_rows), (12, 12));
+            for i in 0..4 {
+                let (a, b, c) = (x[i], x[4 + i], x[8 + i]);
+                assert!(b > a && ((c - b) - (b - a)).abs() < 1e-4, "{a} {b} {c}");
+            }
+        }
+        assert!(learner.expert_steps.is_some());
+        let plain = Adversarial::new(
+            Counting { updates: 0 },
+            AdversarialConfig::for_family(TaskFamily::Basic),
+            &context([false; 3]),
+        )
+        .unwrap();
+        assert!(plain.expert_steps.is_none());
+    }
+
     /// Each terminated episode adds one absorbing row after the steps: indicator exactly 1
     /// (never normalised), `s` and `a` the raw zeros normalised like any row; the running
     /// statistics take in the 7 real steps only.
@@ -1283,6 +1472,7 @@ mod tests {
             policy_log_prob: &[0.0; 3],
             expert_log_prob: &[0.0; 2],
             demo_log_prob: None,
+            triples: None,
         };
         let stacked = batch.stacked();
         assert_eq!(stacked.shape(), (5, 3));
