@@ -1243,10 +1243,17 @@ fn read_run(
     let Ok(run) = RunResult::from_json(&bytes) else {
         return OnDisk::Stale(Stale::Unreadable);
     };
+    // BC takes no environment steps, so its runs are the same under any budget.
+    let budget = if run.learner.takes_env_steps() {
+        run.settings.budget
+    } else {
+        settings.budget
+    };
     let shaped_alike = SweepSettings {
         learners: settings.learners.clone(),
         seeds: settings.seeds,
         overrides: settings.overrides.clone(),
+        budget,
         ..run.settings.clone()
     } == *settings;
     let stale = if run.format != RUN_FORMAT {
@@ -1586,6 +1593,13 @@ mod tests {
         };
         write(&other_budget).unwrap();
         assert_eq!(verdict(&config(1e-3), "e1"), "OtherSettings");
+        // BC's runs take no environment steps: another budget leaves them reusable.
+        write(&RunResult {
+            learner: LearnerName::Bc,
+            ..other_budget.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
         let with_flag = RunResult {
             settings: SweepSettings {
                 overrides: vec!["gcl.lr=0.001".into()],
