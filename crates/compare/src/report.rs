@@ -126,7 +126,13 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
                 metas.entry(task.clone()).or_insert((meta, id))
             }
         };
-        let first = runs.values().next().expect("a cell has a run");
+        // The comparison's settings are those of a learner that takes environment steps where
+        // there is one: BC's runs are the same under any budget (see `read_run`).
+        let first = runs
+            .values()
+            .find(|f| f.run.learner.takes_env_steps())
+            .or_else(|| runs.values().next())
+            .expect("a cell has a run");
         for found in runs.values() {
             check_scored_against(found, expert_id, experts_dir)?;
             check_shaped_alike(first, found)?;
@@ -247,10 +253,15 @@ fn check_scored_against(found: &Found, expert_id: &str, experts_dir: &Path) -> R
     Ok(())
 }
 
-/// Every run of a comparison must share the settings that shape a run.
+/// Every run of a comparison must share the settings that shape a run; BC's runs, which take
+/// no environment steps, may have any budget.
 fn check_shaped_alike(first: &Found, other: &Found) -> Result<()> {
-    let shape = |s: &SweepSettings| (s.budget, s.eval_every, s.curve_episodes, s.warm_start);
-    if shape(&first.run.settings) != shape(&other.run.settings) {
+    let schedule = |s: &SweepSettings| (s.eval_every, s.curve_episodes, s.warm_start);
+    let (a, b) = (&first.run, &other.run);
+    let budgets_differ = a.learner.takes_env_steps()
+        && b.learner.takes_env_steps()
+        && a.settings.budget != b.settings.budget;
+    if budgets_differ || schedule(&a.settings) != schedule(&b.settings) {
         bail!(
             "{} and {} are runs of one comparison with different budgets, warm starts or \
              evaluation schedules; a comparison needs them alike",

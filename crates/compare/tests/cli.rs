@@ -599,6 +599,63 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
     );
 }
 
+/// BC takes no environment steps, so a sweep under another budget reuses its runs and reruns
+/// only the others, and the report takes the comparison's budget from those; two runs of a
+/// learner that does take steps under different budgets are still refused.
+#[test]
+fn bc_runs_are_kept_under_another_budget_and_the_others_are_not() {
+    let out = scratch("bc-budget");
+    let flags = |budget: u32| {
+        format!("--task cartpole --trajectories 1 --learners bc,gail --seeds 1 --budget {budget}")
+    };
+    let first = compare(&args_into(&flags(5000), &out));
+    assert!(first.status.success(), "{}", text(&first));
+    let again = compare(&args_into(&flags(6000), &out));
+    let log = text(&again);
+    assert!(again.status.success(), "{log}");
+    assert!(log.contains("1 finished, 1 to run"), "{log}");
+    let runs = out.join("trajectories-1/runs");
+    assert_eq!(
+        json(&runs.join("bc-seed0.json"))["settings"]["budget"],
+        5000
+    );
+    assert_eq!(
+        json(&runs.join("gail-seed0.json"))["settings"]["budget"],
+        6000
+    );
+    let merged = out.join("merged");
+    let report = compare(&[
+        "report",
+        out.to_str().unwrap(),
+        "--to",
+        merged.to_str().unwrap(),
+    ]);
+    assert!(report.status.success(), "{}", text(&report));
+    assert_eq!(
+        json(&merged.join("trajectories-1/summary.json"))["budget"],
+        6000
+    );
+
+    let mut other = json(&runs.join("gail-seed0.json"));
+    other["seed"] = serde_json::json!(1);
+    other["settings"]["budget"] = serde_json::json!(5000);
+    other["settings"]["seeds"] = serde_json::json!(2);
+    std::fs::write(
+        runs.join("gail-seed1.json"),
+        serde_json::to_vec(&other).unwrap(),
+    )
+    .unwrap();
+    let refused = compare(&[
+        "report",
+        out.to_str().unwrap(),
+        "--to",
+        merged.to_str().unwrap(),
+    ]);
+    let log = text(&refused);
+    assert!(!refused.status.success(), "{log}");
+    assert!(log.contains("different budgets"), "{log}");
+}
+
 /// A run file is reused and reported only with the fingerprint of the expert it was scored
 /// against, in this version's format; `compare migrate` brings an old file whose score checks
 /// out back, and a sweep says what it will replace before it runs.
