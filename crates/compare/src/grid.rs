@@ -235,10 +235,17 @@ pub fn markdown_table(g: &GridSummary) -> String {
             let cells: Vec<String> = names
                 .iter()
                 .map(|&n| match s.learners.iter().find(|l| l.name == n) {
-                    Some(l) => match l.iqm {
-                        Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
-                        None => format!("{:.2}", l.mean),
-                    },
+                    Some(l) => {
+                        let score = match l.iqm {
+                            Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
+                            None => format!("{:.2}", l.mean),
+                        };
+                        // A learner still short of the comparison's seeds says so.
+                        match l.scores.len() {
+                            n if n < seeds => format!("{score} ({n} of {seeds} seeds)"),
+                            _ => score,
+                        }
+                    }
                     None => "-".to_owned(),
                 })
                 .collect();

@@ -582,6 +582,16 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
         "{}",
         text(&gap)
     );
+    // And the table says that BC is short of the comparison's seeds there.
+    let table = std::fs::read_to_string(merged.join("table.md")).unwrap();
+    let row = table
+        .lines()
+        .find(|l| l.starts_with("| `cartpole` | 4 |"))
+        .unwrap();
+    assert!(
+        row.contains("(1 of 2 seeds)") && row.matches("seeds)").count() == 1,
+        "{table}"
+    );
 
     // The same run with another result: refused, naming both files.
     let dup = b.join("trajectories-1/runs/gail-seed0.json");

@@ -39,7 +39,15 @@ pub type Ant = Locomotion<AntTask>;
 
 impl Task for AntTask {
     const NAME: &'static str = "ant";
-    const PROTOCOL: envs_core::TaskProtocol = crate::task::locomotion(1500.0);
+    // 10M steps, not the other locomotion tasks' 5M: at 5M GAIL's and EB-GAIL's curves were
+    // still rising steeply (+0.38 and +0.29 over the last 1M); from scratch both stay near the
+    // random policy until about 3M steps and flatten from about 7M (`docs/lab-notes.md`, the
+    // 10M-step runs of `scripts/ant-budget.sh`). A protocol setting, not the dynamics: the task
+    // and its expert are unchanged.
+    const PROTOCOL: envs_core::TaskProtocol = envs_core::TaskProtocol {
+        budget: 10_000_000,
+        ..crate::task::locomotion(1500.0)
+    };
     const OBS_DIM: usize = 27;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration {
