@@ -16,8 +16,8 @@
 #                                   # gcl.lcr_weight=W)
 #
 # Writes docs/results/experiments/gcl-ant-FORM/. Two processes of one thread each (seeds 0-2
-# and 3-4 go to different run files); resumable: finished runs are skipped. About 15 minutes
-# of one core per run.
+# and 3-4 go to different run files); resumable: finished runs are skipped. At Ant's 10M-step
+# budget about 30 minutes of one core per run (GCL seed 0 at the defaults: 1,754 CPU seconds).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 form="${1:?usage: scripts/gcl-forms.sh logistic|one-update|policy-steps|lcr}"
