@@ -385,7 +385,7 @@ impl ConsecutiveSteps {
         let centres = (0..demos.num_episodes())
             .flat_map(|e| {
                 let steps = demos.episode(e);
-                steps.start + 1..steps.end.saturating_sub(1).max(steps.start + 1)
+                steps.start + 1..steps.end.saturating_sub(1)
             })
             .collect();
         Self { raw, centres }
@@ -631,10 +631,10 @@ impl<R: RewardModel> Adversarial<R> {
         let (mut demo_pol_obs, mut demo_exp_obs) = (Mat::<f32>::zeros(mb, od), Mat::zeros(mb, od));
         let mut stats = RewardModelStats::default();
         let triples = self.reward_model.triples_per_update();
-        let policy_centres = if triples > 0 {
-            triple_centres(batch)
-        } else {
-            Vec::new()
+        // `expert_steps` is kept exactly when the model asks for runs.
+        let policy_centres = match &self.expert_steps {
+            Some(_) => triple_centres(batch),
+            None => Vec::new(),
         };
         let (mut pol_triples, mut exp_triples) = (Mat::<f32>::new(), Mat::<f32>::new());
         for _ in 0..self.config.reward_updates {
