@@ -130,7 +130,7 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
         // there is one: BC's runs are the same under any budget (see `read_run`).
         let first = runs
             .values()
-            .find(|f| f.run.learner.takes_env_steps())
+            .find(|f| f.run.shaping_budget().is_some())
             .or_else(|| runs.values().next())
             .expect("a cell has a run");
         for found in runs.values() {
@@ -258,9 +258,10 @@ fn check_scored_against(found: &Found, expert_id: &str, experts_dir: &Path) -> R
 fn check_shaped_alike(first: &Found, other: &Found) -> Result<()> {
     let schedule = |s: &SweepSettings| (s.eval_every, s.curve_episodes, s.warm_start);
     let (a, b) = (&first.run, &other.run);
-    let budgets_differ = a.learner.takes_env_steps()
-        && b.learner.takes_env_steps()
-        && a.settings.budget != b.settings.budget;
+    let budgets_differ = match (a.shaping_budget(), b.shaping_budget()) {
+        (Some(x), Some(y)) => x != y,
+        _ => false,
+    };
     if budgets_differ || schedule(&a.settings) != schedule(&b.settings) {
         bail!(
             "{} and {} are runs of one comparison with different budgets, warm starts or \

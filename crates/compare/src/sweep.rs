@@ -161,6 +161,14 @@ const MAX_MAGNITUDE: f64 = 1e100;
 const MAX_STEPS: u64 = 1 << 53;
 
 impl RunResult {
+    /// The budget that shaped this run: none for BC, which takes no environment steps, so that
+    /// its runs are the same under any budget.
+    pub fn shaping_budget(&self) -> Option<u64> {
+        self.learner
+            .takes_env_steps()
+            .then_some(self.settings.budget)
+    }
+
     /// Parses a run file's bytes and checks what they hold: a sweep resuming, `compare report`,
     /// `compare migrate` and the cost estimate all read run files through it.
     ///
@@ -1243,17 +1251,11 @@ fn read_run(
     let Ok(run) = RunResult::from_json(&bytes) else {
         return OnDisk::Stale(Stale::Unreadable);
     };
-    // BC takes no environment steps, so its runs are the same under any budget.
-    let budget = if run.learner.takes_env_steps() {
-        run.settings.budget
-    } else {
-        settings.budget
-    };
     let shaped_alike = SweepSettings {
         learners: settings.learners.clone(),
         seeds: settings.seeds,
         overrides: settings.overrides.clone(),
-        budget,
+        budget: run.shaping_budget().unwrap_or(settings.budget),
         ..run.settings.clone()
     } == *settings;
     let stale = if run.format != RUN_FORMAT {
