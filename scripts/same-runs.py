@@ -3,10 +3,10 @@
 TASK/trajectories-N folders, as `compare --out` writes them) against the file of the same path
 under COMMITTED, field by field, leaving out what depends on the machine's load (wall and CPU
 seconds, the cost split). Prints one line per differing file and a count; exits 1 if any
-differs or has no counterpart. The thread count a run records is left out too: results do
-not depend on it (runs written before it was recorded lack the field), and so is the seed
-count of the sweep that made a run (`settings.seeds`), which a run's numbers do not depend on
-either: seed 3 of a 5-seed sweep is seed 3 of a 10-seed one.
+differs or has no counterpart. The thread count and the physics build a run records are left
+out too: results do not depend on them (runs written before they were recorded lack the
+fields), and so is the seed count of the sweep that made a run (`settings.seeds`), which a
+run's numbers do not depend on either: seed 3 of a 5-seed sweep is seed 3 of a 10-seed one.
 
     scripts/same-runs.py /tmp/rerun/cartpole docs/results/figure2/cartpole
 """
@@ -14,8 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-# Measured times and the thread count: the only fields a rerun may change.
-TIMING = {"wall_seconds", "cpu_seconds", "cost", "time_spent", "threads"}
+# Measured times, the thread count and the physics build: the only fields a rerun may change.
+TIMING = {"wall_seconds", "cpu_seconds", "cost", "time_spent", "threads", "physics_build"}
 
 
 def main(rerun: Path, committed: Path) -> int:

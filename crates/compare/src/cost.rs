@@ -7,7 +7,9 @@
 //! Runs written before CPU time was recorded count at their wall time, which undercounts runs
 //! that used more than one thread and overcounts runs that shared a core; so a task and
 //! learner with any CPU-timed run is priced from its CPU-timed runs alone, and the estimate says
-//! how many wall-timed runs it still rests on.
+//! how many wall-timed runs it still rests on. Likewise a faster build of the same physics
+//! ([`envs::PHYSICS_BUILD`]) makes the earlier runs overcount: a task and learner with any
+//! CPU-timed run on the current build is priced from those runs alone.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -52,9 +54,11 @@ pub struct CostModel {
     measured: BTreeMap<(String, LearnerName), Measured>,
 }
 
-/// The runs of one task and learner, those with a CPU time apart from those without.
+/// The runs of one task and learner, those with a CPU time apart from those without, and of
+/// the CPU-timed ones those stepped by the current build of the physics.
 #[derive(Default, Clone, Copy)]
 struct Measured {
+    current_build: Sums,
     cpu_timed: Sums,
     wall_timed: Sums,
 }
@@ -66,10 +70,21 @@ struct Sums {
     runs: usize,
 }
 
+impl Sums {
+    fn add(&mut self, seconds: f64, env_steps: u64) {
+        self.seconds += seconds;
+        self.env_steps = self.env_steps.saturating_add(env_steps);
+        self.runs += 1;
+    }
+}
+
 impl Measured {
-    /// The runs the estimate rests on: the CPU-timed ones if there are any.
+    /// The runs the estimate rests on: the CPU-timed runs of the current physics build if there
+    /// are any, else the CPU-timed ones if there are any.
     fn priced_by(&self) -> &Sums {
-        if self.cpu_timed.runs > 0 {
+        if self.current_build.runs > 0 {
+            &self.current_build
+        } else if self.cpu_timed.runs > 0 {
             &self.cpu_timed
         } else {
             &self.wall_timed
@@ -137,14 +152,16 @@ impl CostModel {
                 .measured
                 .entry((run.settings.task.clone(), run.learner))
                 .or_default();
-            let sums = if cost.is_some() {
-                &mut m.cpu_timed
+            let seconds = cost.unwrap_or(run.wall_seconds);
+            let on_current_build = run.physics_build == Some(envs::PHYSICS_BUILD);
+            if cost.is_some() && on_current_build {
+                m.current_build.add(seconds, run.env_steps);
+            }
+            if cost.is_some() {
+                m.cpu_timed.add(seconds, run.env_steps);
             } else {
-                &mut m.wall_timed
-            };
-            sums.seconds += cost.unwrap_or(run.wall_seconds);
-            sums.env_steps = sums.env_steps.saturating_add(run.env_steps);
-            sums.runs += 1;
+                m.wall_timed.add(seconds, run.env_steps);
+            }
         }
         model
     }
@@ -232,6 +249,7 @@ mod tests {
             wall_seconds: wall,
             cpu_seconds: cpu,
             threads: None,
+            physics_build: None,
             time_spent: None,
             curve: Vec::new(),
             config: None,
@@ -268,6 +286,36 @@ mod tests {
         assert_eq!((estimate.measured_runs, estimate.wall_only), (1, 0));
     }
 
+    /// Runs on an earlier build of the physics took 30 s per 1,000 steps, one on the current
+    /// build 20 s: once there is one, the earlier ones no longer price the task and learner,
+    /// and a wall-timed run on the current build does not count as one.
+    #[test]
+    fn runs_of_the_current_physics_build_price_a_learner_without_the_earlier_ones() {
+        let on = |build: Option<u32>, wall: f64, cpu: Option<f64>| RunResult {
+            physics_build: build,
+            ..gail_run(wall, cpu, 1000)
+        };
+        let earlier = [
+            on(None, 30.0, Some(30.0)),
+            on(Some(envs::PHYSICS_BUILD - 1), 30.0, Some(30.0)),
+            on(Some(envs::PHYSICS_BUILD), 50.0, None),
+        ];
+        let model = CostModel::from_runs(earlier.clone());
+        assert_eq!(
+            model.run_seconds("cartpole", LearnerName::Gail, 1000),
+            Some(30.0)
+        );
+        let mut runs = earlier.to_vec();
+        runs.push(on(Some(envs::PHYSICS_BUILD), 25.0, Some(20.0)));
+        let model = CostModel::from_runs(runs);
+        assert_eq!(
+            model.run_seconds("cartpole", LearnerName::Gail, 2000),
+            Some(40.0)
+        );
+        let estimate = model.estimate([("cartpole", LearnerName::Gail, 1000)]);
+        assert_eq!((estimate.measured_runs, estimate.wall_only), (1, 0));
+    }
+
     #[test]
     fn an_unmeasured_learner_is_priced_at_the_others_summed_in_the_order_of_their_names() {
         let mut model = CostModel::default();
@@ -281,6 +329,7 @@ mod tests {
             (LearnerName::Bc, 5.0, 0),
         ] {
             let measured = Measured {
+                current_build: Sums::default(),
                 cpu_timed: Sums {
                     seconds: cpu_seconds,
                     env_steps,

@@ -129,6 +129,10 @@ pub struct RunResult {
     /// Threads of the run's pool (results do not depend on it; costs do).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub threads: Option<usize>,
+    /// The build of the physics that stepped it ([`envs::PHYSICS_BUILD`]; results do not depend
+    /// on it, costs do). Runs written before it was recorded have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics_build: Option<u32>,
     /// Wall seconds by part: the learner's own split of training (for learners that measure
     /// it) and the evaluations (learning-curve points and the final 50 episodes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -1109,6 +1113,7 @@ fn train_and_score(
         wall_seconds: started.elapsed().as_secs_f64(),
         cpu_seconds: Some(process_cpu_seconds() - cpu_started),
         threads: Some(rayon::current_num_threads()),
+        physics_build: Some(envs::PHYSICS_BUILD),
         time_spent: Some(RunTime {
             training: learner.time_spent().unwrap_or_default(),
             evaluation,
@@ -1458,6 +1463,7 @@ mod tests {
             wall_seconds: cpu,
             cpu_seconds: Some(cpu),
             threads: None,
+            physics_build: None,
             time_spent: None,
             curve: Vec::new(),
             config: None,
@@ -1567,6 +1573,7 @@ mod tests {
             wall_seconds: 0.1,
             cpu_seconds: None,
             threads: None,
+            physics_build: None,
             time_spent: None,
             curve: Vec::new(),
             config: Some(config(1e-3)),

@@ -21,6 +21,13 @@ pub use envs_core::{
     Sampling, StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, derive_seed,
 };
 
+/// Which build of the physics steps the tasks: it changes when stepping gets faster or slower
+/// while the dynamics stay the same to the bit (those are pinned by `tests/fingerprints.rs`), so
+/// that the cost of a run can be told from the cost of runs on another build. 1: rapier 0.36.1
+/// from crates.io; 2: `vendor/rapier3d`, the mass matrix on each link's non-zero columns
+/// (`vendor/rapier3d/PATCHED.md`).
+pub const PHYSICS_BUILD: u32 = 2;
+
 /// Every registered task name: the five basic tasks, then the seven locomotion tasks.
 pub fn task_names() -> Vec<&'static str> {
     envs_classic::TASK_NAMES
