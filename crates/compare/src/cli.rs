@@ -38,8 +38,9 @@ struct SweepArgs {
     /// the humanoids; with `--task all`, the protocol's 1,4,7,10 / 4,11,18,25 / 80,160,240).
     #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
     trajectories: Option<Vec<usize>>,
-    /// Environment steps per learner run, the same for every learner (default: 300,000 basic,
-    /// 1,000,000 cart-pole swing-up, 3,000,000 acrobot, 5,000,000 locomotion).
+    /// Environment steps per learner run, the same for every learner (default: each task's
+    /// protocol, listed by `compare tasks`: 300,000 basic, 1,000,000 cart-pole swing-up, 3,000,000 acrobot,
+    /// 5,000,000 locomotion, 10,000,000 Ant).
     #[arg(long)]
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     budget: Option<u64>,
@@ -112,7 +113,8 @@ enum Command {
         #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
     },
-    /// List every task with its dimensions, horizon and control step.
+    /// List every task with its dimensions, horizon and control step, and its protocol: the
+    /// budget of a run and the dataset sizes of Figure 2.
     Tasks,
     /// Mean return of the uniform-random policy (the 0 of the scaled score).
     Random {
@@ -206,20 +208,28 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
     match command {
         Command::Tasks => {
             println!(
-                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
-                "task", "family", "obs", "act", "horizon", "dt (s)"
+                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11}  trajectories",
+                "task", "family", "obs", "act", "horizon", "dt (s)", "budget"
             );
             for name in envs::task_names() {
                 let env = envs::make(name)?;
                 let s = env.spec();
+                let protocol = envs::protocol(name)?;
+                let sizes: Vec<String> = protocol
+                    .dataset_sizes
+                    .iter()
+                    .map(usize::to_string)
+                    .collect();
                 println!(
-                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8}",
+                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11}  {}",
                     s.name,
                     format!("{:?}", s.family),
                     s.obs_dim,
                     s.act_dim,
                     s.horizon,
-                    s.control_dt
+                    s.control_dt,
+                    protocol.budget,
+                    sizes.join(",")
                 );
             }
         }

@@ -803,3 +803,23 @@ fn costs_from_other_results_estimate_a_grid_with_no_finished_runs() {
     assert!(!plan.contains("not yet measured"), "{plan}");
     assert!(plan.contains("estimated"), "{plan}");
 }
+
+/// `compare tasks` lists each task's protocol beside its dimensions: Ant's 10M-step budget
+/// (raised from the locomotion tasks' 5M) and the humanoids' dataset sizes.
+#[test]
+fn tasks_lists_each_protocols_budget_and_dataset_sizes() {
+    let o = compare(&["tasks"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let stdout = String::from_utf8_lossy(&o.stdout).into_owned();
+    let row = |task: &str| -> Vec<String> {
+        let line = stdout
+            .lines()
+            .find(|l| l.split_whitespace().next() == Some(task))
+            .unwrap_or_else(|| panic!("no row for {task} in:\n{stdout}"));
+        line.split_whitespace().map(str::to_owned).collect()
+    };
+    assert_eq!(row("ant")[6..], ["10000000", "4,11,18,25"]);
+    assert_eq!(row("hopper")[6..], ["5000000", "4,11,18,25"]);
+    assert_eq!(row("humanoid")[6..], ["5000000", "80,160,240"]);
+    assert_eq!(row("cartpole")[6..], ["300000", "1,4,7,10"]);
+}
