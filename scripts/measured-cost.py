@@ -1,16 +1,35 @@
 #!/usr/bin/env python3
 """The compute a results directory's finished runs took, per task and dataset size.
 
-    scripts/measured-cost.py docs/results/figure2 [--since EPOCH_SECONDS]
+    scripts/measured-cost.py docs/results/figure2 [--since EPOCH_SECONDS] [--blocks]
 
 Sums each run file's `cpu_seconds` (CPU time of all threads, recorded since session 7) and
 `wall_seconds`; runs written before CPU time was recorded are counted separately, by wall time.
-With --since, only run files modified after that time count (one session's block).
+With --since, only run files modified after that time count (one session's runs; a fresh
+clone gives every file the clone's time, so this works only in the tree that ran them).
+With --blocks, the rows are the blocks of `scripts/figure2.sh` (1: Walker, Half-Cheetah and
+Swimmer at 25 trajectories, the humanoids at 80; 2: the basic tasks at 1, 4, 7, 10; 3: Hopper
+and Ant at 4, 11, 18, 25) and the rest of the grid, from each run file's own task and size.
 """
 import json
 import os
 import sys
 from collections import defaultdict
+
+BASIC = {"cartpole", "cartpole-swingup", "mountain-car", "acrobot", "double-pendulum"}
+BLOCK_1 = {("walker", 25), ("half-cheetah", 25), ("swimmer", 25),
+           ("simple-humanoid", 80), ("humanoid", 80)}
+
+
+def block(task: str, trajectories: int) -> str:
+    """The block of `scripts/figure2.sh` that a run of this task and dataset size belongs to."""
+    if (task, trajectories) in BLOCK_1:
+        return "1"
+    if task in BASIC and trajectories in (1, 4, 7, 10):
+        return "2"
+    if task in ("hopper", "ant") and trajectories in (4, 11, 18, 25):
+        return "3"
+    return "rest of the grid"
 
 
 def main() -> None:
@@ -20,6 +39,9 @@ def main() -> None:
         i = args.index("--since")
         since = float(args[i + 1])
         del args[i : i + 2]
+    by_block = "--blocks" in args
+    if by_block:
+        args.remove("--blocks")
     if len(args) != 1:
         sys.exit(__doc__)
     rows = defaultdict(lambda: [0, 0.0, 0.0, 0, 0.0])  # runs, cpu s, wall s, old runs, old wall s
@@ -31,8 +53,8 @@ def main() -> None:
             if not name.endswith(".json") or os.path.getmtime(path) < since:
                 continue
             run = json.load(open(path))
-            key = (run["settings"]["task"], run["settings"]["trajectories"])
-            row = rows[key]
+            task, n = run["settings"]["task"], run["settings"]["trajectories"]
+            row = rows[(block(task, n),) if by_block else (f"`{task}`", n)]
             if run.get("cpu_seconds") is not None:
                 row[0] += 1
                 row[1] += run["cpu_seconds"]
@@ -40,13 +62,16 @@ def main() -> None:
             else:
                 row[3] += 1
                 row[4] += run["wall_seconds"]
-    print("| task | trajectories | runs with CPU time | CPU-hours | wall-hours | older runs (wall-hours) |")
-    print("|---|---|---|---|---|---|")
+    head = "| block |" if by_block else "| task | trajectories |"
+    print(f"{head} runs with CPU time | CPU-hours | wall-hours | older runs (wall-hours) |")
+    print("|---" * (head.count("|") - 1) + "|---|---|---|---|")
     total = [0, 0.0, 0.0, 0, 0.0]
-    for (task, n), row in sorted(rows.items()):
-        print(f"| `{task}` | {n} | {row[0]} | {row[1] / 3600:.2f} | {row[2] / 3600:.2f} | {row[3]} ({row[4] / 3600:.2f}) |")
+    for key, row in sorted(rows.items()):
+        cells = " | ".join(str(k) for k in key)
+        print(f"| {cells} | {row[0]} | {row[1] / 3600:.2f} | {row[2] / 3600:.2f} | {row[3]} ({row[4] / 3600:.2f}) |")
         total = [a + b for a, b in zip(total, row)]
-    print(f"| all | | {total[0]} | {total[1] / 3600:.2f} | {total[2] / 3600:.2f} | {total[3]} ({total[4] / 3600:.2f}) |")
+    blank = " |" * (len(key) - 1) if rows else ""
+    print(f"| all |{blank} {total[0]} | {total[1] / 3600:.2f} | {total[2] / 3600:.2f} | {total[3]} ({total[4] / 3600:.2f}) |")
 
 
 if __name__ == "__main__":

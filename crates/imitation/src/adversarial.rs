@@ -48,6 +48,11 @@
 //!   log-densities, which only GCL's importance weights use, are those of the zero state and
 //!   action: the absorbing state is a point with no density of its own, and this keeps every
 //!   row on one code path.
+//! - Minibatches draw each side's rows uniformly by default, so an absorbing row weighs one
+//!   step. On a batch that seldom terminates (one absorbing row among 5,000) few minibatches
+//!   hold it, and the absorbing state's reward stays where the untrained network put it, while
+//!   the bootstrap below multiplies it by `1 / (1 - gamma)`. [`AbsorbingWeight::Tail`] weighs
+//!   each absorbing row as that many steps instead (`docs/defaults.md` measures both).
 //! - A terminated step bootstraps from the absorbing state's value `r_abs / (1 - gamma)`
 //!   ([`absorbing_state_value`]), `r_abs` being the reward of the absorbing pair, relabelled
 //!   with the batch, instead of from 0. The tail is infinite, not cut at the task's horizon,
@@ -189,6 +194,11 @@ pub struct AdversarialConfig {
     /// recorded with earlier runs read back equal and those runs stay reusable.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub absorbing: bool,
+    /// How often the reward model's minibatches draw absorbing rows (with `absorbing` on).
+    /// Default [`AbsorbingWeight::OneStep`]. Left out of the serialised config while default,
+    /// as `absorbing` is.
+    #[serde(default, skip_serializing_if = "AbsorbingWeight::is_one_step")]
+    pub absorbing_weight: AbsorbingWeight,
     /// Policy steps per reward-model update (see the module docs). Default 1: the paper's
     /// Algorithm 1 alternates one of each. Left out of the serialised config while 1, as
     /// `absorbing` is.
@@ -200,6 +210,53 @@ pub struct AdversarialConfig {
 
 fn one() -> usize {
     1
+}
+
+/// What one absorbing row weighs against one real step when the reward model's minibatches
+/// are drawn ([`AdversarialConfig::absorbing_weight`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum AbsorbingWeight {
+    /// The same as a step: minibatches draw uniformly over a side's rows, as DAC's replay
+    /// buffer holds one absorbing transition per terminal one. On a batch whose episodes seldom
+    /// terminate, few minibatches hold the absorbing row at all.
+    #[default]
+    OneStep,
+    /// As many steps as the policy step counts the absorbing state for: `1 / (1 - gamma)` (200
+    /// at the default gamma), the discounted length of the infinite tail it is valued as.
+    /// On the expert side divided by `expert_thinning`, since each kept expert step stands for
+    /// that many. The reward model then sees each side's absorbing state as often as the
+    /// side's discounted occupancy holds it.
+    Tail,
+}
+
+impl AbsorbingWeight {
+    fn is_one_step(&self) -> bool {
+        *self == AbsorbingWeight::OneStep
+    }
+}
+
+/// Draws reward-model rows from one side's rows: `real` real ones, then `absorbing` absorbing
+/// ones that each weigh `weight` real ones.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RowSampler {
+    real: usize,
+    absorbing: usize,
+    weight: f64,
+}
+
+impl RowSampler {
+    fn draw(&self, rng: &mut nn::Rng) -> usize {
+        if self.weight == 1.0 || self.absorbing == 0 || self.real == 0 {
+            // Uniform over the rows, one draw: the stream every earlier run was made with.
+            return rng.random_range(0..self.real + self.absorbing);
+        }
+        let tail = self.weight * self.absorbing as f64;
+        if rng.random::<f64>() * (self.real as f64 + tail) < tail {
+            self.real + rng.random_range(0..self.absorbing)
+        } else {
+            rng.random_range(0..self.real)
+        }
+    }
 }
 
 fn is_one(k: &usize) -> bool {
@@ -226,6 +283,7 @@ impl AdversarialConfig {
             reward_updates: 10,
             input_normalization: InputNormalization::Running,
             absorbing: false,
+            absorbing_weight: AbsorbingWeight::OneStep,
             policy_steps_per_reward_update: 1,
             expert_thinning: match family {
                 TaskFamily::Basic => 5,
@@ -283,6 +341,13 @@ impl AdversarialConfig {
         )?;
         check::at_least_one("expert_thinning", self.expert_thinning)?;
         self.trpo.validate().map_err(|e| e.within("trpo"))?;
+        if !self.absorbing && self.absorbing_weight != AbsorbingWeight::OneStep {
+            return Err(ConfigError::new(
+                "absorbing_weight",
+                "left at OneStep unless absorbing is true (there are no absorbing rows to weigh)",
+                format!("{:?}", self.absorbing_weight),
+            ));
+        }
         // The absorbing state's value is r_abs / (1 - gamma).
         if self.absorbing && self.trpo.gamma >= 1.0 {
             return Err(ConfigError::new(
@@ -351,6 +416,8 @@ pub struct Adversarial<R> {
     /// `[s | a]`, or with absorbing states `[s | a | 0]` and then `[0 | 0 | 1]` per absorbing
     /// pair.
     expert_raw: Mat<f32>,
+    /// How many of the expert pairs (the last ones) are absorbing.
+    expert_absorbing: usize,
     /// Statistics of the real pairs' `s` and `a` columns (never of the indicator column, never
     /// of absorbing pairs).
     input_normalizer: Normalizer,
@@ -487,6 +554,7 @@ impl<R: RewardModel> Adversarial<R> {
             envs,
             expert,
             expert_raw: raw,
+            expert_absorbing: absorbing,
             input_normalizer,
             demo_density: None,
             rng,
@@ -612,6 +680,26 @@ impl<R: RewardModel> Adversarial<R> {
         (rewards, terminal_value)
     }
 
+    /// The samplers of the policy side's rows (`steps` real, then `absorbing`) and of the
+    /// expert pairs, weighing absorbing rows as the config says.
+    fn row_samplers(&self, steps: usize, absorbing: usize) -> (RowSampler, RowSampler) {
+        let tail = match self.config.absorbing_weight {
+            AbsorbingWeight::OneStep => None,
+            AbsorbingWeight::Tail => Some(1.0 / (1.0 - self.config.trpo.gamma)),
+        };
+        let policy = RowSampler {
+            real: steps,
+            absorbing,
+            weight: tail.unwrap_or(1.0),
+        };
+        let expert = RowSampler {
+            real: self.expert.len() - self.expert_absorbing,
+            absorbing: self.expert_absorbing,
+            weight: tail.map_or(1.0, |w| w / self.config.expert_thinning as f64),
+        };
+        (policy, expert)
+    }
+
     fn update_reward_model(
         &mut self,
         batch: &Rollouts,
@@ -637,10 +725,11 @@ impl<R: RewardModel> Adversarial<R> {
             None => Vec::new(),
         };
         let (mut pol_triples, mut exp_triples) = (Mat::<f32>::new(), Mat::<f32>::new());
+        let (policy_rows, expert_rows) = self.row_samplers(steps, inputs.nrows() - steps);
         for _ in 0..self.config.reward_updates {
             for r in 0..mb {
-                let i = self.rng.random_range(0..inputs.nrows());
-                let k = self.rng.random_range(0..self.expert.len());
+                let i = policy_rows.draw(&mut self.rng);
+                let k = expert_rows.draw(&mut self.rng);
                 for j in 0..width {
                     pol[(r, j)] = inputs[(i, j)];
                     exp[(r, j)] = self.expert_raw[(k, j)];
@@ -1359,7 +1448,7 @@ mod tests {
     #[test]
     fn a_setting_out_of_range_is_a_config_error_naming_its_path() {
         type Edit = fn(&mut AdversarialConfig);
-        let cases: [(Edit, &str); 16] = [
+        let cases: [(Edit, &str); 17] = [
             (|c| c.minibatch = 0, "adversarial.minibatch"),
             (|c| c.reward_updates = 0, "adversarial.reward_updates"),
             (|c| c.expert_thinning = 0, "adversarial.expert_thinning"),
@@ -1399,6 +1488,10 @@ mod tests {
                     c.trpo.gamma = 1.0;
                 },
                 "adversarial.trpo.gamma",
+            ),
+            (
+                |c| c.absorbing_weight = AbsorbingWeight::Tail,
+                "adversarial.absorbing_weight",
             ),
         ];
         let ctx = context([true, false, true]);
@@ -1723,5 +1816,74 @@ mod tests {
         assert!(returns.len() >= 2, "{returns:?}");
         let mean = returns.iter().sum::<f64>() / returns.len() as f64;
         assert_eq!(report.train_return, Some(mean));
+    }
+
+    /// With every row weighing one step, the sampler makes the one uniform draw per row that
+    /// every run before `AbsorbingWeight` made, so their numbers stay reproducible.
+    #[test]
+    fn one_step_weights_draw_the_stream_of_earlier_runs() {
+        for (real, absorbing) in [(5000, 3), (40, 0), (0, 2)] {
+            let sampler = RowSampler {
+                real,
+                absorbing,
+                weight: 1.0,
+            };
+            let (mut a, mut b) = (nn::Rng::seed_from_u64(5), nn::Rng::seed_from_u64(5));
+            for _ in 0..1000 {
+                assert_eq!(sampler.draw(&mut a), b.random_range(0..real + absorbing));
+            }
+        }
+    }
+
+    /// A `Tail`-weighted absorbing row is drawn in proportion to its weight (200 steps' worth
+    /// against 5,000 real rows: 3.85% of draws, where one step's worth would give 0.02%), and
+    /// the real rows stay uniform.
+    #[test]
+    fn tail_weighted_absorbing_rows_are_drawn_in_proportion_to_their_weight() {
+        let sampler = RowSampler {
+            real: 5000,
+            absorbing: 2,
+            weight: 200.0,
+        };
+        let mut rng = nn::Rng::seed_from_u64(9);
+        let n = 200_000;
+        let (mut absorbing, mut real_sum, mut seen) = (0usize, 0.0f64, [0usize; 2]);
+        for _ in 0..n {
+            let row = sampler.draw(&mut rng);
+            if row >= 5000 {
+                absorbing += 1;
+                seen[row - 5000] += 1;
+            } else {
+                real_sum += row as f64;
+            }
+        }
+        let p = 400.0 / 5400.0;
+        let sd = (n as f64 * p * (1.0 - p)).sqrt();
+        assert!(
+            (absorbing as f64 - n as f64 * p).abs() < 5.0 * sd,
+            "{absorbing} of {n}"
+        );
+        assert!(seen[0] > 0 && seen[1] > 0, "{seen:?}");
+        let real_mean = real_sum / (n - absorbing) as f64;
+        assert!((real_mean - 2499.5).abs() < 20.0, "{real_mean}");
+    }
+
+    /// `Tail` weighs a policy batch's absorbing rows at `1 / (1 - gamma)` steps and the expert's
+    /// at that over the thinning (each kept expert step stands for `expert_thinning`); `OneStep`
+    /// weighs both at one.
+    #[test]
+    fn tail_weights_follow_gamma_and_the_expert_thinning() {
+        let mut one = learner(PROBE, [true, false, true], true);
+        let (policy, expert) = one.row_samplers(40, 3);
+        assert_eq!((policy.real, policy.absorbing, policy.weight), (40, 3, 1.0));
+        assert_eq!(expert.absorbing, 2);
+        assert_eq!(expert.real + 2, one.expert.len());
+        assert_eq!(expert.weight, 1.0);
+        one.config.absorbing_weight = AbsorbingWeight::Tail;
+        let (policy, expert) = one.row_samplers(40, 3);
+        let tail = 1.0 / (1.0 - one.config.trpo.gamma);
+        assert!((tail - 200.0).abs() < 1e-9);
+        assert_eq!(policy.weight, tail);
+        assert_eq!(expert.weight, tail / 5.0);
     }
 }

@@ -19,8 +19,9 @@ pub mod npz;
 mod reward_network;
 
 pub use adversarial::{
-    Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch, RewardForm,
-    RewardMaps, RewardModel, Triples, absorbing_pairs_matrix, absorbing_state_value, pairs_matrix,
+    AbsorbingWeight, Adversarial, AdversarialConfig, DemoLogProb, InputNormalization, RewardBatch,
+    RewardForm, RewardMaps, RewardModel, Triples, absorbing_pairs_matrix, absorbing_state_value,
+    pairs_matrix,
 };
 pub use demonstrations::{ACTION_LIMIT, DemoError, Demonstrations, Pairs};
 pub use evaluation::{
