@@ -2,17 +2,24 @@
 """The compute a results directory's finished runs took, per task and dataset size.
 
     scripts/measured-cost.py docs/results/figure2 [--since EPOCH_SECONDS] [--blocks]
+    scripts/measured-cost.py docs/results/figure2 --changed-since REV [--until REV2] [--blocks]
 
 Sums each run file's `cpu_seconds` (CPU time of all threads, recorded since session 7) and
 `wall_seconds`; runs written before CPU time was recorded are counted separately, by wall time.
 With --since, only run files modified after that time count (one session's runs; a fresh
 clone gives every file the clone's time, so this works only in the tree that ran them).
+With --changed-since, only run files that git sees added or changed after commit REV count:
+up to commit REV2 with --until, else up to the working tree, untracked files included (one
+session's runs from its commits, in any clone).
 With --blocks, the rows are the blocks of `scripts/figure2.sh` (1: Walker, Half-Cheetah and
 Swimmer at 25 trajectories, the humanoids at 80; 2: the basic tasks at 1, 4, 7, 10; 3: Hopper
 and Ant at 4, 11, 18, 25) and the rest of the grid, from each run file's own task and size.
 """
+from __future__ import annotations
+
 import json
 import os
+import subprocess
 import sys
 from collections import defaultdict
 
@@ -32,8 +39,34 @@ def block(task: str, trajectories: int) -> str:
     return "rest of the grid"
 
 
+def changed_run_files(directory: str, rev: str, until: str | None) -> set[str]:
+    """The files under `directory` that git sees added or changed after `rev` (to `until`, or
+    to the working tree with its untracked files), as real paths."""
+    def git(*argv: str) -> list[str]:
+        out = subprocess.run(["git", *argv], capture_output=True, text=True)
+        if out.returncode != 0:
+            sys.exit(f"measured-cost.py: git {' '.join(argv)}: {out.stderr.strip()}")
+        return out.stdout.splitlines()
+
+    top = git("rev-parse", "--show-toplevel")[0]
+    names = git("diff", "--name-only", "--diff-filter=AM", rev, *([until] if until else []),
+                "--", directory)
+    if until is None:
+        names += git("ls-files", "--others", "--exclude-standard", "--full-name", "--", directory)
+    return {os.path.realpath(os.path.join(top, n)) for n in names}
+
+
 def main() -> None:
     args = sys.argv[1:]
+    rev = until = None
+    if "--changed-since" in args:
+        i = args.index("--changed-since")
+        rev = args[i + 1]
+        del args[i : i + 2]
+        if "--until" in args:
+            j = args.index("--until")
+            until = args[j + 1]
+            del args[j : j + 2]
     since = 0.0
     if "--since" in args:
         i = args.index("--since")
@@ -44,6 +77,7 @@ def main() -> None:
         args.remove("--blocks")
     if len(args) != 1:
         sys.exit(__doc__)
+    only = changed_run_files(args[0], rev, until) if rev else None
     rows = defaultdict(lambda: [0, 0.0, 0.0, 0, 0.0])  # runs, cpu s, wall s, old runs, old wall s
     for dirpath, _, files in os.walk(args[0]):
         if os.path.basename(dirpath) != "runs":
@@ -51,6 +85,8 @@ def main() -> None:
         for name in files:
             path = os.path.join(dirpath, name)
             if not name.endswith(".json") or os.path.getmtime(path) < since:
+                continue
+            if only is not None and os.path.realpath(path) not in only:
                 continue
             run = json.load(open(path))
             task, n = run["settings"]["task"], run["settings"]["trajectories"]
