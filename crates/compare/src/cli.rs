@@ -436,7 +436,7 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
     let combined = grid::write_grid(&root, tasks)?;
     grid::print_aggregate(&combined.aggregate);
     println!(
-        "results: {} (summary.json, table.md, figure2.png, aggregate.png; one folder per dataset size)",
+        "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",
         root.display()
     );
     Ok(())

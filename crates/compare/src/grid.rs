@@ -86,6 +86,15 @@ const PLATEAU_TOLERANCE: f64 = 0.03;
 /// The learner whose improvement over the others the aggregate reports: the paper's.
 const OURS: LearnerName = LearnerName::Ebgail;
 
+/// An IQM at or above this counts as expert level in the claims table (the scale puts the
+/// expert at 1 and the random policy at 0).
+const EXPERT_LEVEL: f64 = 0.9;
+
+/// The smallest IQM difference the claims table calls ahead or behind: a probability of
+/// improvement counts every difference, and on tasks where every learner scores 1.00 the
+/// fourth decimal (a cart-pole return of 499.95 against 500) would otherwise decide.
+const SMALLEST_GAP: f64 = 0.01;
+
 /// The learners of `summaries`, each once, in the order they first appear (a summary lists
 /// its learners in its sweep's order).
 pub(crate) fn learners_in<'a>(
@@ -170,7 +179,8 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
     })
 }
 
-/// Writes `root/summary.json`, the tables as Markdown `root/table.md`, the Figure-2 sheet `root/figure2.svg`/`.png` and the aggregate
+/// Writes `root/summary.json`, the tables as Markdown `root/table.md`, the paper's claim task
+/// by task as `root/claims.md` ([`claims_table`]), the Figure-2 sheet `root/figure2.svg`/`.png` and the aggregate
 /// plot `root/aggregate.svg`/`.png`, and returns the summary.
 pub fn write_grid(root: &Path, tasks: Vec<TaskGrid>) -> Result<GridSummary> {
     let summary = GridSummary {
@@ -182,6 +192,9 @@ pub fn write_grid(root: &Path, tasks: Vec<TaskGrid>) -> Result<GridSummary> {
         .with_context(|| format!("writing {}", path.display()))?;
     let path = root.join("table.md");
     write_atomically(&path, markdown_table(&summary).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let path = root.join("claims.md");
+    write_atomically(&path, claims_table(&summary.tasks)?.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     write_figure(root, "figure2", &crate::figure::figure2_svg(&summary.tasks))?;
     write_figure(
@@ -298,4 +311,245 @@ pub fn markdown_table(g: &GridSummary) -> String {
         );
     }
     out
+}
+
+/// A learner's IQM over seeds: the summary's own, or computed for summaries written without it.
+fn iqm_of(l: &crate::sweep::LearnerSummary) -> f64 {
+    l.iqm.map_or_else(|| stats::iqm(&l.scores), |i| i.point)
+}
+
+/// The paper's claim, task by task: "EB-GAIL reaches expert level on every task and beats the
+/// others", read from the numbers alone so that no sentence about it is written by hand.
+///
+/// Per task: the dataset sizes at which EB-GAIL's IQM is at expert level, and at the largest
+/// size it ran, the probability that an EB-GAIL run outscores a run of each other learner
+/// (`P(EB-GAIL > X)`, the Mann-Whitney statistic `rliable` reports) with its bootstrap interval
+/// over seeds. EB-GAIL is *ahead* of X when that interval lies above 1/2 and its IQM exceeds X's
+/// by at least [`SMALLEST_GAP`], *behind* in the mirror case, and *level* otherwise.
+///
+/// # Errors
+/// If a learner's scores hold a NaN (the `stats` crate refuses them).
+pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
+    let bootstrap = stats::Bootstrap::default();
+    let pct = 100.0 * bootstrap.confidence;
+    let others: Vec<LearnerName> = learners_in(tasks.iter().flat_map(|t| &t.sizes))
+        .into_iter()
+        .filter(|&n| n != OURS)
+        .collect();
+    let mut out = format!(
+        "| task | EB-GAIL at expert level (IQM >= {EXPERT_LEVEL}) | trajectories | EB-GAIL | {} | ahead of all? |\n|---|---|---|---|{}---|\n",
+        others
+            .iter()
+            .map(|n| format!("P(EB-GAIL > {})", n.display_name()))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(others.len())
+    );
+    let mut rows = 0;
+    for t in tasks {
+        let ours = |s: &'_ Summary| {
+            s.learners
+                .iter()
+                .find(|l| l.name == OURS && !l.scores.is_empty())
+                .cloned()
+        };
+        let sizes: Vec<(&Summary, crate::sweep::LearnerSummary)> =
+            t.sizes.iter().filter_map(|s| Some((s, ours(s)?))).collect();
+        let Some((largest, mine)) = sizes.last() else {
+            continue;
+        };
+        rows += 1;
+        let at_expert: Vec<String> = sizes
+            .iter()
+            .filter(|(_, l)| iqm_of(l) >= EXPERT_LEVEL)
+            .map(|(s, _)| s.trajectories.to_string())
+            .collect();
+        let all: Vec<String> = sizes
+            .iter()
+            .map(|(s, _)| s.trajectories.to_string())
+            .collect();
+        let expert = match at_expert.len() {
+            0 => format!("no (at {})", all.join(", ")),
+            n if n == all.len() && n == 1 => "yes".to_owned(),
+            n if n == all.len() => format!("yes, at every size ({})", all.join(", ")),
+            _ => format!("at {} of {}", at_expert.join(", "), all.join(", ")),
+        };
+        let own = match mine.iqm {
+            Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
+            None => format!("{:.2}", iqm_of(mine)),
+        };
+        let mut ahead_of_all = true;
+        let mut cells = Vec::new();
+        for &other in &others {
+            let Some(theirs) = largest
+                .learners
+                .iter()
+                .find(|l| l.name == other && !l.scores.is_empty())
+            else {
+                cells.push("-".to_owned());
+                ahead_of_all = false;
+                continue;
+            };
+            let p = bootstrap
+                .probability_of_improvement(
+                    std::slice::from_ref(&mine.scores),
+                    std::slice::from_ref(&theirs.scores),
+                )
+                .with_context(|| format!("{}: P({OURS} > {other})", t.task))?;
+            let gap = iqm_of(mine) - iqm_of(theirs);
+            let verdict = if p.lo > 0.5 && gap >= SMALLEST_GAP {
+                "ahead"
+            } else if p.hi < 0.5 && -gap >= SMALLEST_GAP {
+                "behind"
+            } else {
+                "level"
+            };
+            ahead_of_all &= verdict == "ahead";
+            let seeds = match theirs.scores.len() {
+                n if n < mine.scores.len() => format!(", {n} seeds"),
+                _ => String::new(),
+            };
+            cells.push(format!(
+                "{:.2} [{:.2}, {:.2}] {verdict} ({:.2}{seeds})",
+                p.point,
+                p.lo,
+                p.hi,
+                iqm_of(theirs)
+            ));
+        }
+        out += &format!(
+            "| `{}` | {expert} | {} | {own} ({} seeds) | {} | {} |\n",
+            t.task,
+            largest.trajectories,
+            mine.scores.len(),
+            cells.join(" | "),
+            if ahead_of_all { "yes" } else { "no" }
+        );
+    }
+    if rows == 0 {
+        return Ok("No comparison with EB-GAIL yet.\n".to_owned());
+    }
+    out += &format!(
+        "\nP(EB-GAIL > X) at the largest dataset size EB-GAIL ran: the chance that one of its runs \
+         outscores one of X's (ties count half), with its {pct:.0}% bootstrap interval over seeds; \
+         X's IQM in parentheses. *Ahead* means the interval lies above 1/2 and the IQMs differ by \
+         at least {SMALLEST_GAP}; *behind* the mirror; *level* otherwise.\n"
+    );
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::LearnerSummary;
+
+    fn learner(name: LearnerName, scores: &[f64]) -> LearnerSummary {
+        LearnerSummary {
+            name,
+            scores: scores.to_vec(),
+            mean: scores.iter().sum::<f64>() / scores.len() as f64,
+            std: 0.0,
+            returns: vec![0.0; scores.len()],
+            mean_wall_seconds: 1.0,
+            mean_time_spent: None,
+            iqm: None,
+            last_fifth_change: None,
+        }
+    }
+
+    fn size(trajectories: usize, learners: Vec<LearnerSummary>) -> Summary {
+        Summary {
+            task: "t".to_owned(),
+            budget: 1_000_000,
+            trajectories,
+            expert_return: 1.0,
+            random_return: 0.0,
+            learners,
+        }
+    }
+
+    fn row<'a>(table: &'a str, task: &str) -> &'a str {
+        table
+            .lines()
+            .find(|l| l.starts_with(&format!("| `{task}` ")))
+            .unwrap_or_else(|| panic!("no row for {task} in\n{table}"))
+    }
+
+    #[test]
+    fn the_claims_table_reads_ahead_behind_and_level_from_the_scores() {
+        let high = [0.97, 0.98, 0.99, 1.0, 1.01];
+        let low = [0.40, 0.45, 0.50, 0.55, 0.60];
+        let tasks = vec![
+            TaskGrid {
+                task: "beats".to_owned(),
+                sizes: vec![
+                    size(
+                        1,
+                        vec![learner(LearnerName::Gail, &low), learner(OURS, &low)],
+                    ),
+                    size(
+                        4,
+                        vec![learner(LearnerName::Gail, &low), learner(OURS, &high)],
+                    ),
+                ],
+            },
+            TaskGrid {
+                task: "loses".to_owned(),
+                sizes: vec![size(
+                    4,
+                    vec![learner(LearnerName::Gail, &high), learner(OURS, &low)],
+                )],
+            },
+            TaskGrid {
+                // Every run within 1e-4 of the expert: a clean sweep of pairs, but no gap.
+                task: "ties".to_owned(),
+                sizes: vec![size(
+                    4,
+                    vec![
+                        learner(LearnerName::Gail, &[0.9999; 5]),
+                        learner(OURS, &[1.0; 5]),
+                    ],
+                )],
+            },
+        ];
+        let table = claims_table(&tasks).unwrap();
+        let beats = row(&table, "beats");
+        assert!(beats.contains("| at 4 of 1, 4 |"), "{beats}");
+        assert!(beats.contains("1.00 [1.00, 1.00] ahead (0.50)"), "{beats}");
+        assert!(beats.ends_with("| yes |"), "{beats}");
+        let loses = row(&table, "loses");
+        assert!(loses.contains("| no (at 4) |"), "{loses}");
+        assert!(loses.contains("0.00 [0.00, 0.00] behind"), "{loses}");
+        assert!(loses.ends_with("| no |"), "{loses}");
+        let ties = row(&table, "ties");
+        assert!(
+            ties.contains("| yes |"),
+            "EB-GAIL's 1.0 is expert level: {ties}"
+        );
+        assert!(ties.contains("1.00 [1.00, 1.00] level"), "{ties}");
+        assert!(ties.ends_with("| no |"), "{ties}");
+    }
+
+    #[test]
+    fn the_claims_table_skips_tasks_without_eb_gail_and_says_when_a_rival_is_missing() {
+        let tasks = vec![
+            TaskGrid {
+                task: "without".to_owned(),
+                sizes: vec![size(1, vec![learner(LearnerName::Bc, &[0.5])])],
+            },
+            TaskGrid {
+                task: "with".to_owned(),
+                sizes: vec![size(1, vec![learner(OURS, &[0.95, 0.96])])],
+            },
+        ];
+        let table = claims_table(&tasks).unwrap();
+        assert!(!table.contains("`without`"), "{table}");
+        let with = row(&table, "with");
+        assert!(with.contains("| - |"), "BC did not run on it: {with}");
+        assert!(with.ends_with("| no |"), "{with}");
+        assert_eq!(
+            claims_table(&tasks[..1]).unwrap(),
+            "No comparison with EB-GAIL yet.\n"
+        );
+    }
 }

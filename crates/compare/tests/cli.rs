@@ -263,6 +263,12 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     let table = std::fs::read_to_string(out.join("table.md")).unwrap();
     assert!(table.contains("| `cartpole` | 4 | 50k | 2 |"), "{table}");
     assert!(table.contains("| ebgail |"), "{table}");
+    // The paper's claim, read from the same scores.
+    let claims = std::fs::read_to_string(out.join("claims.md")).unwrap();
+    assert!(
+        claims.contains("| `cartpole` | ") && claims.contains("P(EB-GAIL > BC)"),
+        "{claims}"
+    );
 
     // The same grid as 3 shards in 3 processes at once into one directory, one of them killed
     // after its first run and restarted, then merged: the single-process sweep's summary.
