@@ -14,7 +14,7 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::learners::{self, LearnerName};
-use crate::sweep::{Summary, write_figure};
+use crate::sweep::{LearnerSummary, Summary, write_figure};
 use imitation::write_atomically;
 
 /// `summary.json` of a grid.
@@ -148,12 +148,10 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
             let (ours, theirs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = comparisons
                 .iter()
                 .filter_map(|s| {
-                    let find = |n: LearnerName| {
-                        s.learners
-                            .iter()
-                            .find(|l| l.name == n && !l.scores.is_empty())
-                    };
-                    Some((find(OURS)?.scores.clone(), find(other)?.scores.clone()))
+                    Some((
+                        scored(s, OURS)?.scores.clone(),
+                        scored(s, other)?.scores.clone(),
+                    ))
                 })
                 .unzip();
             if ours.is_empty() {
@@ -250,7 +248,7 @@ pub fn markdown_table(g: &GridSummary) -> String {
                 .map(|&n| match s.learners.iter().find(|l| l.name == n) {
                     Some(l) => {
                         let score = match l.iqm {
-                            Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
+                            Some(i) => interval_cell(i),
                             None => format!("{:.2}", l.mean),
                         };
                         // A learner still short of the comparison's seeds says so.
@@ -301,10 +299,7 @@ pub fn markdown_table(g: &GridSummary) -> String {
             .improvement
             .iter()
             .find(|i| i.over == l.name)
-            .map_or("-".to_owned(), |i| {
-                let p = i.probability;
-                format!("{:.2} [{:.2}, {:.2}]", p.point, p.lo, p.hi)
-            });
+            .map_or("-".to_owned(), |i| interval_cell(i.probability));
         out += &format!(
             "| {} | {:.3} [{:.3}, {:.3}] | {} | {p} |\n",
             l.name, l.iqm.point, l.iqm.lo, l.iqm.hi, l.runs
@@ -313,9 +308,50 @@ pub fn markdown_table(g: &GridSummary) -> String {
     out
 }
 
+/// An interval as the tables print it: `0.95 [0.94, 0.97]`.
+fn interval_cell(i: stats::Interval) -> String {
+    format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi)
+}
+
+/// `name`'s entry in a comparison, if it has scores there.
+fn scored(s: &Summary, name: LearnerName) -> Option<&LearnerSummary> {
+    s.learners
+        .iter()
+        .find(|l| l.name == name && !l.scores.is_empty())
+}
+
 /// A learner's IQM over seeds: the summary's own, or computed for summaries written without it.
-fn iqm_of(l: &crate::sweep::LearnerSummary) -> f64 {
+fn iqm_of(l: &LearnerSummary) -> f64 {
     l.iqm.map_or_else(|| stats::iqm(&l.scores), |i| i.point)
+}
+
+/// Where EB-GAIL stands against another learner in the claims table.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Verdict {
+    Ahead,
+    Behind,
+    Level,
+}
+
+impl Verdict {
+    /// From `P(EB-GAIL > X)` and the IQM gap `EB-GAIL - X` (see [`claims_table`]).
+    fn of(p: stats::Interval, gap: f64) -> Self {
+        if p.lo > 0.5 && gap >= SMALLEST_GAP {
+            Verdict::Ahead
+        } else if p.hi < 0.5 && -gap >= SMALLEST_GAP {
+            Verdict::Behind
+        } else {
+            Verdict::Level
+        }
+    }
+
+    fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Ahead => "ahead",
+            Verdict::Behind => "behind",
+            Verdict::Level => "level",
+        }
+    }
 }
 
 /// The paper's claim, task by task: "EB-GAIL reaches expert level on every task and beats the
@@ -347,15 +383,12 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
     );
     let mut rows = 0;
     for t in tasks {
-        let ours = |s: &'_ Summary| {
-            s.learners
-                .iter()
-                .find(|l| l.name == OURS && !l.scores.is_empty())
-                .cloned()
-        };
-        let sizes: Vec<(&Summary, crate::sweep::LearnerSummary)> =
-            t.sizes.iter().filter_map(|s| Some((s, ours(s)?))).collect();
-        let Some((largest, mine)) = sizes.last() else {
+        let sizes: Vec<(&Summary, &LearnerSummary)> = t
+            .sizes
+            .iter()
+            .filter_map(|s| Some((s, scored(s, OURS)?)))
+            .collect();
+        let Some(&(largest, mine)) = sizes.last() else {
             continue;
         };
         rows += 1;
@@ -374,18 +407,13 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
             n if n == all.len() => format!("yes, at every size ({})", all.join(", ")),
             _ => format!("at {} of {}", at_expert.join(", "), all.join(", ")),
         };
-        let own = match mine.iqm {
-            Some(i) => format!("{:.2} [{:.2}, {:.2}]", i.point, i.lo, i.hi),
-            None => format!("{:.2}", iqm_of(mine)),
-        };
+        let own = mine
+            .iqm
+            .map_or_else(|| format!("{:.2}", iqm_of(mine)), interval_cell);
         let mut ahead_of_all = true;
         let mut cells = Vec::new();
         for &other in &others {
-            let Some(theirs) = largest
-                .learners
-                .iter()
-                .find(|l| l.name == other && !l.scores.is_empty())
-            else {
+            let Some(theirs) = scored(largest, other) else {
                 cells.push("-".to_owned());
                 ahead_of_all = false;
                 continue;
@@ -396,24 +424,16 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
                     std::slice::from_ref(&theirs.scores),
                 )
                 .with_context(|| format!("{}: P({OURS} > {other})", t.task))?;
-            let gap = iqm_of(mine) - iqm_of(theirs);
-            let verdict = if p.lo > 0.5 && gap >= SMALLEST_GAP {
-                "ahead"
-            } else if p.hi < 0.5 && -gap >= SMALLEST_GAP {
-                "behind"
-            } else {
-                "level"
-            };
-            ahead_of_all &= verdict == "ahead";
+            let verdict = Verdict::of(p, iqm_of(mine) - iqm_of(theirs));
+            ahead_of_all &= verdict == Verdict::Ahead;
             let seeds = match theirs.scores.len() {
                 n if n < mine.scores.len() => format!(", {n} seeds"),
                 _ => String::new(),
             };
             cells.push(format!(
-                "{:.2} [{:.2}, {:.2}] {verdict} ({:.2}{seeds})",
-                p.point,
-                p.lo,
-                p.hi,
+                "{} {} ({:.2}{seeds})",
+                interval_cell(p),
+                verdict.as_str(),
                 iqm_of(theirs)
             ));
         }
@@ -441,7 +461,6 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::LearnerSummary;
 
     fn learner(name: LearnerName, scores: &[f64]) -> LearnerSummary {
         LearnerSummary {
