@@ -93,15 +93,16 @@ def main() -> int:
 
     print("| task | finished, CPU-h | to do, CPU-h (plan) | whole, CPU-h | physics alone, CPU-h | physics share |")
     print("|---|---|---|---|---|---|")
-    total = [0.0, 0.0, 0.0]
-    for task, (done, todo, floor) in rows.items():
+    def line(name: str, done: float, todo: float, floor: float) -> str:
         whole = done + todo
-        print(f"| `{task}` | {done / 3600:.1f} | {todo / 3600:.1f} | {whole / 3600:.1f} | "
-              f"{floor / 3600:.1f} | {floor / whole:.0%} |" if whole else f"| `{task}` | 0 | 0 | 0 | 0 | - |")
-        total = [t + x for t, x in zip(total, (done, todo, floor))]
-    done, todo, floor = total
-    print(f"| all | {done / 3600:.1f} | {todo / 3600:.1f} | {(done + todo) / 3600:.1f} | "
-          f"{floor / 3600:.1f} | {floor / (done + todo):.0%} |")
+        share = f"{floor / whole:.0%}" if whole else "-"
+        return (f"| {name} | {done / 3600:.1f} | {todo / 3600:.1f} | {whole / 3600:.1f} | "
+                f"{floor / 3600:.1f} | {share} |")
+
+    for task, costs in rows.items():
+        print(line(f"`{task}`", *costs))
+    done, todo, floor = (sum(costs[k] for costs in rows.values()) for k in range(3))
+    print(line("all", done, todo, floor))
     print()
     print(f"Whole grid: {(done + todo) / 3600:.1f} CPU-hours, {(done + todo) / 3600 / LANES:.1f} hours "
           f"of {LANES} one-thread lanes; physics alone {floor / 3600:.1f} CPU-hours, "
