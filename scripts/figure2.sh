@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
-# The paper's Figure 2 from our own runs, block by block, into docs/results/figure2/TASK/
-# (one folder per dataset size), then merged into docs/results/figure2/summary.json,
-# figure2.png and aggregate.png by `compare report`. Resumable: kill it at any time and rerun;
-# finished runs are skipped (only the runs in flight are lost).
+# The paper's Figure 2 from our own runs, into docs/results/figure2/TASK/ (one folder per dataset
+# size), then merged into docs/results/figure2/summary.json, figure2.png and aggregate.png by
+# `compare report`. Resumable: kill it at any time and rerun; finished runs are skipped (only
+# the runs in flight are lost).
 #
+#   scripts/figure2.sh next     # the grid's queue, most information per CPU-hour first: each
+#                               # step runs what it lacks and passes on, so a rerun picks up at
+#                               # the first unfinished step by itself (the steps: `queue` below)
 #   scripts/figure2.sh 1        # Walker, Half-Cheetah, Swimmer (25 traj.), Simple Humanoid and
 #                               # Humanoid (80 traj.), 5 seeds, the protocol's budget
 #   scripts/figure2.sh 2        # the five basic tasks over 1, 4, 7, 10 trajectories, 10 seeds
@@ -11,11 +14,12 @@
 #   scripts/figure2.sh all      # every task at the protocol's sizes, 10 seeds (the whole figure)
 #   scripts/figure2.sh report   # only merge what is finished
 #
-# TASKS=cartpole,acrobot runs only those tasks of the block; JOBS=2 (the default) runs the
-# block's tasks in two processes of one thread each (results do not depend on threads).
+# TASKS=cartpole,acrobot runs only those tasks of a numbered block; JOBS=2 (the default) runs
+# in two processes of one thread each (results do not depend on threads): a numbered block's
+# tasks split between them, `next` each step's runs (`--shard K/JOBS`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-block="${1:?usage: scripts/figure2.sh 1|2|3|all|report}"
+block="${1:?usage: scripts/figure2.sh next|1|2|3|all|report}"
 out=docs/results/figure2
 case "$block" in
   1) tasks=walker,half-cheetah,swimmer,simple-humanoid,humanoid; grid=(--seeds 5) ;;
@@ -24,8 +28,8 @@ case "$block" in
   3) tasks=hopper,ant; grid=(--trajectories 4,11,18,25 --seeds 5) ;;
   all) tasks=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum,swimmer,hopper,walker,half-cheetah,ant,simple-humanoid,humanoid
      grid=(--seeds 10) ;;
-  report) tasks="" ;;
-  *) echo "unknown block $block: 1, 2, 3, all or report" >&2; exit 2 ;;
+  report|next) tasks="" ;;
+  *) echo "unknown block $block: next, 1, 2, 3, all or report" >&2; exit 2 ;;
 esac
 tasks="${TASKS:-$tasks}"
 # BIN=path uses an already built compare instead of building one.
@@ -57,4 +61,53 @@ if [ -n "$tasks" ]; then
   done
   wait
 fi
-"$bin" report "$out"
+
+basic=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum
+locomotion=swimmer,hopper,walker,half-cheetah,ant
+humanoids=simple-humanoid,humanoid
+# One step of the queue: `step NAME TASKS TRAJECTORIES SEEDS LEARNERS`, each task in its own
+# folder, the runs split over JOBS shards.
+step() {
+  local name="$1" tasks="$2" sizes="$3" seeds="$4" learners="$5"
+  echo "== $name: $tasks at $sizes trajectories, $seeds seeds, $learners"
+  IFS=, read -r -a list <<< "$tasks"
+  local jobs="${JOBS:-2}"
+  for t in "${list[@]}"; do
+    for ((k = 0; k < jobs; k++)); do
+      "$bin" --threads 1 --task "$t" --trajectories "$sizes" --seeds "$seeds" \
+        --learners "$learners" --out "$out/$t" --costs-from docs/results/calibration \
+        --shard "$k/$jobs" >> "$out/.log-$t.txt" 2>&1 \
+        || echo "$t ($name, shard $k/$jobs) failed: see $out/.log-$t.txt" >&2 &
+    done
+    wait
+  done
+}
+# The order of the remaining grid. First what the protocol's subsampling changed: BC everywhere
+# (seconds a run), the adversarial learners where their data changed (cart-pole's step, the
+# swing-up's BC start), the double pendulum at its new budget, and GCL, whose demonstration
+# density is fitted to the subsampled pairs; then seeds 5-9 where 5 exist, then the sizes not
+# yet run. The humanoids' larger sizes wait for the 25M-step budget study.
+queue() {
+  step protocol-bc "$basic" 1,4,7,10 10 bc
+  step protocol-bc "$locomotion" 4,11,18,25 10 bc
+  step protocol-bc "$humanoids" 80,160,240 10 bc
+  step protocol-data cartpole,cartpole-swingup 1,4,7,10 10 gcl,gail,ebgail
+  step double-pendulum-budget double-pendulum 1,4,7,10 10 gcl,gail,ebgail
+  step protocol-gcl mountain-car,acrobot 1,4,7,10 10 gcl
+  step protocol-gcl hopper 4,11,25 5 gcl
+  step protocol-gcl swimmer,walker,half-cheetah,ant 25 5 gcl
+  step protocol-gcl "$humanoids" 80 5 gcl
+  step ten-seeds hopper 4,25 10 gcl,gail,ebgail
+  step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail
+  step ten-seeds "$humanoids" 80 10 gcl,gail,ebgail
+  step ten-seeds hopper 11,18 10 gcl,gail,ebgail
+  step ten-seeds ant 25 10 gcl,gail,ebgail
+  step sizes swimmer,walker,half-cheetah 4,11,18 10 gcl,gail,ebgail
+  step sizes ant 4,11,18 10 gcl,gail,ebgail
+}
+if [ "$block" = next ]; then
+  queue
+fi
+# A grid in the middle of a change (a cell whose runs are partly at a new budget) cannot be
+# merged yet; the runs stay, and the next report merges them.
+"$bin" report "$out" || echo "the report could not merge $out yet (see above)" >&2

@@ -69,6 +69,8 @@ const REACH: TaskEntry = TaskEntry {
         dataset_sizes: &[1, 4],
         default_trajectories: 4,
         budget: 2_000,
+        demonstration_step: 5,
+        paper_budget: 2_000,
         start: StartingPolicy::Random,
         expert: ExpertCriterion::FullHorizon(1.0),
     },

@@ -4,7 +4,8 @@
 //! policy every learner trains) is fitted to the expert's `(s, a)` pairs by supervised learning,
 //! without any environment interaction:
 //! ```text
-//! (train, valid) = split(expert pairs, 70 / 30)             // Appendix A.2
+//! pairs = one in `subsample` of each expert trajectory        // GAIL's pipeline
+//! (train, valid) = split(pairs, 70 / 30)                      // Appendix A.2
 //! normalise observations with statistics of `train` (frozen)
 //! every epoch: Adam (lr 1e-3) over shuffled minibatches of 64 of
 //!     L = mean_i mean_j (μ_j(s_i) - a_ij)²
@@ -19,6 +20,14 @@
 //! against the fit of the mean. The policy's log-std is then set, per action dimension, to the
 //! log of the root-mean-squared validation residual of the best snapshot, so sampling from the
 //! snapshot spreads about as much as the cloning error.
+//!
+//! ## Why subsample
+//! The paper's experiments follow GAIL's pipeline, which gives behavioural cloning the same
+//! subsampled demonstrations as GAIL (`data_subsamp_freq`: 20 on locomotion, 10 on cart-pole,
+//! 5 on mountain car and the acrobot), then splits those pairs 70/30. Trained on every pair, BC
+//! sees 20 times the paper's data on locomotion, and its scores say nothing about the paper's
+//! comparison. The pairs are [`LearnerContext::demonstration_pairs`], the adversarial learners'
+//! expert pairs for the same seed; `subsample = 1` is BC on every pair.
 
 use envs_core::derive_seed;
 use faer::{Mat, MatRef};
@@ -36,6 +45,11 @@ use serde::{Deserialize, Serialize};
 /// BC's hyperparameters; defaults from the EB-GAIL paper's Appendix A.2 unless stated.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct BcConfig {
+    /// The demonstration step: one pair in this many of each trajectory, from a random offset.
+    /// Default 1 (every pair) for [`Default`], the supervised fit that other tools use (the
+    /// experts' distillation); [`BcConfig::for_family`] gives the family's protocol step, and the
+    /// harness the task's own ([`envs_core::TaskProtocol::demonstration_step`]).
+    pub subsample: usize,
     /// Hidden layers of the policy's mean network. Default two of 100 (tanh), the policy of
     /// every learner (Appendix A.2).
     pub hidden: Vec<usize>,
@@ -56,6 +70,7 @@ pub struct BcConfig {
 impl Default for BcConfig {
     fn default() -> Self {
         Self {
+            subsample: 1,
             hidden: vec![100, 100],
             lr: 1e-3,
             minibatch: 64,
@@ -67,9 +82,13 @@ impl Default for BcConfig {
 }
 
 impl BcConfig {
-    /// Defaults for a task family (BC's do not depend on it).
-    pub fn for_family(_family: envs_core::TaskFamily) -> Self {
-        Self::default()
+    /// Defaults for a task family: its demonstration step
+    /// ([`envs_core::TaskFamily::demonstration_step`]); nothing else depends on it.
+    pub fn for_family(family: envs_core::TaskFamily) -> Self {
+        Self {
+            subsample: family.demonstration_step(),
+            ..Self::default()
+        }
     }
 
     /// Checks every field, naming the first one outside its range. [`bc`] calls it; a harness
@@ -78,6 +97,7 @@ impl BcConfig {
     /// # Errors
     /// [`ConfigError`] naming the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        check::at_least_one("subsample", self.subsample)?;
         check::widths("hidden", &self.hidden)?;
         check::positive("lr", self.lr)?;
         check::at_least_one("minibatch", self.minibatch)?;
@@ -106,6 +126,8 @@ pub struct Bc {
     obs_normalizer: Normalizer,
     train: Split,
     valid: Split,
+    /// The split as drawn, unnormalised: (training, validation).
+    pairs: (Pairs, Pairs),
     optimizer: Adam,
     grad: Vec<f32>,
     cache: MlpCache,
@@ -132,13 +154,16 @@ pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
         reason: e.to_string(),
     };
     config.validate().map_err(bad)?;
-    let mut rng = nn::Rng::seed_from_u64(derive_seed(ctx.seed, 1));
-    let (train, valid) = ctx.demos.pairs().split(config.train_fraction, &mut rng);
+    let (pairs, mut rng) = ctx.demonstration_pairs(config.subsample);
+    let (train, valid) = pairs.split(config.train_fraction, &mut rng);
     if train.is_empty() || valid.is_empty() {
         return Err(LearnerError::Config {
             learner: "bc",
             reason: format!(
-                "{} demonstration pairs cannot be split {} / {} into two non-empty sets; use more trajectories",
+                "{} demonstration pairs (one in {} of {} steps) cannot be split {} / {} into two \
+                 non-empty sets; use more trajectories or a smaller `bc.subsample`",
+                pairs.len(),
+                config.subsample,
                 ctx.demos.len(),
                 config.train_fraction,
                 1.0 - config.train_fraction
@@ -157,7 +182,8 @@ pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
             acts: nn::rows_to_mat(&pairs.acts, pairs.act_dim, None),
         }
     };
-    let (train, valid) = (split(&train), split(&valid));
+    let pairs = (split(&train), split(&valid));
+    let (train, valid, pairs) = (pairs.0, pairs.1, (train, valid));
 
     let mut policy_config = GaussianPolicyConfig::new(ctx.spec.obs_dim, ctx.spec.act_dim);
     policy_config.hidden = config.hidden.clone();
@@ -180,6 +206,7 @@ pub fn bc(config: &BcConfig, ctx: &LearnerContext) -> Result<Bc, LearnerError> {
         obs_normalizer,
         train,
         valid,
+        pairs,
         optimizer,
         cache: MlpCache::new(),
         rng,
@@ -193,6 +220,12 @@ impl Bc {
     /// Validation loss of the current (not necessarily best) policy.
     pub fn validation_loss(&self) -> f64 {
         mean_squared_error(&self.policy, &self.valid).0
+    }
+
+    /// The demonstration pairs BC trains on and validates with, as drawn (before
+    /// normalisation).
+    pub fn split_pairs(&self) -> (&Pairs, &Pairs) {
+        (&self.pairs.0, &self.pairs.1)
     }
 
     /// Epochs trained so far.

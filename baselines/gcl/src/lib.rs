@@ -10,8 +10,8 @@
 //! q(x) = ½ π(a|s) + ½ q_demo(a|s)             the "fused" sampling density (Finn et al. 4.1)
 //! ```
 //! `q_demo` is a fixed estimate of the demonstrations' density: by default
-//! ([`DemoDensity::BehaviouralCloning`]) behavioural cloning's Gaussian policy, fitted to the
-//! same demonstrations before training starts (its standard deviation is the cloning error).
+//! ([`DemoDensity::ClonedExpertPairs`]) behavioural cloning's Gaussian policy, fitted to the
+//! expert side's pairs before training starts (its standard deviation is the cloning error).
 //! The simpler choice, `q_demo = π` ([`DemoDensity::Policy`], so `q = π`), breaks down once
 //! actions have a few dimensions: the expert's actions are rare under the policy, so the
 //! expert rows' `exp(-c) / q` dwarf the policy rows' and the policy rows get almost no gradient
@@ -111,8 +111,14 @@ pub type RewardForm = imitation::RewardForm<RewardMap>;
 pub enum DemoDensity {
     /// The current policy, `q_demo = π`, so `q = π` for every row.
     Policy,
-    /// Behavioural cloning's Gaussian policy, fitted to the same demonstrations before training
-    /// starts (with BC's defaults and the run's seed) and then fixed.
+    /// Behavioural cloning's Gaussian policy, fitted before training starts (with BC's
+    /// defaults and the run's seed) to the pairs GCL's expert side holds, the protocol's
+    /// subsampled demonstrations, and then fixed. The default: GCL sees no more of the
+    /// demonstrations than the other learners.
+    ClonedExpertPairs,
+    /// As [`DemoDensity::ClonedExpertPairs`], fitted to every demonstration pair: GCL as it
+    /// ran before the protocol subsampled BC's data, 20 times the expert side's pairs on
+    /// locomotion.
     BehaviouralCloning,
 }
 
@@ -146,7 +152,7 @@ pub struct GclConfig {
     /// Reward given to the policy. Default [`RewardForm::Auto`] (see the crate docs).
     pub reward: RewardForm,
     /// The demonstrations' density in the importance weights. Default
-    /// [`DemoDensity::BehaviouralCloning`] (see the crate docs for why not the policy).
+    /// [`DemoDensity::ClonedExpertPairs`] (see the crate docs for why not the policy).
     pub demo_density: DemoDensity,
     /// What the cost minimises. Default [`CostObjective::MaxEnt`].
     #[serde(default, skip_serializing_if = "CostObjective::is_max_ent")]
@@ -167,7 +173,7 @@ impl GclConfig {
             hidden: vec![100, 100],
             lr: 1e-3,
             reward: RewardForm::Auto,
-            demo_density: DemoDensity::BehaviouralCloning,
+            demo_density: DemoDensity::ClonedExpertPairs,
             objective: CostObjective::MaxEnt,
             lcr_weight: 0.0,
             adversarial: AdversarialConfig::for_family(family),
@@ -179,7 +185,7 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
-/// BC's density ([`DemoDensity::BehaviouralCloning`]) is fitted with BC's defaults, which need
+/// BC's density ([`DemoDensity::ClonedExpertPairs`]) is fitted with BC's defaults, which need
 /// no check.
 impl RewardModelConfig for GclConfig {
     type Map = RewardMap;
@@ -369,8 +375,17 @@ pub type Gcl = Adversarial<CostModel>;
 /// demonstrations without pairs (or too few to fit BC's density).
 pub fn gcl(config: &GclConfig, ctx: &LearnerContext) -> Result<Gcl, LearnerError> {
     let mut learner = imitation::adversarial_learner(config, ctx)?;
-    if config.demo_density == DemoDensity::BehaviouralCloning {
-        let cloned = bc::fit(&bc::BcConfig::for_family(ctx.spec.family), ctx)?;
+    let subsample = match config.demo_density {
+        DemoDensity::Policy => None,
+        DemoDensity::ClonedExpertPairs => Some(config.adversarial.expert_thinning),
+        DemoDensity::BehaviouralCloning => Some(1),
+    };
+    if let Some(subsample) = subsample {
+        let density = bc::BcConfig {
+            subsample,
+            ..bc::BcConfig::for_family(ctx.spec.family)
+        };
+        let cloned = bc::fit(&density, ctx)?;
         learner.set_demo_density(cloned)?;
     }
     Ok(learner)
@@ -978,7 +993,7 @@ mod tests {
     fn the_default_density_is_behavioural_cloning_s() {
         let (ctx, _) = testkit::committed_expert_context("cartpole", 1, 0);
         let default = GclConfig::for_family(ctx.spec.family);
-        assert_eq!(default.demo_density, DemoDensity::BehaviouralCloning);
+        assert_eq!(default.demo_density, DemoDensity::ClonedExpertPairs);
         assert!(gcl(&default, &ctx).unwrap().demo_density().is_some());
         let policy = GclConfig {
             demo_density: DemoDensity::Policy,

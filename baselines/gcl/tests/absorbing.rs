@@ -5,7 +5,7 @@
 use gcl::{DemoDensity, GclConfig, RewardForm, RewardMap, gcl};
 use testkit::{Pinned, assert_two_iterations_pinned, auto_forms_on_mountain_car};
 
-/// With absorbing states off (the default), two iterations on cart-pole (whose episodes
+/// With absorbing states off (the default) and the density fitted to every pair, two iterations on cart-pole (whose episodes
 /// terminate when the pole falls) and on mountain car (seed 7, 4 trajectories) give bit for bit
 /// what they gave before the option existed: the fingerprints and numbers below were captured
 /// at the parent commit (1161d99) with a scratch copy of this test. They hold on the machine they
@@ -30,7 +30,12 @@ fn absorbing_off_gives_the_numbers_from_before_the_option() {
         },
     ];
     assert_two_iterations_pinned(&pinned, |ctx| {
-        let config = GclConfig::for_family(ctx.spec.family);
+        // The numbers were captured when GCL's demonstration density was fitted to every
+        // pair, the density the option's absence must leave as it was.
+        let config = GclConfig {
+            demo_density: DemoDensity::BehaviouralCloning,
+            ..GclConfig::for_family(ctx.spec.family)
+        };
         assert!(!config.adversarial.absorbing);
         gcl(&config, ctx).unwrap()
     });

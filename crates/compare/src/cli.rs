@@ -39,8 +39,8 @@ struct SweepArgs {
     #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
     trajectories: Option<Vec<usize>>,
     /// Environment steps per learner run, the same for every learner (default: each task's
-    /// protocol, listed by `compare tasks`: 300,000 basic, 1,000,000 cart-pole swing-up, 3,000,000 acrobot,
-    /// 5,000,000 locomotion, 10,000,000 Ant).
+    /// protocol, listed by `compare tasks`: 300,000 basic, 1,000,000 cart-pole swing-up,
+    /// 1,500,000 double pendulum, 3,000,000 acrobot, 5,000,000 locomotion, 10,000,000 Ant).
     #[arg(long)]
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     budget: Option<u64>,
@@ -114,7 +114,8 @@ enum Command {
         experts: std::path::PathBuf,
     },
     /// List every task with its dimensions, horizon and control step, and its protocol: the
-    /// budget of a run and the dataset sizes of Figure 2.
+    /// budget of a run (ours and GAIL's pipeline's), the demonstration step and the dataset
+    /// sizes of Figure 2.
     Tasks,
     /// Mean return of the uniform-random policy (the 0 of the scaled score).
     Random {
@@ -208,8 +209,16 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
     match command {
         Command::Tasks => {
             println!(
-                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11}  trajectories",
-                "task", "family", "obs", "act", "horizon", "dt (s)", "budget"
+                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11} {:>12} {:>5}  trajectories",
+                "task",
+                "family",
+                "obs",
+                "act",
+                "horizon",
+                "dt (s)",
+                "budget",
+                "paper budget",
+                "step"
             );
             for name in envs::task_names() {
                 let env = envs::make(name)?;
@@ -221,7 +230,7 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
                     .map(usize::to_string)
                     .collect();
                 println!(
-                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11}  {}",
+                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11} {:>12} {:>5}  {}",
                     s.name,
                     format!("{:?}", s.family),
                     s.obs_dim,
@@ -229,6 +238,8 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
                     s.horizon,
                     s.control_dt,
                     protocol.budget,
+                    protocol.paper_budget,
+                    protocol.demonstration_step,
                     sizes.join(",")
                 );
             }

@@ -253,6 +253,7 @@ mod tests {
             time_spent: None,
             curve: Vec::new(),
             config: None,
+            warm_start_config: None,
         }
     }
 

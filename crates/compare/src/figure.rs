@@ -635,6 +635,7 @@ mod tests {
                     mean_wall_seconds: 1.0,
                     iqm: None,
                     last_fifth_change: None,
+                    speed: None,
                     mean_time_spent: None,
                 })
                 .collect(),
@@ -786,6 +787,8 @@ mod tests {
                     },
                 })
                 .collect(),
+            speed: Vec::new(),
+            sooner: Vec::new(),
         };
         let svg = aggregate_svg(&a);
         for label in [

@@ -50,6 +50,29 @@ pub struct Aggregate {
     pub learners: Vec<AggregateLearner>,
     /// P(EB-GAIL > X) for every other learner X (empty without `ebgail` in the grid).
     pub improvement: Vec<Improvement>,
+    /// How fast each learner with a learning curve learned, across the grid.
+    #[serde(default)]
+    pub speed: Vec<AggregateSpeed>,
+    /// P(EB-GAIL reaches expert level sooner than X) for every other learner X with a curve.
+    #[serde(default)]
+    pub sooner: Vec<Improvement>,
+}
+
+/// One learner's speed across the grid ([`crate::speed`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AggregateSpeed {
+    /// Learner name.
+    pub name: LearnerName,
+    /// Its runs with a curve.
+    pub runs: usize,
+    /// Of those, the runs that reached expert level to stay.
+    pub reached: usize,
+    /// IQM of the area under the curve (mean scaled score over the evaluation points), with the
+    /// stratified-bootstrap interval.
+    pub auc: stats::Interval,
+    /// IQM of the steps to expert level as a fraction of each run's budget, censored runs at 1,
+    /// with the stratified-bootstrap interval.
+    pub budget_to_expert: stats::Interval,
 }
 
 /// One learner across the grid.
@@ -141,32 +164,10 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
                 .with_context(|| format!("the IQM of {name}'s scaled scores"))?,
         });
     }
-    let mut improvement = Vec::new();
-    if names.contains(&OURS) {
-        for &other in names.iter().filter(|&&n| n != OURS) {
-            // Only the comparisons where both learners have runs.
-            let (ours, theirs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = comparisons
-                .iter()
-                .filter_map(|s| {
-                    Some((
-                        scored(s, OURS)?.scores.clone(),
-                        scored(s, other)?.scores.clone(),
-                    ))
-                })
-                .unzip();
-            if ours.is_empty() {
-                continue;
-            }
-            improvement.push(Improvement {
-                learner: OURS,
-                over: other,
-                comparisons: ours.len(),
-                probability: bootstrap
-                    .probability_of_improvement(&ours, &theirs)
-                    .with_context(|| format!("P({OURS} > {other})"))?,
-            });
-        }
-    }
+    let improvement = improvements(&comparisons, &names, &bootstrap, ">", |s, name| {
+        Some(scored(s, name)?.scores.clone())
+    })?;
+    let (speed, sooner) = aggregate_speed(&comparisons, &names, &bootstrap)?;
     Ok(Aggregate {
         comparisons: comparisons.len(),
         resamples: bootstrap.resamples,
@@ -174,11 +175,102 @@ pub fn aggregate(tasks: &[TaskGrid]) -> Result<Aggregate> {
         seed: bootstrap.seed,
         learners,
         improvement,
+        speed,
+        sooner,
     })
 }
 
+/// Each learner's speed across `comparisons`, and the probability that EB-GAIL reaches expert
+/// level sooner than each other learner, over the comparisons where both have curves.
+fn aggregate_speed(
+    comparisons: &[&Summary],
+    names: &[LearnerName],
+    bootstrap: &stats::Bootstrap,
+) -> Result<(Vec<AggregateSpeed>, Vec<Improvement>)> {
+    let speeds = |name: LearnerName| -> Vec<(u64, &crate::speed::Speed)> {
+        comparisons
+            .iter()
+            .filter_map(|s| Some((s.budget, timed(s, name)?)))
+            .collect()
+    };
+    let mut out = Vec::new();
+    for &name in names {
+        let mine = speeds(name);
+        if mine.is_empty() {
+            continue;
+        }
+        let auc: Vec<Vec<f64>> = mine.iter().map(|(_, s)| s.auc.clone()).collect();
+        let fractions: Vec<Vec<f64>> = mine.iter().map(|(b, s)| s.budget_fractions(*b)).collect();
+        out.push(AggregateSpeed {
+            name,
+            runs: auc.iter().map(Vec::len).sum(),
+            reached: mine.iter().map(|(_, s)| s.reached()).sum(),
+            auc: bootstrap
+                .iqm(&auc)
+                .with_context(|| format!("the IQM of {name}'s curve areas"))?,
+            budget_to_expert: bootstrap
+                .iqm(&fractions)
+                .with_context(|| format!("the IQM of {name}'s steps to expert level"))?,
+        });
+    }
+    let sooner = improvements(comparisons, names, bootstrap, "sooner than", |s, name| {
+        Some(timed(s, name)?.sooner_keys(s.budget))
+    })?;
+    Ok((out, sooner))
+}
+
+/// `P(EB-GAIL > X)` for every other learner X of `names`, over the comparisons where both
+/// have per-seed `values` (larger is better); `relation` names it in errors.
+fn improvements(
+    comparisons: &[&Summary],
+    names: &[LearnerName],
+    bootstrap: &stats::Bootstrap,
+    relation: &str,
+    values: impl Fn(&Summary, LearnerName) -> Option<Vec<f64>>,
+) -> Result<Vec<Improvement>> {
+    let mut out = Vec::new();
+    if !names.contains(&OURS) {
+        return Ok(out);
+    }
+    for &other in names.iter().filter(|&&n| n != OURS) {
+        // Only the comparisons where both learners have runs.
+        let (ours, theirs): (Vec<Vec<f64>>, Vec<Vec<f64>>) = comparisons
+            .iter()
+            .filter_map(|s| Some((values(s, OURS)?, values(s, other)?)))
+            .unzip();
+        if ours.is_empty() {
+            continue;
+        }
+        out.push(Improvement {
+            learner: OURS,
+            over: other,
+            comparisons: ours.len(),
+            probability: bootstrap
+                .probability_of_improvement(&ours, &theirs)
+                .with_context(|| format!("P({OURS} {relation} {other})"))?,
+        });
+    }
+    Ok(out)
+}
+
+/// `name`'s speed in a comparison, if it has runs with curves there.
+fn timed(s: &Summary, name: LearnerName) -> Option<&crate::speed::Speed> {
+    scored(s, name)?.speed.as_ref()
+}
+
+/// A comparison's budget beside GAIL's pipeline's for the task: `5M of 25M` (the budget alone
+/// for a task the registry does not know).
+fn budget_cell(task: &str, budget: u64) -> String {
+    let ours = crate::figure::steps_label(budget);
+    match envs::protocol(task) {
+        Ok(p) => format!("{ours} of {}", crate::figure::steps_label(p.paper_budget)),
+        Err(_) => ours,
+    }
+}
+
 /// Writes `root/summary.json`, the tables as Markdown `root/table.md`, the paper's claim task
-/// by task as `root/claims.md` ([`claims_table`]), the Figure-2 sheet `root/figure2.svg`/`.png` and the aggregate
+/// by task as `root/claims.md` ([`claims_markdown`]), the aggregate and the verdict alone as
+/// `root/aggregate.md` and `root/verdict.md` (the README's headline), the Figure-2 sheet `root/figure2.svg`/`.png` and the aggregate
 /// plot `root/aggregate.svg`/`.png`, and returns the summary.
 pub fn write_grid(root: &Path, tasks: Vec<TaskGrid>) -> Result<GridSummary> {
     let summary = GridSummary {
@@ -192,8 +284,16 @@ pub fn write_grid(root: &Path, tasks: Vec<TaskGrid>) -> Result<GridSummary> {
     write_atomically(&path, markdown_table(&summary).as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     let path = root.join("claims.md");
-    write_atomically(&path, claims_table(&summary.tasks)?.as_bytes())
+    write_atomically(&path, claims_markdown(&summary)?.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
+    for (name, text) in [
+        ("aggregate.md", aggregate_markdown(&summary.aggregate)),
+        ("verdict.md", verdict(&summary)),
+    ] {
+        let path = root.join(name);
+        write_atomically(&path, text.as_bytes())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     write_figure(root, "figure2", &crate::figure::figure2_svg(&summary.tasks))?;
     write_figure(
         root,
@@ -227,6 +327,18 @@ pub fn print_aggregate(a: &Aggregate) {
             i.comparisons
         );
     }
+    for i in &a.sooner {
+        println!(
+            "  P({} reaches {} sooner than {}) = {:.3} [{:.3}, {:.3}]  ({} comparisons)",
+            i.learner,
+            crate::speed::EXPERT_LEVEL,
+            i.over,
+            i.probability.point,
+            i.probability.lo,
+            i.probability.hi,
+            i.comparisons
+        );
+    }
 }
 
 /// The grid as Markdown: per task and dataset size each learner's IQM over seeds with its 95%
@@ -236,7 +348,7 @@ pub fn markdown_table(g: &GridSummary) -> String {
     let pct = 100.0 * g.aggregate.confidence;
     let mut out = format!(
         "Scaled score (expert 1, random 0): IQM over seeds [{pct:.0}% bootstrap interval].\n\n\
-         | task | trajectories | budget | seeds | {} |\n|---|---|---|---|{}\n",
+         | task | trajectories | budget of GAIL's | seeds | {} |\n|---|---|---|---|{}\n",
         learners::joined(&names, " | "),
         "---|".repeat(names.len())
     );
@@ -264,7 +376,7 @@ pub fn markdown_table(g: &GridSummary) -> String {
                 "| `{}` | {} | {} | {seeds} | {} |\n",
                 t.task,
                 s.trajectories,
-                crate::figure::steps_label(s.budget),
+                budget_cell(&t.task, s.budget),
                 cells.join(" | ")
             );
         }
@@ -289,9 +401,17 @@ pub fn markdown_table(g: &GridSummary) -> String {
     } else {
         out += &format!("Still moving: {}.\n", moving.join("; "));
     }
-    let a = &g.aggregate;
-    out += &format!(
-        "\nAcross all {} comparisons (stratified bootstrap, {} resamples):\n\n| learner | IQM [{pct:.0}% CI] | runs | P(EB-GAIL > learner) [{pct:.0}% CI] |\n|---|---|---|---|\n",
+    out += "\n";
+    out += &aggregate_markdown(&g.aggregate);
+    out
+}
+
+/// The aggregate as Markdown: each learner's IQM across the grid with P(EB-GAIL > learner),
+/// then the learning speed ([`speed_table`]). The README shows it as `aggregate.md`.
+pub fn aggregate_markdown(a: &Aggregate) -> String {
+    let pct = 100.0 * a.confidence;
+    let mut out = format!(
+        "Across all {} comparisons (stratified bootstrap, {} resamples):\n\n| learner | IQM [{pct:.0}% CI] | runs | P(EB-GAIL > learner) [{pct:.0}% CI] |\n|---|---|---|---|\n",
         a.comparisons, a.resamples
     );
     for l in &a.learners {
@@ -303,6 +423,41 @@ pub fn markdown_table(g: &GridSummary) -> String {
         out += &format!(
             "| {} | {:.3} [{:.3}, {:.3}] | {} | {p} |\n",
             l.name, l.iqm.point, l.iqm.lo, l.iqm.hi, l.runs
+        );
+    }
+    out += &speed_table(a);
+    out
+}
+
+/// The aggregate's speed as Markdown: per learner with a curve, the IQM of its curve areas and
+/// of its steps to expert level (a fraction of the budget), and P(EB-GAIL sooner than it).
+fn speed_table(a: &Aggregate) -> String {
+    if a.speed.is_empty() {
+        return String::new();
+    }
+    let pct = 100.0 * a.confidence;
+    let level = crate::speed::EXPERT_LEVEL;
+    let mut out = format!(
+        "\nLearning speed across the comparisons with curves (every learner but BC, which takes no \
+         environment steps): the area under the curve is the mean scaled score over a run's \
+         evaluation points; steps to {level} are those from which the score stays at or above \
+         {level}, as a fraction of the budget, a run that never gets there counted at the budget \
+         (so the IQM is a lower bound for slow learners).\n\n\
+         | learner | area under the curve, IQM [{pct:.0}% CI] | steps to {level} / budget, IQM [{pct:.0}% CI] | runs reaching {level} | P(EB-GAIL sooner) [{pct:.0}% CI] |\n|---|---|---|---|---|\n"
+    );
+    for l in &a.speed {
+        let p = a
+            .sooner
+            .iter()
+            .find(|i| i.over == l.name)
+            .map_or("-".to_owned(), |i| interval_cell(i.probability));
+        out += &format!(
+            "| {} | {} | {} | {} of {} | {p} |\n",
+            l.name,
+            interval_cell(l.auc),
+            interval_cell(l.budget_to_expert),
+            l.reached,
+            l.runs
         );
     }
     out
@@ -345,6 +500,12 @@ impl Verdict {
         }
     }
 
+    /// From `P(EB-GAIL > X)` alone, for the aggregate: across tasks the IQMs of saturated
+    /// scores say little, the probability's interval says which way the pairs of runs lean.
+    fn of_probability(p: stats::Interval) -> Self {
+        Self::of(p, if p.point >= 0.5 { 1.0 } else { -1.0 })
+    }
+
     fn as_str(self) -> &'static str {
         match self {
             Verdict::Ahead => "ahead",
@@ -373,7 +534,7 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
         .filter(|&n| n != OURS)
         .collect();
     let mut out = format!(
-        "| task | EB-GAIL at expert level (IQM >= {EXPERT_LEVEL}) | trajectories | EB-GAIL | {} | ahead of all? |\n|---|---|---|---|{}---|\n",
+        "| task | EB-GAIL at expert level (IQM >= {EXPERT_LEVEL}) | trajectories | budget of GAIL's | EB-GAIL | {} | ahead of all? |\n|---|---|---|---|---|{}---|\n",
         others
             .iter()
             .map(|n| format!("P(EB-GAIL > {})", n.display_name()))
@@ -438,9 +599,10 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
             ));
         }
         out += &format!(
-            "| `{}` | {expert} | {} | {own} ({} seeds) | {} | {} |\n",
+            "| `{}` | {expert} | {} | {} | {own} ({} seeds) | {} | {} |\n",
             t.task,
             largest.trajectories,
+            budget_cell(&t.task, largest.budget),
             mine.scores.len(),
             cells.join(" | "),
             if ahead_of_all { "yes" } else { "no" }
@@ -458,6 +620,180 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
     Ok(out)
 }
 
+/// `claims.md`: the final-score claims ([`claims_table`]), the same comparisons by learning
+/// speed ([`speed_claims_table`]), and the verdict on both across the grid ([`verdict`]).
+///
+/// # Errors
+/// As [`claims_table`].
+pub fn claims_markdown(g: &GridSummary) -> Result<String> {
+    Ok(format!(
+        "## Final scores\n\n{}\n## Learning speed\n\n{}\n## Verdict\n\n{}",
+        claims_table(&g.tasks)?,
+        speed_claims_table(&g.tasks)?,
+        verdict(g)
+    ))
+}
+
+/// The claims by learning speed, task by task at the largest size EB-GAIL ran: EB-GAIL's
+/// area under the curve, and for every other learner with a curve the probability that an
+/// EB-GAIL run reaches expert level sooner (censored runs tie), with its interval over seeds
+/// and how many runs of each reached it. *Ahead* and *behind* as in [`claims_table`], the gap
+/// being that of the curve areas' IQMs.
+///
+/// # Errors
+/// If a learner's curve areas hold a NaN.
+pub fn speed_claims_table(tasks: &[TaskGrid]) -> Result<String> {
+    let bootstrap = stats::Bootstrap::default();
+    let pct = 100.0 * bootstrap.confidence;
+    let level = crate::speed::EXPERT_LEVEL;
+    let others: Vec<LearnerName> = learners_in(tasks.iter().flat_map(|t| &t.sizes))
+        .into_iter()
+        .filter(|&n| n != OURS && n != LearnerName::Bc)
+        .collect();
+    let mut out = format!(
+        "| task | trajectories | budget of GAIL's | EB-GAIL: area under the curve | {} |\n|---|---|---|---|{}\n",
+        others
+            .iter()
+            .map(|n| format!(
+                "P(EB-GAIL reaches {level} sooner than {})",
+                n.display_name()
+            ))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(others.len())
+    );
+    let mut rows = 0;
+    for t in tasks {
+        let Some(largest) = t.sizes.iter().rev().find(|s| timed(s, OURS).is_some()) else {
+            continue;
+        };
+        let Some(mine) = timed(largest, OURS) else {
+            continue;
+        };
+        rows += 1;
+        let own_auc = bootstrap
+            .iqm(std::slice::from_ref(&mine.auc))
+            .with_context(|| format!("{}: EB-GAIL's curve areas", t.task))?;
+        let mut cells = Vec::new();
+        for &other in &others {
+            let Some(theirs) = timed(largest, other) else {
+                cells.push("-".to_owned());
+                continue;
+            };
+            let p = bootstrap
+                .probability_of_improvement(
+                    &[mine.sooner_keys(largest.budget)],
+                    &[theirs.sooner_keys(largest.budget)],
+                )
+                .with_context(|| format!("{}: P({OURS} sooner than {other})", t.task))?;
+            let gap = own_auc.point - stats::iqm(&theirs.auc);
+            cells.push(format!(
+                "{} {} (area {:.2}; reached {} of {} against {} of {})",
+                interval_cell(p),
+                Verdict::of(p, gap).as_str(),
+                stats::iqm(&theirs.auc),
+                mine.reached(),
+                mine.auc.len(),
+                theirs.reached(),
+                theirs.auc.len()
+            ));
+        }
+        out += &format!(
+            "| `{}` | {} | {} | {} | {} |\n",
+            t.task,
+            largest.trajectories,
+            budget_cell(&t.task, largest.budget),
+            interval_cell(own_auc),
+            cells.join(" | ")
+        );
+    }
+    if rows == 0 {
+        return Ok("No comparison with EB-GAIL's learning curves yet.\n".to_owned());
+    }
+    out += &format!(
+        "\nA run reaches {level} where its scaled score gets there to stay until the end of its \
+         budget; one that never does is censored at the budget, and two censored runs tie. The \
+         area under the curve is the mean scaled score over the run's evaluation points (IQM \
+         over seeds, {pct:.0}% bootstrap interval); the other learner's in parentheses. BC takes \
+         no environment steps and has no curve.\n"
+    );
+    Ok(out)
+}
+
+/// The verdict across the grid, read from the aggregate: the final scores, the learning
+/// speed, and what the budgets let either say.
+pub fn verdict(g: &GridSummary) -> String {
+    let a = &g.aggregate;
+    let level = crate::speed::EXPERT_LEVEL;
+    let read = |i: &Improvement| {
+        format!(
+            "{} {} ({})",
+            interval_cell(i.probability),
+            Verdict::of_probability(i.probability).as_str(),
+            i.over.display_name()
+        )
+    };
+    let finals: Vec<String> = a.improvement.iter().map(read).collect();
+    let speeds: Vec<String> = a.sooner.iter().map(read).collect();
+    let mut out = String::new();
+    if finals.is_empty() {
+        return "No comparison with EB-GAIL yet.\n".to_owned();
+    }
+    out += &format!(
+        "- **Final score**, across {} comparisons: P(EB-GAIL > X) = {}.\n",
+        a.comparisons,
+        finals.join("; ")
+    );
+    if !speeds.is_empty() {
+        out += &format!(
+            "- **Learning speed**: P(EB-GAIL reaches {level} sooner than X) = {}.\n",
+            speeds.join("; ")
+        );
+    }
+    // How much of GAIL's budget the comparisons used, and how many curves were still moving.
+    let mut fractions: Vec<f64> = g
+        .tasks
+        .iter()
+        .flat_map(|t| &t.sizes)
+        .filter_map(|s| {
+            let paper = envs::protocol(&s.task).ok()?.paper_budget;
+            Some(s.budget as f64 / paper as f64)
+        })
+        .collect();
+    fractions.sort_by(f64::total_cmp);
+    let curves: Vec<f64> = g
+        .tasks
+        .iter()
+        .flat_map(|t| &t.sizes)
+        .flat_map(|s| &s.learners)
+        .filter_map(|l| l.last_fifth_change)
+        .collect();
+    let moving = curves
+        .iter()
+        .filter(|c| c.abs() >= PLATEAU_TOLERANCE)
+        .count();
+    if let (Some(lo), Some(hi)) = (fractions.first(), fractions.last()) {
+        let median = fractions[fractions.len() / 2];
+        out += &format!(
+            "- **Budgets**: each comparison's budget was {} to {} of GAIL's for its task (median {}), \
+             and {moving} of {} learner curves still moved by {PLATEAU_TOLERANCE} or more over their \
+             last fifth. Where a budget is a fraction of GAIL's, the final scores compare what each \
+             learner reaches by then, which is a statement about speed as much as about where it \
+             ends; a learner behind at our budget may catch up at GAIL's.\n",
+            fraction_label(*lo),
+            fraction_label(*hi),
+            fraction_label(median),
+            curves.len()
+        );
+    }
+    out
+}
+
+/// A budget fraction as a percentage: `0.0667` as `7%`.
+fn fraction_label(f: f64) -> String {
+    format!("{:.0}%", 100.0 * f)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -473,6 +809,7 @@ mod tests {
             mean_time_spent: None,
             iqm: None,
             last_fifth_change: None,
+            speed: None,
         }
     }
 

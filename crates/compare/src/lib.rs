@@ -15,4 +15,5 @@ pub mod learners;
 pub mod migrate;
 pub mod overrides;
 pub mod report;
+pub mod speed;
 pub mod sweep;

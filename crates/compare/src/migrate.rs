@@ -78,7 +78,10 @@ pub fn migrate(
             if run.config.is_none() && assume_current_config {
                 run.config = Some(crate::sweep::config_json(
                     run.learner,
-                    *family,
+                    crate::sweep::TaskDefaults {
+                        family: *family,
+                        demonstration_step: envs::protocol(&task)?.demonstration_step,
+                    },
                     &run.settings.overrides,
                 )?);
             }

@@ -144,6 +144,11 @@ pub struct RunResult {
     /// existed have none and are reused as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<serde_json::Value>,
+    /// BC's config, for an adversarial run whose policy started from BC's (`--warm-start bc`):
+    /// BC's defaults and data shape such a run as much as its own config does. Runs written
+    /// before it was recorded have none, and are not reused by a warm-started sweep.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warm_start_config: Option<serde_json::Value>,
 }
 
 fn first_format() -> u32 {
@@ -333,6 +338,10 @@ pub struct LearnerSummary {
     /// rising has not reached its plateau. None for learners without a curve (BC).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub last_fifth_change: Option<f64>,
+    /// How fast each seed learned, from its curve ([`crate::speed`]). None for learners
+    /// without a curve (BC).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<crate::speed::Speed>,
 }
 
 /// `summary.json`.
@@ -376,19 +385,66 @@ impl LearnerConfig {
     }
 }
 
-/// The config of the learner `name`: its family's defaults, with the reward form that the
-/// variants `gail-logit` and `ebgail-paper` stand for, and `name`'s overrides applied.
+/// What a learner's defaults depend on beside its name: the task's family and the step at
+/// which the protocol subsamples the task's demonstrations for every learner.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TaskDefaults {
+    /// Basic or locomotion.
+    pub family: TaskFamily,
+    /// [`envs_core::TaskProtocol::demonstration_step`].
+    pub demonstration_step: usize,
+}
+
+impl TaskDefaults {
+    /// The defaults of the registered task `task`.
+    ///
+    /// # Errors
+    /// An unknown task.
+    pub fn of(task: &str) -> Result<Self> {
+        let family = envs::make(task)
+            .with_context(|| format!("--task {task}"))?
+            .spec()
+            .family;
+        let protocol = envs::protocol(task).with_context(|| format!("--task {task}"))?;
+        Ok(Self {
+            family,
+            demonstration_step: protocol.demonstration_step,
+        })
+    }
+
+    /// BC's defaults on the task.
+    fn bc(self) -> bc::BcConfig {
+        bc::BcConfig {
+            subsample: self.demonstration_step,
+            ..bc::BcConfig::for_family(self.family)
+        }
+    }
+}
+
+/// The config of the learner `name`: its family's defaults with the task's demonstration step
+/// (BC's `subsample`, the adversarial learners' `expert_thinning`: the same pairs for all
+/// four), the reward form that the variants `gail-logit` and `ebgail-paper` stand for, and
+/// `name`'s overrides applied.
 ///
 /// # Errors
 /// An override that does not fit the config (naming the `--set` flag).
 fn learner_config(
     name: LearnerName,
-    family: TaskFamily,
+    task: TaskDefaults,
     overrides: &[Override],
 ) -> Result<LearnerConfig> {
+    let TaskDefaults {
+        family,
+        demonstration_step,
+    } = task;
+    let adversarial = || imitation::AdversarialConfig {
+        expert_thinning: demonstration_step,
+        ..imitation::AdversarialConfig::for_family(family)
+    };
     let gail_with = |reward| -> Result<LearnerConfig> {
         let default = gail::GailConfig {
             reward,
+            adversarial: adversarial(),
             ..gail::GailConfig::for_family(family)
         };
         Ok(LearnerConfig::Gail(overrides::apply(
@@ -398,6 +454,7 @@ fn learner_config(
     let ebgail_with = |reward| -> Result<LearnerConfig> {
         let default = ebgail::EbGailConfig {
             reward,
+            adversarial: adversarial(),
             ..ebgail::EbGailConfig::for_family(family)
         };
         Ok(LearnerConfig::EbGail(overrides::apply(
@@ -407,12 +464,15 @@ fn learner_config(
     match name {
         LearnerName::Bc => Ok(LearnerConfig::Bc(overrides::apply(
             name,
-            bc::BcConfig::for_family(family),
+            task.bc(),
             overrides,
         )?)),
         LearnerName::Gcl => Ok(LearnerConfig::Gcl(overrides::apply(
             name,
-            gcl::GclConfig::for_family(family),
+            gcl::GclConfig {
+                adversarial: adversarial(),
+                ..gcl::GclConfig::for_family(family)
+            },
             overrides,
         )?)),
         LearnerName::Gail => gail_with(gail::RewardForm::Auto),
@@ -431,16 +491,14 @@ fn learner_config(
 /// A flag that does not parse or fit the config.
 pub fn config_json(
     name: LearnerName,
-    family: TaskFamily,
+    task: TaskDefaults,
     overrides: &[String],
 ) -> Result<serde_json::Value> {
     let parsed = overrides
         .iter()
         .map(|t| overrides::parse(t))
         .collect::<Result<Vec<_>>>()?;
-    Ok(serde_json::to_value(learner_config(
-        name, family, &parsed,
-    )?)?)
+    Ok(serde_json::to_value(learner_config(name, task, &parsed)?)?)
 }
 
 /// Builds a learner from its config, its policy started as `warm_start` says (BC's policy with
@@ -467,11 +525,8 @@ fn build(
 
 /// BC's config for `ctx` with the `bc.` overrides applied.
 fn bc_config(ctx: &LearnerContext, overrides: &[Override]) -> Result<bc::BcConfig> {
-    overrides::apply(
-        LearnerName::Bc,
-        bc::BcConfig::for_family(ctx.spec.family),
-        overrides,
-    )
+    let task = TaskDefaults::of(ctx.spec.name)?;
+    overrides::apply(LearnerName::Bc, task.bc(), overrides)
 }
 
 /// Checks `--set` before anything runs: each names a learner of this sweep and a field of its
@@ -492,12 +547,9 @@ pub fn check_overrides(settings: &SweepSettings) -> Result<Vec<Override>> {
             );
         }
     }
-    let family = envs::make(&settings.task)
-        .with_context(|| format!("--task {}", settings.task))?
-        .spec()
-        .family;
+    let task = TaskDefaults::of(&settings.task)?;
     for &learner in &settings.learners {
-        let config = learner_config(learner, family, &parsed)?;
+        let config = learner_config(learner, task, &parsed)?;
         // The learners' own range checks, run here so that a bad `--set` fails in the first
         // second, not when its first run starts an hour into the sweep.
         if let Err(e) = config.validate() {
@@ -569,6 +621,8 @@ struct PlannedRun {
     /// JSON) and what an unfinished one is built from.
     learner_config: LearnerConfig,
     config: serde_json::Value,
+    /// BC's config where the run starts from BC's policy ([`RunResult::warm_start_config`]).
+    warm_start_config: Option<serde_json::Value>,
     done: Option<RunResult>,
     /// Why the file at `path`, if there is one and it is not reusable, will be replaced.
     replaces: Option<Stale>,
@@ -883,11 +937,20 @@ fn prepare(
                 .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
         }
         for &learner in &settings.learners {
-            let built = learner_config(learner, spec.family, &overrides)?;
+            let task = TaskDefaults::of(spec.name)?;
+            let built = learner_config(learner, task, &overrides)?;
             let config = serde_json::to_value(&built)?;
+            let warm_start_config = (settings.warm_start == WarmStart::Bc
+                && learner != LearnerName::Bc)
+                .then(|| {
+                    overrides::apply(LearnerName::Bc, task.bc(), &overrides)
+                        .and_then(|bc| Ok(serde_json::to_value(bc)?))
+                })
+                .transpose()?;
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
-                let (done, replaces) = match read_run(&path, settings, &config, &expert_id) {
+                let planned = (&config, warm_start_config.as_ref());
+                let (done, replaces) = match read_run(&path, settings, planned, &expert_id) {
                     OnDisk::Nothing => (None, None),
                     OnDisk::Finished(run) => (Some(*run), None),
                     OnDisk::Stale(why) => (None, Some(why)),
@@ -899,6 +962,7 @@ fn prepare(
                     path,
                     learner_config: built.clone(),
                     config: config.clone(),
+                    warm_start_config: warm_start_config.clone(),
                     done,
                     replaces,
                 });
@@ -1120,6 +1184,7 @@ fn train_and_score(
         }),
         curve,
         config: Some(run.config.clone()),
+        warm_start_config: run.warm_start_config.clone(),
     })
 }
 
@@ -1243,13 +1308,15 @@ enum OnDisk {
 /// be of this version's format, scored against the same expert files (`expert_id`), made with
 /// the settings that shape a run (the learner list and seed count of the sweep that made it do
 /// not: a run of `--learners ebgail` counts for a later sweep of all four; nor do `--set` flags
-/// addressed to other learners) and with the same learner config.
+/// addressed to other learners) and with the same learner config, and where it started from
+/// BC's policy, the same BC config: `planned` is (learner config, BC's config if warm-started).
 fn read_run(
     path: &Path,
     settings: &SweepSettings,
-    config: &serde_json::Value,
+    planned: (&serde_json::Value, Option<&serde_json::Value>),
     expert_id: &str,
 ) -> OnDisk {
+    let (config, warm_start_config) = planned;
     let Ok(bytes) = std::fs::read(path) else {
         return OnDisk::Nothing;
     };
@@ -1273,7 +1340,9 @@ fn read_run(
         != relevant_overrides(settings, run.learner)
     {
         Stale::OtherOverrides
-    } else if run.config.as_ref() != Some(config) {
+    } else if run.config.as_ref() != Some(config)
+        || run.warm_start_config.as_ref() != warm_start_config
+    {
         Stale::OtherConfig
     } else {
         return OnDisk::Finished(Box::new(run));
@@ -1319,6 +1388,12 @@ pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResu
                     .iqm(std::slice::from_ref(&scores))
                     .ok(),
                 last_fifth_change: last_fifth_change(&runs, settings.budget),
+                // BC's curve points are its epochs, at zero environment steps: no speed.
+                speed: runs
+                    .iter()
+                    .any(|r| r.env_steps > 0)
+                    .then(|| crate::speed::Speed::of(runs.iter().map(|r| r.curve.as_slice())))
+                    .flatten(),
                 mean_time_spent: {
                     let timed: Vec<&RunTime> =
                         runs.iter().filter_map(|r| r.time_spent.as_ref()).collect();
@@ -1434,6 +1509,58 @@ mod tests {
         LearnerContext::with_protocol(spec, demos, 3, make_env)
     }
 
+    /// The rows of `pairs` as bit patterns, sorted: the pairs as a multiset.
+    fn rows(pairs: &imitation::Pairs) -> Vec<Vec<u32>> {
+        let mut rows: Vec<Vec<u32>> = (0..pairs.len())
+            .map(|i| {
+                let obs = &pairs.obs[i * pairs.obs_dim..(i + 1) * pairs.obs_dim];
+                let acts = &pairs.acts[i * pairs.act_dim..(i + 1) * pairs.act_dim];
+                obs.iter().chain(acts).map(|x| x.to_bits()).collect()
+            })
+            .collect();
+        rows.sort();
+        rows
+    }
+
+    #[test]
+    fn bc_trains_and_validates_on_exactly_the_adversarial_learners_expert_pairs() {
+        let ctx = cartpole_context();
+        let task = TaskDefaults::of("cartpole").unwrap();
+        assert_eq!(task.demonstration_step, 10, "GAIL's cart-pole step");
+        let config = |name| learner_config(name, task, &[]).unwrap();
+        let LearnerConfig::Bc(bc_defaults) = config(LearnerName::Bc) else {
+            panic!("BC's config")
+        };
+        let bc = bc::bc(&bc_defaults, &ctx).unwrap();
+        let (train, valid) = bc.split_pairs();
+        let mut together = train.clone();
+        for i in 0..valid.len() {
+            together.push_row(valid, i);
+        }
+        assert_eq!(train.len(), (0.7 * together.len() as f64).round() as usize);
+        // Two 500-step demonstrations, one pair in 10 of each.
+        assert_eq!((ctx.demos.len(), together.len()), (1000, 100));
+        let expert = match (config(LearnerName::Gail), config(LearnerName::Ebgail)) {
+            (LearnerConfig::Gail(g), LearnerConfig::EbGail(e)) => [
+                gail::gail(&g, &ctx).unwrap().expert_pairs(),
+                ebgail::ebgail(&e, &ctx).unwrap().expert_pairs(),
+            ],
+            _ => panic!("GAIL's and EB-GAIL's configs"),
+        };
+        let LearnerConfig::Gcl(gcl_config) = config(LearnerName::Gcl) else {
+            panic!("GCL's config")
+        };
+        let gcl = gcl::gcl(&gcl_config, &ctx).unwrap().expert_pairs();
+        for pairs in expert.iter().chain([&gcl]) {
+            assert_eq!(rows(pairs), rows(&together));
+        }
+        // `bc.subsample=1` is BC on every pair, as before the protocol thinned its data.
+        let every = [overrides::parse("bc.subsample=1").unwrap()];
+        let all = bc::bc(&bc_config(&ctx, &every).unwrap(), &ctx).unwrap();
+        let (train, valid) = all.split_pairs();
+        assert_eq!(train.len() + valid.len(), ctx.demos.len());
+    }
+
     /// Mean actions of a snapshot on a few fixed raw observations.
     fn actions(snapshot: &PolicySnapshot) -> Vec<f32> {
         let obs = faer::Mat::from_fn(4, 4, |i, j| 0.05 * (i as f32 - 1.5) * (j as f32 + 1.0));
@@ -1467,6 +1594,7 @@ mod tests {
             time_spent: None,
             curve: Vec::new(),
             config: None,
+            warm_start_config: None,
         };
         let costs = crate::cost::CostModel::from_runs([
             run(LearnerName::Bc, 2.0, 0),
@@ -1523,7 +1651,8 @@ mod tests {
         let ctx = cartpole_context();
         let cloned = actions(&behaviour_cloned(&ctx, &[]).unwrap());
         for name in [LearnerName::Gcl, LearnerName::Gail, LearnerName::Ebgail] {
-            let config = || learner_config(name, ctx.spec.family, &[]).unwrap();
+            let task = TaskDefaults::of(ctx.spec.name).unwrap();
+            let config = || learner_config(name, task, &[]).unwrap();
             let warm = build(config(), &ctx, WarmStart::Bc, &[]).unwrap();
             assert_eq!(actions(&warm.snapshot()), cloned, "{name}");
             let cold = build(config(), &ctx, WarmStart::None, &[]).unwrap();
@@ -1577,18 +1706,48 @@ mod tests {
             time_spent: None,
             curve: Vec::new(),
             config: Some(config(1e-3)),
+            warm_start_config: None,
         };
         let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
-        let verdict = |config: &serde_json::Value, expert: &str| match read_run(
-            &path, &settings, config, expert,
-        ) {
-            OnDisk::Nothing => "nothing".to_owned(),
-            OnDisk::Finished(_) => "finished".to_owned(),
-            OnDisk::Stale(why) => format!("{why:?}"),
-        };
+        let warm_verdict =
+            |config: &serde_json::Value, warm: Option<&serde_json::Value>, expert: &str| {
+                match read_run(&path, &settings, (config, warm), expert) {
+                    OnDisk::Nothing => "nothing".to_owned(),
+                    OnDisk::Finished(_) => "finished".to_owned(),
+                    OnDisk::Stale(why) => format!("{why:?}"),
+                }
+            };
+        let verdict = |config: &serde_json::Value, expert: &str| warm_verdict(config, None, expert);
         assert_eq!(verdict(&config(1e-3), "e1"), "nothing");
         write(&run).unwrap();
         assert_eq!(verdict(&config(1e-3), "e1"), "finished");
+        // A run started from BC's policy is stale once BC's config (here its data) differs
+        // from the one it started from, or when it recorded none.
+        let bc_json = |subsample: usize| {
+            serde_json::to_value(bc::BcConfig {
+                subsample,
+                ..bc::BcConfig::default()
+            })
+            .unwrap()
+        };
+        assert_eq!(
+            warm_verdict(&config(1e-3), Some(&bc_json(10)), "e1"),
+            "OtherConfig"
+        );
+        write(&RunResult {
+            warm_start_config: Some(bc_json(10)),
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(
+            warm_verdict(&config(1e-3), Some(&bc_json(10)), "e1"),
+            "finished"
+        );
+        assert_eq!(
+            warm_verdict(&config(1e-3), Some(&bc_json(1)), "e1"),
+            "OtherConfig"
+        );
+        write(&run).unwrap();
         // A changed default (here the cost's step size) makes the old run stale, and so does a
         // changed expert: the table would print the new expert's return beside old scores.
         assert_eq!(verdict(&config(2e-3), "e1"), "OtherConfig");

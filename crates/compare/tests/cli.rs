@@ -261,12 +261,22 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     ]);
     assert_eq!(String::from_utf8_lossy(&count.stdout).trim(), "24");
     let table = std::fs::read_to_string(out.join("table.md")).unwrap();
-    assert!(table.contains("| `cartpole` | 4 | 50k | 2 |"), "{table}");
+    assert!(
+        table.contains("| `cartpole` | 4 | 50k of 1.5M | 2 |"),
+        "{table}"
+    );
     assert!(table.contains("| ebgail |"), "{table}");
     // The paper's claim, read from the same scores.
     let claims = std::fs::read_to_string(out.join("claims.md")).unwrap();
     assert!(
         claims.contains("| `cartpole` | ") && claims.contains("P(EB-GAIL > BC)"),
+        "{claims}"
+    );
+    // Beside the final scores, the speed and the verdict on both.
+    assert!(
+        claims.contains("P(EB-GAIL reaches 0.9 sooner than GAIL)")
+            && claims.contains("- **Learning speed**")
+            && claims.contains("- **Budgets**: each comparison's budget was 3% to 3% of GAIL's"),
         "{claims}"
     );
 
@@ -811,7 +821,8 @@ fn costs_from_other_results_estimate_a_grid_with_no_finished_runs() {
 }
 
 /// `compare tasks` lists each task's protocol beside its dimensions: Ant's 10M-step budget
-/// (raised from the locomotion tasks' 5M) and the humanoids' dataset sizes.
+/// (raised from the locomotion tasks' 5M) beside GAIL's 25M, cart-pole's demonstration step of
+/// 10, and the humanoids' dataset sizes.
 #[test]
 fn tasks_lists_each_protocols_budget_and_dataset_sizes() {
     let o = compare(&["tasks"]);
@@ -824,8 +835,29 @@ fn tasks_lists_each_protocols_budget_and_dataset_sizes() {
             .unwrap_or_else(|| panic!("no row for {task} in:\n{stdout}"));
         line.split_whitespace().map(str::to_owned).collect()
     };
-    assert_eq!(row("ant")[6..], ["10000000", "4,11,18,25"]);
-    assert_eq!(row("hopper")[6..], ["5000000", "4,11,18,25"]);
-    assert_eq!(row("humanoid")[6..], ["5000000", "80,160,240"]);
-    assert_eq!(row("cartpole")[6..], ["300000", "1,4,7,10"]);
+    // Our budget, GAIL's pipeline's, the demonstration step, the dataset sizes.
+    assert_eq!(
+        row("ant")[6..],
+        ["10000000", "25000000", "20", "4,11,18,25"]
+    );
+    assert_eq!(
+        row("hopper")[6..],
+        ["5000000", "25000000", "20", "4,11,18,25"]
+    );
+    assert_eq!(
+        row("humanoid")[6..],
+        ["5000000", "75000000", "20", "80,160,240"]
+    );
+    assert_eq!(
+        row("cartpole")[6..],
+        ["300000", "1500000", "10", "1,4,7,10"]
+    );
+    assert_eq!(
+        row("mountain-car")[6..],
+        ["300000", "1500000", "5", "1,4,7,10"]
+    );
+    assert_eq!(
+        row("double-pendulum")[6..],
+        ["1500000", "1500000", "5", "1,4,7,10"]
+    );
 }

@@ -69,7 +69,7 @@ use envs_core::{BoxedEnv, EnvSpec, TaskFamily, VecEnv};
 use faer::{Mat, MatRef};
 use nn::check::{self, ConfigError};
 use nn::{Normalizer, NormalizerConfig};
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use serde::{Deserialize, Serialize};
 use trpo::{Agent, Boundary, Rollouts, TrpoConfig, collect, steps_per_env, trpo_step_timed};
 
@@ -184,8 +184,10 @@ pub struct AdversarialConfig {
     /// step on the whole batch; with the paper's minibatch of 64 a few steps per iteration keep
     /// the reward model about as strong (too strong a discriminator gives no signal).
     pub reward_updates: usize,
-    /// Keep every k-th expert step (GAIL's protocol): default 5 on basic tasks, 20 on
-    /// locomotion.
+    /// The demonstration step: the expert side keeps one pair in this many of each trajectory
+    /// ([`LearnerContext::demonstration_pairs`], the same pairs BC trains on). Default the
+    /// family's ([`TaskFamily::demonstration_step`]: 5 basic, 20 locomotion); the harness sets
+    /// the task's own ([`envs_core::TaskProtocol::demonstration_step`], cart-pole 10).
     pub expert_thinning: usize,
     /// Statistics that normalise the reward model's `(s, a)` inputs.
     pub input_normalization: InputNormalization,
@@ -285,10 +287,7 @@ impl AdversarialConfig {
             absorbing: false,
             absorbing_weight: AbsorbingWeight::OneStep,
             policy_steps_per_reward_update: 1,
-            expert_thinning: match family {
-                TaskFamily::Basic => 5,
-                TaskFamily::Locomotion => 20,
-            },
+            expert_thinning: family.demonstration_step(),
             trpo: TrpoConfig {
                 fisher_fraction: if family == TaskFamily::Locomotion {
                     0.2
@@ -508,8 +507,7 @@ impl<R: RewardModel> Adversarial<R> {
         config
             .validate()
             .map_err(|e| bad(e.within("adversarial").to_string()))?;
-        let mut rng = nn::Rng::seed_from_u64(envs_core::derive_seed(ctx.seed, 1));
-        let mut expert = ctx.demos.thinned_pairs(config.expert_thinning, &mut rng);
+        let (mut expert, rng) = ctx.demonstration_pairs(config.expert_thinning);
         if expert.is_empty() {
             return Err(bad("the demonstrations hold no state-action pairs".into()));
         }
@@ -587,6 +585,19 @@ impl<R: RewardModel> Adversarial<R> {
         }
         self.demo_density = Some(snapshot);
         Ok(())
+    }
+
+    /// The expert's state-action pairs the reward model trains on, without absorbing rows
+    /// ([`LearnerContext::demonstration_pairs`] at `expert_thinning`).
+    pub fn expert_pairs(&self) -> Pairs {
+        let real = self.expert.len() - self.expert_absorbing;
+        let (od, ad) = (self.expert.obs_dim, self.expert.act_dim);
+        Pairs {
+            obs_dim: od,
+            act_dim: ad,
+            obs: self.expert.obs[..real * od].to_vec(),
+            acts: self.expert.acts[..real * ad].to_vec(),
+        }
     }
 
     /// The demonstrations' density given by [`Adversarial::set_demo_density`], if any.
@@ -932,6 +943,7 @@ mod tests {
     use envs_core::Env;
 
     use super::*;
+    use rand::SeedableRng;
 
     /// Pays `base + per_indicator * (last input)`, learning nothing: with absorbing states and
     /// [`PROBE`], 1 for a real row and 3 for an absorbing one.

@@ -108,7 +108,8 @@ impl Pairs {
         self.len() == 0
     }
 
-    fn push_row(&mut self, from: &Pairs, i: usize) {
+    /// Appends row `i` of `from`.
+    pub fn push_row(&mut self, from: &Pairs, i: usize) {
         self.obs
             .extend_from_slice(&from.obs[i * from.obs_dim..(i + 1) * from.obs_dim]);
         self.acts
@@ -240,9 +241,14 @@ impl Demonstrations {
     ///
     /// # Panics
     /// If `k` is zero.
+    /// A step of 1 keeps every pair and draws nothing (so BC's `subsample = 1` is BC as it was
+    /// before the protocol subsampled its data).
     pub fn thinned_pairs(&self, k: usize, rng: &mut impl Rng) -> Pairs {
         assert!(k > 0, "thinning step must be at least 1");
         let all = self.pairs();
+        if k == 1 {
+            return all;
+        }
         let mut out = all.empty_like();
         for e in 0..self.num_episodes() {
             let range = self.episode(e);

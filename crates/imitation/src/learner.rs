@@ -4,7 +4,7 @@ use envs_core::{EnvFactory, EnvSpec};
 use serde::{Deserialize, Serialize};
 use trpo::TrpoStats;
 
-use crate::{Demonstrations, PolicySnapshot};
+use crate::{Demonstrations, Pairs, PolicySnapshot};
 
 /// Everything a learner may use: the task, the demonstrations it imitates, its seed, and the
 /// sampling protocol. Nothing here reveals the task's true reward to the learner (the
@@ -46,6 +46,20 @@ impl LearnerContext {
             num_envs,
             make_env,
         }
+    }
+
+    /// The demonstration pairs a learner of this run trains on, one definition for all four
+    /// (GAIL's pipeline subsamples every algorithm's data, behavioural cloning included): one
+    /// pair in `step` of each trajectory from a random offset
+    /// ([`Demonstrations::thinned_pairs`]). The offsets are the first draws of the run's data
+    /// stream, seeded `derive_seed(seed, 1)`, which comes back for the learner's later draws
+    /// (BC's 70/30 split and epochs; the adversarial minibatches). So for one seed and step,
+    /// BC's training and validation pairs together are the adversarial learners' expert pairs.
+    pub fn demonstration_pairs(&self, step: usize) -> (Pairs, nn::Rng) {
+        use rand::SeedableRng;
+        let mut rng = nn::Rng::seed_from_u64(envs_core::derive_seed(self.seed, 1));
+        let pairs = self.demos.thinned_pairs(step, &mut rng);
+        (pairs, rng)
     }
 }
 

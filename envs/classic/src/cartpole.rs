@@ -151,7 +151,12 @@ const RESET_FRACTION: f32 = 0.05;
 
 impl ClassicTask for CartpoleTask {
     const NAME: &'static str = "cartpole";
-    const PROTOCOL: TaskProtocol = basic(300_000, StartingPolicy::Random, FullHorizon(1.0));
+    // GAIL's pipeline subsamples cart-pole's demonstrations by 10, not the 5 of the other basic
+    // tasks.
+    const PROTOCOL: TaskProtocol = TaskProtocol {
+        demonstration_step: 10,
+        ..basic(300_000, StartingPolicy::Random, FullHorizon(1.0))
+    };
     const OBS_DIM: usize = 4;
     const ACTION_SCALE: f32 = FORCE_LIMIT;
     const CONTROL_DT: f32 = CONTROL_DT;

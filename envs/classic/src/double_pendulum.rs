@@ -165,7 +165,11 @@ impl ClassicModel for DoublePendulumModel {
 
 impl ClassicTask for DoublePendulumTask {
     const NAME: &'static str = "double-pendulum";
-    const PROTOCOL: TaskProtocol = basic(300_000, StartingPolicy::Random, FullHorizon(1.0));
+    // GAIL's classic-task budget, 1.5M steps (301 iterations of 5,000): at 300k the
+    // adversarial learners' curves still rose by 0.04 to 0.14 over the last fifth at every
+    // dataset size. The dynamics and the expert are unchanged. Not in GAIL's pipeline, so its
+    // demonstrations keep the basic tasks' step of 5.
+    const PROTOCOL: TaskProtocol = basic(1_500_000, StartingPolicy::Random, FullHorizon(1.0));
     const OBS_DIM: usize = 8;
     const ACTION_SCALE: f32 = GEAR;
     const CONTROL_DT: f32 = CONTROL_DT;

@@ -164,7 +164,8 @@ fn make_boxed<T: ClassicTask>() -> Box<dyn Env> {
 }
 
 /// A basic task's protocol: Figure 2's sizes 1, 4, 7, 10 (a one-size comparison uses 10), with
-/// its budget, starting policy and expert criterion.
+/// its budget, starting policy and expert criterion, and demonstrations subsampled by 5 (GAIL's
+/// step for mountain car and the acrobot; cart-pole sets its own 10).
 pub(crate) const fn basic(
     budget: u64,
     start: envs_core::StartingPolicy,
@@ -174,6 +175,8 @@ pub(crate) const fn basic(
         dataset_sizes: &[1, 4, 7, 10],
         default_trajectories: 10,
         budget,
+        demonstration_step: envs_core::TaskFamily::Basic.demonstration_step(),
+        paper_budget: 1_500_000,
         start,
         expert,
     }

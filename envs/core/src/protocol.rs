@@ -1,5 +1,6 @@
 //! What the paper's protocol asks of each task, beside its dynamics: the dataset sizes of
-//! Figure 2, the environment budget at which the learners are compared, where their policies
+//! Figure 2, the environment budget at which the learners are compared, how the demonstrations
+//! are subsampled for every learner, where their policies
 //! start, and when a trained expert is good enough to record demonstrations from. One
 //! [`TaskProtocol`] per task, defined in the crate that defines the task and served by the
 //! registry (`envs::protocol`), so that adding a task is one edit in one crate.
@@ -17,6 +18,18 @@ pub struct TaskProtocol {
     pub default_trajectories: usize,
     /// Environment steps per learner run: enough for every learner to reach its plateau.
     pub budget: u64,
+    /// Every learner's demonstration data keeps one state-action pair in this many of each
+    /// expert trajectory, from a random offset (GAIL's `data_subsamp_freq`, which its pipeline
+    /// applies to behavioural cloning as much as to GAIL): 20 on locomotion and the humanoids,
+    /// 10 on cart-pole, 5 on mountain car and the acrobot. Consecutive expert steps are nearly
+    /// duplicates, so the pairs kept stand for the trajectory without repeating it.
+    pub demonstration_step: usize,
+    /// Environment steps per run in GAIL's pipeline, which the paper's experiments follow: 301
+    /// iterations of 5,000 (1.5M) on the classic tasks, 501 of 50,000 (25M) on locomotion and
+    /// 1,501 of 50,000 (75M) on Humanoid. `budget` is ours; the tables print both, since a
+    /// comparison at a fraction of this budget measures how fast each learner learns more than
+    /// where it ends.
+    pub paper_budget: u64,
     /// Where the adversarial learners' policies start.
     pub start: StartingPolicy,
     /// When a trained expert counts as solving the task.

@@ -9,7 +9,7 @@ pub enum TaskFamily {
 }
 
 /// How a task of a family is sampled per TRPO iteration, for its expert and every learner alike
-/// (`TASKS.md`, after GAIL's protocol).
+/// (`docs/tasks.md`, after GAIL's protocol).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Sampling {
     /// Environment steps per iteration.
@@ -31,6 +31,16 @@ impl TaskFamily {
                 steps_per_iteration: 50_000,
                 num_envs: 50,
             },
+        }
+    }
+
+    /// The family's usual demonstration step ([`crate::TaskProtocol::demonstration_step`]): 5
+    /// on the basic tasks (GAIL's for mountain car and the acrobot), 20 on locomotion (GAIL's
+    /// for the MuJoCo tasks and Humanoid). A task may set its own (cart-pole: 10).
+    pub const fn demonstration_step(self) -> usize {
+        match self {
+            Self::Basic => 5,
+            Self::Locomotion => 20,
         }
     }
 }

@@ -198,7 +198,12 @@ fn bodies() -> Vec<Body> {
 
 impl Task for HumanoidTask {
     const NAME: &'static str = "humanoid";
-    const PROTOCOL: envs_core::TaskProtocol = crate::task::humanoid(5600.0);
+    // GAIL ran Humanoid for 1,501 iterations (75M steps), three times its other locomotion
+    // tasks; Simple Humanoid, not in GAIL's pipeline, keeps the locomotion protocol's 25M.
+    const PROTOCOL: envs_core::TaskProtocol = envs_core::TaskProtocol {
+        paper_budget: 75_000_000,
+        ..crate::task::humanoid(5600.0)
+    };
     const OBS_DIM: usize = 45;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration {

@@ -255,6 +255,8 @@ pub(crate) const fn locomotion(min_mean_return: f64) -> envs_core::TaskProtocol 
         dataset_sizes: &[4, 11, 18, 25],
         default_trajectories: 25,
         budget: 5_000_000,
+        demonstration_step: envs_core::TaskFamily::Locomotion.demonstration_step(),
+        paper_budget: 25_000_000,
         start: envs_core::StartingPolicy::Random,
         expert: envs_core::ExpertCriterion::Walks {
             full_horizon: 0.9,
