@@ -3,14 +3,14 @@
 
     scripts/cost-table.py docs/results/figure2
 
-For every (task, learner) with run files that record `cpu_seconds` and `time_spent` (session 7
-on): the runs counted, CPU seconds per million environment steps (mean over runs; BC, which
-takes no environment steps, gets CPU seconds per run instead), that against the physics alone
-(one core, uniform-random actions, the criterion figures of docs/performance.md's
+For every (task, learner) with run files that record `cpu_seconds` and `time_spent` (commit
+5c9bd46 on): the runs counted, CPU seconds per million environment steps (mean over runs; BC,
+which takes no environment steps, gets CPU seconds per run instead), that against the physics
+alone (one core, uniform-random actions, the criterion figures of docs/performance.md's
 "Environments"), and the share of each part of a run's wall time: physics, the policy's forward
 passes and sampling, reward-model updates, relabelling, the TRPO step (split into the
-conjugate-gradient solve and the value fit where the run records `trpo_parts`, session 8 on)
-and evaluation. Shares are of wall time because that is what the parts are timed in; on a
+conjugate-gradient solve and the value fit where the run records `trpo_parts`, commit 9ab4a4c
+on) and evaluation. Shares are of wall time because that is what the parts are timed in; on a
 machine shared with other work they are the shares of the time the run was scheduled.
 """
 import json
@@ -52,7 +52,7 @@ def main() -> None:
         cpu = sum(r["cpu_seconds"] for r in runs)
         wall = sum(r["wall_seconds"] for r in runs)
         share = {p: sum(r["time_spent"].get(p, 0.0) for r in runs) / wall for p in PARTS}
-        # Runs before session 8 carry the split as zeros (the field's default).
+        # Runs before commit 9ab4a4c carry the split as zeros (the field's default).
         parted = [
             r for r in runs if r["time_spent"].get("trpo_parts", {}).get("natural_gradient", 0) > 0
         ]

@@ -16,10 +16,11 @@ left out too: it is at most a few percent of a 50,000-step iteration's.
 The target: whole iterations on two threads at most 15% below the physics alone, i.e. a step
 may take at most 1/0.85 of the physics' time, which leaves the learner 0.176 of it on each of
 two cores. The physics-alone rates on two threads are criterion's `end_to_end/TASK/physics/2t`
-medians of session 13 (docs/performance.md); tasks without that measurement are left out.
+medians at commit 22c711b, physics build 2 (docs/performance.md); tasks without that
+measurement are left out.
 """
 
-PEAK = 210e9  # FMA loop, AVX-512, one core (docs/performance.md, session 11)
+PEAK = 210e9  # FMA loop, AVX-512, one core (docs/performance.md, commit 89315ba)
 BEST_FAER = 157e9  # faer's best rate at our shapes, 64 x 100 x 100 (75% of the peak)
 OUR_PASSES = 90e9  # our whole passes, activations included (43% of the peak)
 

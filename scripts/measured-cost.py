@@ -4,13 +4,13 @@
     scripts/measured-cost.py docs/results/figure2 [--since EPOCH_SECONDS] [--blocks]
     scripts/measured-cost.py docs/results/figure2 --changed-since REV [--until REV2] [--blocks]
 
-Sums each run file's `cpu_seconds` (CPU time of all threads, recorded since session 7) and
+Sums each run file's `cpu_seconds` (CPU time of all threads, recorded since commit cb211a8) and
 `wall_seconds`; runs written before CPU time was recorded are counted separately, by wall time.
-With --since, only run files modified after that time count (one session's runs; a fresh
+With --since, only run files modified after that time count (the runs made since then; a fresh
 clone gives every file the clone's time, so this works only in the tree that ran them).
 With --changed-since, only run files that git sees added or changed after commit REV count:
-up to commit REV2 with --until, else up to the working tree, untracked files included (one
-session's runs from its commits, in any clone).
+up to commit REV2 with --until, else up to the working tree, untracked files included (the
+runs that a range of commits added or changed, in any clone).
 With --blocks, the rows are the blocks of `scripts/figure2.sh` (1: Walker, Half-Cheetah and
 Swimmer at 25 trajectories, the humanoids at 80; 2: the basic tasks at 1, 4, 7, 10; 3: Hopper
 and Ant at 4, 11, 18, 25) and the rest of the grid, from each run file's own task and size.

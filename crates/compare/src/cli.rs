@@ -157,6 +157,28 @@ enum Command {
     },
 }
 
+/// The command line as an expert's `meta.json` records it, free of this machine's paths: the
+/// program by its file name (`compare`, wherever the build put it) and every argument that is
+/// an absolute path under `cwd` relative to it.
+fn recorded_invocation(args: &[std::ffi::OsString], cwd: &std::path::Path) -> String {
+    args.iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let path = std::path::Path::new(a);
+            if i == 0 {
+                return path.file_name().unwrap_or(a).to_string_lossy().into_owned();
+            }
+            match path.strip_prefix(cwd) {
+                Ok(inside) if path.is_absolute() && !cwd.as_os_str().is_empty() => {
+                    inside.to_string_lossy().into_owned()
+                }
+                _ => a.to_string_lossy().into_owned(),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
 /// Runs `compare` with these arguments (the first is the program's name), as the binary does.
 /// Rollouts run in a thread pool of `--threads` workers made for this call, so a process (the
 /// Python binding, a test) may call it many times with different thread counts.
@@ -167,11 +189,7 @@ where
 {
     let args: Vec<std::ffi::OsString> = args.into_iter().map(Into::into).collect();
     // Recorded in an expert's meta.json as the command that made it.
-    let invocation = args
-        .iter()
-        .map(|a| a.to_string_lossy())
-        .collect::<Vec<_>>()
-        .join(" ");
+    let invocation = recorded_invocation(&args, &std::env::current_dir().unwrap_or_default());
     let cli = Cli::try_parse_from(&args)?;
     let mut pool = rayon::ThreadPoolBuilder::new();
     if let Some(threads) = cli.threads {
@@ -554,4 +572,29 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         root,
         several,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_expert_records_its_command_without_this_machine_s_paths() {
+        let args: Vec<std::ffi::OsString> = [
+            "/build/target/release/compare",
+            "expert",
+            "--task",
+            "hopper",
+            "--experts",
+            "/home/me/ebgail-rs/experts",
+        ]
+        .iter()
+        .map(Into::into)
+        .collect();
+        let cwd = std::path::Path::new("/home/me/ebgail-rs");
+        assert_eq!(
+            recorded_invocation(&args, cwd),
+            "compare expert --task hopper --experts experts"
+        );
+    }
 }

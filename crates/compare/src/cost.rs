@@ -250,6 +250,7 @@ mod tests {
             cpu_seconds: cpu,
             threads: None,
             physics_build: None,
+            cpu: None,
             time_spent: None,
             curve: Vec::new(),
             config: None,

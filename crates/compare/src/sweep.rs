@@ -133,6 +133,10 @@ pub struct RunResult {
     /// on it, costs do). Runs written before it was recorded have none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub physics_build: Option<u32>,
+    /// The CPU model of the machine that ran it ([`cpu_model`]; results do not depend on it,
+    /// CPU seconds do). Runs written before it was recorded have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cpu: Option<String>,
     /// Wall seconds by part: the learner's own split of training (for learners that measure
     /// it) and the evaluations (learning-curve points and the final 50 episodes).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -1178,6 +1182,7 @@ fn train_and_score(
         cpu_seconds: Some(process_cpu_seconds() - cpu_started),
         threads: Some(rayon::current_num_threads()),
         physics_build: Some(envs::PHYSICS_BUILD),
+        cpu: cpu_model(),
         time_spent: Some(RunTime {
             training: learner.time_spent().unwrap_or_default(),
             evaluation,
@@ -1186,6 +1191,15 @@ fn train_and_score(
         config: Some(run.config.clone()),
         warm_start_config: run.warm_start_config.clone(),
     })
+}
+
+/// This machine's CPU model as the kernel names it (`model name` in `/proc/cpuinfo`), so that a
+/// later reader can tell which runs' CPU seconds compare; None where there is no such file.
+pub fn cpu_model() -> Option<String> {
+    let info = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    info.lines()
+        .find_map(|l| l.strip_prefix("model name")?.split_once(':'))
+        .map(|(_, name)| name.trim().to_owned())
 }
 
 /// `summary.json`, `summary.csv` and the two figures of one cell.
@@ -1509,6 +1523,14 @@ mod tests {
         LearnerContext::with_protocol(spec, demos, 3, make_env)
     }
 
+    #[test]
+    fn a_run_records_the_cpu_model_where_the_kernel_names_it() {
+        if std::path::Path::new("/proc/cpuinfo").exists() {
+            let name = cpu_model().expect("a model name in /proc/cpuinfo");
+            assert!(!name.is_empty() && !name.contains('\n'), "{name:?}");
+        }
+    }
+
     /// The rows of `pairs` as bit patterns, sorted: the pairs as a multiset.
     fn rows(pairs: &imitation::Pairs) -> Vec<Vec<u32>> {
         let mut rows: Vec<Vec<u32>> = (0..pairs.len())
@@ -1591,6 +1613,7 @@ mod tests {
             cpu_seconds: Some(cpu),
             threads: None,
             physics_build: None,
+            cpu: None,
             time_spent: None,
             curve: Vec::new(),
             config: None,
@@ -1703,6 +1726,7 @@ mod tests {
             cpu_seconds: None,
             threads: None,
             physics_build: None,
+            cpu: None,
             time_spent: None,
             curve: Vec::new(),
             config: Some(config(1e-3)),

@@ -1,8 +1,8 @@
 //! Hidden-layer activations and a fast, vectorisable `tanh`.
 //!
-//! `f32::tanh` calls libm and costs about 41 ns (see `STACK.md`): in a 64×100 tanh layer it took
-//! about 6× longer than the layer's matmul. [`tanh_approx`] is a branch-free rational function
-//! that LLVM turns into packed SIMD code when it is applied over a slice.
+//! `f32::tanh` calls libm and costs about 41 ns (see `docs/stack.md`): in a 64×100 tanh layer
+//! it took about 6× longer than the layer's matmul. [`tanh_approx`] is a branch-free rational
+//! function that LLVM turns into packed SIMD code when it is applied over a slice.
 
 use serde::{Deserialize, Serialize};
 

@@ -14,7 +14,7 @@ use crate::value::{ValueConfig, ValueFunction};
 use crate::{Advantages, backtracking_line_search, conjugate_gradient, dot, gae, standardize};
 
 /// TRPO's hyperparameters. Defaults are those of GAIL's code (Ho & Ermon 2016), which the
-/// EB-GAIL paper's protocol follows (`TASKS.md`).
+/// EB-GAIL paper's protocol follows (`docs/tasks.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TrpoConfig {
     /// Bound on the mean KL(old || new) of one step. Default 0.01.

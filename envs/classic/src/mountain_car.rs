@@ -76,8 +76,9 @@ pub struct MountainCarState {
 /// Deviations: rllab starts the car at height 0.05, 0.1 m into the track, and Box2D pops it out
 /// in the first steps; we start it settled on the track. Contact is rapier's soft contact model,
 /// not Box2D's: in fast passes through the valley the car sinks up to about 2 cm. CCD is off
-/// (its motion clamping stopped a car sliding along the track it touches). `PARAMETERS.md` calls
-/// the force horizontal; rllab's code applies it along the car's own x axis, which we follow.
+/// (its motion clamping stopped a car sliding along the track it touches). Summaries of rllab's
+/// model call the force horizontal; rllab's code applies it along the car's own x axis, which we
+/// follow.
 ///
 /// Why a rigid body on a polyline rather than the bead-on-a-curve equation of motion: it is the
 /// reference's physics (a box whose two corners ride the curve, which can tilt, and can leave the

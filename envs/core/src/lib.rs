@@ -10,8 +10,8 @@
 //! - [`VecEnv`]: many copies of a task stepped across threads, each with its own seed derived
 //!   from one master seed, so results never depend on the thread count or on scheduling.
 //!
-//! Conventions (see `TASKS.md`): actions are in `[-1, 1]` per dimension and scaled by the task;
-//! observations and actions are `f32`; a raw task never truncates, [`Checked`] does.
+//! Conventions (see `docs/tasks.md`): actions are in `[-1, 1]` per dimension and scaled by the
+//! task; observations and actions are `f32`; a raw task never truncates, [`Checked`] does.
 
 mod checked;
 mod error;

@@ -10,7 +10,7 @@
 //! | contacts | every geom pair but parent/child (contype = conaffinity = 1), friction 1 | robot vs floor only, friction 1 |
 //! | time step | 0.003 s x frame skip 5 = 0.015 s (RK4) | one rapier step of 0.015 s with 2 substeps, speculative contacts within 0.1 m |
 //! | observation | qpos[2:] (22), qvel (23), cinert (130), cvel (78), qfrc_actuator (17), cfrc_ext (78): 348 | qpos[2:] (22: torso z, quaternion w x y z, 17 joint angles) and qvel (23: origin velocity, body-frame angular velocity, 17 joint velocities): 45 |
-//! | reward | 1.25 x velocity of the centre of mass + 5 (if healthy) - 0.1 sum ctrl^2 - 5e-7 sum cfrc_ext^2 | 1.25 x velocity of the torso (finite difference, as TASKS.md) + 5 (if healthy) - 0.1 sum ctrl^2 (ctrl in [-0.4, 0.4]) |
+//! | reward | 1.25 x velocity of the centre of mass + 5 (if healthy) - 0.1 sum ctrl^2 - 5e-7 sum cfrc_ext^2 | 1.25 x velocity of the torso (finite difference, docs/tasks.md) + 5 (if healthy) - 0.1 sum ctrl^2 (ctrl in [-0.4, 0.4]) |
 //! | termination | torso z outside (1.0, 2.0) | same |
 //! | reset | qpos0 + U(+-0.01), qvel U(+-0.01) | same; the knees' qpos0 (0, outside -160..-2 deg) is first projected onto -2 deg |
 //!

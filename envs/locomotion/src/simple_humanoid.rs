@@ -1,6 +1,6 @@
 //! `simple-humanoid`: rllab's `SimpleHumanoidEnv` model (`simple_humanoid.xml`) with the
-//! project's humanoid reward and termination (TASKS.md) and an observation in the spirit of
-//! gymnasium v5.
+//! project's humanoid reward and termination (`docs/tasks.md`) and an observation in the spirit
+//! of gymnasium v5.
 //!
 //! | | rllab `SimpleHumanoidEnv` | ours |
 //! |---|---|---|
@@ -11,12 +11,12 @@
 //! | contacts | robot geoms with the floor only (conaffinity 0), friction 1, margin 0.1 | robot vs floor only, friction 1, no margin |
 //! | time step | 0.01 s, frame skip 1 (RK4) | one rapier step of 0.01 s, 1 substep, speculative contacts within 0.1 m |
 //! | observation | qpos, qvel, clip(cfrc_ext, -1, 1), torso centre of mass | qpos[2:] (15: torso z, quaternion w x y z, 10 joint angles), qvel (16): 31, as gymnasium v5's humanoid without its extra blocks |
-//! | reward | x velocity of the torso + 0.2 - 5e-4 sum (ctrl / range)^2 - impact and lateral-velocity costs | TASKS.md: 1.25 x velocity of the torso (finite difference) + 5 (if healthy) - 0.1 sum a^2, with `a = ctrl / range` in [-1, 1] (rllab's control cost is in these normalised units; in raw units of +-100 the term would be 10^4 times the reward scale) |
-//! | termination | torso z below 0.8 or above 2.0 | TASKS.md: torso z outside (1.0, 2.0) |
+//! | reward | x velocity of the torso + 0.2 - 5e-4 sum (ctrl / range)^2 - impact and lateral-velocity costs | docs/tasks.md: 1.25 x velocity of the torso (finite difference) + 5 (if healthy) - 0.1 sum a^2, with `a = ctrl / range` in [-1, 1] (rllab's control cost is in these normalised units; in raw units of +-100 the term would be 10^4 times the reward scale) |
+//! | termination | torso z below 0.8 or above 2.0 | docs/tasks.md: torso z outside (1.0, 2.0) |
 //! | reset | qpos0 + N(0, 0.01), qvel + N(0, 0.1) | gymnasium v5 humanoid's: qpos0 + U(+-0.01), qvel U(+-0.01); the knees' qpos0 (0, outside their ranges) projected onto -2 deg |
 //!
-//! Deviations besides the task definition from TASKS.md: no contact margin; the pelvis's tiny
-//! rotation (quat 0.999998 0 -0.002 0) is dropped.
+//! Deviations besides the task definition of `docs/tasks.md`: no contact margin; the pelvis's
+//! tiny rotation (quat 0.999998 0 -0.002 0) is dropped.
 
 // Numbers are the XML's, digit for digit, even where they approximate pi/4 or 1/sqrt(2).
 #![allow(clippy::approx_constant)]

@@ -132,7 +132,7 @@ pub(crate) fn stress<T: Task>(max_lin: f32, max_ang: f32, range_tol: f32) {
     }
 }
 
-/// Total mass against `MASSES.md` within 1%.
+/// Total mass against the reference's (the table in `docs/tasks.md`) within 1%.
 pub(crate) fn mass<T: Task>(reference: f32) {
     let env = Locomotion::<T>::new();
     let m = env.robot.total_mass();
@@ -367,7 +367,7 @@ fn zero_torque_never_terminates<T: Task>(seeds: std::ops::Range<u64>, steps: usi
 
 /// One module of tests per robot, from its row of tolerances: `dimensions` (obs, act),
 /// `stress` (largest linear and angular body speed, joint-range tolerance in rad), `mass`
-/// (kg, from `MASSES.md`), `push` (N on the torso), and where they apply the zero-torque
+/// (kg, from `docs/tasks.md`), `push` (N on the torso), and where they apply the zero-torque
 /// behaviour (seeds, steps, and the step it must fall before or the sink tolerance), the
 /// sink tolerance under extreme actions (m) and the free fall (index of the height in `qpos`,
 /// lift in m, control steps).
