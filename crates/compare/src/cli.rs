@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
-use crate::{grid, learners, migrate, report, sweep};
+use crate::{grid, learners, migrate, plan, report, run, run_file, settings, summary};
 
 #[derive(Parser, Debug)]
 #[command(
@@ -31,7 +31,7 @@ struct SweepArgs {
     #[arg(long, value_enum, value_delimiter = ',')]
     learners: Option<Vec<learners::LearnerName>>,
     /// Seeds per learner, `0..N` (the paper ran 10; at most 100,000).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=sweep::MAX_SEEDS))]
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=run_file::MAX_SEEDS))]
     seeds: Option<u64>,
     /// Expert trajectories given to every learner: one count or a comma-separated grid, each
     /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on
@@ -50,7 +50,7 @@ struct SweepArgs {
     /// Starting policy of the adversarial learners: `bc` (behavioural cloning's policy on the
     /// same demonstrations) or `none` (random). Default: `bc` on the cart-pole swing-up, else `none`.
     #[arg(long, value_enum)]
-    warm_start: Option<sweep::WarmStart>,
+    warm_start: Option<settings::WarmStart>,
     /// Change one hyperparameter of one learner: `LEARNER.FIELD=VALUE`, repeatable, e.g.
     /// `--set gail.adversarial.reward_updates=2` or `--set ebgail.margin=10` (fields as in
     /// the learner's config struct; the value is JSON). Recorded with every run.
@@ -59,7 +59,7 @@ struct SweepArgs {
     /// Run only shard K of N of the grid (the runs whose index in `compare plan` is K mod N),
     /// writing run files alone; `compare report OUT` merges the shards afterwards.
     #[arg(long, value_name = "K/N")]
-    shard: Option<sweep::Shard>,
+    shard: Option<plan::Shard>,
     /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
     #[arg(long)]
     quick: bool,
@@ -82,7 +82,7 @@ enum Command {
         sweep: SweepArgs,
         /// `json` (every run) or `count` (just their number).
         #[arg(long, value_enum, default_value = "json")]
-        format: sweep::PlanFormat,
+        format: plan::PlanFormat,
     },
     /// Summaries, tables and figures of finished runs, merged from result directories (the
     /// shards or blocks of a grid); lists missing runs and refuses conflicting ones.
@@ -131,30 +131,34 @@ enum Command {
     },
     /// Train an expert with TRPO on the true reward and write `experts/TASK/` (policy,
     /// demonstrations, measured expert and random returns). Resumes from a checkpoint.
-    Expert {
-        /// A task name, or `all`.
-        #[arg(long)]
-        task: String,
-        /// Master seed of the training run.
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-        /// Upper bound on TRPO iterations (default: the task family's recipe).
-        #[arg(long)]
-        iterations: Option<usize>,
-        /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
-        #[arg(long)]
-        entropy_coef: Option<f64>,
-        /// Environment steps per TRPO iteration (default: the task's recipe).
-        #[arg(long)]
-        batch: Option<usize>,
-        /// Train with TRPO even where the task has a model-based teacher to distil (the
-        /// acrobot, whose expert is otherwise distilled by DAgger).
-        #[arg(long)]
-        trpo: bool,
-        /// Directory holding one folder per expert.
-        #[arg(long, default_value_os_t = experts::default_experts_dir())]
-        experts: std::path::PathBuf,
-    },
+    Expert(ExpertArgs),
+}
+
+/// `compare expert`'s flags.
+#[derive(clap::Args, Debug)]
+struct ExpertArgs {
+    /// A task name, or `all`.
+    #[arg(long)]
+    task: String,
+    /// Master seed of the training run.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Upper bound on TRPO iterations (default: the task family's recipe).
+    #[arg(long)]
+    iterations: Option<usize>,
+    /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
+    #[arg(long)]
+    entropy_coef: Option<f64>,
+    /// Environment steps per TRPO iteration (default: the task's recipe).
+    #[arg(long)]
+    batch: Option<usize>,
+    /// Train with TRPO even where the task has a model-based teacher to distil (the
+    /// acrobot, whose expert is otherwise distilled by DAgger).
+    #[arg(long)]
+    trpo: bool,
+    /// Directory holding one folder per expert.
+    #[arg(long, default_value_os_t = experts::default_experts_dir())]
+    experts: std::path::PathBuf,
 }
 
 /// The command line as an expert's `meta.json` records it, free of this machine's paths: the
@@ -205,7 +209,27 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
     let Some(command) = cli.command else {
         return run_sweeps(&cli.sweep);
     };
-    let s = &cli.sweep;
+    refuse_comparison_flags(&cli.sweep)?;
+    match command {
+        Command::Tasks => tasks_command(),
+        Command::Random {
+            task,
+            episodes,
+            seed,
+        } => random_command(&task, episodes, seed),
+        Command::Plan { sweep, format } => plan_command(&sweep, format),
+        Command::Migrate {
+            dirs,
+            experts,
+            assume_current_config,
+        } => migrate_command(&dirs, &experts, assume_current_config),
+        Command::Report { dirs, to, experts } => report_command(&dirs, to, &experts),
+        Command::Expert(args) => expert_command(&args, invocation),
+    }
+}
+
+/// A subcommand given a comparison flag before its name, which only the comparison takes.
+fn refuse_comparison_flags(s: &SweepArgs) -> Result<()> {
     let sweep_flags = [
         ("--task", s.task.is_some()),
         ("--learners", s.learners.is_some()),
@@ -224,139 +248,148 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
              its own after its name: `compare expert --task NAME`"
         );
     }
-    match command {
-        Command::Tasks => {
-            println!(
-                "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11} {:>12} {:>5}  trajectories",
-                "task",
-                "family",
-                "obs",
-                "act",
-                "horizon",
-                "dt (s)",
-                "budget",
-                "paper budget",
-                "step"
-            );
-            for name in envs::task_names() {
-                let env = envs::make(name)?;
-                let s = env.spec();
-                let protocol = envs::protocol(name)?;
-                let sizes: Vec<String> = protocol
-                    .dataset_sizes
-                    .iter()
-                    .map(usize::to_string)
-                    .collect();
-                println!(
-                    "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11} {:>12} {:>5}  {}",
-                    s.name,
-                    format!("{:?}", s.family),
-                    s.obs_dim,
-                    s.act_dim,
-                    s.horizon,
-                    s.control_dt,
-                    protocol.budget,
-                    protocol.paper_budget,
-                    protocol.demonstration_step,
-                    sizes.join(",")
-                );
-            }
-        }
-        Command::Random {
-            task,
-            episodes,
-            seed,
-        } => {
-            anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
-            let end = u64::try_from(episodes)
-                .ok()
-                .and_then(|n| seed.checked_add(n))
-                .with_context(|| {
-                    format!("--seed {seed} with --episodes {episodes}: episode seeds pass 2^64")
-                })?;
-            let names = resolve_tasks(&task)?;
-            println!("uniform-random policy, {episodes} episodes per task, seeds {seed}..{end}");
-            println!(
-                "{:<18} {:>12} {:>10} {:>10}",
-                "task", "mean return", "std", "mean len"
-            );
-            for name in names {
-                let stats = imitation::evaluate_random(
-                    || envs::make(name).expect("registered"),
-                    episodes,
-                    seed,
-                )?;
-                let mean_len = stats.lengths.iter().sum::<usize>() as f64 / episodes as f64;
-                println!(
-                    "{:<18} {:>12.2} {:>10.2} {:>10.1}",
-                    name, stats.mean_return, stats.std_return, mean_len
-                );
-            }
-        }
-        Command::Plan { sweep, format } => {
-            let grid = grid_cells(&sweep)?;
-            sweep::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)?;
-        }
-        Command::Migrate {
-            dirs,
-            experts,
-            assume_current_config,
-        } => {
-            let done = migrate::migrate(&dirs, &experts, assume_current_config)?;
-            for (path, why) in &done.refused {
-                println!("left as it is: {}: {why}", path.display());
-            }
-            println!(
-                "{} run files migrated to format {}, {} already current, {} left as they are",
-                done.stamped.len(),
-                sweep::RUN_FORMAT,
-                done.current,
-                done.refused.len()
-            );
-        }
-        Command::Report { dirs, to, experts } => {
-            let to = match (to, dirs.as_slice()) {
-                (Some(to), _) => to,
-                (None, [one]) => one.clone(),
-                (None, _) => anyhow::bail!(
-                    "report: with several directories, say where to write the merged results: --to DIR"
-                ),
-            };
-            report::report(&dirs, &experts, &to)?;
-            println!("results: {}", to.display());
-        }
-        Command::Expert {
-            task,
-            seed,
-            iterations,
-            entropy_coef,
-            batch,
-            trpo,
-            experts,
-        } => {
-            for name in resolve_tasks(&task)? {
-                let spec = envs::make(name)?.spec().clone();
-                let recipe = expert_recipe(&spec, iterations, entropy_coef, batch)?;
-                let options = experts::TrainOptions {
-                    seed,
-                    force_trpo: trpo,
-                    experts_dir: experts.clone(),
-                    command: invocation.to_owned(),
-                };
-                let meta = experts::train_expert(name, &recipe, &options)?;
-                println!(
-                    "{name}: expert {:.2} +- {:.2}, random {:.2} +- {:.2}, {} ({}), {} env steps, {:.0} s",
-                    meta.expert.mean,
-                    meta.expert.std,
-                    meta.random.mean,
-                    meta.random.std,
-                    if meta.solved { "solved" } else { "NOT solved" },
-                    meta.criterion,
-                    meta.training.env_steps,
-                    meta.training.wall_seconds
-                );
-            }
-        }
+    Ok(())
+}
+
+/// `compare tasks`: every task's dimensions and protocol, one line each.
+fn tasks_command() -> Result<()> {
+    println!(
+        "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11} {:>12} {:>5}  trajectories",
+        "task", "family", "obs", "act", "horizon", "dt (s)", "budget", "paper budget", "step"
+    );
+    for name in envs::task_names() {
+        let env = envs::make(name)?;
+        let s = env.spec();
+        let protocol = envs::protocol(name)?;
+        let sizes: Vec<String> = protocol
+            .dataset_sizes
+            .iter()
+            .map(usize::to_string)
+            .collect();
+        println!(
+            "{:<18} {:<10} {:>4} {:>4} {:>8} {:>8} {:>11} {:>12} {:>5}  {}",
+            s.name,
+            format!("{:?}", s.family),
+            s.obs_dim,
+            s.act_dim,
+            s.horizon,
+            s.control_dt,
+            protocol.budget,
+            protocol.paper_budget,
+            protocol.demonstration_step,
+            sizes.join(",")
+        );
+    }
+    Ok(())
+}
+
+/// `compare random`: the uniform-random policy's mean return on `task` (or every task) over
+/// `episodes` episodes seeded from `seed`.
+fn random_command(task: &str, episodes: usize, seed: u64) -> Result<()> {
+    anyhow::ensure!(episodes > 0, "--episodes must be at least 1");
+    let end = u64::try_from(episodes)
+        .ok()
+        .and_then(|n| seed.checked_add(n))
+        .with_context(|| {
+            format!("--seed {seed} with --episodes {episodes}: episode seeds pass 2^64")
+        })?;
+    let names = resolve_tasks(task)?;
+    println!("uniform-random policy, {episodes} episodes per task, seeds {seed}..{end}");
+    println!(
+        "{:<18} {:>12} {:>10} {:>10}",
+        "task", "mean return", "std", "mean len"
+    );
+    for name in names {
+        let stats =
+            imitation::evaluate_random(|| envs::make(name).expect("registered"), episodes, seed)?;
+        let mean_len = stats.lengths.iter().sum::<usize>() as f64 / episodes as f64;
+        println!(
+            "{:<18} {:>12.2} {:>10.2} {:>10.1}",
+            name, stats.mean_return, stats.std_return, mean_len
+        );
+    }
+    Ok(())
+}
+
+/// `compare plan`: the runs of the grid the comparison flags `sweep` describe.
+fn plan_command(sweep: &SweepArgs, format: plan::PlanFormat) -> Result<()> {
+    let grid = grid_cells(sweep)?;
+    plan::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)
+}
+
+/// `compare migrate`: the run files under `dirs` brought to the current format where they
+/// check out against the experts in `experts`, and a line on each file left as it is.
+fn migrate_command(
+    dirs: &[std::path::PathBuf],
+    experts: &std::path::Path,
+    assume_current_config: bool,
+) -> Result<()> {
+    let done = migrate::migrate(dirs, experts, assume_current_config)?;
+    for (path, why) in &done.refused {
+        println!("left as it is: {}: {why}", path.display());
+    }
+    println!(
+        "{} run files migrated to format {}, {} already current, {} left as they are",
+        done.stamped.len(),
+        run_file::RUN_FORMAT,
+        done.current,
+        done.refused.len()
+    );
+    Ok(())
+}
+
+/// `compare report`: the results merged from `dirs`, written to `to` (which may be left out
+/// with one directory, the one written to).
+fn report_command(
+    dirs: &[std::path::PathBuf],
+    to: Option<std::path::PathBuf>,
+    experts: &std::path::Path,
+) -> Result<()> {
+    let to = match (to, dirs) {
+        (Some(to), _) => to,
+        (None, [one]) => one.clone(),
+        (None, _) => anyhow::bail!(
+            "report: with several directories, say where to write the merged results: --to DIR"
+        ),
+    };
+    report::report(dirs, experts, &to)?;
+    println!("results: {}", to.display());
+    Ok(())
+}
+
+/// `compare expert`: an expert trained for `args.task` (or every task), recording
+/// `invocation` as the command that made it.
+fn expert_command(args: &ExpertArgs, invocation: &str) -> Result<()> {
+    let ExpertArgs {
+        task,
+        seed,
+        iterations,
+        entropy_coef,
+        batch,
+        trpo,
+        experts,
+    } = args;
+    for name in resolve_tasks(task)? {
+        let spec = envs::make(name)?.spec().clone();
+        let recipe = expert_recipe(&spec, *iterations, *entropy_coef, *batch)?;
+        let options = experts::TrainOptions {
+            seed: *seed,
+            force_trpo: *trpo,
+            experts_dir: experts.clone(),
+            command: invocation.to_owned(),
+        };
+        let meta = experts::train_expert(name, &recipe, &options)?;
+        println!(
+            "{name}: expert {:.2} +- {:.2}, random {:.2} +- {:.2}, {} ({}), {} env steps, {:.0} s",
+            meta.expert.mean,
+            meta.expert.std,
+            meta.random.mean,
+            meta.random.std,
+            if meta.solved { "solved" } else { "NOT solved" },
+            meta.criterion,
+            meta.training.env_steps,
+            meta.training.wall_seconds
+        );
     }
     Ok(())
 }
@@ -425,7 +458,7 @@ fn resolve_task_list(task: &str) -> Result<Vec<&'static str>> {
 
 /// A comparison's grid: its cells, each task's directory, and the directory of the whole.
 struct Grid {
-    cells: Vec<sweep::Cell>,
+    cells: Vec<settings::Cell>,
     task_dirs: Vec<(&'static str, std::path::PathBuf)>,
     root: std::path::PathBuf,
     several: bool,
@@ -439,21 +472,21 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         several,
     } = grid_cells(args)?;
     if let Some(shard) = args.shard {
-        return sweep::run_shard(&cells, &args.experts, shard, &args.costs_from);
+        return run::run_shard(&cells, &args.experts, shard, &args.costs_from);
     }
-    let summaries = sweep::run_grid(&cells, &args.experts, &args.costs_from)?;
+    let summaries = run::run_grid(&cells, &args.experts, &args.costs_from)?;
     let mut tasks = Vec::new();
     for (name, task_out) in task_dirs {
-        let mut sizes: Vec<sweep::Summary> = summaries
+        let mut sizes: Vec<summary::Summary> = summaries
             .iter()
             .filter(|s| s.task == name)
             .cloned()
             .collect();
         sizes.sort_by_key(|s| s.trajectories);
         for summary in &sizes {
-            sweep::print_table(summary);
+            summary::print_table(summary);
         }
-        let task = grid::TaskGrid {
+        let task = summary::TaskGrid {
             task: name.to_owned(),
             sizes,
         };
@@ -479,7 +512,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         );
     };
     let learners = match &args.learners {
-        Some(list) => Some(sweep::learner_list(list)?),
+        Some(list) => Some(settings::learner_list(list)?),
         None => None,
     };
     if let Some(sizes) = &args.trajectories {
@@ -501,7 +534,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
     let root = match (&args.out, several) {
         (Some(out), _) => out.clone(),
         (None, true) => "results".into(),
-        (None, false) => sweep::default_out(names[0]),
+        (None, false) => settings::default_out(names[0]),
     };
     let mut cells = Vec::new();
     let mut task_dirs = Vec::new();
@@ -516,7 +549,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             );
             continue;
         }
-        let mut settings = sweep::SweepSettings::defaults(&spec)?;
+        let mut settings = settings::SweepSettings::defaults(&spec)?;
         if args.quick {
             settings.seeds = 2;
             settings.budget = if spec.family == envs::TaskFamily::Basic {
@@ -551,12 +584,12 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             root.clone()
         };
         for trajectories in sizes {
-            cells.push(sweep::Cell {
-                settings: sweep::SweepSettings {
+            cells.push(settings::Cell {
+                settings: settings::SweepSettings {
                     trajectories,
                     ..settings.clone()
                 },
-                out: sweep::cell_dir(&task_out, trajectories),
+                out: settings::cell_dir(&task_out, trajectories),
             });
         }
         task_dirs.push((name, task_out));

@@ -15,7 +15,7 @@ use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::learners::LearnerName;
-use crate::sweep::RunResult;
+use crate::run_file::RunResult;
 
 /// Every run file in the `trajectories-*/runs/` directories of a task's output directory (all
 /// its dataset sizes), unreadable files skipped.
@@ -229,7 +229,8 @@ impl CostModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::{RUN_FORMAT, SweepSettings};
+    use crate::run_file::RUN_FORMAT;
+    use crate::settings::SweepSettings;
     use envs::Env;
 
     /// A finished GAIL run on cart-pole of `steps` steps and `wall` seconds, with `cpu` CPU

@@ -10,12 +10,14 @@
 //! otherwise the same.
 
 use std::fmt::Write as _;
+use std::path::Path;
 
 use anyhow::{Context, Result};
+use imitation::write_atomically;
 
-use crate::grid::{Aggregate, TaskGrid};
 use crate::learners::LearnerName;
-use crate::sweep::{RunResult, Summary};
+use crate::run_file::RunResult;
+use crate::summary::{Aggregate, Summary, TaskGrid};
 
 /// Size of a one-task figure, and of each panel of a sheet.
 const WIDTH: f64 = 640.0;
@@ -197,7 +199,7 @@ pub fn curves_svg(task: &str, budget: u64, learners: &[LearnerName], runs: &[Run
     let mut series = Vec::new();
     for &name in learners {
         let mine: Vec<&RunResult> = runs.iter().filter(|r| r.learner == name).collect();
-        let mut points = crate::sweep::mean_curve(&mine);
+        let mut points = crate::summary::mean_curve(&mine);
         if points.iter().all(|p| p.0 == 0) {
             let final_mean =
                 mine.iter().map(|r| r.final_score).sum::<f64>() / mine.len().max(1) as f64;
@@ -284,7 +286,7 @@ mod sheet {
 pub fn figure2_svg(tasks: &[TaskGrid]) -> String {
     use sheet::*;
     let mut body = String::new();
-    let learners = crate::grid::learners_in(tasks.iter().flat_map(|t| &t.sizes));
+    let learners = crate::summary::learners_in(tasks.iter().flat_map(|t| &t.sizes));
     // The legend, once for the sheet.
     let mut x = LEFT;
     for name in learners {
@@ -309,7 +311,7 @@ pub fn figure2_svg(tasks: &[TaskGrid]) -> String {
 fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
     use sheet::*;
     let (pw, ph) = (W - LEFT - RIGHT, H - TOP - BOTTOM);
-    let point = |l: &crate::sweep::LearnerSummary| {
+    let point = |l: &crate::summary::LearnerSummary| {
         l.iqm
             .map_or((l.mean, l.mean, l.mean), |i| (i.point, i.lo, i.hi))
     };
@@ -383,7 +385,7 @@ fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
         px + 15.0,
         py + TOP + ph / 2.0
     );
-    for name in crate::grid::learners_in(&task.sizes) {
+    for name in crate::summary::learners_in(&task.sizes) {
         let color = name.color();
         let series: Vec<(usize, (f64, f64, f64))> = task
             .sizes
@@ -545,6 +547,16 @@ pub fn aggregate_svg(a: &Aggregate) -> String {
     page(2.0 * PANEL, height, &body)
 }
 
+/// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
+pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
+    let path = dir.join(format!("{name}.svg"));
+    write_atomically(&path, svg.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let path = dir.join(format!("{name}.png"));
+    let png = png(svg).with_context(|| format!("rendering {}", path.display()))?;
+    write_atomically(&path, &png).with_context(|| format!("writing {}", path.display()))
+}
+
 /// Renders one of this module's SVGs to PNG bytes at `PNG_SCALE` pixels per unit.
 pub fn png(svg: &str) -> Result<Vec<u8>> {
     use resvg::{tiny_skia, usvg};
@@ -614,7 +626,7 @@ fn escape(s: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::LearnerSummary;
+    use crate::summary::LearnerSummary;
 
     fn summary(task: &str, means: &[f64]) -> Summary {
         Summary {
@@ -763,7 +775,7 @@ mod tests {
             seed: 0,
             learners: [LearnerName::Bc, LearnerName::Gail, LearnerName::Ebgail]
                 .into_iter()
-                .map(|name| crate::grid::AggregateLearner {
+                .map(|name| crate::summary::AggregateLearner {
                     name,
                     comparisons: 3,
                     runs: 15,
@@ -776,7 +788,7 @@ mod tests {
                 .collect(),
             improvement: [LearnerName::Bc, LearnerName::Gail]
                 .into_iter()
-                .map(|over| crate::grid::Improvement {
+                .map(|over| crate::summary::Improvement {
                     learner: LearnerName::Ebgail,
                     over,
                     comparisons: 3,

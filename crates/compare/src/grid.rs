@@ -11,96 +11,16 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use serde::{Deserialize, Serialize};
 
+use crate::figure::write_figure;
 use crate::learners::{self, LearnerName};
-use crate::sweep::{LearnerSummary, Summary, write_figure};
+use crate::run_file::RunResult;
+use crate::settings::Cell;
+use crate::summary::{
+    Aggregate, AggregateLearner, AggregateSpeed, GridSummary, Improvement, LearnerSummary, Summary,
+    TaskGrid, learners_in, summary_csv,
+};
 use imitation::write_atomically;
-
-/// `summary.json` of a grid.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct GridSummary {
-    /// One entry per task, in the paper's order.
-    pub tasks: Vec<TaskGrid>,
-    /// Every learner across all tasks and dataset sizes.
-    pub aggregate: Aggregate,
-}
-
-/// One task's comparisons, one per dataset size, smallest first.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct TaskGrid {
-    /// Task name.
-    pub task: String,
-    /// Each as in `trajectories-N/summary.json`.
-    pub sizes: Vec<Summary>,
-}
-
-/// The statistics across every comparison of a grid.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Aggregate {
-    /// Comparisons (task, dataset size) in the grid: the strata of the bootstrap.
-    pub comparisons: usize,
-    /// Resamples of every bootstrap interval.
-    pub resamples: usize,
-    /// Their confidence level.
-    pub confidence: f64,
-    /// The seed of their resampling.
-    pub seed: u64,
-    /// Per learner, in the grid's order.
-    pub learners: Vec<AggregateLearner>,
-    /// P(EB-GAIL > X) for every other learner X (empty without `ebgail` in the grid).
-    pub improvement: Vec<Improvement>,
-    /// How fast each learner with a learning curve learned, across the grid.
-    #[serde(default)]
-    pub speed: Vec<AggregateSpeed>,
-    /// P(EB-GAIL reaches expert level sooner than X) for every other learner X with a curve.
-    #[serde(default)]
-    pub sooner: Vec<Improvement>,
-}
-
-/// One learner's speed across the grid ([`crate::speed`]).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct AggregateSpeed {
-    /// Learner name.
-    pub name: LearnerName,
-    /// Its runs with a curve.
-    pub runs: usize,
-    /// Of those, the runs that reached expert level to stay.
-    pub reached: usize,
-    /// IQM of the area under the curve (mean scaled score over the evaluation points), with the
-    /// stratified-bootstrap interval.
-    pub auc: stats::Interval,
-    /// IQM of the steps to expert level as a fraction of each run's budget, censored runs at 1,
-    /// with the stratified-bootstrap interval.
-    pub budget_to_expert: stats::Interval,
-}
-
-/// One learner across the grid.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct AggregateLearner {
-    /// Learner name.
-    pub name: LearnerName,
-    /// Comparisons it ran in.
-    pub comparisons: usize,
-    /// Its runs in all.
-    pub runs: usize,
-    /// IQM of all its scaled scores, with the stratified-bootstrap interval.
-    pub iqm: stats::Interval,
-}
-
-/// The probability that a run of `learner` scores above a run of `over` on the same
-/// comparison, averaged over the comparisons both ran in.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Improvement {
-    /// The learner said to improve (EB-GAIL).
-    pub learner: LearnerName,
-    /// The learner it is compared with.
-    pub over: LearnerName,
-    /// Comparisons both ran in.
-    pub comparisons: usize,
-    /// The probability with its interval.
-    pub probability: stats::Interval,
-}
 
 /// How far a mean learning curve may move over the last fifth of the budget for the learner to
 /// count as having reached its plateau (the Figure-2 issue's criterion).
@@ -117,20 +37,6 @@ const EXPERT_LEVEL: f64 = 0.9;
 /// improvement counts every difference, and on tasks where every learner scores 1.00 the
 /// fourth decimal (a cart-pole return of 499.95 against 500) would otherwise decide.
 const SMALLEST_GAP: f64 = 0.01;
-
-/// The learners of `summaries`, each once, in the order they first appear (a summary lists
-/// its learners in its sweep's order).
-pub(crate) fn learners_in<'a>(
-    summaries: impl IntoIterator<Item = &'a Summary>,
-) -> Vec<LearnerName> {
-    let mut names = Vec::new();
-    for l in summaries.into_iter().flat_map(|s| &s.learners) {
-        if !names.contains(&l.name) {
-            names.push(l.name);
-        }
-    }
-    names
-}
 
 /// The aggregate statistics of `tasks`' comparisons.
 ///
@@ -266,6 +172,22 @@ fn budget_cell(task: &str, budget: u64) -> String {
         Ok(p) => format!("{ours} of {}", crate::figure::steps_label(p.paper_budget)),
         Err(_) => ours,
     }
+}
+
+/// `summary.json`, `summary.csv` and the two figures of one cell.
+pub fn write_cell(cell: &Cell, summary: &Summary, results: &[RunResult]) -> Result<()> {
+    let out = &cell.out;
+    let path = out.join("summary.json");
+    write_atomically(&path, serde_json::to_string_pretty(summary)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let path = out.join("summary.csv");
+    write_atomically(&path, summary_csv(summary).as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
+    let settings = &cell.settings;
+    let curves =
+        crate::figure::curves_svg(&settings.task, settings.budget, &settings.learners, results);
+    write_figure(out, "scores", &crate::figure::scores_svg(summary))?;
+    write_figure(out, "curves", &curves)
 }
 
 /// Writes `root/summary.json`, the tables as Markdown `root/table.md`, the paper's claim task

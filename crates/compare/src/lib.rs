@@ -1,19 +1,43 @@
 //! The ebgail-rs harness as a library: [`cli::run`] is the `compare` command (the binary and
 //! the Python binding both call it), and the modules below are its parts.
 //!
-//! `compare --task NAME` runs the paper's comparison on a task (see [`sweep`]), over a grid of
+//! `compare --task NAME` runs the paper's comparison on a task (see [`run`]), over a grid of
 //! dataset sizes with `--trajectories 1,4,7,10` and over several tasks with `--task a,b` or
 //! `--task all` (combined by [`grid`]); the subcommands train experts (a command line over
 //! the `experts` crate), merge finished runs ([`report`]), migrate old run files
-//! ([`migrate`]), plan a grid ([`cost`]), list the tasks and measure the uniform-random policy.
+//! ([`migrate`]), plan a grid ([`plan`], priced by [`cost`]), list the tasks and measure the
+//! uniform-random policy.
+//!
+//! The modules in dependency order: each imports only modules listed before it (`crate::`
+//! paths), so no two import each other, directly or through others. Data types come first,
+//! the writers of files and tables after them, the command line last.
+//! - [`learners`], [`speed`] import none
+//! - [`overrides`] imports learners
+//! - [`settings`] imports learners
+//! - [`run_file`] imports settings, learners
+//! - [`summary`] imports run_file, settings, speed, learners
+//! - [`figure`] imports summary, run_file, learners
+//! - [`grid`] imports figure, summary, run_file, settings, speed, learners
+//! - [`learner_config`] imports settings, overrides, learners
+//! - [`cost`] imports run_file, learners (its tests: settings)
+//! - [`plan`] imports cost, learner_config, run_file, settings, overrides, learners
+//! - [`run`] imports plan, grid, summary, cost, learner_config, run_file, settings, learners
+//! - [`report`] imports grid, summary, run_file, settings, learners
+//! - [`migrate`] imports report, learner_config, run_file
+//! - [`cli`] imports run, plan, report, migrate, grid, summary, run_file, settings, learners
 
 pub mod cli;
 pub mod cost;
 pub mod figure;
 pub mod grid;
+pub mod learner_config;
 pub mod learners;
 pub mod migrate;
 pub mod overrides;
+pub mod plan;
 pub mod report;
+pub mod run;
+pub mod run_file;
+pub mod settings;
 pub mod speed;
-pub mod sweep;
+pub mod summary;

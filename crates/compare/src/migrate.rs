@@ -22,7 +22,7 @@ use anyhow::{Context, Result};
 use envs::Env;
 use imitation::write_atomically;
 
-use crate::sweep::{RUN_FORMAT, RunResult, expert_fingerprint};
+use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
 
 /// What a migration did.
 #[derive(Debug, Default)]
@@ -76,9 +76,9 @@ pub fn migrate(
             }
             let (expert, id, family) = &experts[&task];
             if run.config.is_none() && assume_current_config {
-                run.config = Some(crate::sweep::config_json(
+                run.config = Some(crate::learner_config::config_json(
                     run.learner,
-                    crate::sweep::TaskDefaults {
+                    crate::learner_config::TaskDefaults {
                         family: *family,
                         demonstration_step: envs::protocol(&task)?.demonstration_step,
                     },

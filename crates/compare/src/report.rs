@@ -14,9 +14,11 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use envs::Env;
 
-use crate::grid::{self, TaskGrid};
+use crate::grid;
 use crate::learners::LearnerName;
-use crate::sweep::{self, Cell, RunResult, SweepSettings};
+use crate::run_file::{self, RunResult};
+use crate::settings::{self, Cell, SweepSettings};
+use crate::summary::{GridSummary, TaskGrid, print_table, summarize};
 
 /// One run file, read.
 struct Found {
@@ -75,7 +77,7 @@ pub(crate) fn run_files(dir: &Path) -> Result<Vec<PathBuf>> {
 /// # Errors
 /// No run files; an unreadable run file; two files for one run that disagree; runs of one
 /// comparison made with different settings; a task without an expert in `experts_dir`.
-pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::GridSummary> {
+pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSummary> {
     // (task, trajectories) -> (learner, seed) -> the run; learners sort in the order results
     // are shown.
     let mut cells: BTreeMap<(usize, usize), BTreeMap<(LearnerName, u64), Found>> = BTreeMap::new();
@@ -122,7 +124,7 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
                 let spec = envs::make(task)?.spec().clone();
                 let dir = experts_dir.join(task);
                 let meta = imitation::Expert::load(&dir, &spec)?.meta;
-                let id = sweep::expert_fingerprint(&dir)?;
+                let id = run_file::expert_fingerprint(&dir)?;
                 metas.entry(task.clone()).or_insert((meta, id))
             }
         };
@@ -156,7 +158,7 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
             ..first.run.settings.clone()
         };
         let results: Vec<RunResult> = runs.values().map(|f| f.run.clone()).collect();
-        let summary = sweep::summarize(&settings, meta, &results);
+        let summary = summarize(&settings, meta, &results);
         let task_out = if several {
             out.join(task)
         } else {
@@ -164,10 +166,10 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<grid::
         };
         let cell = Cell {
             settings,
-            out: sweep::cell_dir(&task_out, *trajectories),
+            out: settings::cell_dir(&task_out, *trajectories),
         };
-        sweep::write_cell(&cell, &summary, &results)?;
-        sweep::print_table(&summary);
+        grid::write_cell(&cell, &summary, &results)?;
+        print_table(&summary);
         match tasks.last_mut() {
             Some(grid) if grid.task == *task => grid.sizes.push(summary),
             _ => tasks.push(TaskGrid {
@@ -231,14 +233,14 @@ fn same_run(a: &Found, path: &Path, b: &RunResult) -> Result<()> {
 /// this version's format, with the current expert files' fingerprint.
 fn check_scored_against(found: &Found, expert_id: &str, experts_dir: &Path) -> Result<()> {
     let (path, run) = (found.path.display(), &found.run);
-    if run.format != sweep::RUN_FORMAT {
+    if run.format != run_file::RUN_FORMAT {
         bail!(
             "{path}: a run file of format {} (this compare reads format {}); `compare migrate \
              DIR` brings format-1 files whose scores agree with the current expert to format \
              {}, or delete it and rerun",
             run.format,
-            sweep::RUN_FORMAT,
-            sweep::RUN_FORMAT
+            run_file::RUN_FORMAT,
+            run_file::RUN_FORMAT
         );
     }
     if run.expert != expert_id {

@@ -12,7 +12,9 @@ use std::path::{Path, PathBuf};
 
 use compare::cost::CostModel;
 use compare::figure;
-use compare::sweep::{self, RunResult, Summary};
+use compare::run_file::{self, RunResult};
+use compare::settings::SweepSettings;
+use compare::summary::{Summary, summarize};
 use imitation::ExpertMeta;
 use mutations::*;
 use proptest::prelude::*;
@@ -51,12 +53,12 @@ fn reported(run: &RunResult) {
         finite("a curve score", score);
     }
     let companion = valid();
-    let settings = sweep::SweepSettings {
+    let settings = SweepSettings {
         learners: vec![run.learner, companion.learner],
         ..run.settings.clone()
     };
     let runs = [run.clone(), companion];
-    let summary = sweep::summarize(&settings, &walker_meta(), &runs);
+    let summary = summarize(&settings, &walker_meta(), &runs);
     summary_is_finite(&summary);
     for svg in [
         figure::scores_svg(&summary),
@@ -370,7 +372,7 @@ fn a_run_file_outside_its_ranges_is_refused_naming_the_field() {
         ("settings.task", |r| r.settings.task = "walker2".into()),
         ("settings.seeds", |r| r.settings.seeds = 0),
         ("settings.seeds", |r| {
-            r.settings.seeds = sweep::MAX_SEEDS + 1
+            r.settings.seeds = run_file::MAX_SEEDS + 1
         }),
         ("seed", |r| r.seed = r.settings.seeds),
         ("settings.trajectories", |r| r.settings.trajectories = 0),

@@ -22,7 +22,7 @@ pub fn run_compare(py: Python<'_>, args: Vec<String>) -> PyResult<()> {
 /// working directory).
 #[pyfunction]
 pub fn default_out(task: &str) -> String {
-    compare::sweep::default_out(task).display().to_string()
+    compare::settings::default_out(task).display().to_string()
 }
 
 /// The default `experts/` folder: the repository's this binding was built from.

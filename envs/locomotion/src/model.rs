@@ -495,108 +495,80 @@ fn interaction_all() -> InteractionGroups {
     InteractionGroups::all()
 }
 
-impl Robot {
-    /// Builds the robot at its initial pose (every generalised coordinate zero, the root at the
-    /// root body's `pos`).
-    pub(crate) fn build(desc: &RobotDesc, integration: Integration) -> Robot {
-        let mut world = PhysicsWorld {
-            gravity: Vec3::new(0.0, 0.0, -desc.gravity),
-            ..Default::default()
-        };
-        world.integration_parameters.dt = integration.control_dt / integration.steps as f32;
-        world.integration_parameters.num_solver_iterations = integration.substeps;
-        world.integration_parameters.normalized_prediction_distance = integration.prediction;
-        world.integration_parameters.friction_in_bias_pass = integration.friction_in_bias_pass;
+/// A hinge as inserted, before its DoF is known: the joint, the rapier bodies it connects
+/// (child, parent) and its axis in the child's frame (normalised).
+type InsertedHinge = (Hinge, RigidBodyHandle, RigidBodyHandle, Vec3);
 
-        if let Some(friction) = desc.floor_friction {
-            let floor = world.insert_body(RigidBodyBuilder::fixed());
-            world.insert_collider(
-                ColliderBuilder::halfspace(Unit::new_unchecked(Vec3::Z))
-                    .friction(friction)
-                    .friction_combine_rule(CoefficientCombineRule::Max)
-                    .collision_groups(interaction_all()),
-                Some(floor),
-            );
-        }
+/// Where the description's bodies are at the initial pose, and which rigid body carries each.
+struct Frames {
+    /// World position of each body's frame.
+    world_pos: Vec<Vec3>,
+    /// The body whose rigid body carries each body: itself, or for a welded body its parent's
+    /// owner.
+    owner: Vec<usize>,
+    /// Free root: the rigid-body frame's offset from MuJoCo's body frame (its centre of mass).
+    root_offset: Vec3,
+    /// World position of each rapier body's frame: the body frame, but the root's moved by
+    /// `root_offset`.
+    frame_pos: Vec<Vec3>,
+}
 
-        // Density: rescaled so that the total mass matches `settotalmass` if given.
-        let raw_mass: f32 = desc
+/// The physics world of a task: its gravity and integration settings, and the floor if it has
+/// one.
+fn new_world(desc: &RobotDesc, integration: Integration) -> PhysicsWorld {
+    let mut world = PhysicsWorld {
+        gravity: Vec3::new(0.0, 0.0, -desc.gravity),
+        ..Default::default()
+    };
+    world.integration_parameters.dt = integration.control_dt / integration.steps as f32;
+    world.integration_parameters.num_solver_iterations = integration.substeps;
+    world.integration_parameters.normalized_prediction_distance = integration.prediction;
+    world.integration_parameters.friction_in_bias_pass = integration.friction_in_bias_pass;
+
+    if let Some(friction) = desc.floor_friction {
+        let floor = world.insert_body(RigidBodyBuilder::fixed());
+        world.insert_collider(
+            ColliderBuilder::halfspace(Unit::new_unchecked(Vec3::Z))
+                .friction(friction)
+                .friction_combine_rule(CoefficientCombineRule::Max)
+                .collision_groups(interaction_all()),
+            Some(floor),
+        );
+    }
+    world
+}
+
+/// The geoms' density: the model's, rescaled so that the total mass matches `settotalmass` if
+/// given.
+fn geom_density(desc: &RobotDesc) -> f32 {
+    let raw_mass: f32 = desc
+        .bodies
+        .iter()
+        .filter(|b| b.inertial.is_none())
+        .flat_map(|b| &b.geoms)
+        .map(|g| g.shape.volume() * desc.density)
+        .sum::<f32>()
+        + desc
             .bodies
             .iter()
-            .filter(|b| b.inertial.is_none())
-            .flat_map(|b| &b.geoms)
-            .map(|g| g.shape.volume() * desc.density)
-            .sum::<f32>()
-            + desc
-                .bodies
-                .iter()
-                .filter_map(|b| b.inertial.map(|i| i.mass))
-                .sum::<f32>();
-        assert!(
-            desc.total_mass.is_none() || desc.bodies.iter().all(|b| b.inertial.is_none()),
-            "settotalmass with explicit inertials is not supported"
-        );
-        let density = match desc.total_mass {
-            Some(m) => desc.density * m / raw_mass,
-            None => desc.density,
-        };
+            .filter_map(|b| b.inertial.map(|i| i.mass))
+            .sum::<f32>();
+    assert!(
+        desc.total_mass.is_none() || desc.bodies.iter().all(|b| b.inertial.is_none()),
+        "settotalmass with explicit inertials is not supported"
+    );
+    match desc.total_mass {
+        Some(m) => desc.density * m / raw_mass,
+        None => desc.density,
+    }
+}
 
-        // World positions of the body frames and the owning rigid body of each.
-        let n = desc.bodies.len();
-        let mut world_pos = vec![Vec3::ZERO; n];
-        let mut owner = vec![0usize; n];
-        for (i, b) in desc.bodies.iter().enumerate() {
-            match b.parent {
-                None => {
-                    assert!(
-                        matches!(
-                            &b.attach,
-                            Attach::PlanarXz | Attach::PlanarXy | Attach::Free
-                        ),
-                        "body `{}` is the root and needs a root joint",
-                        b.name
-                    );
-                    world_pos[i] = b.pos;
-                    owner[i] = i;
-                }
-                Some(p) => {
-                    assert!(p < i, "body `{}` must come after its parent", b.name);
-                    world_pos[i] = world_pos[p] + b.pos;
-                    owner[i] = if matches!(&b.attach, Attach::Weld) {
-                        owner[p]
-                    } else {
-                        i
-                    };
-                }
-            }
-        }
-
-        // A free root's rigid-body frame is put at its centre of mass: rapier integrates a
-        // dynamic multibody root's translation with the velocity its dynamics treat as the
-        // centre of mass's, which is only consistent when the two points coincide. (MuJoCo's
-        // torso frame is restored in `qpos` / `qvel`.)
-        let mut root_offset = Vec3::ZERO;
-        if matches!(&desc.bodies[0].attach, Attach::Free) {
-            let (mut m, mut mc) = (0.0f32, Vec3::ZERO);
-            for (k, b) in desc.bodies.iter().enumerate() {
-                if owner[k] != 0 {
-                    continue;
-                }
-                let rel = world_pos[k] - world_pos[0];
-                if let Some(inr) = b.inertial {
-                    m += inr.mass;
-                    mc += (rel + inr.pos) * inr.mass;
-                } else {
-                    for g in &b.geoms {
-                        let gm = g.shape.volume() * density;
-                        m += gm;
-                        mc += (rel + g.shape.centroid()) * gm;
-                    }
-                }
-            }
-            root_offset = mc / m;
-        }
-        let frame_pos: Vec<Vec3> = (0..n)
+impl Frames {
+    /// The frames of `desc`'s bodies, its geoms of density `density`.
+    fn of(desc: &RobotDesc, density: f32) -> Frames {
+        let (world_pos, owner) = body_positions(desc);
+        let root_offset = free_root_offset(desc, &world_pos, &owner, density);
+        let frame_pos: Vec<Vec3> = (0..desc.bodies.len())
             .map(|i| {
                 if i == 0 {
                     world_pos[0] + root_offset
@@ -605,64 +577,311 @@ impl Robot {
                 }
             })
             .collect();
+        Frames {
+            world_pos,
+            owner,
+            root_offset,
+            frame_pos,
+        }
+    }
+}
 
-        let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
-        let mut rigid_bodies = Vec::new();
-        let mut robot_colliders = Vec::new();
-        for i in 0..n {
-            if owner[i] == i {
-                // Explicit inertials of this body and of the bodies welded into it.
-                let mut extra: Option<MassProperties> = None;
-                for (k, b) in desc.bodies.iter().enumerate() {
-                    if let (true, Some(inr)) = (owner[k] == i, b.inertial) {
-                        let mp = MassProperties::with_principal_inertia_frame(
-                            inr.pos + world_pos[k] - frame_pos[i],
-                            inr.mass,
-                            inr.diag,
-                            inr.quat,
-                        );
-                        extra = Some(match extra {
-                            Some(e) => e + mp,
-                            None => mp,
-                        });
-                    }
-                }
-                let mut builder = RigidBodyBuilder::dynamic();
-                if let Some(mp) = extra {
-                    builder = builder.additional_mass_properties(mp);
-                }
-                let h = world.insert_body(builder.translation(frame_pos[i]).can_sleep(false));
-                handles[i] = Some(h);
-                rigid_bodies.push(h);
-            }
-        }
-        for (i, b) in desc.bodies.iter().enumerate() {
-            let o = owner[i];
-            let h = handles[o].expect("owner has a body");
-            let offset = world_pos[i] - frame_pos[o];
-            for g in &b.geoms {
-                let builder = match g.shape {
-                    Shape::Capsule { from, to, radius } => {
-                        ColliderBuilder::capsule_from_endpoints(from + offset, to + offset, radius)
-                    }
-                    Shape::Sphere { center, radius } => {
-                        ColliderBuilder::ball(radius).translation(center + offset)
-                    }
-                };
-                let geom_density = if b.inertial.is_some() { 0.0 } else { density };
-                let c = world.insert_collider(
-                    builder
-                        .density(geom_density)
-                        .friction(g.friction)
-                        .friction_combine_rule(CoefficientCombineRule::Max)
-                        .collision_groups(interaction_all()),
-                    Some(h),
+/// World positions of the body frames and the owning rigid body of each (checking that the
+/// root has a root joint and that every body comes after its parent).
+fn body_positions(desc: &RobotDesc) -> (Vec<Vec3>, Vec<usize>) {
+    let n = desc.bodies.len();
+    let mut world_pos = vec![Vec3::ZERO; n];
+    let mut owner = vec![0usize; n];
+    for (i, b) in desc.bodies.iter().enumerate() {
+        match b.parent {
+            None => {
+                assert!(
+                    matches!(
+                        &b.attach,
+                        Attach::PlanarXz | Attach::PlanarXy | Attach::Free
+                    ),
+                    "body `{}` is the root and needs a root joint",
+                    b.name
                 );
-                robot_colliders.push(c);
+                world_pos[i] = b.pos;
+                owner[i] = i;
+            }
+            Some(p) => {
+                assert!(p < i, "body `{}` must come after its parent", b.name);
+                world_pos[i] = world_pos[p] + b.pos;
+                owner[i] = if matches!(&b.attach, Attach::Weld) {
+                    owner[p]
+                } else {
+                    i
+                };
             }
         }
-        let body_handles: Vec<RigidBodyHandle> =
-            (0..n).map(|i| handles[owner[i]].unwrap()).collect();
+    }
+    (world_pos, owner)
+}
+
+/// A free root's rigid-body frame is put at its centre of mass: rapier integrates a dynamic
+/// multibody root's translation with the velocity its dynamics treat as the centre of mass's,
+/// which is only consistent when the two points coincide. (MuJoCo's torso frame is restored in
+/// `qpos` / `qvel`.) This is that centre of mass relative to the root's body frame; zero for a
+/// planar root.
+fn free_root_offset(desc: &RobotDesc, world_pos: &[Vec3], owner: &[usize], density: f32) -> Vec3 {
+    let mut root_offset = Vec3::ZERO;
+    if matches!(&desc.bodies[0].attach, Attach::Free) {
+        let (mut m, mut mc) = (0.0f32, Vec3::ZERO);
+        for (k, b) in desc.bodies.iter().enumerate() {
+            if owner[k] != 0 {
+                continue;
+            }
+            let rel = world_pos[k] - world_pos[0];
+            if let Some(inr) = b.inertial {
+                m += inr.mass;
+                mc += (rel + inr.pos) * inr.mass;
+            } else {
+                for g in &b.geoms {
+                    let gm = g.shape.volume() * density;
+                    m += gm;
+                    mc += (rel + g.shape.centroid()) * gm;
+                }
+            }
+        }
+        root_offset = mc / m;
+    }
+    root_offset
+}
+
+/// One dynamic rapier body per owning description body, carrying the explicit inertials of the
+/// bodies welded into it: the handle of each owner (None for welded bodies) and the list of
+/// them.
+fn insert_rigid_bodies(
+    world: &mut PhysicsWorld,
+    desc: &RobotDesc,
+    frames: &Frames,
+) -> (Vec<Option<RigidBodyHandle>>, Vec<RigidBodyHandle>) {
+    let Frames {
+        world_pos,
+        owner,
+        frame_pos,
+        ..
+    } = frames;
+    let n = desc.bodies.len();
+    let mut handles: Vec<Option<RigidBodyHandle>> = vec![None; n];
+    let mut rigid_bodies = Vec::new();
+    for i in 0..n {
+        if owner[i] == i {
+            // Explicit inertials of this body and of the bodies welded into it.
+            let mut extra: Option<MassProperties> = None;
+            for (k, b) in desc.bodies.iter().enumerate() {
+                if let (true, Some(inr)) = (owner[k] == i, b.inertial) {
+                    let mp = MassProperties::with_principal_inertia_frame(
+                        inr.pos + world_pos[k] - frame_pos[i],
+                        inr.mass,
+                        inr.diag,
+                        inr.quat,
+                    );
+                    extra = Some(match extra {
+                        Some(e) => e + mp,
+                        None => mp,
+                    });
+                }
+            }
+            let mut builder = RigidBodyBuilder::dynamic();
+            if let Some(mp) = extra {
+                builder = builder.additional_mass_properties(mp);
+            }
+            let h = world.insert_body(builder.translation(frame_pos[i]).can_sleep(false));
+            handles[i] = Some(h);
+            rigid_bodies.push(h);
+        }
+    }
+    (handles, rigid_bodies)
+}
+
+/// Every geom as a collider on its owner's rapier body (massless for bodies with explicit
+/// inertials), in the description's order.
+fn insert_colliders(
+    world: &mut PhysicsWorld,
+    desc: &RobotDesc,
+    frames: &Frames,
+    handles: &[Option<RigidBodyHandle>],
+    density: f32,
+) -> Vec<ColliderHandle> {
+    let mut robot_colliders = Vec::new();
+    for (i, b) in desc.bodies.iter().enumerate() {
+        let o = frames.owner[i];
+        let h = handles[o].expect("owner has a body");
+        let offset = frames.world_pos[i] - frames.frame_pos[o];
+        for g in &b.geoms {
+            let builder = match g.shape {
+                Shape::Capsule { from, to, radius } => {
+                    ColliderBuilder::capsule_from_endpoints(from + offset, to + offset, radius)
+                }
+                Shape::Sphere { center, radius } => {
+                    ColliderBuilder::ball(radius).translation(center + offset)
+                }
+            };
+            let geom_density = if b.inertial.is_some() { 0.0 } else { density };
+            let c = world.insert_collider(
+                builder
+                    .density(geom_density)
+                    .friction(g.friction)
+                    .friction_combine_rule(CoefficientCombineRule::Max)
+                    .collision_groups(interaction_all()),
+                Some(h),
+            );
+            robot_colliders.push(c);
+        }
+    }
+    robot_colliders
+}
+
+/// A planar root's joint: to a fixed base, free along its plane's two axes and about its
+/// normal. None for a free root, which becomes the multibody's root link as it is.
+fn insert_root_joint(
+    world: &mut PhysicsWorld,
+    root_kind: RootKind,
+    root_pos: Vec3,
+    root_body: RigidBodyHandle,
+) -> Option<MultibodyJointHandle> {
+    let mut first_handle = None;
+    if root_kind != RootKind::Free {
+        let base = world.insert_body(RigidBodyBuilder::fixed());
+        let free = match root_kind {
+            RootKind::PlanarXz => {
+                JointAxesMask::LIN_X | JointAxesMask::LIN_Z | JointAxesMask::ANG_Y
+            }
+            _ => JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Z,
+        };
+        let joint = GenericJointBuilder::new(!free)
+            .local_anchor1(root_pos)
+            .local_anchor2(Vec3::ZERO)
+            .contacts_enabled(false);
+        first_handle = world.multibody_joints.insert(base, root_body, joint, true);
+    }
+    first_handle
+}
+
+/// Every body's hinges as multibody revolute joints, in tree order, with the virtual bodies
+/// between the joints of a multi-joint body (added to `rigid_bodies`); `first_handle` is set
+/// to the first joint if the root has none. Returns the hinges as inserted, in qpos order.
+fn insert_hinges(
+    world: &mut PhysicsWorld,
+    desc: &RobotDesc,
+    frames: &Frames,
+    body_handles: &[RigidBodyHandle],
+    rigid_bodies: &mut Vec<RigidBodyHandle>,
+    first_handle: &mut Option<MultibodyJointHandle>,
+) -> Vec<InsertedHinge> {
+    let Frames {
+        world_pos,
+        owner,
+        frame_pos,
+        ..
+    } = frames;
+    let mut hinge_descs = Vec::new();
+    for (i, b) in desc.bodies.iter().enumerate() {
+        let chain: Vec<Hinge> = match &b.attach {
+            Attach::Hinge(h) => vec![*h],
+            Attach::Hinges(hs) => hs.clone(),
+            _ => continue,
+        };
+        let p = b.parent.unwrap();
+        let mut parent_body = body_handles[p];
+        // MuJoCo composes several joints of one body in order, each about its axis in the
+        // frame left by the previous ones: a chain through near-massless virtual bodies
+        // that coincide with the body frame at the zero pose.
+        for (j, h) in chain.iter().enumerate() {
+            let last = j + 1 == chain.len();
+            let child_body = if last {
+                body_handles[i]
+            } else {
+                world.insert_body(
+                    RigidBodyBuilder::dynamic()
+                        .translation(world_pos[i])
+                        .can_sleep(false)
+                        .additional_mass_properties(MassProperties::new(
+                            Vec3::ZERO,
+                            VIRTUAL_MASS,
+                            Vec3::splat(VIRTUAL_INERTIA),
+                        )),
+                )
+            };
+            let anchor1 = if j == 0 {
+                world_pos[i] + h.anchor - frame_pos[owner[p]]
+            } else {
+                h.anchor
+            };
+            let axis = h.axis.normalize();
+            let mut joint = RevoluteJointBuilder::new(axis)
+                .local_anchor1(anchor1)
+                .local_anchor2(h.anchor)
+                .contacts_enabled(false);
+            if let Some(range) = h.range {
+                joint = joint.limits(range);
+            }
+            let handle = world
+                .multibody_joints
+                .insert(parent_body, child_body, joint, true)
+                .unwrap_or_else(|| panic!("joint `{}` could not be inserted", h.name));
+            first_handle.get_or_insert(handle);
+            hinge_descs.push((*h, child_body, parent_body, axis));
+            if !last {
+                rigid_bodies.push(child_body);
+            }
+            parent_body = child_body;
+        }
+    }
+    hinge_descs
+}
+
+/// The inserted hinges with their multibody links (their DoFs are set once the multibody's
+/// layout is final, in [`Robot::set_dofs`]).
+fn built_hinges(world: &PhysicsWorld, hinge_descs: &[InsertedHinge]) -> Vec<BuiltHinge> {
+    hinge_descs
+        .iter()
+        .map(|&(h, child, parent, axis)| {
+            let link = world.multibody_joints.rigid_body_link(child).unwrap().id;
+            BuiltHinge {
+                name: h.name,
+                link,
+                dof: 0,
+                child,
+                parent,
+                local_axis: axis,
+                range: h.range,
+                stiffness: h.stiffness,
+                armature: h.armature,
+            }
+        })
+        .collect()
+}
+
+/// For each of `desc`'s actuators, the index of its joint in `hinges` and its gear.
+fn actuator_map(desc: &RobotDesc, hinges: &[BuiltHinge]) -> Vec<(usize, f32)> {
+    desc.actuators
+        .iter()
+        .map(|&(name, gear)| {
+            let k = hinges
+                .iter()
+                .position(|h| h.name == name)
+                .unwrap_or_else(|| panic!("actuator on unknown joint `{name}`"));
+            (k, gear)
+        })
+        .collect()
+}
+
+impl Robot {
+    /// Builds the robot at its initial pose (every generalised coordinate zero, the root at the
+    /// root body's `pos`).
+    pub(crate) fn build(desc: &RobotDesc, integration: Integration) -> Robot {
+        let mut world = new_world(desc, integration);
+        let density = geom_density(desc);
+        let frames = Frames::of(desc, density);
+        let (handles, mut rigid_bodies) = insert_rigid_bodies(&mut world, desc, &frames);
+        let robot_colliders = insert_colliders(&mut world, desc, &frames, &handles, density);
+        let body_handles: Vec<RigidBodyHandle> = (0..desc.bodies.len())
+            .map(|i| handles[frames.owner[i]].unwrap())
+            .collect();
 
         // Joints.
         let root_body = body_handles[0];
@@ -671,74 +890,16 @@ impl Robot {
             Attach::PlanarXy => RootKind::PlanarXy,
             _ => RootKind::Free,
         };
-        let mut first_handle = None;
-        if root_kind != RootKind::Free {
-            let base = world.insert_body(RigidBodyBuilder::fixed());
-            let free = match root_kind {
-                RootKind::PlanarXz => {
-                    JointAxesMask::LIN_X | JointAxesMask::LIN_Z | JointAxesMask::ANG_Y
-                }
-                _ => JointAxesMask::LIN_X | JointAxesMask::LIN_Y | JointAxesMask::ANG_Z,
-            };
-            let joint = GenericJointBuilder::new(!free)
-                .local_anchor1(world_pos[0])
-                .local_anchor2(Vec3::ZERO)
-                .contacts_enabled(false);
-            first_handle = world.multibody_joints.insert(base, root_body, joint, true);
-        }
-        let mut hinge_descs = Vec::new();
-        for (i, b) in desc.bodies.iter().enumerate() {
-            let chain: Vec<Hinge> = match &b.attach {
-                Attach::Hinge(h) => vec![*h],
-                Attach::Hinges(hs) => hs.clone(),
-                _ => continue,
-            };
-            let p = b.parent.unwrap();
-            let mut parent_body = body_handles[p];
-            // MuJoCo composes several joints of one body in order, each about its axis in the
-            // frame left by the previous ones: a chain through near-massless virtual bodies
-            // that coincide with the body frame at the zero pose.
-            for (j, h) in chain.iter().enumerate() {
-                let last = j + 1 == chain.len();
-                let child_body = if last {
-                    body_handles[i]
-                } else {
-                    world.insert_body(
-                        RigidBodyBuilder::dynamic()
-                            .translation(world_pos[i])
-                            .can_sleep(false)
-                            .additional_mass_properties(MassProperties::new(
-                                Vec3::ZERO,
-                                VIRTUAL_MASS,
-                                Vec3::splat(VIRTUAL_INERTIA),
-                            )),
-                    )
-                };
-                let anchor1 = if j == 0 {
-                    world_pos[i] + h.anchor - frame_pos[owner[p]]
-                } else {
-                    h.anchor
-                };
-                let axis = h.axis.normalize();
-                let mut joint = RevoluteJointBuilder::new(axis)
-                    .local_anchor1(anchor1)
-                    .local_anchor2(h.anchor)
-                    .contacts_enabled(false);
-                if let Some(range) = h.range {
-                    joint = joint.limits(range);
-                }
-                let handle = world
-                    .multibody_joints
-                    .insert(parent_body, child_body, joint, true)
-                    .unwrap_or_else(|| panic!("joint `{}` could not be inserted", h.name));
-                first_handle.get_or_insert(handle);
-                hinge_descs.push((*h, child_body, parent_body, axis));
-                if !last {
-                    rigid_bodies.push(child_body);
-                }
-                parent_body = child_body;
-            }
-        }
+        let mut first_handle =
+            insert_root_joint(&mut world, root_kind, frames.world_pos[0], root_body);
+        let hinge_descs = insert_hinges(
+            &mut world,
+            desc,
+            &frames,
+            &body_handles,
+            &mut rigid_bodies,
+            &mut first_handle,
+        );
 
         // Mass properties now (rapier would otherwise fold the explicit ones in at the first
         // step only, after the snapshot and the mass check).
@@ -759,23 +920,7 @@ impl Robot {
             .unwrap()
             .id;
 
-        let hinges: Vec<BuiltHinge> = hinge_descs
-            .iter()
-            .map(|&(h, child, parent, axis)| {
-                let link = world.multibody_joints.rigid_body_link(child).unwrap().id;
-                BuiltHinge {
-                    name: h.name,
-                    link,
-                    dof: 0,
-                    child,
-                    parent,
-                    local_axis: axis,
-                    range: h.range,
-                    stiffness: h.stiffness,
-                    armature: h.armature,
-                }
-            })
-            .collect();
+        let hinges = built_hinges(&world, &hinge_descs);
 
         let mut robot = Robot {
             world,
@@ -797,69 +942,60 @@ impl Robot {
                 broad_phase: BroadPhaseBvh::new(),
                 narrow_phase: NarrowPhase::new(),
             },
-            root_initial: world_pos[0],
-            root_offset,
+            root_initial: frames.world_pos[0],
+            root_offset: frames.root_offset,
             root_z_ref: desc.root_z_ref,
             scratch_disp: Vec::new(),
             scratch_vels: Vec::new(),
         };
-
-        // Resolve the root type (a dynamic root becomes a 6-DoF free joint) so the DoF layout is
-        // final, then set damping, armature and springs per DoF.
-        {
-            let PhysicsWorld {
-                bodies,
-                multibody_joints,
-                ..
-            } = &mut robot.world;
-            let mb = multibody_joints.get_multibody_mut(robot.mb_index).unwrap();
-            mb.set_self_contacts_enabled(false);
-            mb.forward_kinematics(bodies, true);
-            mb.damping_mut().fill(0.0);
-            mb.armature_mut().fill(0.0);
-            if root_kind != RootKind::Free {
-                let a = mb.link(robot.root_link).unwrap().assembly_id();
-                for i in 0..3 {
-                    mb.armature_mut()[a + i] = desc.root_armature;
-                }
-            }
-            for (k, (h, ..)) in hinge_descs.iter().enumerate() {
-                let link = robot.hinges[k].link;
-                let dof = mb.link(link).unwrap().assembly_id();
-                robot.hinges[k].dof = dof;
-                mb.damping_mut()[dof] = h.damping;
-                mb.armature_mut()[dof] = h.armature;
-                if h.stiffness != 0.0 {
-                    // The revolute joint's free axis is its local X (angular index 3).
-                    mb.link_mut(link)
-                        .unwrap()
-                        .joint
-                        .set_spring(3, h.stiffness, 0.0);
-                }
-            }
-            let expected = match root_kind {
-                RootKind::Free => 6,
-                _ => 3,
-            } + robot.hinges.len();
-            assert_eq!(mb.ndofs(), expected, "multibody DoF count");
-            mb.update_rigid_bodies(bodies, true);
-        }
+        robot.set_dofs(desc, &hinge_descs);
         robot.scratch_disp = vec![0.0; robot.ndofs()];
 
-        robot.actuators = desc
-            .actuators
-            .iter()
-            .map(|&(name, gear)| {
-                let k = robot
-                    .hinges
-                    .iter()
-                    .position(|h| h.name == name)
-                    .unwrap_or_else(|| panic!("actuator on unknown joint `{name}`"));
-                (k, gear)
-            })
-            .collect();
+        robot.actuators = actuator_map(desc, &robot.hinges);
         robot.initial = robot.snapshot();
         robot
+    }
+
+    /// Resolves the root type (a dynamic root becomes a 6-DoF free joint) so the DoF layout is
+    /// final, then sets damping, armature and springs per DoF, and each hinge's DoF.
+    fn set_dofs(&mut self, desc: &RobotDesc, hinge_descs: &[InsertedHinge]) {
+        let root_kind = self.root_kind;
+        let PhysicsWorld {
+            bodies,
+            multibody_joints,
+            ..
+        } = &mut self.world;
+        let mb = multibody_joints.get_multibody_mut(self.mb_index).unwrap();
+        mb.set_self_contacts_enabled(false);
+        mb.forward_kinematics(bodies, true);
+        mb.damping_mut().fill(0.0);
+        mb.armature_mut().fill(0.0);
+        if root_kind != RootKind::Free {
+            let a = mb.link(self.root_link).unwrap().assembly_id();
+            for i in 0..3 {
+                mb.armature_mut()[a + i] = desc.root_armature;
+            }
+        }
+        for (k, (h, ..)) in hinge_descs.iter().enumerate() {
+            let link = self.hinges[k].link;
+            let dof = mb.link(link).unwrap().assembly_id();
+            self.hinges[k].dof = dof;
+            mb.damping_mut()[dof] = h.damping;
+            mb.armature_mut()[dof] = h.armature;
+            if h.stiffness != 0.0 {
+                // The revolute joint's free axis is its local X (angular index 3).
+                mb.link_mut(link)
+                    .unwrap()
+                    .joint
+                    .set_spring(3, h.stiffness, 0.0);
+            }
+        }
+        let expected = match root_kind {
+            RootKind::Free => 6,
+            _ => 3,
+        } + self.hinges.len();
+        assert_eq!(mb.ndofs(), expected, "multibody DoF count");
+        mb.update_rigid_bodies(bodies, true);
     }
 
     fn snapshot(&self) -> Snapshot {

@@ -1,0 +1,598 @@
+//! The plan of a grid: every (learner, seed) run of every cell, each matched against the run
+//! file already on disk ([`Stale`] says why one cannot stand for it), the cells checked and
+//! prepared for running (their experts, demonstrations and overrides), the plan as a sweep
+//! announces it and as `compare plan` prints it, and the [`Shard`]s a grid splits into.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use anyhow::{Context, Result};
+use envs::{Env, EnvSpec, Fnv};
+use imitation::{Expert, write_atomically};
+
+use crate::learner_config::{LearnerConfig, TaskDefaults, check_overrides, learner_config};
+use crate::learners::LearnerName;
+use crate::overrides::{self, Override};
+use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
+use crate::settings::{Cell, SweepSettings, WarmStart};
+
+/// One (learner, seed) run of a cell, finished or not.
+pub(crate) struct PlannedRun {
+    pub(crate) cell: usize,
+    pub(crate) learner: LearnerName,
+    pub(crate) seed: u64,
+    pub(crate) path: PathBuf,
+    /// The learner's config, built once: it is both what a finished run must match (as
+    /// JSON) and what an unfinished one is built from.
+    pub(crate) learner_config: LearnerConfig,
+    pub(crate) config: serde_json::Value,
+    /// BC's config where the run starts from BC's policy ([`RunResult::warm_start_config`]).
+    pub(crate) warm_start_config: Option<serde_json::Value>,
+    pub(crate) done: Option<RunResult>,
+    /// Why the file at `path`, if there is one and it is not reusable, will be replaced.
+    replaces: Option<Stale>,
+}
+
+/// Why a run file on disk cannot stand for a planned run, which is then run again and
+/// replaces it (the plan says how many and why before anything runs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stale {
+    /// Not a run file (truncated, not JSON of a run, or a field outside its range: see
+    /// [`RunResult::from_json`]).
+    Unreadable,
+    /// Written by an older version, in another run-file format.
+    OlderFormat,
+    /// Scored against an expert whose files have changed since.
+    OtherExpert,
+    /// Made with another budget, warm start, evaluation schedule or dataset size.
+    OtherSettings,
+    /// Made with other `--set` flags for its learner (or BC's, when warm-started from it).
+    OtherOverrides,
+    /// Made with another learner config (a default has changed since).
+    OtherConfig,
+}
+
+impl Stale {
+    fn describe(self) -> &'static str {
+        match self {
+            Stale::Unreadable => "unreadable",
+            Stale::OlderFormat => "written by an older compare (another run-file format)",
+            Stale::OtherExpert => "scored against an expert whose files have changed",
+            Stale::OtherSettings => "made with another budget, warm start or evaluation schedule",
+            Stale::OtherOverrides => "made with other --set flags",
+            Stale::OtherConfig => "made with another learner config (a default changed)",
+        }
+    }
+}
+
+/// A cell checked and ready: its expert, demonstrations and parsed overrides.
+pub(crate) struct ReadyCell {
+    pub(crate) spec: EnvSpec,
+    pub(crate) expert: Arc<Expert>,
+    /// [`expert_fingerprint`] of the expert's files, recorded with every run.
+    pub(crate) expert_id: String,
+    /// The cell's demonstrations; only when prepared for running.
+    pub(crate) demos: Option<imitation::Demonstrations>,
+    pub(crate) overrides: Vec<Override>,
+}
+
+/// One of `count` shards of a grid: the runs whose index in the plan is `index` mod `count`.
+///
+/// Round-robin by index rather than balanced by estimated cost: the assignment must be the same
+/// in every shard process and after any restart, and a cost estimate changes as runs finish.
+/// The plan lists each comparison's runs learner by learner and seed by seed, so consecutive
+/// runs (the seeds of one learner, of similar cost) land on different shards.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    /// This shard, `0..count`.
+    pub index: usize,
+    /// Shards in all.
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(text: &str) -> Result<Self, String> {
+        let form = || {
+            format!(
+                "`{text}`: expected K/N with 0 <= K < N, e.g. 3/8 (Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"
+            )
+        };
+        let (k, n) = text.split_once('/').ok_or_else(form)?;
+        let (index, count) = (
+            k.trim().parse::<usize>().map_err(|_| form())?,
+            n.trim().parse::<usize>().map_err(|_| form())?,
+        );
+        if count == 0 || index >= count {
+            return Err(form());
+        }
+        Ok(Self { index, count })
+    }
+}
+
+/// How `compare plan` prints a grid's runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum PlanFormat {
+    /// One JSON object per run, then one with the totals.
+    Json,
+    /// The number of runs alone.
+    Count,
+}
+
+/// Prints the runs of a grid without running anything or creating a directory: each run's
+/// identity (task, learner, seed, dataset size, budget, a fingerprint of its learner config),
+/// whether it is finished, and its estimated CPU seconds, then the total.
+///
+/// # Errors
+/// As [`run_grid`](crate::run::run_grid)'s checks.
+pub fn print_runs(
+    cells: &[Cell],
+    experts_dir: &Path,
+    format: PlanFormat,
+    costs_from: &[PathBuf],
+) -> Result<()> {
+    let (_, plan) = prepare(cells, experts_dir, false)?;
+    if format == PlanFormat::Count {
+        println!("{}", plan.len());
+        return Ok(());
+    }
+    let costs = cost_model(cells, costs_from);
+    let mut total = 0.0;
+    let mut unknown = 0;
+    for (index, run) in plan.iter().enumerate() {
+        let s = &cells[run.cell].settings;
+        let estimate = costs.run_seconds(&s.task, run.learner, s.budget);
+        if run.done.is_none() {
+            match estimate {
+                Some(e) => total += e,
+                None => unknown += 1,
+            }
+        }
+        println!(
+            "{}",
+            serde_json::json!({
+                "index": index,
+                "task": s.task,
+                "learner": run.learner,
+                "seed": run.seed,
+                "trajectories": s.trajectories,
+                "budget": s.budget,
+                "config": fingerprint(&run.config),
+                "finished": run.done.is_some(),
+                "replaces": run.replaces.map(Stale::describe),
+                "estimated_cpu_seconds": estimate,
+            })
+        );
+    }
+    println!(
+        "{}",
+        serde_json::json!({
+            "runs": plan.len(),
+            "finished": plan.iter().filter(|r| r.done.is_some()).count(),
+            "estimated_cpu_hours_to_run": total / 3600.0,
+            "runs_without_an_estimate": unknown,
+        })
+    );
+    Ok(())
+}
+
+/// FNV-1a (64 bits) of a learner config's JSON text, as 16 hex digits: equal configs, equal
+/// fingerprints (serde_json writes an object's keys sorted).
+fn fingerprint(config: &serde_json::Value) -> String {
+    let mut hash = Fnv::default();
+    hash.bytes(config.to_string().as_bytes());
+    format!("{:016x}", hash.finish())
+}
+
+/// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,
+/// finished or not. To run them (`for_running`), also makes each output directory and gets the
+/// demonstrations, recording those beyond the committed ones ([`experts::demonstrations`]).
+pub(crate) fn prepare(
+    cells: &[Cell],
+    experts_dir: &Path,
+    for_running: bool,
+) -> Result<(Vec<ReadyCell>, Vec<PlannedRun>)> {
+    type Loaded = (
+        String,
+        Arc<Expert>,
+        String,
+        Option<Arc<imitation::Demonstrations>>,
+    );
+    let mut experts: Vec<Loaded> = Vec::new();
+    let mut ready = Vec::with_capacity(cells.len());
+    let mut plan = Vec::new();
+    for (index, cell) in cells.iter().enumerate() {
+        let settings = &cell.settings;
+        let overrides = check_overrides(settings)?;
+        let spec = envs::make(&settings.task)
+            .with_context(|| format!("--task {}", settings.task))?
+            .spec()
+            .clone();
+        let found = experts.iter().find(|(t, ..)| *t == settings.task);
+        let (expert, expert_id, all_demos) = match found {
+            Some((_, e, id, d)) => (e.clone(), id.clone(), d.clone()),
+            None => {
+                let dir = experts_dir.join(spec.name);
+                let e = Arc::new(Expert::load(&dir, &spec)?);
+                let id = expert_fingerprint(&dir)?;
+                // The largest dataset size any cell of this task asks for, recorded once.
+                let largest = cells
+                    .iter()
+                    .filter(|c| c.settings.task == settings.task)
+                    .map(|c| c.settings.trajectories)
+                    .max()
+                    .unwrap_or(settings.trajectories);
+                let protocol = envs::protocol(spec.name)?.largest_dataset();
+                if largest > e.demos.num_episodes().max(protocol) {
+                    // Beyond the protocol's sizes nothing is recorded: the committed count is
+                    // the limit, and the loader's error says so.
+                    e.demos
+                        .first_episodes(largest)
+                        .with_context(|| format!("{}: --trajectories {largest}", spec.name))?;
+                }
+                let d = if for_running {
+                    Some(Arc::new(experts::demonstrations(&e, &spec, largest)?))
+                } else {
+                    None
+                };
+                experts.push((settings.task.clone(), e.clone(), id.clone(), d.clone()));
+                (e, id, d)
+            }
+        };
+        let demos = all_demos
+            .map(|d| d.first_episodes(settings.trajectories))
+            .transpose()
+            .with_context(|| format!("{}: --trajectories {}", spec.name, settings.trajectories))?;
+        anyhow::ensure!(
+            settings.budget > 0,
+            "--budget must be a positive number of environment steps"
+        );
+        let runs_dir = cell.out.join("runs");
+        if for_running {
+            std::fs::create_dir_all(&runs_dir)
+                .with_context(|| format!("creating the output directory {}", runs_dir.display()))?;
+            // A directory that exists but takes no files would otherwise fail the first run's
+            // write, after it has trained.
+            // One name per process: shards of a grid probe the same directory at once.
+            let probe = runs_dir.join(format!(".writable-{}", std::process::id()));
+            write_atomically(&probe, b"")
+                .and_then(|()| std::fs::remove_file(&probe))
+                .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
+        }
+        for &learner in &settings.learners {
+            let task = TaskDefaults::of(spec.name)?;
+            let built = learner_config(learner, task, &overrides)?;
+            let config = serde_json::to_value(&built)?;
+            let warm_start_config = (settings.warm_start == WarmStart::Bc
+                && learner != LearnerName::Bc)
+                .then(|| {
+                    overrides::apply(LearnerName::Bc, task.bc(), &overrides)
+                        .and_then(|bc| Ok(serde_json::to_value(bc)?))
+                })
+                .transpose()?;
+            for seed in 0..settings.seeds {
+                let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
+                let planned = (&config, warm_start_config.as_ref());
+                let (done, replaces) = match read_run(&path, settings, planned, &expert_id) {
+                    OnDisk::Nothing => (None, None),
+                    OnDisk::Finished(run) => (Some(*run), None),
+                    OnDisk::Stale(why) => (None, Some(why)),
+                };
+                plan.push(PlannedRun {
+                    cell: index,
+                    learner,
+                    seed,
+                    path,
+                    learner_config: built.clone(),
+                    config: config.clone(),
+                    warm_start_config: warm_start_config.clone(),
+                    done,
+                    replaces,
+                });
+            }
+        }
+        ready.push(ReadyCell {
+            spec,
+            expert,
+            expert_id,
+            demos,
+            overrides,
+        });
+    }
+    Ok((ready, plan))
+}
+
+/// The plan, before anything runs: runs in all, finished, and the CPU-hours still to go,
+/// estimated from the measured cost of finished runs of the same task and learner.
+pub(crate) fn print_plan(cells: &[Cell], plan: &[PlannedRun], costs: &crate::cost::CostModel) {
+    let finished = plan.iter().filter(|r| r.done.is_some()).count();
+    let pending = plan.iter().filter(|r| r.done.is_none()).map(|r| {
+        let s = &cells[r.cell].settings;
+        (s.task.as_str(), r.learner, s.budget)
+    });
+    let estimate = costs.estimate(pending);
+    let tasks: Vec<&str> = {
+        let mut t: Vec<&str> = cells.iter().map(|c| c.settings.task.as_str()).collect();
+        t.dedup();
+        t
+    };
+    println!(
+        "plan: {} runs over {} comparisons ({}), {finished} finished, {} to run; {}",
+        plan.len(),
+        cells.len(),
+        tasks.join(", "),
+        plan.len() - finished,
+        estimate.describe()
+    );
+    for (why, count) in replacements(plan) {
+        println!(
+            "  {count} run file(s) will be run again and replaced: {}",
+            why.describe()
+        );
+    }
+}
+
+/// How many of the plan's run files will be replaced, by reason.
+fn replacements(plan: &[PlannedRun]) -> Vec<(Stale, usize)> {
+    let mut counts: std::collections::BTreeMap<Stale, usize> = Default::default();
+    for why in plan.iter().filter_map(|r| r.replaces) {
+        *counts.entry(why).or_default() += 1;
+    }
+    counts.into_iter().collect()
+}
+
+/// The measured costs of every finished run in the grid's task directories (all their dataset
+/// sizes) and under `extra` directories (a task's, `DIR/trajectories-N/`, a grid's,
+/// `DIR/TASK/trajectories-N/`, or one level above, such as `docs/results`: short calibration
+/// runs of tasks the grid has not run yet).
+pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::CostModel {
+    let mut task_dirs: Vec<PathBuf> = cells
+        .iter()
+        .filter_map(|c| c.out.parent().map(Path::to_path_buf))
+        .collect();
+    // Every directory down to three levels (`docs/results/calibration/TASK/`) may be a
+    // task's; those that are not hold no `trajectories-N/` and add nothing.
+    fn below(dir: &Path, depth: usize, found: &mut Vec<PathBuf>) {
+        found.push(dir.to_owned());
+        if depth == 0 {
+            return;
+        }
+        if let Ok(children) = std::fs::read_dir(dir) {
+            for child in children.flatten().map(|e| e.path()).filter(|p| p.is_dir()) {
+                below(&child, depth - 1, found);
+            }
+        }
+    }
+    for dir in extra {
+        below(dir, 3, &mut task_dirs);
+    }
+    task_dirs.sort();
+    task_dirs.dedup();
+    crate::cost::CostModel::from_runs(task_dirs.iter().flat_map(|d| crate::cost::runs_under(d)))
+}
+
+/// What is on disk for a planned run.
+enum OnDisk {
+    Nothing,
+    Finished(Box<RunResult>),
+    Stale(Stale),
+}
+
+/// The run file at `path`, if there is one, and whether it stands for the planned run: it must
+/// be of this version's format, scored against the same expert files (`expert_id`), made with
+/// the settings that shape a run (the learner list and seed count of the sweep that made it do
+/// not: a run of `--learners ebgail` counts for a later sweep of all four; nor do `--set` flags
+/// addressed to other learners) and with the same learner config, and where it started from
+/// BC's policy, the same BC config: `planned` is (learner config, BC's config if warm-started).
+fn read_run(
+    path: &Path,
+    settings: &SweepSettings,
+    planned: (&serde_json::Value, Option<&serde_json::Value>),
+    expert_id: &str,
+) -> OnDisk {
+    let (config, warm_start_config) = planned;
+    let Ok(bytes) = std::fs::read(path) else {
+        return OnDisk::Nothing;
+    };
+    let Ok(run) = RunResult::from_json(&bytes) else {
+        return OnDisk::Stale(Stale::Unreadable);
+    };
+    let shaped_alike = SweepSettings {
+        learners: settings.learners.clone(),
+        seeds: settings.seeds,
+        overrides: settings.overrides.clone(),
+        budget: run.shaping_budget().unwrap_or(settings.budget),
+        ..run.settings.clone()
+    } == *settings;
+    let stale = if run.format != RUN_FORMAT {
+        Stale::OlderFormat
+    } else if run.expert != expert_id {
+        Stale::OtherExpert
+    } else if !shaped_alike {
+        Stale::OtherSettings
+    } else if relevant_overrides(&run.settings, run.learner)
+        != relevant_overrides(settings, run.learner)
+    {
+        Stale::OtherOverrides
+    } else if run.config.as_ref() != Some(config)
+        || run.warm_start_config.as_ref() != warm_start_config
+    {
+        Stale::OtherConfig
+    } else {
+        return OnDisk::Finished(Box::new(run));
+    };
+    OnDisk::Stale(stale)
+}
+
+/// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
+/// adversarial learners start from BC's policy. A flag that does not parse (a run file may
+/// hold anything) changes no learner's runs.
+fn relevant_overrides(settings: &SweepSettings, learner: LearnerName) -> Vec<&str> {
+    let from_bc = settings.warm_start == WarmStart::Bc;
+    settings
+        .overrides
+        .iter()
+        .filter(|text| match overrides::parse(text) {
+            Ok(o) => o.learner == learner || (o.learner == LearnerName::Bc && from_bc),
+            Err(_) => false,
+        })
+        .map(String::as_str)
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_learner_s_runs_depend_on_its_own_flags_and_bc_s_when_started_from_bc() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let mut settings = SweepSettings {
+            overrides: ["gail.lr=0.1", " bc.lr=0.002", "gcl.lr=0.1", "no-such.lr=1"]
+                .map(String::from)
+                .to_vec(),
+            ..SweepSettings::defaults(&spec).unwrap()
+        };
+        // A flag counts for the learner `--set` applies it to (names trimmed, as it parses
+        // them); one that names no learner counts for none.
+        settings.warm_start = WarmStart::None;
+        assert_eq!(
+            relevant_overrides(&settings, LearnerName::Gail),
+            ["gail.lr=0.1"]
+        );
+        assert_eq!(
+            relevant_overrides(&settings, LearnerName::Bc),
+            [" bc.lr=0.002"]
+        );
+        assert!(relevant_overrides(&settings, LearnerName::GailLogit).is_empty());
+        settings.warm_start = WarmStart::Bc;
+        assert_eq!(
+            relevant_overrides(&settings, LearnerName::Gail),
+            ["gail.lr=0.1", " bc.lr=0.002"]
+        );
+    }
+
+    #[test]
+    fn a_finished_run_is_reused_only_under_the_same_format_expert_settings_and_config() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let settings = SweepSettings::defaults(&spec).unwrap();
+        let config = |lr: f32| {
+            let gcl = gcl::GclConfig {
+                lr,
+                ..gcl::GclConfig::for_family(spec.family)
+            };
+            serde_json::to_value(LearnerConfig::Gcl(gcl)).unwrap()
+        };
+        let dir = std::env::temp_dir().join(format!("compare-reuse-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("gcl-seed0.json");
+        let run = RunResult {
+            format: RUN_FORMAT,
+            expert: "e1".into(),
+            learner: LearnerName::Gcl,
+            seed: 0,
+            settings: settings.clone(),
+            final_return: 1.0,
+            final_score: 0.5,
+            env_steps: 10,
+            iterations: 1,
+            wall_seconds: 0.1,
+            cpu_seconds: None,
+            threads: None,
+            physics_build: None,
+            cpu: None,
+            time_spent: None,
+            curve: Vec::new(),
+            config: Some(config(1e-3)),
+            warm_start_config: None,
+        };
+        let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
+        let warm_verdict =
+            |config: &serde_json::Value, warm: Option<&serde_json::Value>, expert: &str| {
+                match read_run(&path, &settings, (config, warm), expert) {
+                    OnDisk::Nothing => "nothing".to_owned(),
+                    OnDisk::Finished(_) => "finished".to_owned(),
+                    OnDisk::Stale(why) => format!("{why:?}"),
+                }
+            };
+        let verdict = |config: &serde_json::Value, expert: &str| warm_verdict(config, None, expert);
+        assert_eq!(verdict(&config(1e-3), "e1"), "nothing");
+        write(&run).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
+        // A run started from BC's policy is stale once BC's config (here its data) differs
+        // from the one it started from, or when it recorded none.
+        let bc_json = |subsample: usize| {
+            serde_json::to_value(bc::BcConfig {
+                subsample,
+                ..bc::BcConfig::default()
+            })
+            .unwrap()
+        };
+        assert_eq!(
+            warm_verdict(&config(1e-3), Some(&bc_json(10)), "e1"),
+            "OtherConfig"
+        );
+        write(&RunResult {
+            warm_start_config: Some(bc_json(10)),
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(
+            warm_verdict(&config(1e-3), Some(&bc_json(10)), "e1"),
+            "finished"
+        );
+        assert_eq!(
+            warm_verdict(&config(1e-3), Some(&bc_json(1)), "e1"),
+            "OtherConfig"
+        );
+        write(&run).unwrap();
+        // A changed default (here the cost's step size) makes the old run stale, and so does a
+        // changed expert: the table would print the new expert's return beside old scores.
+        assert_eq!(verdict(&config(2e-3), "e1"), "OtherConfig");
+        assert_eq!(verdict(&config(1e-3), "e2"), "OtherExpert");
+        let other_budget = RunResult {
+            settings: SweepSettings {
+                budget: settings.budget / 2,
+                ..settings.clone()
+            },
+            ..run.clone()
+        };
+        write(&other_budget).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherSettings");
+        // BC's runs take no environment steps: another budget leaves them reusable.
+        write(&RunResult {
+            learner: LearnerName::Bc,
+            ..other_budget.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
+        let with_flag = RunResult {
+            settings: SweepSettings {
+                overrides: vec!["gcl.lr=0.001".into()],
+                ..settings.clone()
+            },
+            ..run.clone()
+        };
+        write(&with_flag).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherOverrides");
+        // A file from before run-file formats (no `format`, no `expert`) is never reused, even
+        // with the same config: it was scored against an expert nobody recorded.
+        let mut old = serde_json::to_value(&run).unwrap();
+        old.as_object_mut().unwrap().remove("format");
+        old.as_object_mut().unwrap().remove("expert");
+        std::fs::write(&path, old.to_string()).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OlderFormat");
+        std::fs::write(&path, &b"{\"learner\": \"gcl\", \"se"[..]).unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "Unreadable");
+        // So is a file that parses but holds what no run makes (a score of 1e300 would make
+        // the summary's standard deviation infinite).
+        write(&RunResult {
+            final_score: 1e300,
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "Unreadable");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,354 @@
+//! The paper's comparison: every learner on the same demonstrations with the same environment
+//! budget over several seeds, scored as `(R - R_random) / (R_expert - R_random)`, for each
+//! dataset size of a grid (the x axis of the paper's Figure 2).
+//!
+//! A grid is a list of [`Cell`]s, one per (task, number of expert trajectories), each with its
+//! own directory `trajectories-N/`. Each finished run is written at once to
+//! `trajectories-N/runs/LEARNER-seedK.json` (atomically), so a killed sweep loses only the run
+//! in flight and a rerun skips what is done: a run is reused by any later grid whose settings
+//! shape it the same way (task, dataset size, budget, warm start, its learner's config).
+//! Each cell's `summary.json`, `summary.csv` and figures `scores.svg`/`.png` and
+//! `curves.svg`/`.png` are rewritten at the end; [`crate::grid`] combines the cells.
+//!
+//! This module runs a grid's plan ([`crate::plan`]) one run at a time, or one shard's share of
+//! it, under a progress bar that weighs each run by its estimated cost ([`crate::cost`]).
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use imitation::{EVALUATION_EPISODES, EVALUATION_SEED, LearnerContext, evaluate, write_atomically};
+use indicatif::{ProgressBar, ProgressStyle};
+use nn::ActionMode;
+
+use crate::grid::write_cell;
+use crate::learner_config::build;
+use crate::learners::LearnerName;
+use crate::plan::{PlannedRun, ReadyCell, Shard, cost_model, prepare, print_plan};
+use crate::run_file::{RUN_FORMAT, RunResult, RunTime, cpu_model, process_cpu_seconds};
+use crate::settings::{Cell, SweepSettings};
+use crate::summary::{Summary, summarize};
+
+/// Runs (or resumes) every comparison of a grid, one run at a time, and writes each cell's
+/// results. Everything a run needs (the expert, enough demonstrations, the overrides, a
+/// writable output directory) is checked for every cell before the first run starts, and the
+/// plan (runs, finished runs, estimated CPU-hours) is printed first. Costs are estimated from
+/// the cells' finished runs and those in `costs_from`.
+pub fn run_grid(
+    cells: &[Cell],
+    experts_dir: &Path,
+    costs_from: &[PathBuf],
+) -> Result<Vec<Summary>> {
+    let (ready, mut plan) = prepare(cells, experts_dir, true)?;
+    let costs = cost_model(cells, costs_from);
+    print_plan(cells, &plan, &costs);
+    execute(cells, &ready, &mut plan, &costs)?;
+    let mut summaries = Vec::with_capacity(cells.len());
+    for (index, cell) in cells.iter().enumerate() {
+        let results: Vec<RunResult> = plan
+            .iter()
+            .filter(|r| r.cell == index)
+            .filter_map(|r| r.done.clone())
+            .collect();
+        let summary = summarize(&cell.settings, &ready[index].expert.meta, &results);
+        write_cell(cell, &summary, &results)?;
+        summaries.push(summary);
+    }
+    Ok(summaries)
+}
+
+/// Runs one shard's share of a grid (see [`Shard`]) and writes only run files: with many
+/// shards writing into one directory, the summaries come afterwards from `compare report`.
+///
+/// # Errors
+/// As [`run_grid`].
+pub fn run_shard(
+    cells: &[Cell],
+    experts_dir: &Path,
+    shard: Shard,
+    costs_from: &[PathBuf],
+) -> Result<()> {
+    let (ready, plan) = prepare(cells, experts_dir, true)?;
+    let total = plan.len();
+    let mut mine: Vec<PlannedRun> = plan
+        .into_iter()
+        .enumerate()
+        .filter(|(index, _)| index % shard.count == shard.index)
+        .map(|(_, run)| run)
+        .collect();
+    print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
+    let costs = cost_model(cells, costs_from);
+    print_plan(cells, &mine, &costs);
+    execute(cells, &ready, &mut mine, &costs)?;
+    println!(
+        "shard {}/{}: done; merge the shards with `compare report DIR`",
+        shard.index, shard.count
+    );
+    Ok(())
+}
+
+/// Runs every unfinished run of `plan`, one at a time, writing each as it finishes.
+fn execute(
+    cells: &[Cell],
+    ready: &[ReadyCell],
+    plan: &mut [PlannedRun],
+    costs: &crate::cost::CostModel,
+) -> Result<()> {
+    // The bar counts estimated CPU milliseconds, from the measured cost of each task and
+    // learner (per step; BC per run), so that its ETA weighs an Ant step above a cart-pole
+    // step and a BC run at its own few seconds.
+    let work: Vec<RunWork> = plan
+        .iter()
+        .map(|r| RunWork::of(costs, &cells[r.cell].settings, r.learner))
+        .collect();
+    let fallback = RunWork::fallback(&work);
+    let work: Vec<RunWork> = work
+        .iter()
+        .zip(plan.iter())
+        .map(|(w, r)| match (w.measured, r.learner.takes_env_steps()) {
+            (true, _) => *w,
+            // An unmeasured BC run: no steps, a second or so.
+            (false, false) => RunWork {
+                ms_per_step: 0.0,
+                ms_per_run: 1e3,
+                measured: false,
+            },
+            (false, true) => fallback,
+        })
+        .collect();
+    let work_of = |k: usize| work[k];
+    let total: f64 = (0..plan.len())
+        .filter(|&k| plan[k].done.is_none())
+        .map(|k| work_of(k).total_ms(cells[plan[k].cell].settings.budget))
+        .sum();
+    let bar = ProgressBar::new((total as u64).max(1));
+    bar.set_style(
+        ProgressStyle::with_template(
+            "[{elapsed_precise}] {wide_bar} {percent}% of the estimated CPU time, ETA {eta}",
+        )
+        .expect("valid template"),
+    );
+    let mut finished_ms = 0.0;
+    for (k, run) in plan.iter_mut().enumerate() {
+        if run.done.is_some() {
+            continue;
+        }
+        let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
+        let per_step = work_of(k).ms_per_step;
+        let result = train_and_score(cell, ready, run, &bar, per_step)?;
+        finished_ms += work_of(k).total_ms(cell.settings.budget);
+        bar.set_position(finished_ms as u64);
+        bar.suspend(|| {
+            println!(
+                "{} ({} traj.) {} seed {}: scaled score {:.3} (return {:.1}) in {:.0} s",
+                ready.spec.name,
+                cell.settings.trajectories,
+                run.learner,
+                run.seed,
+                result.final_score,
+                result.final_return,
+                result.wall_seconds
+            )
+        });
+        write_atomically(&run.path, serde_json::to_string_pretty(&result)?.as_bytes())
+            .with_context(|| format!("writing {}", run.path.display()))?;
+        run.done = Some(result);
+    }
+    bar.finish_and_clear();
+    Ok(())
+}
+
+/// A run's estimated CPU milliseconds: per environment step, plus once per run (BC, which
+/// takes no steps); `measured` is false for a task and learner with no finished run yet.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct RunWork {
+    ms_per_step: f64,
+    ms_per_run: f64,
+    measured: bool,
+}
+
+impl RunWork {
+    fn of(costs: &crate::cost::CostModel, settings: &SweepSettings, learner: LearnerName) -> Self {
+        let budget = settings.budget.max(1);
+        let seconds = costs.run_seconds(&settings.task, learner, budget);
+        match (learner.takes_env_steps(), seconds) {
+            (false, Some(s)) => RunWork {
+                ms_per_step: 0.0,
+                ms_per_run: 1e3 * s,
+                measured: true,
+            },
+            (true, Some(s)) => RunWork {
+                ms_per_step: 1e3 * s / budget as f64,
+                ms_per_run: 0.0,
+                measured: true,
+            },
+            (_, None) => RunWork {
+                ms_per_step: 0.0,
+                ms_per_run: 0.0,
+                measured: false,
+            },
+        }
+    }
+
+    /// For runs of tasks not yet measured: the mean per-step cost of the measured ones, or a
+    /// millisecond per step if none is.
+    fn fallback(all: &[RunWork]) -> RunWork {
+        let stepped: Vec<f64> = all
+            .iter()
+            .filter(|w| w.measured && w.ms_per_step > 0.0)
+            .map(|w| w.ms_per_step)
+            .collect();
+        let ms_per_step = if stepped.is_empty() {
+            1.0
+        } else {
+            stepped.iter().sum::<f64>() / stepped.len() as f64
+        };
+        RunWork {
+            ms_per_step,
+            ms_per_run: 0.0,
+            measured: false,
+        }
+    }
+
+    fn total_ms(self, budget: u64) -> f64 {
+        self.ms_per_run + self.ms_per_step * budget as f64
+    }
+}
+
+/// Trains one learner for the cell's budget and scores its final policy.
+fn train_and_score(
+    cell: &Cell,
+    ready: &ReadyCell,
+    run: &PlannedRun,
+    bar: &ProgressBar,
+    bar_ms_per_step: f64,
+) -> Result<RunResult> {
+    let seed = run.seed;
+    let settings = &cell.settings;
+    let task = ready.spec.name;
+    let make_env = envs::factory(task)?;
+    let ctx = LearnerContext::with_protocol(
+        ready.spec.clone(),
+        ready.demos.clone().expect("cells are prepared for running"),
+        seed,
+        make_env.clone(),
+    );
+    let (started, cpu_started) = (Instant::now(), process_cpu_seconds());
+    let mut learner = build(
+        run.learner_config.clone(),
+        &ctx,
+        settings.warm_start,
+        &ready.overrides,
+    )?;
+    let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
+    let mut evaluation = 0.0;
+    while steps < settings.budget {
+        let report = learner.train_iteration()?;
+        steps += report.env_steps;
+        iterations += 1;
+        bar.inc((report.env_steps as f64 * bar_ms_per_step) as u64);
+        if iterations % settings.eval_every == 0 || report.finished {
+            let evaluating = Instant::now();
+            let eval = evaluate(
+                &learner.snapshot(),
+                &*make_env,
+                settings.curve_episodes,
+                EVALUATION_SEED,
+                ActionMode::Deterministic,
+            )?;
+            curve.push((steps, ready.expert.scaled_score(eval.mean_return)));
+            evaluation += evaluating.elapsed().as_secs_f64();
+        }
+        if report.finished {
+            break;
+        }
+    }
+    let evaluating = Instant::now();
+    let eval = evaluate(
+        &learner.snapshot(),
+        &*make_env,
+        EVALUATION_EPISODES,
+        EVALUATION_SEED,
+        ActionMode::Deterministic,
+    )?;
+    evaluation += evaluating.elapsed().as_secs_f64();
+    Ok(RunResult {
+        format: RUN_FORMAT,
+        expert: ready.expert_id.clone(),
+        learner: run.learner,
+        seed,
+        settings: settings.clone(),
+        final_return: eval.mean_return,
+        final_score: ready.expert.scaled_score(eval.mean_return),
+        env_steps: steps,
+        iterations,
+        wall_seconds: started.elapsed().as_secs_f64(),
+        cpu_seconds: Some(process_cpu_seconds() - cpu_started),
+        threads: Some(rayon::current_num_threads()),
+        physics_build: Some(envs::PHYSICS_BUILD),
+        cpu: cpu_model(),
+        time_spent: Some(RunTime {
+            training: learner.time_spent().unwrap_or_default(),
+            evaluation,
+        }),
+        curve,
+        config: Some(run.config.clone()),
+        warm_start_config: run.warm_start_config.clone(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use envs::Env;
+
+    use super::*;
+
+    #[test]
+    fn the_progress_bar_weighs_each_run_by_its_measured_cost() {
+        let spec = envs::make("cartpole").unwrap().spec().clone();
+        let settings = SweepSettings::defaults(&spec).unwrap();
+        let run = |learner: LearnerName, cpu: f64, steps: u64| RunResult {
+            format: RUN_FORMAT,
+            expert: String::new(),
+            learner,
+            seed: 0,
+            settings: SweepSettings {
+                budget: steps,
+                ..settings.clone()
+            },
+            final_return: 0.0,
+            final_score: 0.0,
+            env_steps: steps,
+            iterations: 1,
+            wall_seconds: cpu,
+            cpu_seconds: Some(cpu),
+            threads: None,
+            physics_build: None,
+            cpu: None,
+            time_spent: None,
+            curve: Vec::new(),
+            config: None,
+            warm_start_config: None,
+        };
+        let costs = crate::cost::CostModel::from_runs([
+            run(LearnerName::Bc, 2.0, 0),
+            run(LearnerName::Gail, 30.0, 300_000),
+        ]);
+        let gail = RunWork::of(&costs, &settings, LearnerName::Gail);
+        assert!((gail.ms_per_step - 0.1).abs() < 1e-12, "{gail:?}");
+        assert!((gail.total_ms(settings.budget) - 30_000.0).abs() < 1e-6);
+        // BC takes no steps: its bar share is its own measured time, whatever the budget.
+        let bc = RunWork::of(&costs, &settings, LearnerName::Bc);
+        assert_eq!((bc.ms_per_step, bc.ms_per_run), (0.0, 2_000.0));
+        // A learner with no run of its own is priced at its task's other learners' cost.
+        assert_eq!(RunWork::of(&costs, &settings, LearnerName::Ebgail), gail);
+        let unmeasured = RunWork::of(
+            &crate::cost::CostModel::default(),
+            &settings,
+            LearnerName::Gail,
+        );
+        assert!(!unmeasured.measured);
+        let fallback = RunWork::fallback(&[gail, bc, unmeasured]);
+        assert_eq!(fallback.ms_per_step, gail.ms_per_step);
+    }
+}

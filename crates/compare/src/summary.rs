@@ -1,0 +1,284 @@
+//! The summaries of finished runs, as the `summary.json` files hold them: one comparison's
+//! ([`Summary`], a [`LearnerSummary`] per learner, made by [`summarize`]; also written as
+//! `summary.csv` and printed as a table) and a grid's ([`GridSummary`]: every comparison of
+//! every task, and the [`Aggregate`] statistics across them, which `grid::aggregate` computes).
+
+use imitation::ExpertMeta;
+use serde::{Deserialize, Serialize};
+
+use crate::learners::LearnerName;
+use crate::run_file::{RunResult, RunTime};
+use crate::settings::SweepSettings;
+
+/// Per-learner aggregate in `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct LearnerSummary {
+    /// Learner name.
+    pub name: LearnerName,
+    /// One scaled score per seed.
+    pub scores: Vec<f64>,
+    /// Mean of `scores`.
+    pub mean: f64,
+    /// Population standard deviation of `scores`.
+    pub std: f64,
+    /// One raw final return per seed.
+    pub returns: Vec<f64>,
+    /// Mean wall seconds per run.
+    pub mean_wall_seconds: f64,
+    /// Mean wall seconds per run by part, over the runs that recorded them.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean_time_spent: Option<RunTime>,
+    /// Interquartile mean of `scores` with its 95% bootstrap interval over seeds
+    /// ([`stats::Bootstrap::default`]: 10,000 resamples, seeded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iqm: Option<stats::Interval>,
+    /// How much the seeds' mean learning curve moved over the last fifth of the budget (its
+    /// last point minus its first point at or after 80% of the budget): a learner still
+    /// rising has not reached its plateau. None for learners without a curve (BC).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub last_fifth_change: Option<f64>,
+    /// How fast each seed learned, from its curve ([`crate::speed`]). None for learners
+    /// without a curve (BC).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub speed: Option<crate::speed::Speed>,
+}
+
+/// `summary.json`.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Summary {
+    /// Task name.
+    pub task: String,
+    /// Environment steps per run.
+    pub budget: u64,
+    /// Expert trajectories per run.
+    pub trajectories: usize,
+    /// The expert's and the random policy's returns (the 1 and the 0).
+    pub expert_return: f64,
+    /// The random policy's return.
+    pub random_return: f64,
+    /// One entry per learner.
+    pub learners: Vec<LearnerSummary>,
+}
+
+/// `summary.json` of a grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct GridSummary {
+    /// One entry per task, in the paper's order.
+    pub tasks: Vec<TaskGrid>,
+    /// Every learner across all tasks and dataset sizes.
+    pub aggregate: Aggregate,
+}
+
+/// One task's comparisons, one per dataset size, smallest first.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct TaskGrid {
+    /// Task name.
+    pub task: String,
+    /// Each as in `trajectories-N/summary.json`.
+    pub sizes: Vec<Summary>,
+}
+
+/// The statistics across every comparison of a grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Aggregate {
+    /// Comparisons (task, dataset size) in the grid: the strata of the bootstrap.
+    pub comparisons: usize,
+    /// Resamples of every bootstrap interval.
+    pub resamples: usize,
+    /// Their confidence level.
+    pub confidence: f64,
+    /// The seed of their resampling.
+    pub seed: u64,
+    /// Per learner, in the grid's order.
+    pub learners: Vec<AggregateLearner>,
+    /// P(EB-GAIL > X) for every other learner X (empty without `ebgail` in the grid).
+    pub improvement: Vec<Improvement>,
+    /// How fast each learner with a learning curve learned, across the grid.
+    #[serde(default)]
+    pub speed: Vec<AggregateSpeed>,
+    /// P(EB-GAIL reaches expert level sooner than X) for every other learner X with a curve.
+    #[serde(default)]
+    pub sooner: Vec<Improvement>,
+}
+
+/// One learner's speed across the grid ([`crate::speed`]).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AggregateSpeed {
+    /// Learner name.
+    pub name: LearnerName,
+    /// Its runs with a curve.
+    pub runs: usize,
+    /// Of those, the runs that reached expert level to stay.
+    pub reached: usize,
+    /// IQM of the area under the curve (mean scaled score over the evaluation points), with the
+    /// stratified-bootstrap interval.
+    pub auc: stats::Interval,
+    /// IQM of the steps to expert level as a fraction of each run's budget, censored runs at 1,
+    /// with the stratified-bootstrap interval.
+    pub budget_to_expert: stats::Interval,
+}
+
+/// One learner across the grid.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct AggregateLearner {
+    /// Learner name.
+    pub name: LearnerName,
+    /// Comparisons it ran in.
+    pub comparisons: usize,
+    /// Its runs in all.
+    pub runs: usize,
+    /// IQM of all its scaled scores, with the stratified-bootstrap interval.
+    pub iqm: stats::Interval,
+}
+
+/// The probability that a run of `learner` scores above a run of `over` on the same
+/// comparison, averaged over the comparisons both ran in.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Improvement {
+    /// The learner said to improve (EB-GAIL).
+    pub learner: LearnerName,
+    /// The learner it is compared with.
+    pub over: LearnerName,
+    /// Comparisons both ran in.
+    pub comparisons: usize,
+    /// The probability with its interval.
+    pub probability: stats::Interval,
+}
+
+/// The learners of `summaries`, each once, in the order they first appear (a summary lists
+/// its learners in its sweep's order).
+pub(crate) fn learners_in<'a>(
+    summaries: impl IntoIterator<Item = &'a Summary>,
+) -> Vec<LearnerName> {
+    let mut names = Vec::new();
+    for l in summaries.into_iter().flat_map(|s| &s.learners) {
+        if !names.contains(&l.name) {
+            names.push(l.name);
+        }
+    }
+    names
+}
+
+/// The summary of one comparison: per learner of `settings`, its runs among `results`, scored
+/// against `meta`'s expert and random returns.
+pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResult]) -> Summary {
+    let learners = settings
+        .learners
+        .iter()
+        .map(|&name| {
+            let runs: Vec<&RunResult> = results.iter().filter(|r| r.learner == name).collect();
+            let scores: Vec<f64> = runs.iter().map(|r| r.final_score).collect();
+            let n = scores.len().max(1) as f64;
+            let mean = scores.iter().sum::<f64>() / n;
+            let std = (scores.iter().map(|s| (s - mean).powi(2)).sum::<f64>() / n).sqrt();
+            LearnerSummary {
+                name,
+                mean,
+                std,
+                returns: runs.iter().map(|r| r.final_return).collect(),
+                mean_wall_seconds: runs.iter().map(|r| r.wall_seconds).sum::<f64>() / n,
+                iqm: stats::Bootstrap::default()
+                    .iqm(std::slice::from_ref(&scores))
+                    .ok(),
+                last_fifth_change: last_fifth_change(&runs, settings.budget),
+                // BC's curve points are its epochs, at zero environment steps: no speed.
+                speed: runs
+                    .iter()
+                    .any(|r| r.env_steps > 0)
+                    .then(|| crate::speed::Speed::of(runs.iter().map(|r| r.curve.as_slice())))
+                    .flatten(),
+                mean_time_spent: {
+                    let timed: Vec<&RunTime> =
+                        runs.iter().filter_map(|r| r.time_spent.as_ref()).collect();
+                    (!timed.is_empty()).then(|| {
+                        let mut mean = RunTime::default();
+                        for t in &timed {
+                            mean.add(t, 1.0 / timed.len() as f64);
+                        }
+                        mean
+                    })
+                },
+                scores,
+            }
+        })
+        .collect();
+    Summary {
+        task: settings.task.clone(),
+        budget: settings.budget,
+        trajectories: settings.trajectories,
+        expert_return: meta.expert.mean,
+        random_return: meta.random.mean,
+        learners,
+    }
+}
+
+/// The seeds' mean learning curve at its last point minus at its first point at or after 80% of
+/// `budget`; None without curve points there.
+fn last_fifth_change(runs: &[&RunResult], budget: u64) -> Option<f64> {
+    let points = mean_curve(runs);
+    let start = points.iter().find(|p| p.0 * 5 >= budget * 4)?;
+    let end = points.last()?;
+    (end.0 > start.0).then_some(end.1 - start.1)
+}
+
+/// The mean over seeds of each learning-curve point (seeds of one learner share their
+/// evaluation steps); a point is at the largest step count any seed reached for it.
+pub fn mean_curve(runs: &[&RunResult]) -> Vec<(u64, f64)> {
+    let longest = runs.iter().map(|r| r.curve.len()).max().unwrap_or(0);
+    (0..longest)
+        .map(|i| {
+            let at: Vec<(u64, f64)> = runs
+                .iter()
+                .filter_map(|r| r.curve.get(i).copied())
+                .collect();
+            let steps = at.iter().map(|p| p.0).max().unwrap_or(0);
+            (steps, at.iter().map(|p| p.1).sum::<f64>() / at.len() as f64)
+        })
+        .collect()
+}
+
+pub(crate) fn summary_csv(summary: &Summary) -> String {
+    let mut out = String::from("task,learner,seed,scaled_score,return,budget,trajectories\n");
+    for l in &summary.learners {
+        for (seed, (score, ret)) in l.scores.iter().zip(&l.returns).enumerate() {
+            out += &format!(
+                "{},{},{seed},{score},{ret},{},{}\n",
+                summary.task, l.name, summary.budget, summary.trajectories
+            );
+        }
+    }
+    out
+}
+
+/// The table printed at the end of a sweep.
+pub fn print_table(summary: &Summary) {
+    println!(
+        "{}: {} env steps per run, {} expert trajectories (expert return {:.1}, random {:.1})",
+        summary.task,
+        summary.budget,
+        summary.trajectories,
+        summary.expert_return,
+        summary.random_return
+    );
+    println!(
+        "{:<8} {:>6} {:>7} {:>17} {:>7} {:>7} {:>12} {:>9}",
+        "learner", "seeds", "IQM", "95% CI", "mean", "std", "mean return", "time (s)"
+    );
+    for l in &summary.learners {
+        let mean_ret = l.returns.iter().sum::<f64>() / l.returns.len().max(1) as f64;
+        let (iqm, ci) = l.iqm.map_or((f64::NAN, String::new()), |i| {
+            (i.point, format!("[{:.3}, {:.3}]", i.lo, i.hi))
+        });
+        println!(
+            "{:<8} {:>6} {:>7.3} {:>17} {:>7.3} {:>7.3} {:>12.1} {:>9.0}",
+            l.name,
+            l.scores.len(),
+            iqm,
+            ci,
+            l.mean,
+            l.std,
+            mean_ret,
+            l.mean_wall_seconds
+        );
+    }
+}
