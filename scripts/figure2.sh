@@ -82,28 +82,50 @@ step() {
     wait
   done
 }
+# A budget study: `study TASK TRAJECTORIES SEEDS LEARNERS` runs them at the locomotion protocol's
+# 25M steps into docs/results/experiments/TASK-25m, to see where their curves flatten before the
+# grid's cells of the task are run at a budget. The first 5M steps of each run repeat the 5M-step
+# grid run of the same seed (`scripts/budget-prefix.py` checks it).
+study() {
+  local task="$1" sizes="$2" seeds="$3" learners="$4"
+  echo "== budget study: $task at $sizes trajectories, $seeds seeds, $learners, 25M steps"
+  local jobs="${JOBS:-2}"
+  for ((k = 0; k < jobs; k++)); do
+    "$bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
+      --learners "$learners" --budget 25000000 --out "docs/results/experiments/$task-25m" \
+      --shard "$k/$jobs" >> "$out/.log-$task-25m.txt" 2>&1 \
+      || echo "$task budget study (shard $k/$jobs) failed: see $out/.log-$task-25m.txt" >&2 &
+  done
+  wait
+  "$bin" report "docs/results/experiments/$task-25m" > /dev/null || true
+}
 # The order of the remaining grid. First what the protocol's subsampling changed: BC everywhere
 # (seconds a run), the adversarial learners where their data changed (cart-pole's step, the
 # swing-up's BC start), the double pendulum at its new budget, and GCL, whose demonstration
 # density is fitted to the subsampled pairs; then seeds 5-9 where 5 exist, then the sizes not
-# yet run. The humanoids' larger sizes wait for the 25M-step budget study.
+# yet run. Simple Humanoid runs at the 15M steps its 25M-step study chose
+# (docs/results/experiments/simple-humanoid-25m); Humanoid's cells wait for its own study, a
+# step of this queue.
 queue() {
   step protocol-bc "$basic" 1,4,7,10 10 bc
   step protocol-bc "$locomotion" 4,11,18,25 10 bc
   step protocol-bc "$humanoids" 80,160,240 10 bc
-  step protocol-data cartpole,cartpole-swingup 1,4,7,10 10 gcl,gail,ebgail
+  step protocol-data cartpole 1,4,7,10 10 gcl,gail,ebgail
+  step protocol-gcl mountain-car 1,4,7,10 10 gcl
+  step protocol-data cartpole-swingup 1,4,7,10 10 gcl,gail,ebgail
   step double-pendulum-budget double-pendulum 1,4,7,10 10 gcl,gail,ebgail
-  step protocol-gcl mountain-car,acrobot 1,4,7,10 10 gcl
+  step protocol-gcl acrobot 1,4,7,10 10 gcl
+  study humanoid 80 2 gail,ebgail
   step protocol-gcl hopper 4,11,25 5 gcl
   step protocol-gcl swimmer,walker,half-cheetah,ant 25 5 gcl
-  step protocol-gcl "$humanoids" 80 5 gcl
   step ten-seeds hopper 4,25 10 gcl,gail,ebgail
   step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail
-  step ten-seeds "$humanoids" 80 10 gcl,gail,ebgail
+  step ten-seeds simple-humanoid 80 10 gcl,gail,ebgail
   step ten-seeds hopper 11,18 10 gcl,gail,ebgail
   step ten-seeds ant 25 10 gcl,gail,ebgail
   step sizes swimmer,walker,half-cheetah 4,11,18 10 gcl,gail,ebgail
   step sizes ant 4,11,18 10 gcl,gail,ebgail
+  step sizes simple-humanoid 160,240 10 gcl,gail,ebgail
 }
 if [ "$block" = next ]; then
   queue

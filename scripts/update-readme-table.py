@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
-"""Copies docs/results/figure2/table.md and claims.md (written by `compare report
-docs/results/figure2`) into the README between the `<!-- table.md -->` and `<!-- /table.md -->`
-markers and the `<!-- claims.md -->` and `<!-- /claims.md -->` markers.
+"""Copies docs/results/figure2/aggregate.md and verdict.md (written by `compare report
+docs/results/figure2`) into the README between the `<!-- aggregate.md -->` and
+`<!-- /aggregate.md -->` markers and the `<!-- verdict.md -->` and `<!-- /verdict.md -->`
+markers.
 
     scripts/update-readme-table.py
 """
@@ -11,7 +12,7 @@ import re
 root = pathlib.Path(__file__).resolve().parent.parent
 readme = root / "README.md"
 text = readme.read_text()
-for name in ("table.md", "claims.md"):
+for name in ("aggregate.md", "verdict.md"):
     block = (root / "docs/results/figure2" / name).read_text().strip()
     text, n = re.subn(
         rf"<!-- {re.escape(name)} -->.*?<!-- /{re.escape(name)} -->",

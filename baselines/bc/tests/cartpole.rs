@@ -37,7 +37,7 @@ fn bc_beats_random_on_cartpole_within_a_few_epochs() {
     assert!(score > THRESHOLD, "scaled score {score}");
 }
 
-// Measured (seed 7, 4 trajectories; `CARGO_TARGET_DIR=/work/target-base cargo test -p bc
+// Measured (seed 7, 4 trajectories; `cargo test -p bc
 // --test cartpole -- --nocapture`): scaled score 0.13, 0.18, then 1.00 from epoch 3; the best
 // validation MSE (0.414, mostly the stochastic expert's own action noise) came at epoch 6 and
 // early stopping (patience 10) ended training after epoch 16, in 0.8 s with evaluations.

@@ -25,7 +25,7 @@ fn a_bad_config_is_a_config_error_naming_the_field() {
 }
 
 // Measured (seed 7, 4 trajectories, 5,000 steps x 10 envs per iteration, dev test profile;
-// `CARGO_TARGET_DIR=/work/target-base cargo test -p gail --test cartpole -- --nocapture`):
+// `cargo test -p gail --test cartpole -- --nocapture`):
 // scaled score after iteration 1..30 = 0.03 0.08 0.13 0.63 0.19 0.46 0.95, then 1.00 from
 // iteration 8 to 20, a dip to 0.45 and 0.37 at 21-22, and 1.00 again to 30 (30 iterations in
 // 8.9 s). 12 iterations with threshold 0.5 leaves margin on both.

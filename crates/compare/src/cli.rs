@@ -40,7 +40,8 @@ struct SweepArgs {
     trajectories: Option<Vec<usize>>,
     /// Environment steps per learner run, the same for every learner (default: each task's
     /// protocol, listed by `compare tasks`: 300,000 basic, 1,000,000 cart-pole swing-up,
-    /// 1,500,000 double pendulum, 3,000,000 acrobot, 5,000,000 locomotion, 10,000,000 Ant).
+    /// 1,500,000 double pendulum, 3,000,000 acrobot, 5,000,000 locomotion, 10,000,000 Ant,
+    /// 15,000,000 Simple Humanoid).
     #[arg(long)]
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     budget: Option<u64>,
@@ -491,11 +492,11 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
             sizes,
         };
         if several {
-            grid::write_grid(&task_out, vec![task.clone()])?;
+            grid::write_grid(&task_out, vec![task.clone()], Vec::new())?;
         }
         tasks.push(task);
     }
-    let combined = grid::write_grid(&root, tasks)?;
+    let combined = grid::write_grid(&root, tasks, Vec::new())?;
     grid::print_aggregate(&combined.aggregate);
     println!(
         "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",

@@ -17,8 +17,8 @@ use crate::learners::{self, LearnerName};
 use crate::run_file::RunResult;
 use crate::settings::Cell;
 use crate::summary::{
-    Aggregate, AggregateLearner, AggregateSpeed, GridSummary, Improvement, LearnerSummary, Summary,
-    TaskGrid, learners_in, summary_csv,
+    Aggregate, AggregateLearner, AggregateSpeed, GridSummary, Improvement, LearnerSummary, LeftOut,
+    Summary, TaskGrid, learners_in, summary_csv,
 };
 use imitation::write_atomically;
 
@@ -194,10 +194,15 @@ pub fn write_cell(cell: &Cell, summary: &Summary, results: &[RunResult]) -> Resu
 /// by task as `root/claims.md` ([`claims_markdown`]), the aggregate and the verdict alone as
 /// `root/aggregate.md` and `root/verdict.md` (the README's headline), the Figure-2 sheet `root/figure2.svg`/`.png` and the aggregate
 /// plot `root/aggregate.svg`/`.png`, and returns the summary.
-pub fn write_grid(root: &Path, tasks: Vec<TaskGrid>) -> Result<GridSummary> {
+pub fn write_grid(
+    root: &Path,
+    tasks: Vec<TaskGrid>,
+    left_out: Vec<LeftOut>,
+) -> Result<GridSummary> {
     let summary = GridSummary {
         aggregate: aggregate(&tasks)?,
         tasks,
+        left_out,
     };
     let path = root.join("summary.json");
     write_atomically(&path, serde_json::to_string_pretty(&summary)?.as_bytes())
@@ -323,9 +328,46 @@ pub fn markdown_table(g: &GridSummary) -> String {
     } else {
         out += &format!("Still moving: {}.\n", moving.join("; "));
     }
+    out += &left_out_markdown(&g.left_out);
     out += "\n";
     out += &aggregate_markdown(&g.aggregate);
     out
+}
+
+/// The runs a report left out, one line per task and learner: which sizes, how many runs, why.
+fn left_out_markdown(left_out: &[LeftOut]) -> String {
+    if left_out.is_empty() {
+        return String::new();
+    }
+    let mut groups: Vec<(&str, LearnerName, &str, Vec<usize>, usize)> = Vec::new();
+    for l in left_out {
+        match groups
+            .iter_mut()
+            .find(|g| g.0 == l.task && g.1 == l.learner && g.2 == l.why)
+        {
+            Some(g) => {
+                g.3.push(l.trajectories);
+                g.4 += l.runs;
+            }
+            None => groups.push((&l.task, l.learner, &l.why, vec![l.trajectories], l.runs)),
+        }
+    }
+    let lines: Vec<String> = groups
+        .iter()
+        .map(|(task, learner, why, sizes, runs)| {
+            let sizes: Vec<String> = sizes.iter().map(usize::to_string).collect();
+            format!(
+                "`{task}` {learner} at {} ({runs} runs, {why})",
+                sizes.join(", ")
+            )
+        })
+        .collect();
+    format!(
+        "\nLeft out until rerun ({} runs; an *older config* is a learner config that today's \
+         defaults no longer give): {}.\n",
+        left_out.iter().map(|l| l.runs).sum::<usize>(),
+        lines.join("; ")
+    )
 }
 
 /// The aggregate as Markdown: each learner's IQM across the grid with P(EB-GAIL > learner),
@@ -333,7 +375,10 @@ pub fn markdown_table(g: &GridSummary) -> String {
 pub fn aggregate_markdown(a: &Aggregate) -> String {
     let pct = 100.0 * a.confidence;
     let mut out = format!(
-        "Across all {} comparisons (stratified bootstrap, {} resamples):\n\n| learner | IQM [{pct:.0}% CI] | runs | P(EB-GAIL > learner) [{pct:.0}% CI] |\n|---|---|---|---|\n",
+        "Across all {} comparisons (stratified bootstrap, {} resamples). Each learner's IQM is \
+         over the comparisons it ran in, P(EB-GAIL > learner) over those both ran in (their \
+         number in parentheses), so learners with fewer comparisons are not directly \
+         comparable by IQM:\n\n| learner | comparisons | IQM [{pct:.0}% CI] | runs | P(EB-GAIL > learner) [{pct:.0}% CI] |\n|---|---|---|---|---|\n",
         a.comparisons, a.resamples
     );
     for l in &a.learners {
@@ -341,10 +386,12 @@ pub fn aggregate_markdown(a: &Aggregate) -> String {
             .improvement
             .iter()
             .find(|i| i.over == l.name)
-            .map_or("-".to_owned(), |i| interval_cell(i.probability));
+            .map_or("-".to_owned(), |i| {
+                format!("{} ({})", interval_cell(i.probability), i.comparisons)
+            });
         out += &format!(
-            "| {} | {:.3} [{:.3}, {:.3}] | {} | {p} |\n",
-            l.name, l.iqm.point, l.iqm.lo, l.iqm.hi, l.runs
+            "| {} | {} | {:.3} [{:.3}, {:.3}] | {} | {p} |\n",
+            l.name, l.comparisons, l.iqm.point, l.iqm.lo, l.iqm.hi, l.runs
         );
     }
     out += &speed_table(a);
@@ -372,7 +419,9 @@ fn speed_table(a: &Aggregate) -> String {
             .sooner
             .iter()
             .find(|i| i.over == l.name)
-            .map_or("-".to_owned(), |i| interval_cell(i.probability));
+            .map_or("-".to_owned(), |i| {
+                format!("{} ({})", interval_cell(i.probability), i.comparisons)
+            });
         out += &format!(
             "| {} | {} | {} | {} of {} | {p} |\n",
             l.name,
@@ -649,10 +698,11 @@ pub fn verdict(g: &GridSummary) -> String {
     let level = crate::speed::EXPERT_LEVEL;
     let read = |i: &Improvement| {
         format!(
-            "{} {} ({})",
+            "{} {} ({}, {} comparisons)",
             interval_cell(i.probability),
             Verdict::of_probability(i.probability).as_str(),
-            i.over.display_name()
+            i.over.display_name(),
+            i.comparisons
         )
     };
     let finals: Vec<String> = a.improvement.iter().map(read).collect();
@@ -662,8 +712,7 @@ pub fn verdict(g: &GridSummary) -> String {
         return "No comparison with EB-GAIL yet.\n".to_owned();
     }
     out += &format!(
-        "- **Final score**, across {} comparisons: P(EB-GAIL > X) = {}.\n",
-        a.comparisons,
+        "- **Final score**: P(EB-GAIL > X) = {}.\n",
         finals.join("; ")
     );
     if !speeds.is_empty() {

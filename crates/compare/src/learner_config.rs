@@ -153,6 +153,25 @@ pub fn config_json(
     Ok(serde_json::to_value(learner_config(name, task, &parsed)?)?)
 }
 
+/// BC's config (as recorded in run files) for a run of `learner` that starts from BC's policy
+/// (`warm_start`), with the `bc.` flags among `overrides` applied; None for a run that does
+/// not (BC itself, or a random start).
+///
+/// # Errors
+/// A flag that does not parse or fit BC's config.
+pub fn warm_start_json(
+    learner: LearnerName,
+    task: TaskDefaults,
+    warm_start: WarmStart,
+    overrides: &[Override],
+) -> Result<Option<serde_json::Value>> {
+    if warm_start != WarmStart::Bc || learner == LearnerName::Bc {
+        return Ok(None);
+    }
+    let bc = overrides::apply(LearnerName::Bc, task.bc(), overrides)?;
+    Ok(Some(serde_json::to_value(bc)?))
+}
+
 /// Builds a learner from its config, its policy started as `warm_start` says (BC's policy with
 /// the `bc.` overrides applied).
 pub(crate) fn build(

@@ -22,7 +22,7 @@
 //! - [`cost`] imports run_file, learners (its tests: settings)
 //! - [`plan`] imports cost, learner_config, run_file, settings, overrides, learners
 //! - [`run`] imports plan, grid, summary, cost, learner_config, run_file, settings, learners
-//! - [`report`] imports grid, summary, run_file, settings, learners
+//! - [`report`] imports grid, summary, learner_config, run_file, settings, learners
 //! - [`migrate`] imports report, learner_config, run_file
 //! - [`cli`] imports run, plan, report, migrate, grid, summary, run_file, settings, learners
 

@@ -10,7 +10,7 @@ use anyhow::{Context, Result};
 use envs::{Env, EnvSpec, Fnv};
 use imitation::{Expert, write_atomically};
 
-use crate::learner_config::{LearnerConfig, TaskDefaults, check_overrides, learner_config};
+use crate::learner_config::{self, LearnerConfig, TaskDefaults, check_overrides, learner_config};
 use crate::learners::LearnerName;
 use crate::overrides::{self, Override};
 use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
@@ -264,13 +264,8 @@ pub(crate) fn prepare(
             let task = TaskDefaults::of(spec.name)?;
             let built = learner_config(learner, task, &overrides)?;
             let config = serde_json::to_value(&built)?;
-            let warm_start_config = (settings.warm_start == WarmStart::Bc
-                && learner != LearnerName::Bc)
-                .then(|| {
-                    overrides::apply(LearnerName::Bc, task.bc(), &overrides)
-                        .and_then(|bc| Ok(serde_json::to_value(bc)?))
-                })
-                .transpose()?;
+            let warm_start_config =
+                learner_config::warm_start_json(learner, task, settings.warm_start, &overrides)?;
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
                 let planned = (&config, warm_start_config.as_ref());

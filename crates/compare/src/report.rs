@@ -15,10 +15,11 @@ use anyhow::{Context, Result, bail};
 use envs::Env;
 
 use crate::grid;
+use crate::learner_config::{self, TaskDefaults};
 use crate::learners::LearnerName;
 use crate::run_file::{self, RunResult};
 use crate::settings::{self, Cell, SweepSettings};
-use crate::summary::{GridSummary, TaskGrid, print_table, summarize};
+use crate::summary::{GridSummary, LeftOut, TaskGrid, print_table, summarize};
 
 /// One run file, read.
 struct Found {
@@ -111,6 +112,39 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSu
                 .join(", ")
         );
     }
+    // Runs that today's defaults would not make again are not this version's results: leave
+    // them out (a sweep reruns them) and say so.
+    let mut left_out: Vec<LeftOut> = Vec::new();
+    let mut defaults: BTreeMap<String, TaskDefaults> = BTreeMap::new();
+    for ((t, trajectories), runs) in cells.iter_mut() {
+        let task = &names[t];
+        if !defaults.contains_key(task) {
+            defaults.insert(task.clone(), TaskDefaults::of(task)?);
+        }
+        let task_defaults = defaults[task];
+        let stale: Vec<(LearnerName, u64)> = runs
+            .iter()
+            .filter(|(_, f)| is_older_config(&f.run, task_defaults))
+            .map(|(&key, _)| key)
+            .collect();
+        for key in stale {
+            runs.remove(&key);
+            match left_out
+                .iter_mut()
+                .find(|l| l.task == *task && l.trajectories == *trajectories && l.learner == key.0)
+            {
+                Some(l) => l.runs += 1,
+                None => left_out.push(LeftOut {
+                    task: task.clone(),
+                    trajectories: *trajectories,
+                    learner: key.0,
+                    runs: 1,
+                    why: "older config".to_owned(),
+                }),
+            }
+        }
+    }
+    cells.retain(|_, runs| !runs.is_empty());
     let several = names.len() > 1;
     let mut tasks: Vec<TaskGrid> = Vec::new();
     let mut missing = Vec::new();
@@ -180,11 +214,29 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSu
     }
     if several {
         for task in &tasks {
-            grid::write_grid(&out.join(&task.task), vec![task.clone()])?;
+            let own: Vec<LeftOut> = left_out
+                .iter()
+                .filter(|l| l.task == task.task)
+                .cloned()
+                .collect();
+            grid::write_grid(&out.join(&task.task), vec![task.clone()], own)?;
         }
     }
-    let combined = grid::write_grid(out, tasks)?;
+    let combined = grid::write_grid(out, tasks, left_out.clone())?;
     grid::print_aggregate(&combined.aggregate);
+    if !left_out.is_empty() {
+        println!(
+            "{} runs left out, made with a learner config that today's defaults no longer give \
+             (a sweep reruns them):",
+            left_out.iter().map(|l| l.runs).sum::<usize>()
+        );
+        for l in &left_out {
+            println!(
+                "  {} ({} traj.) {}: {} runs",
+                l.task, l.trajectories, l.learner, l.runs
+            );
+        }
+    }
     if missing.is_empty() {
         println!("no runs missing");
     } else {
@@ -194,6 +246,33 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSu
         }
     }
     Ok(combined)
+}
+
+/// Whether `run` was made with a learner config that today's defaults, with the run's own
+/// `--set` flags, no longer give: its own config or, for a run started from BC's policy, BC's.
+/// A run written before configs were recorded, or whose flags no longer parse, cannot be told
+/// apart and stands.
+fn is_older_config(run: &RunResult, task: TaskDefaults) -> bool {
+    let Some(recorded) = &run.config else {
+        return false;
+    };
+    let flags = &run.settings.overrides;
+    let Ok(current) = learner_config::config_json(run.learner, task, flags) else {
+        return false;
+    };
+    let Ok(parsed) = flags
+        .iter()
+        .map(|t| crate::overrides::parse(t))
+        .collect::<Result<Vec<_>>>()
+    else {
+        return false;
+    };
+    let Ok(warm) =
+        learner_config::warm_start_json(run.learner, task, run.settings.warm_start, &parsed)
+    else {
+        return false;
+    };
+    *recorded != current || run.warm_start_config != warm
 }
 
 /// Two files for one run must be the same run: same settings that shape it, same config, same
@@ -273,4 +352,39 @@ fn check_shaped_alike(first: &Found, other: &Found) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn committed(path: &str) -> RunResult {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        RunResult::from_json(&std::fs::read(root.join(path)).unwrap()).unwrap()
+    }
+
+    /// A committed Walker GAIL run stands; the same run with one field of its config changed
+    /// does not, and neither does a GCL run whose density was fitted to every pair (the
+    /// default before every learner's data was subsampled).
+    #[test]
+    fn a_run_of_an_older_config_is_told_apart_from_a_current_one() {
+        let walker = TaskDefaults::of("walker").unwrap();
+        let gail = committed("docs/results/figure2/walker/trajectories-25/runs/gail-seed1.json");
+        assert!(!is_older_config(&gail, walker));
+        let mut changed = gail.clone();
+        changed.config.as_mut().unwrap()["adversarial"]["minibatch"] = 65.into();
+        assert!(is_older_config(&changed, walker));
+        let mut density = gail.clone();
+        density.learner = LearnerName::Gcl;
+        density.config = Some(learner_config::config_json(LearnerName::Gcl, walker, &[]).unwrap());
+        assert!(!is_older_config(&density, walker));
+        density.config.as_mut().unwrap()["demo_density"] = "BehaviouralCloning".into();
+        assert!(is_older_config(&density, walker));
+        // Without a recorded config (runs from before configs were recorded) a run stands.
+        let unrecorded = RunResult {
+            config: None,
+            ..changed
+        };
+        assert!(!is_older_config(&unrecorded, walker));
+    }
 }

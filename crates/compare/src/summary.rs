@@ -67,6 +67,25 @@ pub struct GridSummary {
     pub tasks: Vec<TaskGrid>,
     /// Every learner across all tasks and dataset sizes.
     pub aggregate: Aggregate,
+    /// Runs found but not reported: made with a learner config that today's defaults no
+    /// longer give (a sweep reruns them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<LeftOut>,
+}
+
+/// A learner's runs in one comparison that a report left out, and why.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct LeftOut {
+    /// Task name.
+    pub task: String,
+    /// The comparison's dataset size.
+    pub trajectories: usize,
+    /// The learner.
+    pub learner: LearnerName,
+    /// How many of its runs.
+    pub runs: usize,
+    /// Why, in words.
+    pub why: String,
 }
 
 /// One task's comparisons, one per dataset size, smallest first.

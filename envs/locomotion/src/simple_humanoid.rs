@@ -208,7 +208,14 @@ fn bodies() -> Vec<Body> {
 
 impl Task for SimpleHumanoidTask {
     const NAME: &'static str = "simple-humanoid";
-    const PROTOCOL: envs_core::TaskProtocol = crate::task::humanoid(5600.0);
+    // 15M steps, not 5M: in the 25M-step budget study (`docs/results.md`, the humanoids'
+    // budget) GAIL stayed near 0.13 until 7-9M steps and then reached the expert's level,
+    // EB-GAIL from 4M; both stay flat after 10M, so 15M leaves the last fifth on the plateau. A
+    // protocol setting, not the dynamics: the task and its expert are unchanged.
+    const PROTOCOL: envs_core::TaskProtocol = envs_core::TaskProtocol {
+        budget: 15_000_000,
+        ..crate::task::humanoid(5600.0)
+    };
     const OBS_DIM: usize = 31;
     const EXCLUDED_QPOS: usize = 2;
     const INTEGRATION: Integration = Integration {
