@@ -256,23 +256,22 @@ fn is_older_config(run: &RunResult, task: TaskDefaults) -> bool {
     let Some(recorded) = &run.config else {
         return false;
     };
-    let flags = &run.settings.overrides;
-    let Ok(current) = learner_config::config_json(run.learner, task, flags) else {
-        return false;
-    };
-    let Ok(parsed) = flags
+    let Ok(flags) = run
+        .settings
+        .overrides
         .iter()
         .map(|t| crate::overrides::parse(t))
         .collect::<Result<Vec<_>>>()
     else {
         return false;
     };
-    let Ok(warm) =
-        learner_config::warm_start_json(run.learner, task, run.settings.warm_start, &parsed)
-    else {
-        return false;
-    };
-    *recorded != current || run.warm_start_config != warm
+    let current = learner_config::learner_config(run.learner, task, &flags)
+        .and_then(|c| Ok(serde_json::to_value(c)?));
+    let warm = learner_config::warm_start_json(run.learner, task, run.settings.warm_start, &flags);
+    match (current, warm) {
+        (Ok(current), Ok(warm)) => *recorded != current || run.warm_start_config != warm,
+        _ => false,
+    }
 }
 
 /// Two files for one run must be the same run: same settings that shape it, same config, same
