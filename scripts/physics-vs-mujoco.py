@@ -1,15 +1,16 @@
 """Control steps per second of one core: our rapier tasks against MuJoCo's models of the same
 robots, measured side by side in one sitting, rounds interleaved so that both see the same load.
 
-Ours: `envs/locomotion/examples/step_profile.rs` (uniform-random actions, reset at termination or
-after 1,000 steps). Theirs: MuJoCo's `mj_step` from Python on Gymnasium v5's model, `frame_skip`
+Ours: `envs/locomotion/examples/step_profile.rs` on rapier and `envs/mujoco/examples/mujoco_step_profile.rs`
+on our MuJoCo backend (the same task through the project's `Env`: uniform-random actions, reset at
+termination or after 1,000 steps). Theirs: MuJoCo's `mj_step` from Python on Gymnasium v5's model, `frame_skip`
 substeps per control step, uniform-random controls in the actuators' range drawn beforehand,
 reset every 1,000 steps (no termination: pure physics); and Gymnasium's own `env.step`
 (observation, reward and termination included, reset where an episode ends).
 
-Run through `scripts/physics-vs-mujoco.sh`, which builds the example and the virtual environment.
+Run through `scripts/physics-vs-mujoco.sh`, which builds the examples and the virtual environment.
 
-    python scripts/physics-vs-mujoco.py STEP_PROFILE [--steps N] [--rounds R] [--tasks a,b]
+    python scripts/physics-vs-mujoco.py STEP_PROFILE MUJOCO_STEP_PROFILE [--steps N] [--rounds R] [--tasks a,b]
 """
 
 import argparse
@@ -75,7 +76,8 @@ def gymnasium_rate(env_id: str, steps: int, seed: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("step_profile", help="the built step_profile example")
+    parser.add_argument("step_profile", help="the built step_profile example of envs-locomotion")
+    parser.add_argument("mujoco_step_profile", help="the built step_profile example of envs-mujoco")
     parser.add_argument("--steps", type=int, default=10_000, help="control steps per measurement")
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds per task")
     parser.add_argument("--tasks", default=",".join(GYMNASIUM), help="comma-separated task names")
@@ -86,23 +88,26 @@ def main() -> None:
             raise SystemExit(f"--tasks: no MuJoCo counterpart for `{task}`; choose from {', '.join(GYMNASIUM)}")
     print(f"mujoco {mujoco.__version__}, gymnasium {gymnasium.__version__}; {args.steps} control steps, "
           f"median of {args.rounds} interleaved rounds")
-    print("| task | ours (rapier) | MuJoCo `mj_step` | ours / MuJoCo | Gymnasium `step` |")
-    print("|---|---|---|---|---|")
+    print("| task | ours (rapier) | MuJoCo `mj_step` | ours / MuJoCo | ours on MuJoCo (`-mujoco`) | Gymnasium `step` |")
+    print("|---|---|---|---|---|---|")
     for task in tasks:
-        rates = {"ours": [], "mj": [], "gym": []}
+        rates = {"ours": [], "ours_mj": [], "mj": [], "gym": []}
         for r in range(args.rounds):
             # Alternate who goes first so that neither always runs on a warmer machine.
-            order = ["ours", "mj", "gym"] if r % 2 == 0 else ["gym", "mj", "ours"]
-            for who in order:
+            order = ["ours", "ours_mj", "mj", "gym"]
+            for who in order if r % 2 == 0 else order[::-1]:
                 if who == "ours":
                     rates[who].append(ours(args.step_profile, task, args.steps))
+                elif who == "ours_mj":
+                    rates[who].append(ours(args.mujoco_step_profile, f"{task}-mujoco", args.steps))
                 elif who == "mj":
                     rates[who].append(mj_step_rate(GYMNASIUM[task], args.steps, r))
                 else:
                     rates[who].append(gymnasium_rate(GYMNASIUM[task], args.steps, r))
         med = {k: statistics.median(v) for k, v in rates.items()}
         print(f"| {task} | {med['ours'] / 1e3:.1f}k | {med['mj'] / 1e3:.1f}k | "
-              f"{med['ours'] / med['mj']:.2f}x | {med['gym'] / 1e3:.1f}k |", flush=True)
+              f"{med['ours'] / med['mj']:.2f}x | {med['ours_mj'] / 1e3:.1f}k | "
+              f"{med['gym'] / 1e3:.1f}k |", flush=True)
 
 
 if __name__ == "__main__":

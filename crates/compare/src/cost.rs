@@ -251,6 +251,7 @@ mod tests {
             cpu_seconds: cpu,
             threads: None,
             physics_build: None,
+            physics: None,
             cpu: None,
             time_spent: None,
             curve: Vec::new(),
@@ -296,6 +297,7 @@ mod tests {
     fn runs_of_the_current_physics_build_price_a_learner_without_the_earlier_ones() {
         let on = |build: Option<u32>, wall: f64, cpu: Option<f64>| RunResult {
             physics_build: build,
+            physics: None,
             ..gail_run(wall, cpu, 1000)
         };
         let earlier = [

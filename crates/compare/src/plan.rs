@@ -496,6 +496,7 @@ mod tests {
             cpu_seconds: None,
             threads: None,
             physics_build: None,
+            physics: None,
             cpu: None,
             time_spent: None,
             curve: Vec::new(),

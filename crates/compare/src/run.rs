@@ -226,6 +226,7 @@ fn train_and_score(
     let seed = run.seed;
     let settings = &cell.settings;
     let task = ready.spec.name;
+    let physics = envs::physics_engine(task);
     let make_env = envs::factory(task)?;
     let ctx = LearnerContext::with_protocol(
         ready.spec.clone(),
@@ -285,7 +286,8 @@ fn train_and_score(
         wall_seconds: started.elapsed().as_secs_f64(),
         cpu_seconds: Some(process_cpu_seconds() - cpu_started),
         threads: Some(rayon::current_num_threads()),
-        physics_build: Some(envs::PHYSICS_BUILD),
+        physics_build: physics.is_none().then_some(envs::PHYSICS_BUILD),
+        physics,
         cpu: cpu_model(),
         time_spent: Some(RunTime {
             training: learner.time_spent().unwrap_or_default(),
@@ -324,6 +326,7 @@ mod tests {
             cpu_seconds: Some(cpu),
             threads: None,
             physics_build: None,
+            physics: None,
             cpu: None,
             time_spent: None,
             curve: Vec::new(),

@@ -55,6 +55,10 @@ pub struct RunResult {
     /// on it, costs do). Runs written before it was recorded have none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub physics_build: Option<u32>,
+    /// The physics engine and its version when it is not rapier (`mujoco 4.2.0`, from
+    /// [`envs::physics_engine`]); rapier runs have none, and their build is `physics_build`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<String>,
     /// The CPU model of the machine that ran it ([`cpu_model`]; results do not depend on it,
     /// CPU seconds do). Runs written before it was recorded have none.
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -118,6 +118,7 @@ pub fn train_expert(task: &str, recipe: &Recipe, options: &TrainOptions) -> Resu
                         commit: git_describe(),
                         method: Some(method),
                         resumed_at: Vec::new(),
+                        physics: envs::physics_engine(spec.name),
                     };
                     return finish(&spec, recipe, &distilled.snapshot, training, &dir);
                 }
@@ -216,6 +217,7 @@ pub fn train_expert(task: &str, recipe: &Recipe, options: &TrainOptions) -> Resu
         commit: git_describe(),
         method: state.method.clone(),
         resumed_at: state.resumed_at.clone(),
+        physics: envs::physics_engine(spec.name),
     };
     let meta = finish(&spec, recipe, &snapshot, training, &dir)?;
     // An expert that misses its criterion keeps its checkpoint, so that a rerun with a larger

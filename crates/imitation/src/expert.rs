@@ -72,6 +72,10 @@ pub struct TrainingRecord {
     /// numbers only when interrupted at the same iterations.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub resumed_at: Vec<usize>,
+    /// The physics engine and its version when it is not rapier (`mujoco 4.2.0`); rapier
+    /// experts have none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub physics: Option<String>,
 }
 
 /// `experts/<task>/meta.json`.

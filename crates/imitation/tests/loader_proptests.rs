@@ -484,6 +484,7 @@ fn valid_meta() -> ExpertMeta {
             commit: "abc1234".into(),
             method: None,
             resumed_at: vec![4],
+            physics: None,
         },
     }
 }

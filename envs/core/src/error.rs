@@ -65,4 +65,13 @@ pub enum EnvError {
         /// Every registered name.
         valid: Vec<&'static str>,
     },
+    /// The task's physics backend cannot run here (MuJoCo not installed, or of another
+    /// version).
+    #[error("task `{task}`: {message}")]
+    Backend {
+        /// Task name.
+        task: &'static str,
+        /// What is missing and how to install it.
+        message: String,
+    },
 }

@@ -28,13 +28,40 @@ pub use envs_core::{
 /// (`vendor/rapier3d/PATCHED.md`).
 pub const PHYSICS_BUILD: u32 = 2;
 
-/// Every registered task name: the five basic tasks, then the seven locomotion tasks.
+/// Every registered task name: the five basic tasks, then the seven locomotion tasks, then,
+/// with the `mujoco` feature, the six locomotion tasks on MuJoCo.
 pub fn task_names() -> Vec<&'static str> {
     envs_classic::TASK_NAMES
         .iter()
         .chain(envs_locomotion::TASK_NAMES)
+        .chain(&mujoco::TASK_NAMES)
         .copied()
         .collect()
+}
+
+/// The physics engine a task runs on when it is not our rapier build ([`PHYSICS_BUILD`]), as
+/// run files and experts record it: `mujoco 4.2.0` for the MuJoCo tasks, `None` for the rest.
+pub fn physics_engine(name: &str) -> Option<String> {
+    mujoco::TASK_NAMES.contains(&name).then(mujoco::physics)
+}
+
+/// The MuJoCo backend when the `mujoco` feature is on, and no tasks otherwise.
+#[cfg(feature = "mujoco")]
+mod mujoco {
+    pub use envs_mujoco::{TASK_NAMES, make_raw, physics, protocol};
+}
+#[cfg(not(feature = "mujoco"))]
+mod mujoco {
+    pub const TASK_NAMES: [&str; 0] = [];
+    pub fn make_raw(_: &str) -> Option<Result<Box<dyn envs_core::Env>, envs_core::EnvError>> {
+        None
+    }
+    pub fn physics() -> String {
+        unreachable!("no MuJoCo task without the `mujoco` feature")
+    }
+    pub fn protocol(_: &str) -> Option<envs_core::TaskProtocol> {
+        None
+    }
 }
 
 /// The protocol of the task registered under `name` (see [`TaskProtocol`]).
@@ -44,6 +71,7 @@ pub fn task_names() -> Vec<&'static str> {
 pub fn protocol(name: &str) -> Result<TaskProtocol, EnvError> {
     envs_classic::protocol(name)
         .or_else(|| envs_locomotion::protocol(name))
+        .or_else(|| mujoco::protocol(name))
         .ok_or_else(|| EnvError::UnknownTask {
             name: name.to_owned(),
             valid: task_names(),
@@ -51,11 +79,13 @@ pub fn protocol(name: &str) -> Result<TaskProtocol, EnvError> {
 }
 
 /// A factory of checked copies of the task registered under `name` (what a learner's context,
-/// `imitation::LearnerContext::make_env`, holds): the name is checked here, once, so that
-/// making a copy cannot fail.
+/// `imitation::LearnerContext::make_env`, holds): the name is checked here, once, and a first
+/// copy made (which opens a MuJoCo task's library and compiles its model), so that making
+/// another cannot fail.
 ///
 /// # Errors
-/// [`EnvError::UnknownTask`], listing the valid names, if there is no such task.
+/// [`EnvError::UnknownTask`], listing the valid names, if there is no such task;
+/// [`EnvError::Backend`] if its physics cannot run here.
 pub fn factory(name: &str) -> Result<EnvFactory, EnvError> {
     let name = task_names()
         .into_iter()
@@ -64,23 +94,27 @@ pub fn factory(name: &str) -> Result<EnvFactory, EnvError> {
             name: name.to_owned(),
             valid: task_names(),
         })?;
+    make(name)?;
     Ok(std::sync::Arc::new(move || {
-        make(name).expect("a registered name")
+        make(name).expect("a task that was made once")
     }))
 }
 
 /// Builds the task registered under `name`, wrapped in [`Checked`].
 ///
 /// # Errors
-/// [`EnvError::UnknownTask`], listing the valid names, if there is no such task.
+/// [`EnvError::UnknownTask`], listing the valid names, if there is no such task;
+/// [`EnvError::Backend`] if its physics cannot run here.
 pub fn make(name: &str) -> Result<BoxedEnv, EnvError> {
     envs_classic::make_raw(name)
         .or_else(|| envs_locomotion::make_raw(name))
-        .map(Checked::new)
+        .map(Ok)
+        .or_else(|| mujoco::make_raw(name))
         .ok_or_else(|| EnvError::UnknownTask {
             name: name.to_owned(),
             valid: task_names(),
-        })
+        })?
+        .map(Checked::new)
 }
 
 #[cfg(test)]
