@@ -58,30 +58,40 @@ def fnv1a(data: bytes, h: int = 0xCBF29CE484222325) -> int:
     return h
 
 
-def probe_action(t: int, j: int) -> np.float32:
-    k = (((t * 7919 + j * 104729 + 17) * 2654435761) & 0xFFFFFFFFFFFFFFFF) % 2001
-    return np.float32(k) / np.float32(1000) - np.float32(1)
-
-
 def test_python_stepping_reproduces_the_pinned_fingerprint(task):
-    """The fingerprint pinned next to each Gymnasium id (crates/ebgail-py/src/tasks.rs),
-    recomputed from Python: so the id's version names the dynamics a Python user steps."""
+    """The fingerprint the registry pins for each task (envs/registry/src/pinned.rs, the row
+    its Gymnasium id is made from), recomputed from Python: the spec, then the fingerprint's
+    actions stepped through `ebgail_rs.make`, resetting with seeds 0, 1, 2, ... after each
+    episode end. So the id's version names the dynamics a Python user steps."""
     pinned = {t: fp for t, _, _, _, fp in _core.TASKS}[task]
+    spec = _core.Task(task)
+    u64 = lambda n: int(n).to_bytes(8, "little")  # noqa: E731
+    f32 = lambda xs: np.asarray(xs, dtype="<f4").tobytes()  # noqa: E731
+    h = fnv1a(
+        spec.name.encode()
+        + spec.family.capitalize().encode()  # Rust's `{:?}` of the family
+        + u64(spec.obs_dim)
+        + u64(spec.act_dim)
+        + f32(spec.action_scale)
+        + u64(spec.horizon)
+        + f32([spec.control_dt])
+    )
     env = ebgail_rs.make(task)
-    act_dim = env.action_space.shape[0]
-    h = 0xCBF29CE484222325
-    for episode in range(_core.FINGERPRINT_EPISODES):
-        obs, _ = env.reset(seed=_core.FINGERPRINT_SEED + episode)
-        h = fnv1a(obs.astype("<f4").tobytes(), h)
-        for t in range(_core.FINGERPRINT_STEPS):
-            action = np.array([probe_action(t, j) for j in range(act_dim)], np.float32)
-            obs, r, term, trunc, info = env.step(action)
-            flags = int(term) | int(trunc) << 1 | int(info.get("diverged", False)) << 2
-            h = fnv1a(obs.astype("<f4").tobytes() + np.float32(r).astype("<f4").tobytes(), h)
-            h = fnv1a(bytes([flags]), h)
-            if term or trunc:
-                break
-    assert h == pinned, f"{task}: {h:#x} != pinned {pinned:#x}"
+    episodes = 0
+    obs, _ = env.reset(seed=episodes)
+    h = fnv1a(f32(obs), h)
+    actions = _core.fingerprint_actions(task)
+    assert actions.shape == (_core.FINGERPRINT_STEPS, spec.act_dim)
+    for action in actions:
+        obs, r, term, trunc, info = env.step(action)
+        flags = bytes([term, trunc, info.get("diverged", False)])
+        h = fnv1a(f32(obs) + f32([r]) + flags, h)
+        if term or trunc:
+            episodes += 1
+            obs, _ = env.reset(seed=episodes)
+            h = fnv1a(f32(obs), h)
+    assert episodes >= 2
+    assert h == pinned == _core.fingerprint(task), f"{task}: {h:#x} != pinned {pinned:#x}"
 
 
 @pytest.mark.parametrize("task", ["cartpole", "hopper"])

@@ -10,7 +10,7 @@
 //! | [`vector::VecTask`] (`envs::VecEnv` on a rayon pool, GIL released) | `ebgail_rs.RustVectorEnv`, a `gymnasium.vector.VectorEnv` |
 //! | [`demos::demonstrations`] | `ebgail_rs.demonstrations(...)`, numpy arrays and `imitation` trajectories |
 //! | [`compare::run_compare`] (`compare::cli::run`) | `ebgail_rs.compare(...)` |
-//! | [`tasks::TASKS`] (ids, versions, fingerprints) | the Gymnasium registrations `ebgail_rs/Hopper-v1`, ... |
+//! | [`tasks::gym_id`] of every row of `envs::PINNED` (versions, fingerprints) | the Gymnasium registrations `ebgail_rs/Hopper-v1`, ... |
 //! | [`reference`] (loops with no Python inside) | the bitwise tests |
 
 pub mod compare;
@@ -37,6 +37,10 @@ mod _core {
     #[pymodule_export]
     use super::vector::VecTask;
 
+    use envs::Env;
+    use numpy::{PyArray1, PyArray2, PyArrayMethods};
+    use pyo3::exceptions::PyValueError;
+
     use super::*;
 
     /// The seed of sub-stream `stream` of `master` (`envs::derive_seed`): copy `i` of a vector
@@ -46,23 +50,44 @@ mod _core {
         envs::derive_seed(master, stream)
     }
 
-    /// The fingerprint of a task's dynamics as `tasks::fingerprint` computes it in Rust.
+    /// The fingerprint of a task's dynamics as the registry pins it (`envs::fingerprint` over
+    /// `FINGERPRINT_STEPS` steps).
     #[pyfunction]
     fn fingerprint(task: &str) -> PyResult<u64> {
-        tasks::fingerprint(task).map_err(|e| pyo3::exceptions::PyValueError::new_err(e.to_string()))
+        envs::fingerprint(task, envs::FINGERPRINT_STEPS)
+            .map(|f| f.hash)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// The actions of a task's fingerprint, `(FINGERPRINT_STEPS, act_dim)`, so that Python can
+    /// step the same trajectory and hash it itself.
+    #[pyfunction]
+    fn fingerprint_actions<'py>(
+        py: Python<'py>,
+        task: &str,
+    ) -> PyResult<Bound<'py, PyArray2<f32>>> {
+        let act_dim = env::make(task)?.spec().act_dim;
+        let actions = envs::pinned::fingerprint_actions(act_dim, envs::FINGERPRINT_STEPS);
+        PyArray1::from_vec(py, actions).reshape([envs::FINGERPRINT_STEPS, act_dim])
     }
 
     #[pymodule_init]
     fn init(m: &Bound<'_, PyModule>) -> PyResult<()> {
-        let table: Vec<(&str, &str, u32, String, u64)> = tasks::TASKS
+        let table: Vec<(&str, &str, u32, String, u64)> = envs::PINNED
             .iter()
-            .map(|t| (t.task, t.gym_name, t.version, t.gym_id(), t.fingerprint))
+            .map(|t| {
+                (
+                    t.task,
+                    t.gym_name,
+                    t.version,
+                    tasks::gym_id(t),
+                    t.fingerprint,
+                )
+            })
             .collect();
         m.add("TASKS", table)?;
         m.add("NAMESPACE", tasks::NAMESPACE)?;
-        m.add("FINGERPRINT_SEED", tasks::FINGERPRINT_SEED)?;
-        m.add("FINGERPRINT_EPISODES", tasks::FINGERPRINT_EPISODES)?;
-        m.add("FINGERPRINT_STEPS", tasks::FINGERPRINT_STEPS)?;
+        m.add("FINGERPRINT_STEPS", envs::FINGERPRINT_STEPS)?;
         m.add("VERSION", env!("CARGO_PKG_VERSION"))?;
         m.add("DEMO_SEED", ::experts::DEMO_SEED)?;
         Ok(())

@@ -10,7 +10,10 @@
 //! horizon, blow-up detection), so every caller sees the same conventions; [`protocol`] gives
 //! what the paper's protocol asks of each, and [`factory`] makes copies for a learner. A task is
 //! registered by one line in its crate's `TASKS` table (`envs_classic::TASKS`,
-//! `envs_locomotion::TASKS`); nothing here changes.
+//! `envs_locomotion::TASKS`), and its dynamics are pinned by its row in [`PINNED`]
+//! (`src/pinned.rs`: its version and fingerprint), the one table that guards the physics.
+
+pub mod pinned;
 
 pub use envs_classic::control::{Controller, teacher};
 // What a caller of `make` needs besides it: the task's interface and spec, the wrapper and its
@@ -20,9 +23,10 @@ pub use envs_core::{
     Autoreset, BoxedEnv, Checked, Env, EnvError, EnvFactory, EnvRng, EnvSpec, ExpertCriterion, Fnv,
     Sampling, StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, derive_seed,
 };
+pub use pinned::{FINGERPRINT_STEPS, Fingerprint, PINNED, Pinned, fingerprint, pinned};
 
 /// Which build of the physics steps the tasks: it changes when stepping gets faster or slower
-/// while the dynamics stay the same to the bit (those are pinned by `tests/fingerprints.rs`), so
+/// while the dynamics stay the same to the bit (those are pinned by [`PINNED`]), so
 /// that the cost of a run can be told from the cost of runs on another build. 1: rapier 0.36.1
 /// from crates.io; 2: `vendor/rapier3d`, the mass matrix on each link's non-zero columns
 /// (`vendor/rapier3d/PATCHED.md`).
