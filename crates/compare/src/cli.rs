@@ -6,6 +6,8 @@ use envs::Env;
 
 use crate::{grid, learners, migrate, plan, report, run, run_file, settings, summary};
 
+pub mod comparison;
+
 #[derive(Parser, Debug)]
 #[command(
     version,
@@ -208,7 +210,7 @@ where
 
 fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
     let Some(command) = cli.command else {
-        return run_sweeps(&cli.sweep);
+        return run_sweeps(&cli.sweep).map(drop);
     };
     refuse_comparison_flags(&cli.sweep)?;
     match command {
@@ -465,7 +467,9 @@ struct Grid {
     several: bool,
 }
 
-fn run_sweeps(args: &SweepArgs) -> Result<()> {
+/// Runs the comparison; returns its combined summary, or nothing for a shard (which writes run
+/// files alone).
+fn run_sweeps(args: &SweepArgs) -> Result<Option<summary::GridSummary>> {
     let Grid {
         cells,
         task_dirs,
@@ -473,7 +477,8 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         several,
     } = grid_cells(args)?;
     if let Some(shard) = args.shard {
-        return run::run_shard(&cells, &args.experts, shard, &args.costs_from);
+        run::run_shard(&cells, &args.experts, shard, &args.costs_from)?;
+        return Ok(None);
     }
     let summaries = run::run_grid(&cells, &args.experts, &args.costs_from)?;
     let mut tasks = Vec::new();
@@ -502,7 +507,7 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
         "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",
         root.display()
     );
-    Ok(())
+    Ok(Some(combined))
 }
 
 /// The grid the comparison flags describe, checked (flags, task names, dataset sizes).

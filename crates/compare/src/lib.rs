@@ -1,5 +1,6 @@
-//! The ebgail-rs harness as a library: [`cli::run`] is the `compare` command (the binary and
-//! the Python binding both call it), and the modules below are its parts.
+//! The ebgail-rs harness as a library: [`cli::run`] is the `compare` command (the binary calls
+//! it), [`run_comparison`] the comparison as a typed call (the Python binding's), and the
+//! modules below are its parts.
 //!
 //! `compare --task NAME` runs the paper's comparison on a task (see [`run`]), over a grid of
 //! dataset sizes with `--trajectories 1,4,7,10` and over several tasks with `--task a,b` or
@@ -24,7 +25,9 @@
 //! - [`run`] imports plan, grid, summary, cost, learner_config, run_file, settings, learners
 //! - [`report`] imports grid, summary, learner_config, run_file, settings, learners
 //! - [`migrate`] imports report, learner_config, run_file
-//! - [`cli`] imports run, plan, report, migrate, grid, summary, run_file, settings, learners
+//! - [`cli`] imports run, plan, report, migrate, grid, summary, run_file, settings, learners;
+//!   its child [`cli::comparison`] (the comparison as a typed call, [`run_comparison`]) runs
+//!   the command's own sweep
 
 pub mod cli;
 pub mod cost;
@@ -41,3 +44,5 @@ pub mod run_file;
 pub mod settings;
 pub mod speed;
 pub mod summary;
+
+pub use cli::comparison::{Comparison, Tasks, run_comparison};

@@ -1,4 +1,6 @@
-"""`ebgail_rs.compare` is the `compare` command: same files, its summary as a dict."""
+"""`ebgail_rs.compare` runs what the `compare` command runs, through the typed Rust call
+(`compare::run_comparison`; its own test holds it to the command bit for bit): same files,
+its summary as a dict."""
 
 import json
 
@@ -24,12 +26,20 @@ def test_a_small_comparison_returns_the_summary_and_writes_the_run_files(tmp_pat
     assert "cartpole" in text and "bc" in text
 
 
-def test_bad_arguments_are_value_errors_with_the_commands_message(tmp_path):
-    with pytest.raises(ValueError, match="--trajectories"):
-        ebgail_rs.compare(task="cartpole", trajectories="one", out=tmp_path)
-    with pytest.raises(ValueError, match="unknown task `cartpol`"):
+def test_bad_arguments_are_value_errors_naming_the_argument(tmp_path):
+    bad = [
+        (dict(trajectories="one"), "trajectories='one'"),
+        (dict(trajectories=[1, 0]), "trajectories=0"),
+        (dict(budget=-5), "budget=-5"),
+        (dict(seeds=2.5), "seeds=2.5"),
+        (dict(threads=0), "threads=0"),
+        (dict(learners=["gial"]), "unknown learner `gial`"),
+        (dict(warm_start="sometimes"), 'warm_start="sometimes"'),
+    ]
+    for kwargs, message in bad:
+        with pytest.raises(ValueError, match=message):
+            ebgail_rs.compare(task="cartpole", out=tmp_path, **kwargs)
+    with pytest.raises(ValueError, match="task: unknown task `cartpol`"):
         ebgail_rs.compare(task="cartpol", out=tmp_path)
-    with pytest.raises(ValueError, match="unknown learner `gial`"):
-        ebgail_rs.compare(task="cartpole", learners=["gial"], out=tmp_path)
-    with pytest.raises(ValueError, match="invalid value '-5' for '--budget"):
-        ebgail_rs.compare(task="cartpole", budget=-5, out=tmp_path)
+    assert not any(tmp_path.iterdir()), "nothing ran"
+

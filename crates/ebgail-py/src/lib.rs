@@ -9,7 +9,7 @@
 //! | [`env::Task`] (one `Checked` task) | `ebgail_rs.RustEnv`, a `gymnasium.Env` |
 //! | [`vector::VecTask`] (`envs::VecEnv` on a rayon pool, GIL released) | `ebgail_rs.RustVectorEnv`, a `gymnasium.vector.VectorEnv` |
 //! | [`demos::demonstrations`] | `ebgail_rs.demonstrations(...)`, numpy arrays and `imitation` trajectories |
-//! | [`compare::run_compare`] (`compare::cli::run`) | `ebgail_rs.compare(...)` |
+//! | [`compare::run`] (`compare::run_comparison`, typed) | `ebgail_rs.compare(...)` |
 //! | [`tasks::gym_id`] of every row of `envs::PINNED` (versions, fingerprints) | the Gymnasium registrations `ebgail_rs/Hopper-v1`, ... |
 //! | [`reference`] (loops with no Python inside) | the bitwise tests |
 
@@ -27,7 +27,7 @@ use pyo3::prelude::*;
 #[pymodule]
 mod _core {
     #[pymodule_export]
-    use super::compare::{default_experts_dir, default_out, learners, run_compare};
+    use super::compare::{default_experts_dir, default_out, learners, run};
     #[pymodule_export]
     use super::demos::demonstrations;
     #[pymodule_export]

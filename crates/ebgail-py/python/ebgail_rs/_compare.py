@@ -5,16 +5,17 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any
 
 from . import _core
+from ._checks import whole
 
 
-def _csv(value: Any) -> str:
-    if isinstance(value, (str, int)):
-        return str(value)
-    return ",".join(str(v) for v in value)
+def _names(value: str | Iterable[str]) -> list[str]:
+    """A name, a comma-separated list, or an iterable of names, as a list."""
+    if isinstance(value, str):
+        return [v.strip() for v in value.split(",") if v.strip()]
+    return [str(v) for v in value]
 
 
 def compare(
@@ -30,7 +31,8 @@ def compare(
     set: Mapping[str, Any] | Iterable[str] | None = None,  # noqa: A002 (the CLI's flag)
     experts_dir: str | os.PathLike | None = None,
 ) -> dict[str, Any]:
-    """Runs the comparison and returns its combined summary (``OUT/summary.json``) as a dict.
+    """Runs the comparison and returns its combined summary (what it writes to
+    ``OUT/summary.json``) as a dict.
 
     Each argument is the ``compare`` flag of the same name (``--task``, ``--learners``,
     ``--seeds``, ``--budget``, ``--trajectories``, ``--out``, ``--threads``, ``--quick``,
@@ -44,53 +46,48 @@ def compare(
     ``results`` for several tasks, relative to the working directory). Finished runs in
     ``OUT`` are reused, as the command does.
 
-    It runs in Rust with the GIL released (other Python threads go on; Ctrl-C is seen when it
-    returns). A bad argument is a ``ValueError``; a failure while running a ``RuntimeError``.
+    It calls the Rust function the command runs (``compare::run_comparison``) with typed
+    arguments, with the GIL released (other Python threads go on; Ctrl-C is seen when it
+    returns). A bad argument is a ``ValueError`` naming it; a failure while running a
+    ``RuntimeError``.
     """
-    task = _csv(task)
-    # `--flag=value` throughout, so that a value starting with `-` is not read as a flag.
-    # Names are checked here so that a typo is a ValueError like any other bad argument (the
-    # command reports it too, but as a failure of the run).
-    valid = [t for t, *_ in _core.TASKS]
-    for name in task.split(","):
-        if name.strip() not in valid + ["all", ""]:
-            raise ValueError(f"task: unknown task `{name}`; valid tasks: {', '.join(valid)}")
-    args = [f"--task={task}"]
+    tasks = _names(task)
+    label = ",".join(tasks)
     if learners is not None:
-        if isinstance(learners, str):
-            learners = [learners]
-        for name in learners:
-            if name not in _core.learners():
-                raise ValueError(
-                    f"learners: unknown learner `{name}`; valid: {', '.join(_core.learners())}"
-                )
-        args.append(f"--learners={_csv(learners)}")
+        learners = _names(learners)
     if seeds is not None:
-        args.append(f"--seeds={seeds}")
+        seeds = whole(seeds, "seeds", label)
     if budget is not None:
-        args.append(f"--budget={budget}")
-    if trajectories is not None:
-        args.append(f"--trajectories={_csv(trajectories)}")
-    if out is None:
-        several = task == "all" or "," in task
-        out = "results" if several else _core.default_out(_core.Task(task).name)
-    args.append(f"--out={os.fspath(out)}")
+        budget = whole(budget, "budget", label)
     if threads is not None:
-        args.append(f"--threads={threads}")
-    if quick:
-        args.append("--quick")
-    if warm_start is not None:
-        args.append(f"--warm-start={warm_start}")
-    if set is not None:
-        items = (
-            [f"{k}={json.dumps(v)}" for k, v in set.items()]
-            if isinstance(set, Mapping)
-            else [set] if isinstance(set, str) else list(set)
-        )
-        for item in items:
-            args.append(f"--set={item}")
-    if experts_dir is not None:
-        args.append(f"--experts={os.fspath(experts_dir)}")
-    _core.run_compare(args)
-    with open(Path(out) / "summary.json", encoding="utf-8") as f:
-        return json.load(f)
+        threads = whole(threads, "threads", label)
+    if trajectories is not None:
+        if isinstance(trajectories, str):  # "1,4,7,10", as the flag takes it
+            sizes = [int(n) if n.strip().isdigit() else n for n in trajectories.split(",")]
+        elif isinstance(trajectories, Iterable):
+            sizes = list(trajectories)
+        else:
+            sizes = [trajectories]
+        trajectories = [whole(n, "trajectories", label) for n in sizes]
+    if set is None:
+        overrides = []
+    elif isinstance(set, Mapping):
+        overrides = [f"{k}={json.dumps(v)}" for k, v in set.items()]
+    elif isinstance(set, str):
+        overrides = [set]
+    else:
+        overrides = list(set)
+    summary = _core.compare(
+        tasks,
+        learners=learners,
+        seeds=seeds,
+        budget=budget,
+        trajectories=trajectories,
+        out=None if out is None else os.fspath(out),
+        threads=threads,
+        quick=bool(quick),
+        warm_start=warm_start,
+        overrides=overrides,
+        experts_dir=None if experts_dir is None else os.fspath(experts_dir),
+    )
+    return json.loads(summary)
