@@ -9,6 +9,7 @@ every observation and reward must agree to the bit.
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.vector import AutoresetMode
 
 import ebgail_rs
 from ebgail_rs import _core
@@ -100,7 +101,7 @@ def test_vector_env_steps_are_vecenvs_bit_for_bit(task, threads):
     n, steps = 5, 120
     actions = random_actions(task, steps, seed=3, batch=n)
     ref = _core.vec_rollout(task, n, 77, actions)
-    envs = ebgail_rs.make_vec(task, n, threads=threads)
+    envs = ebgail_rs.make_vec(task, n, threads=threads, autoreset_mode=AutoresetMode.SAME_STEP)
     obs, _ = envs.reset(seed=77)
     assert np.array_equal(bits(obs), bits(ref["obs"][0]))
     ended = 0
@@ -122,7 +123,7 @@ def test_each_copy_is_the_single_env_with_its_derived_seeds():
     the vector env and the single env agree, through two different Rust paths."""
     n, master, steps = 3, 11, 400
     actions = random_actions("cartpole", steps, seed=5, batch=n)
-    envs = ebgail_rs.make_vec("cartpole", n, threads=1)
+    envs = ebgail_rs.make_vec("cartpole", n, threads=1, autoreset_mode=AutoresetMode.SAME_STEP)
     first, _ = envs.reset(seed=master)
     episodes = [[[first[i]]] for i in range(n)]
     for t in range(steps):

@@ -14,29 +14,10 @@ import ebgail_rs
 from conftest import random_actions
 
 
-def info_structure(infos):
-    """Keys, and each value's type and dtype (recursively): what a user's code relies on."""
-    out = {}
-    for k, v in infos.items():
-        if isinstance(v, dict):
-            out[k] = info_structure(v)
-        else:
-            out[k] = (type(v).__name__, getattr(v, "dtype", None), getattr(v, "shape", None))
-    return out
-
-
-def first_step_with_an_end(envs, actions):
-    for a in actions:
-        out = envs.step(a)
-        if (out[2] | out[3]).any():
-            return out
-    pytest.fail("no episode ended")
-
-
 def test_spaces_metadata_and_make_vec():
     envs = gym.make_vec("ebgail_rs/Hopper-v1", num_envs=4, vectorization_mode="vector_entry_point")
     assert isinstance(envs, ebgail_rs.RustVectorEnv) and envs.num_envs == 4
-    assert envs.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+    assert envs.metadata["autoreset_mode"] == AutoresetMode.NEXT_STEP
     assert envs.single_action_space == gym.spaces.Box(-1, 1, (3,), np.float32)
     assert envs.action_space.shape == (4, 3) and envs.observation_space.shape == (4, 11)
     obs, infos = envs.reset(seed=0)
@@ -50,24 +31,64 @@ def test_spaces_metadata_and_make_vec():
         envs.step(envs.action_space.sample())
 
 
-def test_same_step_autoreset_reports_what_gymnasiums_sync_vector_env_reports():
-    n = 4
-    actions = random_actions("cartpole", 200, seed=1, batch=n)
-    ours = ebgail_rs.make_vec("cartpole", n, threads=1)
-    ours.reset(seed=2)
+class DerivedSeeds(gym.Wrapper):
+    """Copy `i` of a vector env reset with master seed `master`: its `k`-th episode starts from
+    `derive_seed(derive_seed(master, i), k)`, as RustVectorEnv's copies do, whatever seed
+    SyncVectorEnv asks for."""
+
+    def __init__(self, env, master, i):
+        super().__init__(env)
+        self.stream = ebgail_rs.derive_seed(master, i)
+        self.episodes = 0
+
+    def reset(self, *, seed=None, options=None):
+        seed = ebgail_rs.derive_seed(self.stream, self.episodes)
+        self.episodes += 1
+        return self.env.reset(seed=seed, options=options)
+
+
+def assert_same(a, b, where):
+    """Equal values of the same types, dtypes and shapes, floats to the bit, recursively."""
+    assert type(a) is type(b), f"{where}: {type(a)} != {type(b)}"
+    if isinstance(a, dict):
+        assert a.keys() == b.keys(), f"{where}: {sorted(a)} != {sorted(b)}"
+        for k in a:
+            assert_same(a[k], b[k], f"{where}[{k!r}]")
+    elif isinstance(a, tuple):
+        assert len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b)):
+            assert_same(x, y, f"{where}[{i}]")
+    elif isinstance(a, np.ndarray):
+        assert (a.dtype, a.shape) == (b.dtype, b.shape), f"{where}: {a.dtype} {b.dtype}"
+        if a.dtype == object:
+            for i, (x, y) in enumerate(zip(a, b)):
+                assert_same(x, y, f"{where}[{i}]")
+        else:
+            assert a.tobytes() == b.tobytes(), f"{where}: {a} != {b}"
+    else:
+        assert a == b, f"{where}: {a!r} != {b!r}"
+
+
+@pytest.mark.parametrize("mode", [None, AutoresetMode.SAME_STEP], ids=["default", "same-step"])
+def test_autoreset_is_gymnasiums_sync_vector_env_step_for_step(mode):
+    """The default (Gymnasium's next-step mode) and same-step mode against SyncVectorEnv of
+    the same task in the same mode: every step's observations, rewards, flags and infos, the
+    steps after an episode's end included, and the metadata."""
+    n, master = 4, 2
+    actions = random_actions("cartpole", 300, seed=1, batch=n)
+    ours = ebgail_rs.make_vec("cartpole", n, threads=2, autoreset_mode=mode)
     sync = SyncVectorEnv(
-        [lambda: ebgail_rs.make("cartpole")] * n, autoreset_mode=AutoresetMode.SAME_STEP
+        [lambda i=i: DerivedSeeds(ebgail_rs.make("cartpole"), master, i) for i in range(n)],
+        **({} if mode is None else {"autoreset_mode": mode}),
     )
-    sync.reset(seed=2)
-    o1, r1, te1, tr1, i1 = first_step_with_an_end(ours, actions)
-    o2, r2, te2, tr2, i2 = first_step_with_an_end(sync, actions)
-    assert info_structure(i1) == info_structure(i2)
-    assert (o1.dtype, o1.shape, r1.dtype, te1.dtype) == (o2.dtype, o2.shape, r2.dtype, te2.dtype)
-    # The copy that ended is already in its next episode; its last observation is in the info.
-    i = int(np.flatnonzero(te1 | tr1)[0])
-    assert i1["_final_obs"][i] and i1["final_obs"][i].shape == (4,)
-    assert not np.array_equal(i1["final_obs"][i], o1[i])
-    assert all(i1["final_obs"][j] is None for j in np.flatnonzero(~(te1 | tr1)))
+    assert_same(ours.metadata, sync.metadata, "metadata")
+    assert_same(ours.reset(seed=master), sync.reset(), "reset")
+    ends = 0
+    for t, a in enumerate(actions):
+        step = ours.step(a)
+        assert_same(step, sync.step(a), f"step {t}")
+        ends += int((step[2] | step[3]).sum())
+    assert ends >= 2 * n, "too few episode ends to test the autoreset"
 
 
 def test_results_do_not_depend_on_the_thread_count():
@@ -116,7 +137,9 @@ def per_copy_trace(envs, n, steps, next_step):
 
 def test_next_step_autoreset_has_the_same_transitions_with_the_reset_a_step_later():
     n = 4
-    same = ebgail_rs.make_vec("cartpole-swingup", n, threads=2)
+    same = ebgail_rs.make_vec(
+        "cartpole-swingup", n, threads=2, autoreset_mode=AutoresetMode.SAME_STEP
+    )
     next_ = ebgail_rs.make_vec(
         "cartpole-swingup", n, threads=2, autoreset_mode=AutoresetMode.NEXT_STEP
     )
@@ -132,22 +155,12 @@ def test_next_step_autoreset_has_the_same_transitions_with_the_reset_a_step_late
             assert a.tobytes() == b.tobytes()
 
 
-def test_next_step_autoreset_reports_what_gymnasiums_sync_vector_env_reports():
-    n = 4
-    actions = random_actions("cartpole", 200, seed=1, batch=n)
-    ours = ebgail_rs.make_vec("cartpole", n, threads=1, autoreset_mode="NextStep")
-    ours.reset(seed=2)
-    sync = SyncVectorEnv(
-        [lambda: ebgail_rs.make("cartpole")] * n, autoreset_mode=AutoresetMode.NEXT_STEP
-    )
-    sync.reset(seed=2)
-    for envs in (ours, sync):
-        o, r, te, tr, infos = first_step_with_an_end(envs, actions)
-        assert infos == {}
-        ended = te | tr
-        o2, r2, te2, tr2, infos2 = envs.step(actions[0])
-        assert np.all(r2[ended] == 0.0) and not (te2[ended] | tr2[ended]).any()
-        assert not np.array_equal(o[ended], o2[ended])
+def test_stepping_before_reset_is_reset_needed():
+    envs = ebgail_rs.make_vec("hopper", 2)
+    with pytest.raises(gym.error.ResetNeeded, match="hopper.*reset"):
+        envs.step(np.zeros((2, 3), np.float32))
+    envs.reset(seed=0)
+    envs.step(np.zeros((2, 3), np.float32))
 
 
 def test_disabled_autoreset_and_unknown_modes_are_refused():

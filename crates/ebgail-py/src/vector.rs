@@ -82,9 +82,9 @@ fn build_parts(
 #[pymethods]
 impl VecTask {
     /// `num_envs` copies of `task` reset from `seed`, stepped on `threads` threads (default:
-    /// every core), with `autoreset` `"same-step"` or `"next-step"` (Gymnasium's modes).
+    /// every core), with `autoreset` `"next-step"` (Gymnasium's default) or `"same-step"`.
     #[new]
-    #[pyo3(signature = (task, num_envs, seed, threads=None, autoreset="same-step"))]
+    #[pyo3(signature = (task, num_envs, seed, threads=None, autoreset="next-step"))]
     fn new(
         task: &str,
         num_envs: usize,

@@ -74,8 +74,9 @@ def make_vec(
     task: str, num_envs: int, threads: int | None = None, autoreset_mode: Any = None
 ) -> RustVectorEnv:
     """``num_envs`` copies of the task as one ``gymnasium.vector.VectorEnv`` stepped on
-    ``threads`` Rust threads (default: every core), with Gymnasium's same-step autoreset unless
-    ``autoreset_mode`` says otherwise (see ``RustVectorEnv``); what
+    ``threads`` Rust threads (default: every core), with Gymnasium's default next-step
+    autoreset unless ``autoreset_mode`` says otherwise (``AutoresetMode.SAME_STEP``, what the
+    Rust learners use; see ``RustVectorEnv``); what
     ``gymnasium.make_vec(gym_id(task), num_envs, vectorization_mode="vector_entry_point")``
     returns."""
     envs = RustVectorEnv(task, num_envs, threads=threads, autoreset_mode=autoreset_mode)

@@ -26,15 +26,15 @@ class RustVectorEnv(VectorEnv):
     Gymnasium's two automatic modes, reported exactly as Gymnasium's ``SyncVectorEnv`` with
     that mode reports them:
 
-    - ``AutoresetMode.SAME_STEP`` (the default, and what the Rust learners use): a copy whose
-      episode ends is reset within the same ``step``; the returned observation is the new
-      episode's first, and the last one of the episode that ended is in
-      ``infos["final_obs"][i]`` (masked by ``infos["_final_obs"]``) with its info in
-      ``infos["final_info"]``.
-    - ``AutoresetMode.NEXT_STEP`` (Gymnasium's default): the step that ends an episode returns
-      its last observation; the copy's next ``step`` ignores its action and only resets it,
-      returning the first observation with reward 0 and neither flag set. A blow-up is
-      ``infos["diverged"]`` (masked by ``infos["_diverged"]``) in the step it happens.
+    - ``AutoresetMode.NEXT_STEP`` (the default, as for Gymnasium's own vector envs): the step
+      that ends an episode returns its last observation; the copy's next ``step`` ignores its
+      action and only resets it, returning the first observation with reward 0 and neither
+      flag set. A blow-up is ``infos["diverged"]`` (masked by ``infos["_diverged"]``) in the
+      step it happens.
+    - ``AutoresetMode.SAME_STEP`` (what the Rust learners use): a copy whose episode ends is
+      reset within the same ``step``; the returned observation is the new episode's first, and
+      the last one of the episode that ended is in ``infos["final_obs"][i]`` (masked by
+      ``infos["_final_obs"]``) with its info in ``infos["final_info"]``.
 
     ``AutoresetMode.DISABLED`` (resets left to the caller) is refused.
 
@@ -45,7 +45,8 @@ class RustVectorEnv(VectorEnv):
 
     Seeding: ``reset(seed=s)`` starts copy ``i``'s ``k``-th episode with
     ``derive_seed(derive_seed(s, i), k)`` (``ebgail_rs.derive_seed``), so results never depend
-    on the thread count; ``reset()`` draws ``s`` from ``self.np_random``.
+    on the thread count; ``reset()`` draws ``s`` from ``self.np_random``. Stepping before the
+    first ``reset`` is Gymnasium's ``ResetNeeded``, as for ``SyncVectorEnv`` and the single env.
     """
 
     def __init__(
@@ -65,7 +66,7 @@ class RustVectorEnv(VectorEnv):
             raise ValueError(
                 f"task `{task}`: render_mode={render_mode!r}; the tasks have no renderer"
             )
-        mode = AutoresetMode.SAME_STEP if autoreset_mode is None else autoreset_mode
+        mode = AutoresetMode.NEXT_STEP if autoreset_mode is None else autoreset_mode
         try:
             mode = AutoresetMode(mode)
         except ValueError:
@@ -81,10 +82,11 @@ class RustVectorEnv(VectorEnv):
         self._next_step = mode == AutoresetMode.NEXT_STEP
         single = _core.Task(task)
         self.task = single.name
-        # Reset properly by the first `reset`; until then the copies are at seed 0.
+        # Seeded properly by the first `reset`, before which `step` is refused.
         self._vec = _core.VecTask(
             self.task, num_envs, 0, threads, "next-step" if self._next_step else "same-step"
         )
+        self._reset_needed = True
         self._threads = self._vec.threads
         self.num_envs = num_envs
         self.single_observation_space = gym.spaces.Box(
@@ -126,7 +128,9 @@ class RustVectorEnv(VectorEnv):
         super().reset(seed=None if seed is None else int(seed))
         if seed is None:
             seed = int(self.np_random.integers(0, 2**64, dtype=np.uint64))
-        return self._open().reset(int(seed)), {}
+        obs = self._open().reset(int(seed))
+        self._reset_needed = False
+        return obs, {}
 
     def _open(self):
         if self._vec is None:
@@ -134,8 +138,13 @@ class RustVectorEnv(VectorEnv):
         return self._vec
 
     def step(self, actions):
+        vec = self._open()
+        if self._reset_needed:
+            raise gym.error.ResetNeeded(
+                f"task `{self.task}`: call reset before step (the copies have no episode yet)"
+            )
         actions = np.asarray(actions, dtype=np.float32)
-        obs, rewards, terminated, truncated, final_obs, diverged = self._open().step(actions)
+        obs, rewards, terminated, truncated, final_obs, diverged = vec.step(actions)
         infos: dict[str, Any] = {}
         done = terminated | truncated
         if self._next_step:
