@@ -53,6 +53,14 @@ def test_missing_experts_are_an_error_naming_the_folder(tmp_path):
         ebgail_rs.demonstrations("cartpol")
 
 
+@pytest.mark.parametrize("trajectories", [0, -1, 2.5, "3"])
+def test_bad_counts_are_value_errors_naming_the_argument_and_the_task(trajectories):
+    with pytest.raises(ValueError, match=f"task `cartpole`: trajectories={trajectories!r}"):
+        ebgail_rs.demonstrations("cartpole", trajectories=trajectories)
+    with pytest.raises(ValueError, match="task `cartpole`: trajectories=0"):
+        _core.demonstrations("cartpole", 0)  # the Rust half says so too
+
+
 def test_imitation_trajectories():
     pytest.importorskip("imitation")
     trajectories = ebgail_rs.demonstrations("cartpole", trajectories=2).to_imitation()

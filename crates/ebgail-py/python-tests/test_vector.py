@@ -228,3 +228,25 @@ def test_bad_actions_move_no_copy():
     assert np.array_equal(step[0], ref.step(np.zeros((2, 3), np.float32))[0])
     with pytest.raises(ValueError, match="num_envs"):
         ebgail_rs.make_vec("hopper", 0)
+    # A flat action (one copy's) for the whole batch.
+    with pytest.raises(ValueError, match=r"hopper.*actions have shape \(3,\).*\(2, 3\)"):
+        envs.step(np.zeros(3, np.float32))
+    with pytest.raises(ValueError, match="hopper.*actions must be"):
+        envs.step([["a", "b", "c"]] * 2)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        (dict(num_envs=-1), "num_envs=-1"),
+        (dict(num_envs=2.5), "num_envs=2.5"),
+        (dict(num_envs="4"), "num_envs='4'"),
+        (dict(num_envs=2, threads=-2), "threads=-2"),
+        (dict(num_envs=2, threads=1.5), "threads=1.5"),
+        (dict(num_envs=2, threads=0), "threads=0"),
+        (dict(num_envs=2, threads=5000), "threads=5000"),
+    ],
+)
+def test_bad_counts_are_value_errors_naming_the_argument_and_the_task(kwargs, message):
+    with pytest.raises(ValueError, match=f"task `hopper`: {message}"):
+        ebgail_rs.make_vec("hopper", **kwargs)

@@ -16,7 +16,7 @@ use envs::{Env, EnvSpec};
 use imitation::Demonstrations;
 use numpy::IntoPyArray;
 use numpy::ndarray::{Array1, Array2};
-use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError};
+use pyo3::exceptions::{PyFileNotFoundError, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -120,6 +120,12 @@ pub fn demonstrations<'py>(
     experts_dir: Option<PathBuf>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let spec = make(task)?.spec().clone();
+    if trajectories == Some(0) {
+        return Err(PyValueError::new_err(format!(
+            "task `{}`: trajectories=0: at least 1 episode",
+            spec.name
+        )));
+    }
     let dir = experts_dir.unwrap_or_else(experts::default_experts_dir);
     if !imitation::Expert::is_present(&dir.join(spec.name)) {
         return Err(PyFileNotFoundError::new_err(format!(

@@ -92,14 +92,22 @@ impl VecTask {
         threads: Option<usize>,
         autoreset: &str,
     ) -> PyResult<Self> {
+        let spec = make(task)?.spec().clone();
+        let name = spec.name;
         if num_envs == 0 {
-            return Err(PyValueError::new_err("num_envs must be at least 1"));
+            return Err(PyValueError::new_err(format!(
+                "task `{name}`: num_envs=0: at least 1 copy"
+            )));
         }
         let threads = match threads {
-            Some(0) => return Err(PyValueError::new_err("threads must be at least 1")),
+            Some(0) => {
+                return Err(PyValueError::new_err(format!(
+                    "task `{name}`: threads=0: at least 1"
+                )));
+            }
             Some(n) if n > 1024 => {
                 return Err(PyValueError::new_err(format!(
-                    "threads={n}: at most 1024 (one per copy is the most that helps)"
+                    "task `{name}`: threads={n}: at most 1024 (one per copy is the most that helps)"
                 )));
             }
             Some(n) => n,
@@ -110,11 +118,10 @@ impl VecTask {
             "next-step" => Autoreset::NextStep,
             other => {
                 return Err(PyValueError::new_err(format!(
-                    "autoreset={other:?}: \"same-step\" or \"next-step\""
+                    "task `{name}`: autoreset={other:?}: \"same-step\" or \"next-step\""
                 )));
             }
         };
-        let spec = make(task)?.spec().clone();
         let ranges = split(num_envs, threads);
         let parts = build_parts(spec.name, &ranges, seed, autoreset);
         let team = Team::new(parts)

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _core
+from ._checks import whole
 
 
 @dataclass(frozen=True)
@@ -86,8 +87,10 @@ def demonstrations(
     ``experts_dir`` is the folder of one folder per task (default: the ``experts/`` of the
     repository this package was built from).
     """
-    arrays = _core.demonstrations(
-        task, trajectories, None if experts_dir is None else os.fspath(experts_dir)
-    )
     name = _core.Task(task).name
+    if trajectories is not None:
+        trajectories = whole(trajectories, "trajectories", name)
+    arrays = _core.demonstrations(
+        name, trajectories, None if experts_dir is None else os.fspath(experts_dir)
+    )
     return Demonstrations(task=name, **arrays)

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 
 from . import _core
+from ._checks import whole
 
 try:  # Gymnasium 1.1+
     from gymnasium.vector import AutoresetMode, VectorEnv
@@ -82,6 +83,9 @@ class RustVectorEnv(VectorEnv):
         self._next_step = mode == AutoresetMode.NEXT_STEP
         single = _core.Task(task)
         self.task = single.name
+        num_envs = whole(num_envs, "num_envs", self.task)
+        if threads is not None:
+            threads = whole(threads, "threads", self.task)
         # Seeded properly by the first `reset`, before which `step` is refused.
         self._vec = _core.VecTask(
             self.task, num_envs, 0, threads, "next-step" if self._next_step else "same-step"
@@ -143,7 +147,7 @@ class RustVectorEnv(VectorEnv):
             raise gym.error.ResetNeeded(
                 f"task `{self.task}`: call reset before step (the copies have no episode yet)"
             )
-        actions = np.asarray(actions, dtype=np.float32)
+        actions = self._batch(actions)
         obs, rewards, terminated, truncated, final_obs, diverged = vec.step(actions)
         infos: dict[str, Any] = {}
         done = terminated | truncated
@@ -165,6 +169,22 @@ class RustVectorEnv(VectorEnv):
                 "_final_info": done,
             }
         return obs, rewards, terminated, truncated, infos
+
+    def _batch(self, actions) -> np.ndarray:
+        """``actions`` as the ``(num_envs, act_dim)`` float32 array the copies take."""
+        expected = (self.num_envs, self.single_action_space.shape[0])
+        try:
+            batch = np.asarray(actions, dtype=np.float32)
+        except (TypeError, ValueError) as e:
+            raise ValueError(
+                f"task `{self.task}`: actions must be a {expected} array of floats ({e})"
+            ) from None
+        if batch.shape != expected:
+            raise ValueError(
+                f"task `{self.task}`: actions have shape {batch.shape}, the vector env takes "
+                f"{expected} (one row per copy)"
+            )
+        return batch
 
     def close_extras(self, **kwargs: Any) -> None:
         self._vec = None
