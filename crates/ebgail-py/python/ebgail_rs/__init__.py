@@ -7,7 +7,11 @@ runner on Rust threads, the experts' demonstrations, and the EB-GAIL comparison.
 >>> envs = ebgail_rs.make_vec("hopper", 16)     # a gymnasium.vector.VectorEnv
 
 Every task is registered with Gymnasium as ``ebgail_rs/NAME-vN`` (``ebgail_rs.ids()``); the
-version changes whenever the task's dynamics do.
+version changes whenever the task's dynamics do. ``ebgail_rs/CartPole-v1``,
+``ebgail_rs/MountainCar-v1`` and ``ebgail_rs/Acrobot-v1`` share their names with Gymnasium's
+classic-control tasks but are the paper's continuous-action tasks, with other rewards on other
+scales (cart-pole's expert returns 5,000 over 500 steps): Gymnasium's returns and
+hyperparameters do not carry over.
 """
 
 from __future__ import annotations
