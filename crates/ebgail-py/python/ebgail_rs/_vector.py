@@ -72,13 +72,13 @@ class RustVectorEnv(VectorEnv):
             mode = AutoresetMode(mode)
         except ValueError:
             raise ValueError(
-                f"autoreset_mode={autoreset_mode!r}: one of AutoresetMode.SAME_STEP, "
-                "AutoresetMode.NEXT_STEP"
+                f"task `{task}`: autoreset_mode={autoreset_mode!r}: AutoresetMode.NEXT_STEP "
+                "(the default) or AutoresetMode.SAME_STEP"
             ) from None
         if mode == AutoresetMode.DISABLED:
             raise ValueError(
                 f"task `{task}`: AutoresetMode.DISABLED is not supported (it needs resets of "
-                "single copies); use SAME_STEP or NEXT_STEP"
+                "single copies); use NEXT_STEP or SAME_STEP"
             )
         self._next_step = mode == AutoresetMode.NEXT_STEP
         single = _core.Task(task)
