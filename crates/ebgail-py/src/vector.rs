@@ -82,9 +82,9 @@ fn build_parts(
 #[pymethods]
 impl VecTask {
     /// `num_envs` copies of `task` reset from `seed`, stepped on `threads` threads (default:
-    /// every core), with `autoreset` `"same-step"` or `"next-step"` (Gymnasium's modes).
+    /// every core), with `autoreset` `"next-step"` (Gymnasium's default) or `"same-step"`.
     #[new]
-    #[pyo3(signature = (task, num_envs, seed, threads=None, autoreset="same-step"))]
+    #[pyo3(signature = (task, num_envs, seed, threads=None, autoreset="next-step"))]
     fn new(
         task: &str,
         num_envs: usize,
@@ -92,14 +92,22 @@ impl VecTask {
         threads: Option<usize>,
         autoreset: &str,
     ) -> PyResult<Self> {
+        let spec = make(task)?.spec().clone();
+        let name = spec.name;
         if num_envs == 0 {
-            return Err(PyValueError::new_err("num_envs must be at least 1"));
+            return Err(PyValueError::new_err(format!(
+                "task `{name}`: num_envs=0: at least 1 copy"
+            )));
         }
         let threads = match threads {
-            Some(0) => return Err(PyValueError::new_err("threads must be at least 1")),
+            Some(0) => {
+                return Err(PyValueError::new_err(format!(
+                    "task `{name}`: threads=0: at least 1"
+                )));
+            }
             Some(n) if n > 1024 => {
                 return Err(PyValueError::new_err(format!(
-                    "threads={n}: at most 1024 (one per copy is the most that helps)"
+                    "task `{name}`: threads={n}: at most 1024 (one per copy is the most that helps)"
                 )));
             }
             Some(n) => n,
@@ -110,11 +118,10 @@ impl VecTask {
             "next-step" => Autoreset::NextStep,
             other => {
                 return Err(PyValueError::new_err(format!(
-                    "autoreset={other:?}: \"same-step\" or \"next-step\""
+                    "task `{name}`: autoreset={other:?}: \"same-step\" or \"next-step\""
                 )));
             }
         };
-        let spec = make(task)?.spec().clone();
         let ranges = split(num_envs, threads);
         let parts = build_parts(spec.name, &ranges, seed, autoreset);
         let team = Team::new(parts)

@@ -7,7 +7,11 @@ runner on Rust threads, the experts' demonstrations, and the EB-GAIL comparison.
 >>> envs = ebgail_rs.make_vec("hopper", 16)     # a gymnasium.vector.VectorEnv
 
 Every task is registered with Gymnasium as ``ebgail_rs/NAME-vN`` (``ebgail_rs.ids()``); the
-version changes whenever the task's dynamics do.
+version changes whenever the task's dynamics do. ``ebgail_rs/CartPole-v1``,
+``ebgail_rs/MountainCar-v1`` and ``ebgail_rs/Acrobot-v1`` share their names with Gymnasium's
+classic-control tasks but are the paper's continuous-action tasks, with other rewards on other
+scales (cart-pole's expert returns 5,000 over 500 steps): Gymnasium's returns and
+hyperparameters do not carry over.
 """
 
 from __future__ import annotations
@@ -74,8 +78,9 @@ def make_vec(
     task: str, num_envs: int, threads: int | None = None, autoreset_mode: Any = None
 ) -> RustVectorEnv:
     """``num_envs`` copies of the task as one ``gymnasium.vector.VectorEnv`` stepped on
-    ``threads`` Rust threads (default: every core), with Gymnasium's same-step autoreset unless
-    ``autoreset_mode`` says otherwise (see ``RustVectorEnv``); what
+    ``threads`` Rust threads (default: every core), with Gymnasium's default next-step
+    autoreset unless ``autoreset_mode`` says otherwise (``AutoresetMode.SAME_STEP``, what the
+    Rust learners use; see ``RustVectorEnv``); what
     ``gymnasium.make_vec(gym_id(task), num_envs, vectorization_mode="vector_entry_point")``
     returns."""
     envs = RustVectorEnv(task, num_envs, threads=threads, autoreset_mode=autoreset_mode)
