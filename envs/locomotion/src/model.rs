@@ -834,17 +834,103 @@ fn insert_hinges(
     hinge_descs
 }
 
-/// The inserted hinges with their multibody links (their DoFs are set once the multibody's
-/// layout is final, in [`Robot::set_dofs`]).
-fn built_hinges(world: &PhysicsWorld, hinge_descs: &[InsertedHinge]) -> Vec<BuiltHinge> {
+/// Each description body's rapier body: its own, or for a welded body its owner's.
+fn body_handles(frames: &Frames, handles: &[Option<RigidBodyHandle>]) -> Vec<RigidBodyHandle> {
+    frames
+        .owner
+        .iter()
+        .map(|&o| handles[o].expect("owner has a body"))
+        .collect()
+}
+
+impl RootKind {
+    /// The kind of `desc`'s root joint (that the root has one is checked by
+    /// [`body_positions`]).
+    fn of(desc: &RobotDesc) -> RootKind {
+        match &desc.bodies[0].attach {
+            Attach::PlanarXz => RootKind::PlanarXz,
+            Attach::PlanarXy => RootKind::PlanarXy,
+            _ => RootKind::Free,
+        }
+    }
+
+    /// Its entries of `qpos`: a position and a unit quaternion for a free root, three
+    /// coordinates for a planar one.
+    fn pos_len(self) -> usize {
+        match self {
+            RootKind::Free => 7,
+            _ => 3,
+        }
+    }
+
+    /// Its entries of `qvel`, which are its DoFs in the multibody.
+    fn vel_len(self) -> usize {
+        match self {
+            RootKind::Free => 6,
+            _ => 3,
+        }
+    }
+}
+
+/// Folds each rigid body's colliders and explicit inertials into its mass properties now:
+/// rapier would otherwise do it at the first step only, after the initial snapshot has been
+/// taken and after the tasks' checks of the total mass.
+fn compute_mass_properties(world: &mut PhysicsWorld, rigid_bodies: &[RigidBodyHandle]) {
+    for &h in rigid_bodies {
+        world.bodies[h].recompute_mass_properties_from_colliders(&world.colliders);
+    }
+}
+
+/// The multibody the joints made and the root's link in it. `first_handle` is the first joint
+/// inserted (the planar root's, or a free root's first hinge), so every robot has one, and the
+/// root is linked in by it either way.
+fn root_multibody(
+    world: &PhysicsWorld,
+    first_handle: Option<MultibodyJointHandle>,
+    root_body: RigidBodyHandle,
+) -> (MultibodyIndex, usize) {
+    let first_handle = first_handle.expect("a robot has at least one joint");
+    let joints = &world.multibody_joints;
+    let mb_index = joints
+        .get(first_handle)
+        .and(joints.rigid_body_link(root_body))
+        .map(|l| l.multibody)
+        .expect("the root is in the multibody");
+    let root_link = joints.rigid_body_link(root_body).unwrap().id;
+    (mb_index, root_link)
+}
+
+/// Makes the multibody's DoF layout final: rapier turns a dynamic root link into a 6-DoF free
+/// joint (and resizes the per-DoF arrays) only in forward kinematics, so a DoF's index is
+/// known only after this. Self-contacts go off first: only robot-vs-floor contacts count.
+fn resolve_dof_layout(world: &mut PhysicsWorld, mb_index: MultibodyIndex) {
+    let PhysicsWorld {
+        bodies,
+        multibody_joints,
+        ..
+    } = world;
+    let mb = multibody_joints.get_multibody_mut(mb_index).unwrap();
+    mb.set_self_contacts_enabled(false);
+    mb.forward_kinematics(bodies, true);
+}
+
+/// The inserted hinges with their multibody links and DoFs (once the layout is final, see
+/// [`resolve_dof_layout`]).
+fn built_hinges(
+    world: &PhysicsWorld,
+    mb_index: MultibodyIndex,
+    hinge_descs: &[InsertedHinge],
+) -> Vec<BuiltHinge> {
+    let joints = &world.multibody_joints;
+    let mb = joints.get_multibody(mb_index).unwrap();
     hinge_descs
         .iter()
         .map(|&(h, child, parent, axis)| {
-            let link = world.multibody_joints.rigid_body_link(child).unwrap().id;
+            let link = joints.rigid_body_link(child).unwrap().id;
             BuiltHinge {
                 name: h.name,
                 link,
-                dof: 0,
+                dof: mb.link(link).unwrap().assembly_id(),
                 child,
                 parent,
                 local_axis: axis,
@@ -854,6 +940,53 @@ fn built_hinges(world: &PhysicsWorld, hinge_descs: &[InsertedHinge]) -> Vec<Buil
             }
         })
         .collect()
+}
+
+/// Every DoF's damping, armature and spring: none on a free root, `root_armature` (`Some` for
+/// a planar root) on each of a planar root's three, and each hinge's own from the XML.
+/// Damping is rapier's implicit per-DoF damping; armature is added to the joint-space mass
+/// matrix's diagonal, MuJoCo's definition.
+fn set_joint_dynamics(
+    world: &mut PhysicsWorld,
+    mb_index: MultibodyIndex,
+    root_link: usize,
+    root_armature: Option<f32>,
+    hinge_descs: &[InsertedHinge],
+    hinges: &[BuiltHinge],
+) {
+    let mb = world.multibody_joints.get_multibody_mut(mb_index).unwrap();
+    mb.damping_mut().fill(0.0);
+    mb.armature_mut().fill(0.0);
+    if let Some(armature) = root_armature {
+        let a = mb.link(root_link).unwrap().assembly_id();
+        for i in 0..3 {
+            mb.armature_mut()[a + i] = armature;
+        }
+    }
+    for ((h, ..), built) in hinge_descs.iter().zip(hinges) {
+        mb.damping_mut()[built.dof] = h.damping;
+        mb.armature_mut()[built.dof] = h.armature;
+        if h.stiffness != 0.0 {
+            // The revolute joint's free axis is its local X (angular index 3).
+            mb.link_mut(built.link)
+                .unwrap()
+                .joint
+                .set_spring(3, h.stiffness, 0.0);
+        }
+    }
+}
+
+/// Checks that the multibody has the root's DoFs and one per hinge, and moves the rigid bodies
+/// to the multibody's pose (with their world-frame mass properties).
+fn place_rigid_bodies(world: &mut PhysicsWorld, mb_index: MultibodyIndex, expected_dofs: usize) {
+    let PhysicsWorld {
+        bodies,
+        multibody_joints,
+        ..
+    } = world;
+    let mb = multibody_joints.get_multibody(mb_index).unwrap();
+    assert_eq!(mb.ndofs(), expected_dofs, "multibody DoF count");
+    mb.update_rigid_bodies(bodies, true);
 }
 
 /// For each of `desc`'s actuators, the index of its joint in `hinges` and its gear.
@@ -870,26 +1003,38 @@ fn actuator_map(desc: &RobotDesc, hinges: &[BuiltHinge]) -> Vec<(usize, f32)> {
         .collect()
 }
 
+impl Snapshot {
+    /// A copy of every set of `world`.
+    fn of(world: &PhysicsWorld) -> Snapshot {
+        Snapshot {
+            bodies: world.bodies.clone(),
+            colliders: world.colliders.clone(),
+            impulse_joints: world.impulse_joints.clone(),
+            multibody_joints: world.multibody_joints.clone(),
+            islands: world.islands.clone(),
+            broad_phase: world.broad_phase.clone(),
+            narrow_phase: world.narrow_phase.clone(),
+        }
+    }
+}
+
 impl Robot {
     /// Builds the robot at its initial pose (every generalised coordinate zero, the root at the
     /// root body's `pos`).
     pub(crate) fn build(desc: &RobotDesc, integration: Integration) -> Robot {
+        // The world, then one rigid body per jointed body at its initial pose, with its geoms
+        // (and those of the bodies welded into it) as colliders.
         let mut world = new_world(desc, integration);
         let density = geom_density(desc);
         let frames = Frames::of(desc, density);
         let (handles, mut rigid_bodies) = insert_rigid_bodies(&mut world, desc, &frames);
         let robot_colliders = insert_colliders(&mut world, desc, &frames, &handles, density);
-        let body_handles: Vec<RigidBodyHandle> = (0..desc.bodies.len())
-            .map(|i| handles[frames.owner[i]].unwrap())
-            .collect();
+        let body_handles = body_handles(&frames, &handles);
 
-        // Joints.
+        // The joints, which link every rigid body into one multibody: the root's (none for a
+        // free root), then the hinges in tree order.
         let root_body = body_handles[0];
-        let root_kind = match &desc.bodies[0].attach {
-            Attach::PlanarXz => RootKind::PlanarXz,
-            Attach::PlanarXy => RootKind::PlanarXy,
-            _ => RootKind::Free,
-        };
+        let root_kind = RootKind::of(desc);
         let mut first_handle =
             insert_root_joint(&mut world, root_kind, frames.world_pos[0], root_body);
         let hinge_descs = insert_hinges(
@@ -900,29 +1045,28 @@ impl Robot {
             &mut rigid_bodies,
             &mut first_handle,
         );
+        compute_mass_properties(&mut world, &rigid_bodies);
+        let (mb_index, root_link) = root_multibody(&world, first_handle, root_body);
 
-        // Mass properties now (rapier would otherwise fold the explicit ones in at the first
-        // step only, after the snapshot and the mass check).
-        for &h in &rigid_bodies {
-            world.bodies[h].recompute_mass_properties_from_colliders(&world.colliders);
-        }
+        // The DoFs: their layout, then their dynamics; the rigid bodies follow the multibody.
+        resolve_dof_layout(&mut world, mb_index);
+        let hinges = built_hinges(&world, mb_index, &hinge_descs);
+        let root_armature = (root_kind != RootKind::Free).then_some(desc.root_armature);
+        set_joint_dynamics(
+            &mut world,
+            mb_index,
+            root_link,
+            root_armature,
+            &hinge_descs,
+            &hinges,
+        );
+        let ndofs = root_kind.vel_len() + hinges.len();
+        place_rigid_bodies(&mut world, mb_index, ndofs);
 
-        let first_handle = first_handle.expect("a robot has at least one joint");
-        let mb_index = world
-            .multibody_joints
-            .get(first_handle)
-            .and(world.multibody_joints.rigid_body_link(root_body))
-            .map(|l| l.multibody)
-            .expect("the root is in the multibody");
-        let root_link = world
-            .multibody_joints
-            .rigid_body_link(root_body)
-            .unwrap()
-            .id;
-
-        let hinges = built_hinges(&world, &hinge_descs);
-
-        let mut robot = Robot {
+        // What the accessors need, and the initial state that every reset restores.
+        let actuators = actuator_map(desc, &hinges);
+        let initial = Snapshot::of(&world);
+        Robot {
             world,
             root_kind,
             rigid_bodies,
@@ -931,82 +1075,14 @@ impl Robot {
             root_link,
             mb_index,
             hinges,
-            actuators: Vec::new(),
+            actuators,
             steps: integration.steps,
-            initial: Snapshot {
-                bodies: RigidBodySet::new(),
-                colliders: ColliderSet::new(),
-                impulse_joints: ImpulseJointSet::new(),
-                multibody_joints: MultibodyJointSet::new(),
-                islands: IslandManager::new(),
-                broad_phase: BroadPhaseBvh::new(),
-                narrow_phase: NarrowPhase::new(),
-            },
+            initial,
             root_initial: frames.world_pos[0],
             root_offset: frames.root_offset,
             root_z_ref: desc.root_z_ref,
-            scratch_disp: Vec::new(),
+            scratch_disp: vec![0.0; ndofs],
             scratch_vels: Vec::new(),
-        };
-        robot.set_dofs(desc, &hinge_descs);
-        robot.scratch_disp = vec![0.0; robot.ndofs()];
-
-        robot.actuators = actuator_map(desc, &robot.hinges);
-        robot.initial = robot.snapshot();
-        robot
-    }
-
-    /// Resolves the root type (a dynamic root becomes a 6-DoF free joint) so the DoF layout is
-    /// final, then sets damping, armature and springs per DoF, and each hinge's DoF.
-    fn set_dofs(&mut self, desc: &RobotDesc, hinge_descs: &[InsertedHinge]) {
-        let root_kind = self.root_kind;
-        let PhysicsWorld {
-            bodies,
-            multibody_joints,
-            ..
-        } = &mut self.world;
-        let mb = multibody_joints.get_multibody_mut(self.mb_index).unwrap();
-        mb.set_self_contacts_enabled(false);
-        mb.forward_kinematics(bodies, true);
-        mb.damping_mut().fill(0.0);
-        mb.armature_mut().fill(0.0);
-        if root_kind != RootKind::Free {
-            let a = mb.link(self.root_link).unwrap().assembly_id();
-            for i in 0..3 {
-                mb.armature_mut()[a + i] = desc.root_armature;
-            }
-        }
-        for (k, (h, ..)) in hinge_descs.iter().enumerate() {
-            let link = self.hinges[k].link;
-            let dof = mb.link(link).unwrap().assembly_id();
-            self.hinges[k].dof = dof;
-            mb.damping_mut()[dof] = h.damping;
-            mb.armature_mut()[dof] = h.armature;
-            if h.stiffness != 0.0 {
-                // The revolute joint's free axis is its local X (angular index 3).
-                mb.link_mut(link)
-                    .unwrap()
-                    .joint
-                    .set_spring(3, h.stiffness, 0.0);
-            }
-        }
-        let expected = match root_kind {
-            RootKind::Free => 6,
-            _ => 3,
-        } + self.hinges.len();
-        assert_eq!(mb.ndofs(), expected, "multibody DoF count");
-        mb.update_rigid_bodies(bodies, true);
-    }
-
-    fn snapshot(&self) -> Snapshot {
-        Snapshot {
-            bodies: self.world.bodies.clone(),
-            colliders: self.world.colliders.clone(),
-            impulse_joints: self.world.impulse_joints.clone(),
-            multibody_joints: self.world.multibody_joints.clone(),
-            islands: self.world.islands.clone(),
-            broad_phase: self.world.broad_phase.clone(),
-            narrow_phase: self.world.narrow_phase.clone(),
         }
     }
 
@@ -1030,17 +1106,11 @@ impl Robot {
     }
 
     fn root_pos_len(&self) -> usize {
-        match self.root_kind {
-            RootKind::Free => 7,
-            _ => 3,
-        }
+        self.root_kind.pos_len()
     }
 
     fn root_vel_len(&self) -> usize {
-        match self.root_kind {
-            RootKind::Free => 6,
-            _ => 3,
-        }
+        self.root_kind.vel_len()
     }
 
     fn multibody(&self) -> &Multibody {
