@@ -1190,6 +1190,23 @@ impl Robot {
     /// root's quaternion is normalised, its velocities are taken in the same frames as
     /// [`Robot::qvel`] reports them).
     pub(crate) fn reset_to(&mut self, qpos: &[f32], qvel: &[f32]) {
+        self.restore_initial();
+        let root_dof = self.multibody().link(self.root_link).unwrap().assembly_id();
+        let rot = self.root_rotation(qpos);
+        let mut disp = std::mem::take(&mut self.scratch_disp);
+        self.displacements(qpos, rot, root_dof, &mut disp);
+        self.world
+            .multibody_joints
+            .get_multibody_mut(self.mb_index)
+            .unwrap()
+            .apply_displacements(&disp);
+        self.scratch_disp = disp;
+        self.set_generalised_velocities(qvel, rot, root_dof);
+        self.place_bodies_at_state();
+    }
+
+    /// Every rapier set as it was when the robot was built (at its initial pose, at rest).
+    fn restore_initial(&mut self) {
         let s = self.initial.clone();
         self.world.bodies = s.bodies;
         self.world.colliders = s.colliders;
@@ -1198,72 +1215,91 @@ impl Robot {
         self.world.islands = s.islands;
         self.world.broad_phase = s.broad_phase;
         self.world.narrow_phase = s.narrow_phase;
+    }
 
-        let mut disp = std::mem::take(&mut self.scratch_disp);
+    /// A free root's orientation in `qpos` (normalised; MuJoCo's order is w x y z), the
+    /// identity for a planar root. Both the root's displacement and its velocity's frames
+    /// depend on it.
+    fn root_rotation(&self, qpos: &[f32]) -> Rotation {
+        match self.root_kind {
+            RootKind::PlanarXz | RootKind::PlanarXy => Rotation::IDENTITY,
+            RootKind::Free => Rotation::from_xyzw(qpos[4], qpos[5], qpos[6], qpos[3]).normalize(),
+        }
+    }
+
+    /// The multibody's displacements from the initial pose to `qpos`, per DoF (the root's
+    /// from `root_dof` on). A planar root's coordinates are its joint's, less the z slide's
+    /// `ref`; a free root's are the rigid-body frame's (at its centre of mass) translation and
+    /// rotation as a scaled axis.
+    fn displacements(&self, qpos: &[f32], rot: Rotation, root_dof: usize, disp: &mut [f32]) {
         disp.fill(0.0);
+        match self.root_kind {
+            RootKind::PlanarXz | RootKind::PlanarXy => {
+                disp[root_dof..root_dof + 3].copy_from_slice(&qpos[..3]);
+                if self.root_kind == RootKind::PlanarXz {
+                    disp[root_dof + 1] -= self.root_z_ref;
+                }
+            }
+            RootKind::Free => {
+                let t = Vec3::new(qpos[0], qpos[1], qpos[2]) + rot * self.root_offset
+                    - (self.root_initial + self.root_offset);
+                let sa = rot.to_scaled_axis();
+                disp[root_dof..root_dof + 6].copy_from_slice(&[t.x, t.y, t.z, sa.x, sa.y, sa.z]);
+            }
+        }
         let r = self.root_pos_len();
-        let rv = self.root_vel_len();
-        let root_kind = self.root_kind;
-        let root_initial = self.root_initial;
-        let root_offset = self.root_offset;
+        for (k, h) in self.hinges.iter().enumerate() {
+            disp[h.dof] = qpos[r + k];
+        }
+    }
+
+    /// Sets the multibody's generalised velocities from `qvel` (MuJoCo's layout, the root's
+    /// DoFs from `root_dof` on, `rot` the free root's orientation).
+    fn set_generalised_velocities(&mut self, qvel: &[f32], rot: Rotation, root_dof: usize) {
+        let mb = self
+            .world
+            .multibody_joints
+            .get_multibody_mut(self.mb_index)
+            .unwrap();
+        let mut v = mb.generalized_velocity_mut();
+        match self.root_kind {
+            RootKind::PlanarXz | RootKind::PlanarXy => {
+                for i in 0..3 {
+                    v[root_dof + i] = qvel[i];
+                }
+            }
+            RootKind::Free => {
+                // qvel's angular part is in the body frame; the free joint's is world.
+                let root_ang_world = rot * Vec3::new(qvel[3], qvel[4], qvel[5]);
+                // The free joint's linear DoFs are the centre of mass's velocity.
+                let com_vel = Vec3::new(qvel[0], qvel[1], qvel[2])
+                    + root_ang_world.cross(rot * self.root_offset);
+                v[root_dof] = com_vel.x;
+                v[root_dof + 1] = com_vel.y;
+                v[root_dof + 2] = com_vel.z;
+                v[root_dof + 3] = root_ang_world.x;
+                v[root_dof + 4] = root_ang_world.y;
+                v[root_dof + 5] = root_ang_world.z;
+            }
+        }
+        let rv = self.root_kind.vel_len();
+        for (k, h) in self.hinges.iter().enumerate() {
+            v[h.dof] = qvel[rv + k];
+        }
+    }
+
+    /// Moves the rigid bodies to the multibody's generalised state: their poses by forward
+    /// kinematics, and their velocities through the body Jacobians, since the observations of a
+    /// free root read its rigid body's velocities.
+    fn place_bodies_at_state(&mut self) {
         let PhysicsWorld {
             bodies,
             multibody_joints,
             ..
         } = &mut self.world;
         let mb = multibody_joints.get_multibody_mut(self.mb_index).unwrap();
-        let root_dof = mb.link(self.root_link).unwrap().assembly_id();
-        let mut rot = Rotation::IDENTITY;
-        match root_kind {
-            RootKind::PlanarXz | RootKind::PlanarXy => {
-                disp[root_dof..root_dof + 3].copy_from_slice(&qpos[..3]);
-                if root_kind == RootKind::PlanarXz {
-                    disp[root_dof + 1] -= self.root_z_ref;
-                }
-            }
-            RootKind::Free => {
-                rot = Rotation::from_xyzw(qpos[4], qpos[5], qpos[6], qpos[3]).normalize();
-                let t = Vec3::new(qpos[0], qpos[1], qpos[2]) + rot * root_offset
-                    - (root_initial + root_offset);
-                let sa = rot.to_scaled_axis();
-                disp[root_dof..root_dof + 6].copy_from_slice(&[t.x, t.y, t.z, sa.x, sa.y, sa.z]);
-            }
-        }
-        for (k, h) in self.hinges.iter().enumerate() {
-            disp[h.dof] = qpos[r + k];
-        }
-        mb.apply_displacements(&disp);
-        // Velocities.
-        {
-            let mut v = mb.generalized_velocity_mut();
-            match root_kind {
-                RootKind::PlanarXz | RootKind::PlanarXy => {
-                    for i in 0..3 {
-                        v[root_dof + i] = qvel[i];
-                    }
-                }
-                RootKind::Free => {
-                    // qvel's angular part is in the body frame; the free joint's is world.
-                    let root_ang_world = rot * Vec3::new(qvel[3], qvel[4], qvel[5]);
-                    // The free joint's linear DoFs are the centre of mass's velocity.
-                    let com_vel = Vec3::new(qvel[0], qvel[1], qvel[2])
-                        + root_ang_world.cross(rot * root_offset);
-                    v[root_dof] = com_vel.x;
-                    v[root_dof + 1] = com_vel.y;
-                    v[root_dof + 2] = com_vel.z;
-                    v[root_dof + 3] = root_ang_world.x;
-                    v[root_dof + 4] = root_ang_world.y;
-                    v[root_dof + 5] = root_ang_world.z;
-                }
-            }
-            for (k, h) in self.hinges.iter().enumerate() {
-                v[h.dof] = qvel[rv + k];
-            }
-        }
         mb.forward_kinematics(bodies, false);
         mb.update_rigid_bodies(bodies, true);
-        // Rigid-body velocities consistent with the generalised ones (observations of a free
-        // root read them): propagate through the body Jacobians.
         let vel = mb.generalized_velocity().clone_owned();
         for link in mb.links() {
             let j = mb.body_jacobian(link.link_id());
@@ -1272,7 +1308,6 @@ impl Robot {
             rb.set_linvel(Vec3::new(tw[0], tw[1], tw[2]), true);
             rb.set_angvel(Vec3::new(tw[3], tw[4], tw[5]), true);
         }
-        self.scratch_disp = disp;
     }
 
     /// Advances one control period with actuator controls `ctrl` (already scaled to torques
