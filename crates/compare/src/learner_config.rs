@@ -172,6 +172,22 @@ pub fn warm_start_json(
     Ok(Some(serde_json::to_value(bc)?))
 }
 
+/// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
+/// adversarial learners start from BC's policy. A flag that does not parse (a run file may
+/// hold anything) changes no learner's runs.
+pub(crate) fn relevant_overrides(settings: &SweepSettings, learner: LearnerName) -> Vec<&str> {
+    let from_bc = settings.warm_start == WarmStart::Bc;
+    settings
+        .overrides
+        .iter()
+        .filter(|text| match overrides::parse(text) {
+            Ok(o) => o.learner == learner || (o.learner == LearnerName::Bc && from_bc),
+            Err(_) => false,
+        })
+        .map(String::as_str)
+        .collect()
+}
+
 /// Builds a learner from its config, its policy started as `warm_start` says (BC's policy with
 /// the `bc.` overrides applied).
 pub(crate) fn build(

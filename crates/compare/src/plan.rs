@@ -10,11 +10,13 @@ use anyhow::{Context, Result};
 use envs::{Env, EnvSpec, Fnv};
 use imitation::{Expert, write_atomically};
 
-use crate::learner_config::{self, LearnerConfig, TaskDefaults, check_overrides, learner_config};
+use crate::learner_config::{
+    self, LearnerConfig, TaskDefaults, check_overrides, learner_config, relevant_overrides,
+};
 use crate::learners::LearnerName;
-use crate::overrides::{self, Override};
+use crate::overrides::Override;
 use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
-use crate::settings::{Cell, SweepSettings, WarmStart};
+use crate::settings::{Cell, SweepSettings};
 
 /// One (learner, seed) run of a cell, finished or not.
 pub(crate) struct PlannedRun {
@@ -420,25 +422,10 @@ fn read_run(
     OnDisk::Stale(stale)
 }
 
-/// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
-/// adversarial learners start from BC's policy. A flag that does not parse (a run file may
-/// hold anything) changes no learner's runs.
-fn relevant_overrides(settings: &SweepSettings, learner: LearnerName) -> Vec<&str> {
-    let from_bc = settings.warm_start == WarmStart::Bc;
-    settings
-        .overrides
-        .iter()
-        .filter(|text| match overrides::parse(text) {
-            Ok(o) => o.learner == learner || (o.learner == LearnerName::Bc && from_bc),
-            Err(_) => false,
-        })
-        .map(String::as_str)
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::WarmStart;
 
     #[test]
     fn a_learner_s_runs_depend_on_its_own_flags_and_bc_s_when_started_from_bc() {

@@ -81,6 +81,19 @@ fn first_format() -> u32 {
     1
 }
 
+/// The fields of a run file that two runs of the same run may differ in: what the machine
+/// measured (wall and CPU seconds, where the time went) and what it ran on (threads, physics
+/// build, CPU model), none of which a run's results depend on. A report merges two files of
+/// one run that differ only in these.
+pub const MEASURED_FIELDS: [&str; 6] = [
+    "wall_seconds",
+    "cpu_seconds",
+    "time_spent",
+    "threads",
+    "physics_build",
+    "cpu",
+];
+
 /// The most seeds a sweep runs (`--seeds`), and so the bound on a run file's seed count: a
 /// report lists the missing seeds of every learner, so a corrupt count must not ask for 2^64.
 pub const MAX_SEEDS: u64 = 100_000;

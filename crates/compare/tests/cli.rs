@@ -861,3 +861,152 @@ fn tasks_lists_each_protocols_budget_and_dataset_sizes() {
         ["1500000", "1500000", "5", "1,4,7,10"]
     );
 }
+
+/// Runs `compare report DIRS... --to TO`.
+fn report_into(dirs: &[&Path], to: &Path) -> Output {
+    let mut args = vec!["report"];
+    args.extend(dirs.iter().map(|d| d.to_str().unwrap()));
+    args.extend(["--to", to.to_str().unwrap()]);
+    compare(&args)
+}
+
+/// A merge counts missing runs against the plan its run files record, not against the seeds it
+/// happened to find: shards 0/3 and 1/3 of a 3-seed grid ran and 2/3 never did, so every
+/// learner's seed 2 is missing, and a run of a sweep with more seeds says so.
+#[test]
+fn a_merge_counts_missing_runs_against_the_plan_its_runs_record() {
+    let out = scratch("merge-missing");
+    let grid = out.join("grid");
+    let flags = "--task cartpole --trajectories 1 --learners bc,gail --seeds 3 --budget 5000";
+    for k in 0..2 {
+        let mut args = args_into(flags, &grid);
+        let shard = format!("{k}/3");
+        args.extend(["--shard", &shard]);
+        let ran = compare(&args);
+        assert!(ran.status.success(), "{}", text(&ran));
+    }
+    let merged = out.join("merged");
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(report.status.success(), "{log}");
+    assert!(
+        log.contains("2 runs missing")
+            && log.contains("cartpole (1 traj.) bc seed 2")
+            && log.contains("cartpole (1 traj.) gail seed 2"),
+        "{log}"
+    );
+
+    // A run of a sweep of 5 seeds (the same run otherwise): the plan is the larger one, and the
+    // report says that the runs disagree on it.
+    let path = grid.join("trajectories-1/runs/bc-seed0.json");
+    let mut wider = json(&path);
+    wider["settings"]["seeds"] = 5.into();
+    std::fs::write(&path, wider.to_string()).unwrap();
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(report.status.success(), "{log}");
+    assert!(
+        log.contains("6 runs missing")
+            && log.contains("cartpole (1 traj.) bc seeds 2-4")
+            && log.contains("cartpole (1 traj.) gail seeds 2-4")
+            && log.contains("sweeps with different --seeds")
+            && log.contains("cartpole (1 traj.): --seeds 3 in ")
+            && log.contains(", 5 in "),
+        "{log}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Runs of one learner in one comparison must share its config: the last shard run with
+/// `--set gail.adversarial.reward_updates=2` is refused, naming both files and the field, and
+/// so is a run file in a folder of another task or dataset size, or named for another run.
+#[test]
+fn a_merge_refuses_runs_that_disagree_with_each_other_or_with_their_folder() {
+    let out = scratch("merge-refuses");
+    let grid = out.join("grid");
+    let flags = "--task cartpole --trajectories 1 --learners bc,gail --seeds 3 --budget 5000";
+    for (k, extra) in [
+        (0, ""),
+        (1, ""),
+        (2, " --set gail.adversarial.reward_updates=2"),
+    ] {
+        let flags = format!("{flags}{extra}");
+        let mut args = args_into(&flags, &grid);
+        let shard = format!("{k}/3");
+        args.extend(["--shard", &shard]);
+        let ran = compare(&args);
+        assert!(ran.status.success(), "{}", text(&ran));
+    }
+    let merged = out.join("merged");
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("gail-seed0.json")
+            && log.contains("gail-seed2.json")
+            && log.contains("adversarial.reward_updates")
+            && log.contains("one config per learner"),
+        "{log}"
+    );
+    let runs = grid.join("trajectories-1/runs");
+    std::fs::remove_file(runs.join("gail-seed2.json")).unwrap();
+    let report = report_into(&[&grid], &merged);
+    assert!(report.status.success(), "{}", text(&report));
+
+    // A run file in the folder of another dataset size.
+    let misplaced = out.join("misplaced/trajectories-4/runs");
+    std::fs::create_dir_all(&misplaced).unwrap();
+    std::fs::copy(runs.join("bc-seed0.json"), misplaced.join("bc-seed0.json")).unwrap();
+    let report = report_into(&[&out.join("misplaced")], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("trajectories-4") && log.contains("holds a run with 1 trajectories"),
+        "{log}"
+    );
+
+    // A cart-pole run in a folder named for Hopper.
+    let hopper = out.join("tasks/hopper/trajectories-1/runs");
+    std::fs::create_dir_all(&hopper).unwrap();
+    std::fs::copy(runs.join("bc-seed0.json"), hopper.join("bc-seed0.json")).unwrap();
+    let report = report_into(&[&out.join("tasks")], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("a cartpole run in a folder named for hopper"),
+        "{log}"
+    );
+
+    // Two tasks' runs in one task's folder (not named for a task).
+    let mixed = out.join("mixed/trajectories-1/runs");
+    std::fs::create_dir_all(&mixed).unwrap();
+    std::fs::copy(runs.join("bc-seed0.json"), mixed.join("bc-seed0.json")).unwrap();
+    let mut other_task = json(&runs.join("bc-seed1.json"));
+    other_task["settings"]["task"] = "mountain-car".into();
+    std::fs::write(mixed.join("bc-seed1.json"), other_task.to_string()).unwrap();
+    let report = report_into(&[&out.join("mixed")], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("bc-seed1.json: a mountain-car run")
+            && log.contains("holds cartpole runs")
+            && log.contains("one task per folder"),
+        "{log}"
+    );
+
+    // Seed 0's file copied over seed 1's: the same run twice under two names.
+    std::fs::copy(runs.join("gail-seed0.json"), runs.join("gail-seed1.json")).unwrap();
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(log.contains("gail-seed1.json: holds gail seed 0"), "{log}");
+
+    // And the report's own files never go among run files: every later report would read them.
+    std::fs::remove_file(runs.join("gail-seed1.json")).unwrap();
+    let report = report_into(&[&grid], &runs);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(log.contains("--to") && log.contains("runs/"), "{log}");
+    assert!(!runs.join("summary.json").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
