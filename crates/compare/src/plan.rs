@@ -15,7 +15,7 @@ use crate::learner_config::{
 };
 use crate::learners::LearnerName;
 use crate::overrides::Override;
-use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
+use crate::run_file::{RUN_FORMAT, RunResult, declared_format, expert_fingerprint};
 use crate::settings::{Cell, SweepSettings};
 
 /// One (learner, seed) run of a cell, finished or not.
@@ -42,8 +42,12 @@ pub enum Stale {
     /// Not a run file (truncated, not JSON of a run, or a field outside its range: see
     /// [`RunResult::from_json`]).
     Unreadable,
-    /// Written by an older version, in another run-file format.
+    /// Written by an older version, in another run-file format. (A newer format is never
+    /// replaced: [`prepare`] refuses it.)
     OlderFormat,
+    /// Holds another run than its path names: another task, dataset size, learner or seed
+    /// (a file copied or moved by hand; reusing it would count that run twice).
+    OtherRun,
     /// Scored against an expert whose files have changed since.
     OtherExpert,
     /// Made with another budget, warm start, evaluation schedule or dataset size.
@@ -58,7 +62,11 @@ impl Stale {
     fn describe(self) -> &'static str {
         match self {
             Stale::Unreadable => "unreadable",
-            Stale::OlderFormat => "written by an older compare (another run-file format)",
+            Stale::OlderFormat => "written by an older compare (an older run-file format)",
+            Stale::OtherRun => {
+                "holds another run than its name and folder say (another task, dataset size, \
+                 learner or seed)"
+            }
             Stale::OtherExpert => "scored against an expert whose files have changed",
             Stale::OtherSettings => "made with another budget, warm start or evaluation schedule",
             Stale::OtherOverrides => "made with other --set flags",
@@ -270,11 +278,24 @@ pub(crate) fn prepare(
                 learner_config::warm_start_json(learner, task, settings.warm_start, &overrides)?;
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
-                let planned = (&config, warm_start_config.as_ref());
-                let (done, replaces) = match read_run(&path, settings, planned, &expert_id) {
+                let wanted = Wanted {
+                    settings,
+                    learner,
+                    seed,
+                    config: &config,
+                    warm_start_config: warm_start_config.as_ref(),
+                    expert_id: &expert_id,
+                };
+                let (done, replaces) = match read_run(&path, &wanted) {
                     OnDisk::Nothing => (None, None),
                     OnDisk::Finished(run) => (Some(*run), None),
                     OnDisk::Stale(why) => (None, Some(why)),
+                    OnDisk::Newer(format) => anyhow::bail!(
+                        "{}: a run file of format {format}, newer than the format {RUN_FORMAT} \
+                         this compare writes; it is never overwritten: run the newer compare \
+                         that wrote it, or move the file away",
+                        path.display()
+                    ),
                 };
                 plan.push(PlannedRun {
                     cell: index,
@@ -374,27 +395,45 @@ enum OnDisk {
     Nothing,
     Finished(Box<RunResult>),
     Stale(Stale),
+    /// A run file of a newer format than this version's, which it must not overwrite.
+    Newer(u32),
+}
+
+/// The planned run a run file must hold to stand for it.
+struct Wanted<'a> {
+    settings: &'a SweepSettings,
+    learner: LearnerName,
+    seed: u64,
+    /// The learner's config, as run files record it.
+    config: &'a serde_json::Value,
+    /// BC's config, for a run started from BC's policy.
+    warm_start_config: Option<&'a serde_json::Value>,
+    /// [`expert_fingerprint`] of the expert the run is scored against.
+    expert_id: &'a str,
 }
 
 /// The run file at `path`, if there is one, and whether it stands for the planned run: it must
-/// be of this version's format, scored against the same expert files (`expert_id`), made with
-/// the settings that shape a run (the learner list and seed count of the sweep that made it do
-/// not: a run of `--learners ebgail` counts for a later sweep of all four; nor do `--set` flags
-/// addressed to other learners) and with the same learner config, and where it started from
-/// BC's policy, the same BC config: `planned` is (learner config, BC's config if warm-started).
-fn read_run(
-    path: &Path,
-    settings: &SweepSettings,
-    planned: (&serde_json::Value, Option<&serde_json::Value>),
-    expert_id: &str,
-) -> OnDisk {
-    let (config, warm_start_config) = planned;
+/// be of this version's format, hold this run (task, dataset size, learner and seed), be scored
+/// against the same expert files, made with the settings that shape a run (the learner list and
+/// seed count of the sweep that made it do not: a run of `--learners ebgail` counts for a later
+/// sweep of all four; nor do `--set` flags addressed to other learners) and with the same
+/// learner config, and where it started from BC's policy, the same BC config.
+fn read_run(path: &Path, wanted: &Wanted) -> OnDisk {
+    let settings = wanted.settings;
     let Ok(bytes) = std::fs::read(path) else {
         return OnDisk::Nothing;
     };
-    let Ok(run) = RunResult::from_json(&bytes) else {
-        return OnDisk::Stale(Stale::Unreadable);
+    let run = match RunResult::from_json(&bytes) {
+        Ok(run) => run,
+        Err(_) => match declared_format(&bytes) {
+            Some(format) if format > RUN_FORMAT => return OnDisk::Newer(format),
+            _ => return OnDisk::Stale(Stale::Unreadable),
+        },
     };
+    let this_run = run.settings.task == settings.task
+        && run.settings.trajectories == settings.trajectories
+        && run.learner == wanted.learner
+        && run.seed == wanted.seed;
     let shaped_alike = SweepSettings {
         learners: settings.learners.clone(),
         seeds: settings.seeds,
@@ -404,7 +443,9 @@ fn read_run(
     } == *settings;
     let stale = if run.format != RUN_FORMAT {
         Stale::OlderFormat
-    } else if run.expert != expert_id {
+    } else if !this_run {
+        Stale::OtherRun
+    } else if run.expert != wanted.expert_id {
         Stale::OtherExpert
     } else if !shaped_alike {
         Stale::OtherSettings
@@ -412,8 +453,8 @@ fn read_run(
         != relevant_overrides(settings, run.learner)
     {
         Stale::OtherOverrides
-    } else if run.config.as_ref() != Some(config)
-        || run.warm_start_config.as_ref() != warm_start_config
+    } else if run.config.as_ref() != Some(wanted.config)
+        || run.warm_start_config.as_ref() != wanted.warm_start_config
     {
         Stale::OtherConfig
     } else {
@@ -490,13 +531,28 @@ mod tests {
             warm_start_config: None,
         };
         let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
+        let learner_verdict = |learner,
+                               config: &serde_json::Value,
+                               warm: Option<&serde_json::Value>,
+                               expert: &str| {
+            let wanted = Wanted {
+                settings: &settings,
+                learner,
+                seed: 0,
+                config,
+                warm_start_config: warm,
+                expert_id: expert,
+            };
+            match read_run(&path, &wanted) {
+                OnDisk::Nothing => "nothing".to_owned(),
+                OnDisk::Finished(_) => "finished".to_owned(),
+                OnDisk::Stale(why) => format!("{why:?}"),
+                OnDisk::Newer(format) => format!("Newer({format})"),
+            }
+        };
         let warm_verdict =
             |config: &serde_json::Value, warm: Option<&serde_json::Value>, expert: &str| {
-                match read_run(&path, &settings, (config, warm), expert) {
-                    OnDisk::Nothing => "nothing".to_owned(),
-                    OnDisk::Finished(_) => "finished".to_owned(),
-                    OnDisk::Stale(why) => format!("{why:?}"),
-                }
+                learner_verdict(LearnerName::Gcl, config, warm, expert)
             };
         let verdict = |config: &serde_json::Value, expert: &str| warm_verdict(config, None, expert);
         assert_eq!(verdict(&config(1e-3), "e1"), "nothing");
@@ -548,7 +604,45 @@ mod tests {
             ..other_budget.clone()
         })
         .unwrap();
-        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
+        assert_eq!(
+            learner_verdict(LearnerName::Bc, &config(1e-3), None, "e1"),
+            "finished"
+        );
+        // A file that holds another run than its path names (seed 0's copied over seed 1's,
+        // another learner's, another dataset size's) is replaced, not counted twice.
+        write(&RunResult {
+            seed: 1,
+            settings: SweepSettings {
+                seeds: 2,
+                ..settings.clone()
+            },
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherRun");
+        write(&RunResult {
+            learner: LearnerName::Gail,
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherRun");
+        write(&RunResult {
+            settings: SweepSettings {
+                trajectories: 4,
+                ..settings.clone()
+            },
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherRun");
+        // A file of a newer format is neither reused nor replaced.
+        let mut newer = serde_json::to_value(&run).unwrap();
+        newer["format"] = (RUN_FORMAT + 1).into();
+        std::fs::write(&path, newer.to_string()).unwrap();
+        assert_eq!(
+            verdict(&config(1e-3), "e1"),
+            format!("Newer({})", RUN_FORMAT + 1)
+        );
         let with_flag = RunResult {
             settings: SweepSettings {
                 overrides: vec!["gcl.lr=0.001".into()],

@@ -81,6 +81,20 @@ fn first_format() -> u32 {
     1
 }
 
+/// The run-file format `bytes` declare (1 for a file written before formats were numbered), if
+/// they are a JSON object with a readable `format`: read before the rest, so that a file of a
+/// newer format is told apart from a broken one.
+pub fn declared_format(bytes: &[u8]) -> Option<u32> {
+    #[derive(Deserialize)]
+    struct Declared {
+        #[serde(default = "first_format")]
+        format: u32,
+    }
+    serde_json::from_slice::<Declared>(bytes)
+        .ok()
+        .map(|d| d.format)
+}
+
 /// The fields of a run file that two runs of the same run may differ in: what the machine
 /// measured (wall and CPU seconds, where the time went) and what it ran on (threads, physics
 /// build, CPU model), none of which a run's results depend on. A report merges two files of
@@ -121,11 +135,20 @@ impl RunResult {
     /// `compare migrate` and the cost estimate all read run files through it.
     ///
     /// # Errors
-    /// Not JSON of a run, or a field outside its range (naming it): an unknown task or learner,
+    /// A newer format than [`RUN_FORMAT`]; not JSON of a run, or a field outside its range
+    /// (naming it): an unknown task or learner,
     /// a seed outside `0..settings.seeds`, a count of 0 where a run needs one, a step count
     /// above 2^53 or a curve point past the steps used, a return, score or time that is not a
     /// finite number of magnitude at most 1e100, a negative time.
     pub fn from_json(bytes: &[u8]) -> Result<RunResult> {
+        // A newer format may mean other things by the same fields: it is not this version's
+        // to read, whether or not its fields happen to parse.
+        if let Some(format) = declared_format(bytes).filter(|&f| f > RUN_FORMAT) {
+            bail!(
+                "a run file of format {format}, newer than the format {RUN_FORMAT} this compare \
+                 reads: written by a newer compare, which is the one to read it with"
+            );
+        }
         let run: RunResult = serde_json::from_slice(bytes).context("not JSON of a run")?;
         run.check()?;
         Ok(run)

@@ -1010,3 +1010,56 @@ fn a_merge_refuses_runs_that_disagree_with_each_other_or_with_their_folder() {
     assert!(!runs.join("summary.json").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A resumed sweep reuses a run file only if it holds the planned run: seed 0's file copied
+/// over seed 1's is replaced (and the plan says why) rather than counted as seed 1. A file of a
+/// newer run-file format is never overwritten: the sweep stops, naming it.
+#[test]
+fn a_resumed_sweep_replaces_a_file_of_another_run_and_never_overwrites_a_newer_format() {
+    let out = scratch("resume-identity");
+    let args = args_into(
+        "--task cartpole --trajectories 1 --learners bc --seeds 2 --budget 5000",
+        &out,
+    );
+    let first = compare(&args);
+    assert!(first.status.success(), "{}", text(&first));
+    let runs = out.join("trajectories-1/runs");
+    std::fs::copy(runs.join("bc-seed0.json"), runs.join("bc-seed1.json")).unwrap();
+    let resumed = compare(&args);
+    let log = text(&resumed);
+    assert!(resumed.status.success(), "{log}");
+    assert!(
+        log.contains("1 finished, 1 to run")
+            && log.contains("1 run file(s) will be run again and replaced: holds another run")
+            && log.contains("bc seed 1: scaled score"),
+        "{log}"
+    );
+    assert_eq!(json(&runs.join("bc-seed1.json"))["seed"], 1);
+
+    let path = runs.join("bc-seed0.json");
+    let mut newer = json(&path);
+    newer["format"] = 3.into();
+    let bytes = serde_json::to_vec_pretty(&newer).unwrap();
+    std::fs::write(&path, &bytes).unwrap();
+    for (what, mut command) in [("sweep", args.clone()), ("plan", args.clone())] {
+        if what == "plan" {
+            command.insert(0, "plan");
+        }
+        let refused = compare(&command);
+        let log = text(&refused);
+        assert!(!refused.status.success(), "{what}: {log}");
+        assert!(
+            log.contains("bc-seed0.json") && log.contains("format 3, newer than"),
+            "{what}: {log}"
+        );
+        assert_eq!(std::fs::read(&path).unwrap(), bytes, "{what} left it alone");
+    }
+    let report = compare(&["report", out.to_str().unwrap()]);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("format 3, newer than") && !log.contains("older"),
+        "{log}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
