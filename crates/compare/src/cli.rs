@@ -436,13 +436,19 @@ fn resolve_tasks(task: &str) -> Result<Vec<&'static str>> {
 }
 
 /// `all`, one registered name, or a comma-separated list of names (each once), in the paper's
-/// order.
+/// order. `all` stands alone: inside a list it would either repeat the tasks named beside it
+/// or, read as one name, stand for the first task only.
 fn resolve_task_list(task: &str) -> Result<Vec<&'static str>> {
-    if task == "all" {
-        return resolve_tasks(task);
+    if task.trim() == "all" {
+        return resolve_tasks("all");
     }
     let mut names = Vec::new();
     for t in task.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        anyhow::ensure!(
+            t != "all",
+            "--task {task}: `all` stands alone (every task with an expert); to run some tasks, \
+             name each of them"
+        );
         let name = resolve_tasks(t)?[0];
         anyhow::ensure!(!names.contains(&name), "--task names `{name}` twice");
         names.push(name);
@@ -529,7 +535,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             "--trajectories names a count twice: {sizes:?}"
         );
     }
-    let all = task == "all";
+    let all = task.trim() == "all";
     let names = resolve_task_list(task)?;
     let several = names.len() > 1;
     let root = match (&args.out, several) {

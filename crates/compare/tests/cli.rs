@@ -471,8 +471,16 @@ fn bad_input_names_the_problem_and_the_fix() {
         ),
         (&["--warm-start", "dagger"], "--warm-start"),
     ];
-    let whole: [(&[&str], &str); 5] = [
+    let whole: [(&[&str], &str); 7] = [
         (&["--task", "cartpole,cartpole"], "names `cartpole` twice"),
+        (
+            &["plan", "--task", "all,hopper", "--format", "count"],
+            "--task all,hopper: `all` stands alone",
+        ),
+        (
+            &["plan", "--task", "cartpole, all", "--format", "count"],
+            "`all` stands alone",
+        ),
         (
             &["--seeds", "3", "random"],
             "--seeds is a comparison option",
