@@ -13,7 +13,7 @@ use crate::{grid, learners, migrate, plan, report, run, run_file, settings, summ
 )]
 struct Cli {
     /// Worker threads for rollouts (default: all cores), 1 to 1024. Results do not depend on it.
-    #[arg(long, global = true, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    #[arg(long, global = true, allow_negative_numbers = true, value_parser = threads_flag)]
     threads: Option<u16>,
     #[command(flatten)]
     sweep: SweepArgs,
@@ -31,19 +31,18 @@ struct SweepArgs {
     #[arg(long, value_enum, value_delimiter = ',')]
     learners: Option<Vec<learners::LearnerName>>,
     /// Seeds per learner, `0..N` (the paper ran 10; at most 100,000).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=run_file::MAX_SEEDS))]
+    #[arg(long, allow_negative_numbers = true, value_parser = seeds_flag)]
     seeds: Option<u64>,
     /// Expert trajectories given to every learner: one count or a comma-separated grid, each
     /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on
     /// the humanoids; with `--task all`, the protocol's 1,4,7,10 / 4,11,18,25 / 80,160,240).
-    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = trajectories_flag)]
     trajectories: Option<Vec<usize>>,
     /// Environment steps per learner run, the same for every learner (default: each task's
     /// protocol, listed by `compare tasks`: 300,000 basic, 1,000,000 cart-pole swing-up,
     /// 1,500,000 double pendulum, 3,000,000 acrobot, 5,000,000 locomotion, 10,000,000 Ant,
-    /// 15,000,000 Simple Humanoid).
-    #[arg(long)]
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    /// 15,000,000 Simple Humanoid); at most 2^53.
+    #[arg(long, allow_negative_numbers = true, value_parser = budget_flag)]
     budget: Option<u64>,
     /// Output directory (default: results/TASK).
     #[arg(long)]
@@ -124,10 +123,10 @@ enum Command {
         #[arg(long, default_value = "all")]
         task: String,
         /// Episodes per task.
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, default_value_t = 50, allow_negative_numbers = true, value_parser = count_flag)]
         episodes: usize,
         /// Seed of the first episode; episode `i` uses `seed + i`.
-        #[arg(long, default_value_t = imitation::EVALUATION_SEED)]
+        #[arg(long, default_value_t = imitation::EVALUATION_SEED, allow_negative_numbers = true, value_parser = seed_flag)]
         seed: u64,
     },
     /// Train an expert with TRPO on the true reward and write `experts/TASK/` (policy,
@@ -142,16 +141,16 @@ struct ExpertArgs {
     #[arg(long)]
     task: String,
     /// Master seed of the training run.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = seed_flag)]
     seed: u64,
     /// Upper bound on TRPO iterations (default: the task family's recipe).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = count_flag)]
     iterations: Option<usize>,
     /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     entropy_coef: Option<f64>,
-    /// Environment steps per TRPO iteration (default: the task's recipe).
-    #[arg(long)]
+    /// Environment steps per TRPO iteration (default: the task's recipe), at most 1,000,000.
+    #[arg(long, allow_negative_numbers = true, value_parser = count_flag)]
     batch: Option<usize>,
     /// Train with TRPO even where the task has a model-based teacher to distil (the
     /// acrobot, whose expert is otherwise distilled by DAgger).
@@ -160,6 +159,73 @@ struct ExpertArgs {
     /// Directory holding one folder per expert.
     #[arg(long, default_value_os_t = experts::default_experts_dir())]
     experts: std::path::PathBuf,
+}
+
+/// A whole number in `lo..=hi` (`hi` written as `hi_name`), for a flag's value parser: clap
+/// names the flag and the value, this says what the flag takes. The flags that use it take
+/// negative numbers as values (`allow_negative_numbers`), so that `--budget -5` is told it
+/// must be positive rather than that `-5` is an unknown flag.
+fn whole_number(text: &str, lo: u64, hi: u64, hi_name: &str, what: &str) -> Result<u64, String> {
+    match text.trim().parse::<i128>() {
+        Ok(n) if n >= i128::from(lo) && n <= i128::from(hi) => Ok(n as u64),
+        Ok(n) => Err(format!("{n} is not in {lo}..={hi_name}: {what}")),
+        Err(_) => Err(format!("not a whole number: {what}")),
+    }
+}
+
+/// `--budget`: environment steps, at most 2^53, the largest count a run file records exactly
+/// (a JSON number is a double); compare's own reader refuses files above it.
+fn budget_flag(text: &str) -> Result<u64, String> {
+    whole_number(
+        text,
+        1,
+        run_file::MAX_STEPS,
+        "2^53",
+        "a budget is a positive number of environment steps, at most 2^53 (the most a run \
+         file records exactly)",
+    )
+}
+
+/// `--seeds`: at most [`run_file::MAX_SEEDS`].
+fn seeds_flag(text: &str) -> Result<u64, String> {
+    let max = run_file::MAX_SEEDS;
+    whole_number(text, 1, max, &max.to_string(), "a positive number of seeds")
+}
+
+/// `--threads`: 1 to 1,024 workers.
+fn threads_flag(text: &str) -> Result<u16, String> {
+    whole_number(text, 1, 1024, "1024", "a positive number of worker threads").map(|n| n as u16)
+}
+
+/// One count of `--trajectories`; 0 passes here, for the grid's own message.
+fn trajectories_flag(text: &str) -> Result<usize, String> {
+    let max = usize::MAX as u64;
+    whole_number(text, 0, max, &max.to_string(), "")
+        .map_err(|_| {
+            format!("`{text}`: --trajectories takes positive counts, e.g. --trajectories 1,4,7,10")
+        })
+        .map(|n| n as usize)
+}
+
+/// A count (`--episodes`, `--iterations`, `--batch`): a negative one is refused here, 0 by the
+/// command's own check, which says what the least count is.
+fn count_flag(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<i128>() {
+        Ok(n) if n < 0 => Err(format!("{n} is negative: a count must be positive")),
+        Ok(n) => usize::try_from(n).map_err(|_| format!("{n} is more than this machine can count")),
+        Err(_) => Err("not a whole number: a count must be positive".to_owned()),
+    }
+}
+
+/// A seed: any whole number from 0 to 2^64 - 1.
+fn seed_flag(text: &str) -> Result<u64, String> {
+    whole_number(
+        text,
+        0,
+        u64::MAX,
+        "2^64-1",
+        "a seed is a whole number from 0",
+    )
 }
 
 /// The command line as an expert's `meta.json` records it, free of this machine's paths: the
@@ -314,6 +380,11 @@ fn random_command(task: &str, episodes: usize, seed: u64) -> Result<()> {
 
 /// `compare plan`: the runs of the grid the comparison flags `sweep` describe.
 fn plan_command(sweep: &SweepArgs, format: plan::PlanFormat) -> Result<()> {
+    anyhow::ensure!(
+        sweep.shard.is_none(),
+        "plan: --shard is the sweep's: the plan lists every run of the grid with its index, and \
+         `compare --shard K/N` runs the runs whose index is K mod N"
+    );
     let grid = grid_cells(sweep)?;
     plan::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)
 }
@@ -395,6 +466,11 @@ fn expert_command(args: &ExpertArgs, invocation: &str) -> Result<()> {
     Ok(())
 }
 
+/// The most environment steps `compare expert --batch` takes per TRPO iteration, 20 times the
+/// locomotion protocol's 50,000: an iteration's observations, actions, returns and advantages
+/// are held at once (some 300 bytes a step on Humanoid, so a million steps are some 300 MB).
+const MAX_BATCH: usize = 1_000_000;
+
 /// The expert recipe of `spec`'s task with `compare expert`'s `--iterations`, `--entropy-coef`
 /// and `--batch`, each checked under its flag's name.
 fn expert_recipe(
@@ -420,6 +496,11 @@ fn expert_recipe(
             n >= recipe.num_envs,
             "--batch must be at least {} (one step per environment copy)",
             recipe.num_envs
+        );
+        anyhow::ensure!(
+            n <= MAX_BATCH,
+            "--batch must be at most {MAX_BATCH} steps per iteration (20 times the locomotion \
+             protocol's 50,000): an iteration's steps are held in memory at once"
         );
         recipe.steps_per_iteration = n;
     }

@@ -12,7 +12,7 @@
 //! CPU-timed run on the current build is priced from those runs alone.
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::learners::LearnerName;
 use crate::run_file::RunResult;
@@ -20,10 +20,19 @@ use crate::run_file::RunResult;
 /// Every run file in the `trajectories-*/runs/` directories of a task's output directory (all
 /// its dataset sizes), unreadable files skipped.
 pub fn runs_under(task_out: &Path) -> Vec<RunResult> {
+    run_paths_under(task_out)
+        .iter()
+        .filter_map(|path| RunResult::from_json(&std::fs::read(path).ok()?).ok())
+        .collect()
+}
+
+/// The paths of the run files (`*.json`) in the `trajectories-*/runs/` directories of a task's
+/// output directory.
+pub fn run_paths_under(task_out: &Path) -> Vec<PathBuf> {
     let Ok(sizes) = std::fs::read_dir(task_out) else {
         return Vec::new();
     };
-    let mut runs = Vec::new();
+    let mut paths = Vec::new();
     for size in sizes.flatten() {
         if !size
             .file_name()
@@ -37,15 +46,12 @@ pub fn runs_under(task_out: &Path) -> Vec<RunResult> {
         };
         for file in files.flatten() {
             let path = file.path();
-            if path.extension().is_some_and(|e| e == "json")
-                && let Ok(bytes) = std::fs::read(&path)
-                && let Ok(run) = RunResult::from_json(&bytes)
-            {
-                runs.push(run);
+            if path.extension().is_some_and(|e| e == "json") {
+                paths.push(path);
             }
         }
     }
-    runs
+    paths
 }
 
 /// Measured costs per (task, learner).

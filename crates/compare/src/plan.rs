@@ -142,12 +142,12 @@ pub fn print_runs(
     format: PlanFormat,
     costs_from: &[PathBuf],
 ) -> Result<()> {
+    let costs = cost_model(cells, costs_from)?;
     let (_, plan) = prepare(cells, experts_dir, false)?;
     if format == PlanFormat::Count {
         println!("{}", plan.len());
         return Ok(());
     }
-    let costs = cost_model(cells, costs_from);
     let mut total = 0.0;
     let mut unknown = 0;
     for (index, run) in plan.iter().enumerate() {
@@ -364,13 +364,37 @@ fn replacements(plan: &[PlannedRun]) -> Vec<(Stale, usize)> {
 /// sizes) and under `extra` directories (a task's, `DIR/trajectories-N/`, a grid's,
 /// `DIR/TASK/trajectories-N/`, or one level above, such as `docs/results`: short calibration
 /// runs of tasks the grid has not run yet).
-pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::CostModel {
+///
+/// # Errors
+/// An `extra` directory (a `--costs-from` flag) that is missing, a file, or holds no run file
+/// or one that does not read: the caller asked for its costs, so they must be there. (The
+/// grid's own run files that do not read are the plan's to replace, and price nothing.)
+pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> Result<crate::cost::CostModel> {
     let mut task_dirs: Vec<PathBuf> = cells
         .iter()
         .filter_map(|c| c.out.parent().map(Path::to_path_buf))
         .collect();
-    // Every directory down to three levels (`docs/results/calibration/TASK/`) may be a
-    // task's; those that are not hold no `trajectories-N/` and add nothing.
+    for dir in extra {
+        task_dirs.extend(lent_task_dirs(dir)?);
+    }
+    task_dirs.sort();
+    task_dirs.dedup();
+    Ok(crate::cost::CostModel::from_runs(
+        task_dirs.iter().flat_map(|d| crate::cost::runs_under(d)),
+    ))
+}
+
+/// The task directories under a `--costs-from` directory, down to three levels
+/// (`docs/results/calibration/TASK/`), once every run file in them has been read.
+fn lent_task_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let flag = format!("--costs-from {}", dir.display());
+    if !dir.exists() {
+        anyhow::bail!("{flag}: no such folder");
+    }
+    if !dir.is_dir() {
+        anyhow::bail!("{flag}: a file, not a folder of results");
+    }
+    // Directories that are not a task's hold no `trajectories-N/` and add nothing.
     fn below(dir: &Path, depth: usize, found: &mut Vec<PathBuf>) {
         found.push(dir.to_owned());
         if depth == 0 {
@@ -382,12 +406,25 @@ pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::Cost
             }
         }
     }
-    for dir in extra {
-        below(dir, 3, &mut task_dirs);
+    let mut task_dirs = Vec::new();
+    below(dir, 3, &mut task_dirs);
+    let mut files = 0;
+    for path in task_dirs
+        .iter()
+        .flat_map(|d| crate::cost::run_paths_under(d))
+    {
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("{flag}: reading {}", path.display()))?;
+        RunResult::from_json(&bytes)
+            .with_context(|| format!("{flag}: run file {}", path.display()))?;
+        files += 1;
     }
-    task_dirs.sort();
-    task_dirs.dedup();
-    crate::cost::CostModel::from_runs(task_dirs.iter().flat_map(|d| crate::cost::runs_under(d)))
+    anyhow::ensure!(
+        files > 0,
+        "{flag}: no run files (expected DIR/trajectories-N/runs/*.json, up to three levels \
+         below it)"
+    );
+    Ok(task_dirs)
 }
 
 /// What is on disk for a planned run.

@@ -39,8 +39,8 @@ pub fn run_grid(
     experts_dir: &Path,
     costs_from: &[PathBuf],
 ) -> Result<Vec<Summary>> {
+    let costs = cost_model(cells, costs_from)?;
     let (ready, mut plan) = prepare(cells, experts_dir, true)?;
-    let costs = cost_model(cells, costs_from);
     print_plan(cells, &plan, &costs);
     execute(cells, &ready, &mut plan, &costs)?;
     let mut summaries = Vec::with_capacity(cells.len());
@@ -68,6 +68,7 @@ pub fn run_shard(
     shard: Shard,
     costs_from: &[PathBuf],
 ) -> Result<()> {
+    let costs = cost_model(cells, costs_from)?;
     let (ready, plan) = prepare(cells, experts_dir, true)?;
     let total = plan.len();
     let mut mine: Vec<PlannedRun> = plan
@@ -77,7 +78,6 @@ pub fn run_shard(
         .map(|(_, run)| run)
         .collect();
     print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
-    let costs = cost_model(cells, costs_from);
     print_plan(cells, &mine, &costs);
     execute(cells, &ready, &mut mine, &costs)?;
     println!(

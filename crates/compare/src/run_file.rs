@@ -120,7 +120,7 @@ const MAX_MAGNITUDE: f64 = 1e100;
 
 /// The largest step count a run file may record (budget, steps used, curve points): exact in an
 /// f64, and far from overflowing the products the summaries and figures take (`5 * steps`).
-const MAX_STEPS: u64 = 1 << 53;
+pub const MAX_STEPS: u64 = 1 << 53;
 
 impl RunResult {
     /// The budget that shaped this run: none for BC, which takes no environment steps, so that

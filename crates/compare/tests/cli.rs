@@ -522,7 +522,7 @@ fn expert_flags_are_checked_before_anything_is_trained() {
     let experts = scratch("expert-flags");
     std::fs::create_dir_all(&experts).unwrap();
     let dir = experts.to_str().unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["--iterations", "0"], "--iterations must be at least 1"),
         (
             &["--entropy-coef=-0.5"],
@@ -532,6 +532,11 @@ fn expert_flags_are_checked_before_anything_is_trained() {
         (
             &["--batch", "9"],
             "--batch must be at least 10 (one step per environment copy)",
+        ),
+        // Held in memory at once: refused before anything is allocated.
+        (
+            &["--batch", "100000000000000"],
+            "--batch must be at most 1000000 steps per iteration",
         ),
     ];
     for (flags, expected) in cases {
@@ -1069,5 +1074,109 @@ fn a_resumed_sweep_replaces_a_file_of_another_run_and_never_overwrites_a_newer_f
         log.contains("format 3, newer than") && !log.contains("older"),
         "{log}"
     );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Numeric flags refuse what they cannot take with their range, naming the flag: a negative
+/// value is a value (not another flag), a budget beyond 2^53 (which no run file records
+/// exactly) is refused at the flag; `--costs-from` must name a folder of readable run files;
+/// `compare plan` lists the whole grid and takes no `--shard`.
+#[test]
+fn flags_refuse_what_they_cannot_take_and_name_the_bound() {
+    let out = scratch("flag-bounds");
+    std::fs::create_dir_all(&out).unwrap();
+    let broken = out.join("broken/trajectories-1/runs");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::write(broken.join("bc-seed0.json"), "{\"learner\": \"bc\"").unwrap();
+    let empty = out.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let plan = ["plan", "--task", "cartpole", "--format", "count"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["--budget", "9007199254740993"],
+            "9007199254740993 is not in 1..=2^53",
+        ),
+        (vec!["--budget", "-5"], "-5 is not in 1..=2^53"),
+        (vec!["--seeds", "-1"], "-1 is not in 1..=100000"),
+        (vec!["--trajectories", "-1"], "takes positive counts"),
+        (vec!["--trajectories", "1,-4"], "takes positive counts"),
+        (vec!["--threads", "-1"], "-1 is not in 1..=1024"),
+        (
+            vec!["--costs-from", "/nonexistent"],
+            "--costs-from /nonexistent: no such folder",
+        ),
+        (
+            vec!["--costs-from", "Cargo.toml"],
+            "--costs-from Cargo.toml: a file",
+        ),
+        (
+            vec![
+                "--costs-from",
+                broken.parent().unwrap().parent().unwrap().to_str().unwrap(),
+            ],
+            "bc-seed0.json",
+        ),
+        (
+            vec!["--costs-from", empty.to_str().unwrap()],
+            "no run files",
+        ),
+        (vec!["--shard", "1/3"], "--shard is the sweep's"),
+    ];
+    for (flags, expected) in cases {
+        let args = [&plan[..], &flags].concat();
+        let o = compare(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
+    let others: [(&[&str], &str); 6] = [
+        (
+            &["random", "--task", "cartpole", "--episodes", "-1"],
+            "-1 is negative: a count must be positive",
+        ),
+        (
+            &["random", "--task", "cartpole", "--seed", "-1"],
+            "-1 is not in 0..=",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--batch", "-1"],
+            "-1 is negative: a count must be positive",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--iterations", "-1"],
+            "-1 is negative: a count must be positive",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--seed", "-1"],
+            "-1 is not in 0..=",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--entropy-coef", "-0.5"],
+            "--entropy-coef must be a non-negative number",
+        ),
+    ];
+    for (args, expected) in others {
+        let mut args = args.to_vec();
+        if args[0] == "expert" {
+            args.extend(["--experts", out.to_str().unwrap()]);
+        }
+        let o = compare(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
+    // The sweep checks --costs-from before it runs anything.
+    let sweep = out.join("sweep");
+    let mut args = args_into(
+        "--task cartpole --learners bc --seeds 1 --trajectories 1 --quick",
+        &sweep,
+    );
+    args.extend(["--costs-from", "/nonexistent"]);
+    let o = compare(&args);
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("--costs-from /nonexistent: no such folder"),
+        "{}",
+        text(&o)
+    );
+    assert!(!sweep.join("trajectories-1/runs/bc-seed0.json").exists());
     std::fs::remove_dir_all(&out).unwrap();
 }
