@@ -99,7 +99,7 @@ impl BcConfig {
     pub fn validate(&self) -> Result<(), ConfigError> {
         check::at_least_one("subsample", self.subsample)?;
         check::widths("hidden", &self.hidden)?;
-        check::positive("lr", self.lr)?;
+        check::step_size("lr", self.lr)?;
         check::at_least_one("minibatch", self.minibatch)?;
         check::open_unit_interval("train_fraction", self.train_fraction)?;
         check::at_least_one("patience", self.patience)?;

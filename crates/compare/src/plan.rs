@@ -24,12 +24,12 @@ pub(crate) struct PlannedRun {
     pub(crate) learner: LearnerName,
     pub(crate) seed: u64,
     pub(crate) path: PathBuf,
-    /// The learner's config, built once: it is both what a finished run must match (as
-    /// JSON) and what an unfinished one is built from.
-    pub(crate) learner_config: LearnerConfig,
-    pub(crate) config: serde_json::Value,
+    /// The learner's config, built once per cell and learner and shared by its seeds: it is
+    /// both what a finished run must match (as JSON) and what an unfinished one is built from.
+    pub(crate) learner_config: Arc<LearnerConfig>,
+    pub(crate) config: Arc<serde_json::Value>,
     /// BC's config where the run starts from BC's policy ([`RunResult::warm_start_config`]).
-    pub(crate) warm_start_config: Option<serde_json::Value>,
+    pub(crate) warm_start_config: Option<Arc<serde_json::Value>>,
     pub(crate) done: Option<RunResult>,
     /// Why the file at `path`, if there is one and it is not reusable, will be replaced.
     replaces: Option<Stale>,
@@ -143,11 +143,13 @@ pub fn print_runs(
     costs_from: &[PathBuf],
 ) -> Result<()> {
     let costs = cost_model(cells, costs_from)?;
-    let (_, plan) = prepare(cells, experts_dir, false)?;
     if format == PlanFormat::Count {
-        println!("{}", plan.len());
+        // Counted, not listed: any grid the flags allow has a count, however large.
+        ready_cells(cells, experts_dir, false)?;
+        println!("{}", run_count(cells));
         return Ok(());
     }
+    let (_, plan) = prepare(cells, experts_dir, false)?;
     let mut total = 0.0;
     let mut unknown = 0;
     for (index, run) in plan.iter().enumerate() {
@@ -195,14 +197,54 @@ fn fingerprint(config: &serde_json::Value) -> String {
     format!("{:016x}", hash.finish())
 }
 
+/// The most runs one sweep or plan lists: 54 times the full Figure 2 at 10 seeds (1,840
+/// runs). Each planned run is held in memory with its path and its file's verdict, so a grid
+/// of millions (`--task all --seeds 100000`, 18.4M runs) would exhaust memory before the
+/// first run; `compare plan --format count` counts any grid without listing it.
+pub const MAX_PLANNED_RUNS: u64 = 100_000;
+
+/// How many runs the grid of `cells` has: each cell's learners times its seeds.
+pub(crate) fn run_count(cells: &[Cell]) -> u64 {
+    cells
+        .iter()
+        .map(|c| c.settings.learners.len() as u64 * c.settings.seeds)
+        .sum()
+}
+
 /// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,
 /// finished or not. To run them (`for_running`), also makes each output directory and gets the
 /// demonstrations, recording those beyond the committed ones ([`experts::demonstrations`]).
+///
+/// # Errors
+/// A cell that does not check out, or a grid of more than [`MAX_PLANNED_RUNS`] runs.
 pub(crate) fn prepare(
     cells: &[Cell],
     experts_dir: &Path,
     for_running: bool,
 ) -> Result<(Vec<ReadyCell>, Vec<PlannedRun>)> {
+    let runs = run_count(cells);
+    if runs > MAX_PLANNED_RUNS {
+        let seeds = cells.iter().map(|c| c.settings.seeds).max().unwrap_or(0);
+        anyhow::bail!(
+            "the grid has {runs} runs ({} comparisons, their learners times --seeds {seeds}), \
+             more than the {MAX_PLANNED_RUNS} one sweep or plan lists: run it in parts (fewer \
+             tasks, dataset sizes or --seeds at a time); `compare plan --format count` counts it",
+            cells.len()
+        );
+    }
+    let ready = ready_cells(cells, experts_dir, for_running)?;
+    let plan = list_runs(cells, &ready)?;
+    Ok((ready, plan))
+}
+
+/// Checks every cell (its overrides, expert, dataset size and budget) and readies it: its
+/// expert and fingerprint, its parsed overrides, and to run it (`for_running`) its output
+/// directory and demonstrations.
+pub(crate) fn ready_cells(
+    cells: &[Cell],
+    experts_dir: &Path,
+    for_running: bool,
+) -> Result<Vec<ReadyCell>> {
     type Loaded = (
         String,
         Arc<Expert>,
@@ -211,8 +253,7 @@ pub(crate) fn prepare(
     );
     let mut experts: Vec<Loaded> = Vec::new();
     let mut ready = Vec::with_capacity(cells.len());
-    let mut plan = Vec::new();
-    for (index, cell) in cells.iter().enumerate() {
+    for cell in cells {
         let settings = &cell.settings;
         let overrides = check_overrides(settings)?;
         let spec = envs::make(&settings.task)
@@ -270,12 +311,33 @@ pub(crate) fn prepare(
                 .and_then(|()| std::fs::remove_file(&probe))
                 .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
         }
+        ready.push(ReadyCell {
+            spec,
+            expert,
+            expert_id,
+            demos,
+            overrides,
+        });
+    }
+    Ok(ready)
+}
+
+/// Every (learner, seed) run of every readied cell, each with its run file's verdict (see
+/// [`read_run`]).
+fn list_runs(cells: &[Cell], ready: &[ReadyCell]) -> Result<Vec<PlannedRun>> {
+    let mut plan = Vec::new();
+    for (index, (cell, ready)) in cells.iter().zip(ready).enumerate() {
+        let settings = &cell.settings;
+        let (overrides, expert_id) = (&ready.overrides, &ready.expert_id);
+        let runs_dir = cell.out.join("runs");
         for &learner in &settings.learners {
-            let task = TaskDefaults::of(spec.name)?;
-            let built = learner_config(learner, task, &overrides)?;
-            let config = serde_json::to_value(&built)?;
+            let task = TaskDefaults::of(ready.spec.name)?;
+            let built = learner_config(learner, task, overrides)?;
+            let config = Arc::new(serde_json::to_value(&built)?);
             let warm_start_config =
-                learner_config::warm_start_json(learner, task, settings.warm_start, &overrides)?;
+                learner_config::warm_start_json(learner, task, settings.warm_start, overrides)?
+                    .map(Arc::new);
+            let built = Arc::new(built);
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
                 let wanted = Wanted {
@@ -283,8 +345,8 @@ pub(crate) fn prepare(
                     learner,
                     seed,
                     config: &config,
-                    warm_start_config: warm_start_config.as_ref(),
-                    expert_id: &expert_id,
+                    warm_start_config: warm_start_config.as_deref(),
+                    expert_id,
                 };
                 let (done, replaces) = match read_run(&path, &wanted) {
                     OnDisk::Nothing => (None, None),
@@ -310,15 +372,8 @@ pub(crate) fn prepare(
                 });
             }
         }
-        ready.push(ReadyCell {
-            spec,
-            expert,
-            expert_id,
-            demos,
-            overrides,
-        });
     }
-    Ok((ready, plan))
+    Ok(plan)
 }
 
 /// The plan, before anything runs: runs in all, finished, and the CPU-hours still to go,

@@ -235,7 +235,7 @@ fn train_and_score(
     );
     let (started, cpu_started) = (Instant::now(), process_cpu_seconds());
     let mut learner = build(
-        run.learner_config.clone(),
+        (*run.learner_config).clone(),
         &ctx,
         settings.warm_start,
         &ready.overrides,
@@ -292,8 +292,8 @@ fn train_and_score(
             evaluation,
         }),
         curve,
-        config: Some(run.config.clone()),
-        warm_start_config: run.warm_start_config.clone(),
+        config: Some((*run.config).clone()),
+        warm_start_config: run.warm_start_config.as_deref().cloned(),
     })
 }
 

@@ -449,7 +449,7 @@ fn bad_input_names_the_problem_and_the_fix() {
         ),
         (
             &["--set", "bc.lr=-1"],
-            "bc.lr must be positive and finite, got -1",
+            "bc.lr must be positive and at most 1, got -1",
         ),
         (&["--seeds", "0"], "invalid value '0' for '--seeds"),
         (
@@ -1179,4 +1179,65 @@ fn flags_refuse_what_they_cannot_take_and_name_the_bound() {
     );
     assert!(!sweep.join("trajectories-1/runs/bc-seed0.json").exists());
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Sizes that would exhaust memory are checked before anything is allocated and named: a plan
+/// counts a grid of 18.4M runs without listing it, and refuses to list (or a sweep to run) more
+/// than it holds; a hidden layer of 10^12 units and a step size of 1e30 are refused at `--set`.
+#[test]
+fn sizes_are_checked_before_anything_is_allocated() {
+    let count = compare(&[
+        "plan", "--task", "all", "--seeds", "100000", "--format", "count",
+    ]);
+    assert!(count.status.success(), "{}", text(&count));
+    // 46 comparisons (12 tasks at the protocol's dataset sizes), 4 learners, 100,000 seeds.
+    assert_eq!(String::from_utf8_lossy(&count.stdout).trim(), "18400000");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["plan", "--task", "cartpole", "--seeds", "100000"],
+            "the grid has 400000 runs (1 comparisons, their learners times --seeds 100000), \
+             more than the 100000",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--seeds",
+                "100000",
+                "--out",
+                "/nonexistent/never",
+            ],
+            "more than the 100000 one sweep or plan lists",
+        ),
+        (
+            &[
+                "plan",
+                "--task",
+                "cartpole",
+                "--set",
+                "gail.hidden=[1000000000000]",
+                "--format",
+                "count",
+            ],
+            "--set gail.hidden=[1000000000000]: gail.hidden must be at most 8 layer widths of at \
+             most 4096 each",
+        ),
+        (
+            &[
+                "plan",
+                "--task",
+                "cartpole",
+                "--set",
+                "ebgail.lr=1e30",
+                "--format",
+                "count",
+            ],
+            "--set ebgail.lr=1e30: ebgail.lr must be positive and at most 1",
+        ),
+    ];
+    for (args, expected) in cases {
+        let o = compare(args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
 }

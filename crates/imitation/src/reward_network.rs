@@ -40,7 +40,7 @@ pub fn reward_network(
 /// [`ConfigError`] naming `hidden` or `lr`.
 pub fn check_network(hidden: &[usize], lr: f32) -> Result<(), ConfigError> {
     check::widths("hidden", hidden)?;
-    check::positive("lr", lr)
+    check::step_size("lr", lr)
 }
 
 /// The config of a reward model, as the shared builder [`adversarial_learner`] needs it.

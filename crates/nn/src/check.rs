@@ -117,16 +117,54 @@ pub fn at_least_one(field: &str, value: usize) -> Result<(), ConfigError> {
     ensure(value >= 1, field, "at least 1", value)
 }
 
-/// Every layer width positive (an empty list, a network without hidden layers, is fine).
+/// The widest hidden layer a config may ask for: 40 times the widest any learner or expert
+/// here uses (100), and far below what exhausts memory (a layer of 4,096 between two of the
+/// same width is 16.8M weights, 268 MB with Adam's moments and the gradient).
+pub const MAX_WIDTH: usize = 4096;
+
+/// The most hidden layers a config may ask for: twice the deepest here (4), and with
+/// [`MAX_WIDTH`] at most 117M weights, a few GB at worst.
+pub const MAX_HIDDEN_LAYERS: usize = 8;
+
+/// The largest step size a config may ask for. Adam moves every weight by about `lr` a step,
+/// so beyond 1 a tanh network's weights leave any useful range in a step or two; the defaults
+/// are 1e-3.
+pub const MAX_STEP_SIZE: f64 = 1.0;
+
+/// Every layer width positive (an empty list, a network without hidden layers, is fine), at
+/// most [`MAX_WIDTH`], and at most [`MAX_HIDDEN_LAYERS`] of them: a width of 10^12 would
+/// abort the process on allocation instead of naming the field.
 ///
 /// # Errors
-/// [`ConfigError`] naming `field` if a width is 0.
+/// [`ConfigError`] naming `field` if a width is 0 or above [`MAX_WIDTH`], or there are more
+/// than [`MAX_HIDDEN_LAYERS`] widths.
 pub fn widths(field: &str, widths: &[usize]) -> Result<(), ConfigError> {
+    let got = format_args!("{widths:?}");
     ensure(
         !widths.contains(&0),
         field,
         "a list of positive layer widths",
-        format_args!("{widths:?}"),
+        got,
+    )?;
+    ensure(
+        widths.iter().all(|&w| w <= MAX_WIDTH) && widths.len() <= MAX_HIDDEN_LAYERS,
+        field,
+        &format!("at most {MAX_HIDDEN_LAYERS} layer widths of at most {MAX_WIDTH} each"),
+        got,
+    )
+}
+
+/// A step size: positive and at most [`MAX_STEP_SIZE`].
+///
+/// # Errors
+/// [`ConfigError`] naming `field` otherwise (NaN included).
+pub fn step_size<T: Into<f64> + Copy + Display>(field: &str, value: T) -> Result<(), ConfigError> {
+    let v = value.into();
+    ensure(
+        v > 0.0 && v <= MAX_STEP_SIZE,
+        field,
+        &format!("positive and at most {MAX_STEP_SIZE}"),
+        value,
     )
 }
 
@@ -161,6 +199,15 @@ mod tests {
         assert!(at_least_one("epochs", 0).is_err());
         assert!(widths("hidden", &[]).is_ok());
         assert!(widths("hidden", &[100, 0]).is_err());
+        assert!(widths("hidden", &[MAX_WIDTH; MAX_HIDDEN_LAYERS]).is_ok());
+        assert!(widths("hidden", &[MAX_WIDTH + 1]).is_err());
+        assert!(widths("hidden", &[1_000_000_000_000]).is_err());
+        assert!(widths("hidden", &[1; MAX_HIDDEN_LAYERS + 1]).is_err());
+        assert!(step_size("lr", 1e-3f32).is_ok());
+        assert!(step_size("lr", 1.0f32).is_ok());
+        for bad in [0.0, -1e-3, 1.5, 1e30, f64::NAN, f64::INFINITY] {
+            assert_eq!(step_size("lr", bad).unwrap_err().field, "lr");
+        }
     }
 
     #[test]
@@ -178,6 +225,16 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "hidden must be a list of positive layer widths, got [100, 0]"
+        );
+        let e = widths("hidden", &[1_000_000_000_000]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "hidden must be at most 8 layer widths of at most 4096 each, got [1000000000000]"
+        );
+        let e = step_size("lr", 1e30f32).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "lr must be positive and at most 1, got 1000000000000000000000000000000"
         );
     }
 }

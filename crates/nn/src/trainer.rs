@@ -43,7 +43,7 @@ impl MlpTrainer {
     /// they are.
     ///
     /// # Errors
-    /// [`ConfigError`] naming `lr` if it is not positive and finite, or the network's `sizes`
+    /// [`ConfigError`] naming `lr` if it is not positive and at most [`check::MAX_STEP_SIZE`], or the network's `sizes`
     /// ([`Mlp::try_new`]).
     pub fn try_new(
         sizes: Vec<usize>,
@@ -51,16 +51,16 @@ impl MlpTrainer {
         lr: f32,
         rng: &mut crate::Rng,
     ) -> Result<Self, ConfigError> {
-        check::positive("lr", lr)?;
+        check::step_size("lr", lr)?;
         Self::from_net(Mlp::try_new(&MlpConfig::new(sizes, activation), rng)?, lr)
     }
 
     /// Trains `net` as it is (weights from a file, or set by hand in a test) with step `lr`.
     ///
     /// # Errors
-    /// [`ConfigError`] naming `lr` if it is not positive and finite.
+    /// [`ConfigError`] naming `lr` if it is not positive and at most [`check::MAX_STEP_SIZE`].
     pub fn from_net(net: Mlp, lr: f32) -> Result<Self, ConfigError> {
-        check::positive("lr", lr)?;
+        check::step_size("lr", lr)?;
         let optimizer = Adam::new(
             AdamConfig {
                 lr,

@@ -33,7 +33,7 @@ impl ValueConfig {
     /// [`ConfigError`] naming the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check::widths("hidden", &self.hidden)?;
-        check::positive("lr", self.lr)?;
+        check::step_size("lr", self.lr)?;
         check::at_least_one("epochs", self.epochs)?;
         check::at_least_one("minibatch", self.minibatch)
     }
