@@ -5,9 +5,9 @@
 //!
 //! | array | shape | type | meaning |
 //! |---|---|---|---|
-//! | `obs` | (N, obs_dim) | float32 | observation before each action |
+//! | `obs` | (N, obs_dim) | float32 | observation before each action (at most [`VALUE_LIMIT`] in magnitude) |
 //! | `acts` | (N, act_dim) | float32 | the expert's action, in the task's `[-1, 1]` units, as sampled (before the task clips it; at most [`ACTION_LIMIT`] in magnitude) |
-//! | `rews` | (N,) | float32 | the true reward of each step |
+//! | `rews` | (N,) | float32 | the true reward of each step (at most [`VALUE_LIMIT`] in magnitude) |
 //! | `episode_starts` | (E,) | int64 | index of each episode's first step |
 //! | `episode_terminated` | (E,) | bool | the episode ended inside the MDP (not by the time limit) |
 //!
@@ -28,6 +28,13 @@ use crate::npz::{Array, ArrayData, read_npz, write_npz};
 /// deviations at most). An action beyond ten times the bound is no sample of a policy acting in
 /// that space: the file holds other units (e.g. the task's own, before scaling), or is corrupt.
 pub const ACTION_LIMIT: f32 = 10.0;
+
+/// Largest observation or reward magnitude a demonstrations file may hold: 25,000 times the
+/// largest any expert here records (39, a Humanoid observation). A value of 1e30 is no
+/// observation of any task: the file holds other units, or is corrupt. Loaded, it would make
+/// the normalisers' standard deviation some 1e28, so that every other observation normalises
+/// to zero and the learners see nothing; and a reward of that size swamps any return.
+pub const VALUE_LIMIT: f32 = 1e6;
 
 /// Why demonstrations could not be read, written or used.
 #[derive(Debug, thiserror::Error)]
@@ -297,8 +304,9 @@ impl Demonstrations {
     ///
     /// # Errors
     /// [`DemoError::Io`] if unreadable; [`DemoError::Format`] if an array is missing, of the
-    /// wrong type or inconsistent, holds a non-finite value, or an action beyond
-    /// [`ACTION_LIMIT`] (the message names the array, row and column);
+    /// wrong type or inconsistent, holds a non-finite value, an observation or reward beyond
+    /// [`VALUE_LIMIT`] or an action beyond [`ACTION_LIMIT`] (the message names the array, row
+    /// and column);
     /// [`DemoError::Mismatch`] if its dimensions are not the task's.
     pub fn load(path: &Path, spec: &EnvSpec) -> Result<Demonstrations, DemoError> {
         let bytes = std::fs::read(path).map_err(|source| DemoError::Io {
@@ -402,6 +410,16 @@ impl Demonstrations {
             if let Some(i) = values.iter().position(|x| !x.is_finite()) {
                 return Err(format(format!(
                     "{} is {}: demonstrations must be finite",
+                    element(name, i, width),
+                    values[i]
+                )));
+            }
+        }
+        for (name, values, width) in [("obs", &obs, Some(spec.obs_dim)), ("rews", &rews, None)] {
+            if let Some(i) = values.iter().position(|x| x.abs() > VALUE_LIMIT) {
+                return Err(format(format!(
+                    "{} is {:e}, beyond ±{VALUE_LIMIT:e} (VALUE_LIMIT, far beyond any task's \
+                     observations and rewards): the file holds other units, or is corrupt",
                     element(name, i, width),
                     values[i]
                 )));
@@ -559,6 +577,29 @@ mod tests {
         d.rews[11] = f32::INFINITY;
         let e = load_error("inf-rews.npz", &d);
         assert!(e.contains("`rews` row 11 is inf"), "{e}");
+    }
+
+    #[test]
+    fn observations_and_rewards_of_an_absurd_magnitude_are_refused() {
+        let mut d = demos();
+        d.obs[2 * 5 + 1] = 1e30;
+        let e = load_error("huge-obs.npz", &d);
+        assert!(
+            e.contains("huge-obs.npz")
+                && e.contains("`obs` row 5, column 1 is 1e30, beyond ±1e6 (VALUE_LIMIT"),
+            "{e}"
+        );
+        let mut d = demos();
+        d.rews[3] = -2e6;
+        let e = load_error("huge-rews.npz", &d);
+        assert!(e.contains("`rews` row 3 is -2e6, beyond ±1e6"), "{e}");
+        // At the limit, a file loads.
+        let mut d = demos();
+        d.obs[0] = VALUE_LIMIT;
+        d.rews[0] = -VALUE_LIMIT;
+        let path = temp("at-the-limit.npz");
+        d.save(&path).unwrap();
+        assert_eq!(Demonstrations::load(&path, &spec()).unwrap(), d);
     }
 
     #[test]

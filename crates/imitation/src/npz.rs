@@ -250,8 +250,17 @@ fn parse_npy(bytes: &[u8]) -> Result<Array, String> {
             .ok_or(format!("the .npy header has no `{key}`"))?;
         Ok(header[at + key.len() + 2..].trim_start_matches([':', ' ']))
     };
-    let descr = field("descr")?;
-    let descr = descr.get(1..4).ok_or("malformed descr")?;
+    // The whole quoted type string: its first three characters alone would read `<f4junk`
+    // (or `<f4` followed by anything) as float32.
+    let descr_field = field("descr")?;
+    let descr = descr_field
+        .strip_prefix(['\'', '"'])
+        .and_then(|rest| rest.split_once(['\'', '"']))
+        .map(|(inside, _)| inside)
+        .ok_or_else(|| {
+            let start: String = descr_field.chars().take(24).collect();
+            format!("malformed descr `{start}`: expected a quoted type such as '<f4'")
+        })?;
     if field("fortran_order")?.starts_with("True") {
         return Err("Fortran-order arrays are not supported; save a C-order array".into());
     }
@@ -418,6 +427,25 @@ mod tests {
             let e = parse_npy(&npy_file(&header, &[0; 16])).unwrap_err();
             assert!(e.contains("shape"), "{why}: {e}");
         }
+    }
+
+    #[test]
+    fn an_element_type_is_read_whole() {
+        for (descr, why) in [
+            ("'<f4junk'", "a type that starts as float32's"),
+            ("'<f4 '", "float32's with a space"),
+            ("'<f'", "a type shorter than three characters"),
+        ] {
+            let header = format!("{{'descr': {descr}, 'fortran_order': False, 'shape': (4,), }}");
+            let e = parse_npy(&npy_file(&header, &[0; 16])).unwrap_err();
+            assert!(e.contains("unsupported element type"), "{why}: {e}");
+        }
+        let header = "{'descr': <f4, 'fortran_order': False, 'shape': (4,), }";
+        let e = parse_npy(&npy_file(header, &[0; 16])).unwrap_err();
+        assert!(e.contains("malformed descr"), "{e}");
+        let header = "{'descr': \"<f4\", 'fortran_order': False, 'shape': (4,), }";
+        let a = parse_npy(&npy_file(header, &[0; 16])).unwrap();
+        assert_eq!(a.data, ArrayData::F32(vec![0.0; 4]));
     }
 
     #[test]
