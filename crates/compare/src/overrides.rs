@@ -84,7 +84,7 @@ pub fn apply<T: Serialize + DeserializeOwned>(
                     o.path[..depth].join(".")
                 );
             };
-            let known: Vec<String> = fields.keys().cloned().collect();
+            let known = field_names::<T>(&before, &o.path[..depth], fields);
             // A field left out of the serialised config while it has its default (as
             // `adversarial.absorbing` is) may be set: insert it, and check below that the
             // config really has it.
@@ -120,13 +120,15 @@ pub fn apply<T: Serialize + DeserializeOwned>(
                 .expect("the path was just inserted");
             *slot = Value::Array(vec![Value::Null; 3]);
             if serde_json::from_value::<T>(probe).is_ok() {
-                let parent = o.path[..o.path.len() - 1]
+                let parent_path = &o.path[..o.path.len() - 1];
+                let parent = parent_path
                     .iter()
-                    .try_fold(&before, |node, field| node.get(field));
-                let known: Vec<String> = parent
-                    .and_then(Value::as_object)
-                    .map(|f| f.keys().cloned().collect())
-                    .unwrap_or_default();
+                    .try_fold(&before, |node, field| node.get(field))
+                    .and_then(Value::as_object);
+                let known = match parent {
+                    Some(fields) => field_names::<T>(&before, parent_path, fields),
+                    None => Vec::new(),
+                };
                 bail!(
                     "--set {}: {learner}'s config has no field `{}` here (fields: {})",
                     o.text,
@@ -138,6 +140,131 @@ pub fn apply<T: Serialize + DeserializeOwned>(
         tree = back;
     }
     Ok(config)
+}
+
+/// The names of the fields of the struct at `path` in `T`'s serialised `tree` (whose fields
+/// there are `serialised`): every field its `Deserialize` declares, in their order, also those
+/// the serialised form leaves out while they hold their defaults (`adversarial.absorbing`); the
+/// serialised keys where the path does not lead through plain structs.
+fn field_names<T: DeserializeOwned>(
+    tree: &Value,
+    path: &[String],
+    serialised: &serde_json::Map<String, Value>,
+) -> Vec<String> {
+    match declared::fields_of::<T>(tree, path) {
+        Some(fields) => fields.iter().map(|f| (*f).to_owned()).collect(),
+        None => serialised.keys().cloned().collect(),
+    }
+}
+
+/// What a struct's `Deserialize` declares about its fields, read by deserialising it from a
+/// JSON tree through a deserializer that, at the struct it is asked about, keeps the field
+/// list serde hands `deserialize_struct` and stops.
+mod declared {
+    use std::cell::Cell;
+
+    use serde::de::{
+        self, DeserializeOwned, DeserializeSeed, IntoDeserializer, MapAccess, Visitor,
+    };
+    use serde_json::Value;
+
+    type Fields = &'static [&'static str];
+
+    /// The fields of the struct at `path` inside `T` (deserialised from `tree`), if the path
+    /// leads there through structs.
+    pub(super) fn fields_of<T: DeserializeOwned>(tree: &Value, path: &[String]) -> Option<Fields> {
+        let found = Cell::new(None);
+        // Stopped on purpose once found: the error is how the walk ends.
+        let _ = T::deserialize(Walk {
+            value: tree,
+            path,
+            found: &found,
+        });
+        found.get()
+    }
+
+    /// Deserialises `value`, descending along `path`.
+    struct Walk<'de> {
+        value: &'de Value,
+        path: &'de [String],
+        found: &'de Cell<Option<Fields>>,
+    }
+
+    impl<'de> de::Deserializer<'de> for Walk<'de> {
+        type Error = serde_json::Error;
+
+        fn deserialize_any<V: Visitor<'de>>(self, visitor: V) -> Result<V::Value, Self::Error> {
+            self.value.deserialize_any(visitor)
+        }
+
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            name: &'static str,
+            fields: Fields,
+            visitor: V,
+        ) -> Result<V::Value, Self::Error> {
+            match (self.path, self.value) {
+                ([], _) => {
+                    self.found.set(Some(fields));
+                    Err(de::Error::custom("found"))
+                }
+                (_, Value::Object(map)) => visitor.visit_map(WalkMap {
+                    entries: map.iter(),
+                    pending: None,
+                    path: self.path,
+                    found: self.found,
+                }),
+                _ => self.value.deserialize_struct(name, fields, visitor),
+            }
+        }
+
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes
+            byte_buf option unit unit_struct newtype_struct seq tuple tuple_struct map enum
+            identifier ignored_any
+        }
+    }
+
+    /// A struct's fields from its JSON object, the one on the path walked further.
+    struct WalkMap<'de> {
+        entries: serde_json::map::Iter<'de>,
+        pending: Option<(&'de String, &'de Value)>,
+        path: &'de [String],
+        found: &'de Cell<Option<Fields>>,
+    }
+
+    impl<'de> MapAccess<'de> for WalkMap<'de> {
+        type Error = serde_json::Error;
+
+        fn next_key_seed<K: DeserializeSeed<'de>>(
+            &mut self,
+            seed: K,
+        ) -> Result<Option<K::Value>, Self::Error> {
+            let Some((key, value)) = self.entries.next() else {
+                return Ok(None);
+            };
+            self.pending = Some((key, value));
+            let key: de::value::StrDeserializer<'_, serde_json::Error> =
+                key.as_str().into_deserializer();
+            seed.deserialize(key).map(Some)
+        }
+
+        fn next_value_seed<V: DeserializeSeed<'de>>(
+            &mut self,
+            seed: V,
+        ) -> Result<V::Value, Self::Error> {
+            let (key, value) = self.pending.take().expect("a key before its value");
+            if *key == self.path[0] {
+                seed.deserialize(Walk {
+                    value,
+                    path: &self.path[1..],
+                    found: self.found,
+                })
+            } else {
+                seed.deserialize(value)
+            }
+        }
+    }
 }
 
 /// Whether `path` names a value inside `tree`.
@@ -188,6 +315,36 @@ mod tests {
         .to_string();
         assert!(
             err.contains("no field `absorbin`") && err.contains("reward_updates"),
+            "{err}"
+        );
+    }
+
+    /// The fields an unknown one's message lists are all the struct's, also those its
+    /// serialised form leaves out while they hold their defaults (the absorbing-state fields
+    /// and the policy steps per reward update).
+    #[test]
+    fn an_unknown_field_s_message_lists_every_field_of_its_struct() {
+        let default = || gail::GailConfig::for_family(TaskFamily::Basic);
+        for text in ["gail.adversarial.foo=1", "gail.adversarial.foo.bar=1"] {
+            let err = apply(LearnerName::Gail, default(), &set(&[text]))
+                .unwrap_err()
+                .to_string();
+            assert!(
+                err.contains(&format!(
+                    "--set {text}: gail's config has no field `foo` here"
+                )) && err.contains(
+                    "(fields: minibatch, reward_updates, expert_thinning, \
+                         input_normalization, absorbing, absorbing_weight, \
+                         policy_steps_per_reward_update, trpo)"
+                ),
+                "{err}"
+            );
+        }
+        let err = apply(LearnerName::Gail, default(), &set(&["gail.foo=1"]))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains("adversarial") && err.contains("hidden"),
             "{err}"
         );
     }

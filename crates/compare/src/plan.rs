@@ -274,13 +274,24 @@ pub(crate) fn ready_cells(
                     .map(|c| c.settings.trajectories)
                     .max()
                     .unwrap_or(settings.trajectories);
+                // Beyond the committed demonstrations a sweep records more from the expert's
+                // policy, up to the protocol's largest dataset; beyond both, nothing.
                 let protocol = envs::protocol(spec.name)?.largest_dataset();
-                if largest > e.demos.num_episodes().max(protocol) {
-                    // Beyond the protocol's sizes nothing is recorded: the committed count is
-                    // the limit, and the loader's error says so.
-                    e.demos
-                        .first_episodes(largest)
-                        .with_context(|| format!("{}: --trajectories {largest}", spec.name))?;
+                let committed = e.demos.num_episodes();
+                let limit = committed.max(protocol);
+                if largest > limit {
+                    let recorded = if protocol > committed {
+                        format!(
+                            ": demos.npz holds {committed}, and up to {protocol} (the protocol's \
+                             largest dataset) are recorded from the expert's policy"
+                        )
+                    } else {
+                        format!(" (the expert's demos.npz holds {committed})")
+                    };
+                    anyhow::bail!(
+                        "{}: --trajectories {largest}: choose 1..={limit}{recorded}",
+                        spec.name
+                    );
                 }
                 let d = if for_running {
                     Some(Arc::new(experts::demonstrations(&e, &spec, largest)?))

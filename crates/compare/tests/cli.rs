@@ -471,7 +471,7 @@ fn bad_input_names_the_problem_and_the_fix() {
         ),
         (&["--warm-start", "dagger"], "--warm-start"),
     ];
-    let whole: [(&[&str], &str); 7] = [
+    let whole: [(&[&str], &str); 8] = [
         (&["--task", "cartpole,cartpole"], "names `cartpole` twice"),
         (
             &["plan", "--task", "all,hopper", "--format", "count"],
@@ -480,6 +480,18 @@ fn bad_input_names_the_problem_and_the_fix() {
         (
             &["plan", "--task", "cartpole, all", "--format", "count"],
             "`all` stands alone",
+        ),
+        (
+            &[
+                "plan",
+                "--task",
+                "humanoid",
+                "--trajectories",
+                "241",
+                "--format",
+                "count",
+            ],
+            "humanoid: --trajectories 241: choose 1..=240: demos.npz holds 25, and up to 240",
         ),
         (
             &["--seeds", "3", "random"],
