@@ -552,22 +552,32 @@ struct Grid {
     several: bool,
 }
 
+/// The comparison itself: the grid the flags describe, run (or one shard of it), and its
+/// results written task by task and as a whole.
 fn run_sweeps(args: &SweepArgs) -> Result<()> {
-    let Grid {
-        cells,
-        task_dirs,
-        root,
-        several,
-    } = grid_cells(args)?;
+    let grid = grid_cells(args)?;
     if let Some(shard) = args.shard {
-        return run::run_shard(&cells, &args.experts, shard, &args.costs_from);
+        return run::run_shard(&grid.cells, &args.experts, shard, &args.costs_from);
     }
-    let summaries = run::run_grid(&cells, &args.experts, &args.costs_from)?;
+    let summaries = run::run_grid(&grid.cells, &args.experts, &args.costs_from)?;
+    let tasks = write_task_grids(&grid, &summaries)?;
+    let combined = grid::write_grid(&grid.root, tasks, Vec::new())?;
+    grid::print_aggregate(&combined.aggregate);
+    println!(
+        "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",
+        grid.root.display()
+    );
+    Ok(())
+}
+
+/// Each task's comparisons, smallest dataset first, printed and (for a grid of several tasks)
+/// written to the task's own directory.
+fn write_task_grids(grid: &Grid, summaries: &[summary::Summary]) -> Result<Vec<summary::TaskGrid>> {
     let mut tasks = Vec::new();
-    for (name, task_out) in task_dirs {
+    for (name, task_out) in &grid.task_dirs {
         let mut sizes: Vec<summary::Summary> = summaries
             .iter()
-            .filter(|s| s.task == name)
+            .filter(|s| s.task == *name)
             .cloned()
             .collect();
         sizes.sort_by_key(|s| s.trajectories);
@@ -575,24 +585,19 @@ fn run_sweeps(args: &SweepArgs) -> Result<()> {
             summary::print_table(summary);
         }
         let task = summary::TaskGrid {
-            task: name.to_owned(),
+            task: (*name).to_owned(),
             sizes,
         };
-        if several {
-            grid::write_grid(&task_out, vec![task.clone()], Vec::new())?;
+        if grid.several {
+            grid::write_grid(task_out, vec![task.clone()], Vec::new())?;
         }
         tasks.push(task);
     }
-    let combined = grid::write_grid(&root, tasks, Vec::new())?;
-    grid::print_aggregate(&combined.aggregate);
-    println!(
-        "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",
-        root.display()
-    );
-    Ok(())
+    Ok(tasks)
 }
 
-/// The grid the comparison flags describe, checked (flags, task names, dataset sizes).
+/// The grid the comparison flags describe, checked (flags, task names, dataset sizes): one
+/// cell per task and dataset size, each task in its own directory when there are several.
 fn grid_cells(args: &SweepArgs) -> Result<Grid> {
     let Some(task) = &args.task else {
         anyhow::bail!(
@@ -603,19 +608,7 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         Some(list) => Some(settings::learner_list(list)?),
         None => None,
     };
-    if let Some(sizes) = &args.trajectories {
-        anyhow::ensure!(
-            !sizes.is_empty() && !sizes.contains(&0),
-            "--trajectories takes positive counts, e.g. --trajectories 1,4,7,10"
-        );
-        let mut sorted = sizes.clone();
-        sorted.sort_unstable();
-        sorted.dedup();
-        anyhow::ensure!(
-            sorted.len() == sizes.len(),
-            "--trajectories names a count twice: {sizes:?}"
-        );
-    }
+    check_dataset_sizes(args.trajectories.as_deref())?;
     let all = task.trim() == "all";
     let names = resolve_task_list(task)?;
     let several = names.len() > 1;
@@ -624,10 +617,13 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         (None, true) => "results".into(),
         (None, false) => settings::default_out(names[0]),
     };
-    let mut cells = Vec::new();
-    let mut task_dirs = Vec::new();
+    let mut grid = Grid {
+        cells: Vec::new(),
+        task_dirs: Vec::new(),
+        root,
+        several,
+    };
     for name in names {
-        let spec = envs::make(name)?.spec().clone();
         // `--task all` compares every task that has an expert and says which it skipped; a
         // named task without one is an error (naming the file) before anything runs.
         if all && !imitation::Expert::is_present(&args.experts.join(name)) {
@@ -637,42 +633,20 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             );
             continue;
         }
-        let mut settings = settings::SweepSettings::defaults(&spec)?;
-        if args.quick {
-            settings.seeds = 2;
-            settings.budget = if spec.family == envs::TaskFamily::Basic {
-                50_000
-            } else {
-                200_000
-            };
-            settings.eval_every = 2;
-            settings.curve_episodes = 5;
-        }
-        if let Some(l) = &learners {
-            settings.learners = l.clone();
-        }
-        if let Some(n) = args.seeds {
-            settings.seeds = n;
-        }
-        if let Some(b) = args.budget {
-            settings.budget = b;
-        }
-        if let Some(w) = args.warm_start {
-            settings.warm_start = w;
-        }
-        settings.overrides = args.overrides.clone();
+        let spec = envs::make(name)?.spec().clone();
+        let settings = task_settings(&spec, args, learners.as_deref())?;
         let sizes = match &args.trajectories {
             Some(sizes) => sizes.clone(),
             None if all => envs::protocol(spec.name)?.dataset_sizes.to_vec(),
             None => vec![settings.trajectories],
         };
         let task_out = if several {
-            root.join(name)
+            grid.root.join(name)
         } else {
-            root.clone()
+            grid.root.clone()
         };
         for trajectories in sizes {
-            cells.push(settings::Cell {
+            grid.cells.push(settings::Cell {
                 settings: settings::SweepSettings {
                     trajectories,
                     ..settings.clone()
@@ -680,19 +654,67 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
                 out: settings::cell_dir(&task_out, trajectories),
             });
         }
-        task_dirs.push((name, task_out));
+        grid.task_dirs.push((name, task_out));
     }
     anyhow::ensure!(
-        !cells.is_empty(),
+        !grid.cells.is_empty(),
         "--task all: no task has an expert in {}",
         args.experts.display()
     );
-    Ok(Grid {
-        cells,
-        task_dirs,
-        root,
-        several,
-    })
+    Ok(grid)
+}
+
+/// `--trajectories`, if given: positive counts, each once.
+fn check_dataset_sizes(sizes: Option<&[usize]>) -> Result<()> {
+    let Some(sizes) = sizes else {
+        return Ok(());
+    };
+    anyhow::ensure!(
+        !sizes.is_empty() && !sizes.contains(&0),
+        "--trajectories takes positive counts, e.g. --trajectories 1,4,7,10"
+    );
+    let mut sorted = sizes.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    anyhow::ensure!(
+        sorted.len() == sizes.len(),
+        "--trajectories names a count twice: {sizes:?}"
+    );
+    Ok(())
+}
+
+/// One task's settings: its protocol's defaults, `--quick`'s smoke-run sizes, then each flag
+/// given (the learners already checked).
+fn task_settings(
+    spec: &envs::EnvSpec,
+    args: &SweepArgs,
+    learners: Option<&[learners::LearnerName]>,
+) -> Result<settings::SweepSettings> {
+    let mut settings = settings::SweepSettings::defaults(spec)?;
+    if args.quick {
+        settings.seeds = 2;
+        settings.budget = if spec.family == envs::TaskFamily::Basic {
+            50_000
+        } else {
+            200_000
+        };
+        settings.eval_every = 2;
+        settings.curve_episodes = 5;
+    }
+    if let Some(l) = learners {
+        settings.learners = l.to_vec();
+    }
+    if let Some(n) = args.seeds {
+        settings.seeds = n;
+    }
+    if let Some(b) = args.budget {
+        settings.budget = b;
+    }
+    if let Some(w) = args.warm_start {
+        settings.warm_start = w;
+    }
+    settings.overrides = args.overrides.clone();
+    Ok(settings)
 }
 
 #[cfg(test)]
