@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """Checks that reruns reproduce committed runs: every run file under RERUN (TASK or
 TASK/trajectories-N folders, as `compare --out` writes them) against the file of the same path
-under COMMITTED, field by field, leaving out what depends on the machine's load (wall and CPU
-seconds, the cost split). Prints one line per differing file and a count; exits 1 if any
-differs or has no counterpart. The thread count and the physics build a run records are left
-out too: results do not depend on them (runs written before they were recorded lack the
-fields), and so is the seed count of the sweep that made a run (`settings.seeds`), which a
-run's numbers do not depend on either: seed 3 of a 5-seed sweep is seed 3 of a 10-seed one.
+under COMMITTED, field by field, leaving out the fields a rerun may change
+(`timing_fields.RUN`: what the machine measured and what it ran on; runs written before some
+of them were recorded lack them). Prints one line per differing file and a count; exits 1 if
+any differs or has no counterpart. The seed count of the sweep that made a run
+(`settings.seeds`) is left out too: a run's numbers do not depend on it, seed 3 of a 5-seed
+sweep is seed 3 of a 10-seed one.
 
     scripts/same-runs.py /tmp/rerun/cartpole docs/results/figure2/cartpole
 """
@@ -14,8 +14,8 @@ import json
 import sys
 from pathlib import Path
 
-# Measured times, the thread count and the physics build: the only fields a rerun may change.
-TIMING = {"wall_seconds", "cpu_seconds", "cost", "time_spent", "threads", "physics_build"}
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import timing_fields  # noqa: E402  (beside this script)
 
 
 def main(rerun: Path, committed: Path) -> int:
@@ -33,7 +33,7 @@ def main(rerun: Path, committed: Path) -> int:
         a, b = json.loads(new.read_text()), json.loads(old.read_text())
         for run in (a, b):
             run.get("settings", {}).pop("seeds", None)
-        fields = (set(a) | set(b)) - TIMING
+        fields = (set(a) | set(b)) - timing_fields.RUN
         differ = sorted(k for k in fields if a.get(k) != b.get(k))
         if differ:
             print(f"{new.relative_to(rerun)}: differs in {', '.join(differ)}")

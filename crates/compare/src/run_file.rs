@@ -98,7 +98,8 @@ pub fn declared_format(bytes: &[u8]) -> Option<u32> {
 /// The fields of a run file that two runs of the same run may differ in: what the machine
 /// measured (wall and CPU seconds, where the time went) and what it ran on (threads, physics
 /// build, CPU model), none of which a run's results depend on. A report merges two files of
-/// one run that differ only in these.
+/// one run that differ only in these; `scripts/timing_fields.py` names the same for the
+/// scripts that compare runs (a test keeps the two lists equal).
 pub const MEASURED_FIELDS: [&str; 6] = [
     "wall_seconds",
     "cpu_seconds",

@@ -10,6 +10,12 @@ use crate::learners::LearnerName;
 use crate::run_file::{RunResult, RunTime};
 use crate::settings::SweepSettings;
 
+/// The fields of a summary (at any depth) that two summaries of the same runs may differ in:
+/// the mean wall time of a learner's runs and where it went, measured by the machine
+/// ([`crate::run_file::MEASURED_FIELDS`] for run files). `scripts/timing_fields.py` names the
+/// same for the scripts that compare summaries (a test keeps the two lists equal).
+pub const MEASURED_FIELDS: [&str; 2] = ["mean_wall_seconds", "mean_time_spent"];
+
 /// Per-learner aggregate in `summary.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct LearnerSummary {

@@ -328,8 +328,9 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
         fn strip(v: &mut serde_json::Value) {
             match v {
                 serde_json::Value::Object(m) => {
-                    m.remove("mean_wall_seconds");
-                    m.remove("mean_time_spent");
+                    for measured in compare::summary::MEASURED_FIELDS {
+                        m.remove(measured);
+                    }
                     m.values_mut().for_each(strip);
                 }
                 serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
@@ -1252,4 +1253,34 @@ fn sizes_are_checked_before_anything_is_allocated() {
         assert!(!o.status.success(), "{args:?} should fail");
         assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
     }
+}
+
+/// The fields a rerun may change are named once for the scripts (`scripts/timing_fields.py`,
+/// which every equality check of runs and summaries imports) and once for the harness: the
+/// two lists must be the same.
+#[test]
+fn the_timing_fields_are_named_once() {
+    let module = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/timing_fields.py");
+    let text = std::fs::read_to_string(&module).unwrap();
+    let named = |list: &str| -> Vec<String> {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{list} = frozenset(")))
+            .unwrap_or_else(|| panic!("{list} in {}", module.display()));
+        let mut names: Vec<String> = line
+            .split('"')
+            .skip(1)
+            .step_by(2)
+            .map(str::to_owned)
+            .collect();
+        names.sort();
+        names
+    };
+    let sorted = |fields: &[&str]| {
+        let mut v: Vec<String> = fields.iter().map(|f| (*f).to_owned()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(named("RUN"), sorted(&compare::run_file::MEASURED_FIELDS));
+    assert_eq!(named("SUMMARY"), sorted(&compare::summary::MEASURED_FIELDS));
 }
