@@ -67,7 +67,11 @@ cleanup() {
 }
 trap cleanup EXIT
 if ! pgrep -x munged > /dev/null; then
-  munged --force && started+=("$(pgrep -x munged)")
+  munged --force
+  # munged forks into the background and writes its pid once it answers; a pgrep taken at
+  # once may find the parent, already gone, and the daemon would outlive the test.
+  for _ in $(seq 50); do munge -n > /dev/null 2>&1 && break; sleep 0.1; done
+  started+=("$(cat /run/munge/munged.pid)")
 fi
 slurmctld
 slurmd
