@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """The arithmetic an adversarial learner must do per environment step, against the time the
-physics leaves it: a floor under issue 17's target that no product kernel can beat.
+physics leaves it: a floor under the 48-hour target for the grid that no product kernel can beat.
 
     scripts/learner-flops.py
 

@@ -15,7 +15,7 @@ pub mod comparison;
 )]
 struct Cli {
     /// Worker threads for rollouts (default: all cores), 1 to 1024. Results do not depend on it.
-    #[arg(long, global = true, value_parser = clap::value_parser!(u16).range(1..=1024))]
+    #[arg(long, global = true, allow_negative_numbers = true, value_parser = threads_flag)]
     threads: Option<u16>,
     #[command(flatten)]
     sweep: SweepArgs,
@@ -33,19 +33,18 @@ struct SweepArgs {
     #[arg(long, value_enum, value_delimiter = ',')]
     learners: Option<Vec<learners::LearnerName>>,
     /// Seeds per learner, `0..N` (the paper ran 10; at most 100,000).
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..=run_file::MAX_SEEDS))]
+    #[arg(long, allow_negative_numbers = true, value_parser = seeds_flag)]
     seeds: Option<u64>,
     /// Expert trajectories given to every learner: one count or a comma-separated grid, each
     /// its own comparison in `OUT/trajectories-N/` (default: 10 basic, 25 locomotion, 80 on
     /// the humanoids; with `--task all`, the protocol's 1,4,7,10 / 4,11,18,25 / 80,160,240).
-    #[arg(long, value_delimiter = ',', value_parser = clap::value_parser!(usize))]
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, value_parser = trajectories_flag)]
     trajectories: Option<Vec<usize>>,
     /// Environment steps per learner run, the same for every learner (default: each task's
     /// protocol, listed by `compare tasks`: 300,000 basic, 1,000,000 cart-pole swing-up,
     /// 1,500,000 double pendulum, 3,000,000 acrobot, 5,000,000 locomotion, 10,000,000 Ant,
-    /// 15,000,000 Simple Humanoid).
-    #[arg(long)]
-    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    /// 15,000,000 Simple Humanoid); at most 2^53.
+    #[arg(long, allow_negative_numbers = true, value_parser = budget_flag)]
     budget: Option<u64>,
     /// Output directory (default: results/TASK).
     #[arg(long)]
@@ -126,10 +125,10 @@ enum Command {
         #[arg(long, default_value = "all")]
         task: String,
         /// Episodes per task.
-        #[arg(long, default_value_t = 50)]
+        #[arg(long, default_value_t = 50, allow_negative_numbers = true, value_parser = count_flag)]
         episodes: usize,
         /// Seed of the first episode; episode `i` uses `seed + i`.
-        #[arg(long, default_value_t = imitation::EVALUATION_SEED)]
+        #[arg(long, default_value_t = imitation::EVALUATION_SEED, allow_negative_numbers = true, value_parser = seed_flag)]
         seed: u64,
     },
     /// Train an expert with TRPO on the true reward and write `experts/TASK/` (policy,
@@ -144,16 +143,16 @@ struct ExpertArgs {
     #[arg(long)]
     task: String,
     /// Master seed of the training run.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = 0, allow_negative_numbers = true, value_parser = seed_flag)]
     seed: u64,
     /// Upper bound on TRPO iterations (default: the task family's recipe).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = count_flag)]
     iterations: Option<usize>,
     /// Weight of the entropy bonus in TRPO's objective (default: the task's recipe).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     entropy_coef: Option<f64>,
-    /// Environment steps per TRPO iteration (default: the task's recipe).
-    #[arg(long)]
+    /// Environment steps per TRPO iteration (default: the task's recipe), at most 1,000,000.
+    #[arg(long, allow_negative_numbers = true, value_parser = count_flag)]
     batch: Option<usize>,
     /// Train with TRPO even where the task has a model-based teacher to distil (the
     /// acrobot, whose expert is otherwise distilled by DAgger).
@@ -162,6 +161,73 @@ struct ExpertArgs {
     /// Directory holding one folder per expert.
     #[arg(long, default_value_os_t = experts::default_experts_dir())]
     experts: std::path::PathBuf,
+}
+
+/// A whole number in `lo..=hi` (`hi` written as `hi_name`), for a flag's value parser: clap
+/// names the flag and the value, this says what the flag takes. The flags that use it take
+/// negative numbers as values (`allow_negative_numbers`), so that `--budget -5` is told it
+/// must be positive rather than that `-5` is an unknown flag.
+fn whole_number(text: &str, lo: u64, hi: u64, hi_name: &str, what: &str) -> Result<u64, String> {
+    match text.trim().parse::<i128>() {
+        Ok(n) if n >= i128::from(lo) && n <= i128::from(hi) => Ok(n as u64),
+        Ok(n) => Err(format!("{n} is not in {lo}..={hi_name}: {what}")),
+        Err(_) => Err(format!("not a whole number: {what}")),
+    }
+}
+
+/// `--budget`: environment steps, at most 2^53, the largest count a run file records exactly
+/// (a JSON number is a double); compare's own reader refuses files above it.
+fn budget_flag(text: &str) -> Result<u64, String> {
+    whole_number(
+        text,
+        1,
+        run_file::MAX_STEPS,
+        "2^53",
+        "a budget is a positive number of environment steps, at most 2^53 (the most a run \
+         file records exactly)",
+    )
+}
+
+/// `--seeds`: at most [`run_file::MAX_SEEDS`].
+fn seeds_flag(text: &str) -> Result<u64, String> {
+    let max = run_file::MAX_SEEDS;
+    whole_number(text, 1, max, &max.to_string(), "a positive number of seeds")
+}
+
+/// `--threads`: 1 to 1,024 workers.
+fn threads_flag(text: &str) -> Result<u16, String> {
+    whole_number(text, 1, 1024, "1024", "a positive number of worker threads").map(|n| n as u16)
+}
+
+/// One count of `--trajectories`; 0 passes here, for the grid's own message.
+fn trajectories_flag(text: &str) -> Result<usize, String> {
+    let max = usize::MAX as u64;
+    whole_number(text, 0, max, &max.to_string(), "")
+        .map_err(|_| {
+            format!("`{text}`: --trajectories takes positive counts, e.g. --trajectories 1,4,7,10")
+        })
+        .map(|n| n as usize)
+}
+
+/// A count (`--episodes`, `--iterations`, `--batch`): a negative one is refused here, 0 by the
+/// command's own check, which says what the least count is.
+fn count_flag(text: &str) -> Result<usize, String> {
+    match text.trim().parse::<i128>() {
+        Ok(n) if n < 0 => Err(format!("{n} is negative: a count must be positive")),
+        Ok(n) => usize::try_from(n).map_err(|_| format!("{n} is more than this machine can count")),
+        Err(_) => Err("not a whole number: a count must be positive".to_owned()),
+    }
+}
+
+/// A seed: any whole number from 0 to 2^64 - 1.
+fn seed_flag(text: &str) -> Result<u64, String> {
+    whole_number(
+        text,
+        0,
+        u64::MAX,
+        "2^64-1",
+        "a seed is a whole number from 0",
+    )
 }
 
 /// The command line as an expert's `meta.json` records it, free of this machine's paths: the
@@ -316,6 +382,11 @@ fn random_command(task: &str, episodes: usize, seed: u64) -> Result<()> {
 
 /// `compare plan`: the runs of the grid the comparison flags `sweep` describe.
 fn plan_command(sweep: &SweepArgs, format: plan::PlanFormat) -> Result<()> {
+    anyhow::ensure!(
+        sweep.shard.is_none(),
+        "plan: --shard is the sweep's: the plan lists every run of the grid with its index, and \
+         `compare --shard K/N` runs the runs whose index is K mod N"
+    );
     let grid = grid_cells(sweep)?;
     plan::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)
 }
@@ -397,6 +468,11 @@ fn expert_command(args: &ExpertArgs, invocation: &str) -> Result<()> {
     Ok(())
 }
 
+/// The most environment steps `compare expert --batch` takes per TRPO iteration, 20 times the
+/// locomotion protocol's 50,000: an iteration's observations, actions, returns and advantages
+/// are held at once (some 300 bytes a step on Humanoid, so a million steps are some 300 MB).
+const MAX_BATCH: usize = 1_000_000;
+
 /// The expert recipe of `spec`'s task with `compare expert`'s `--iterations`, `--entropy-coef`
 /// and `--batch`, each checked under its flag's name.
 fn expert_recipe(
@@ -423,6 +499,11 @@ fn expert_recipe(
             "--batch must be at least {} (one step per environment copy)",
             recipe.num_envs
         );
+        anyhow::ensure!(
+            n <= MAX_BATCH,
+            "--batch must be at most {MAX_BATCH} steps per iteration (20 times the locomotion \
+             protocol's 50,000): an iteration's steps are held in memory at once"
+        );
         recipe.steps_per_iteration = n;
     }
     Ok(recipe)
@@ -438,13 +519,19 @@ fn resolve_tasks(task: &str) -> Result<Vec<&'static str>> {
 }
 
 /// `all`, one registered name, or a comma-separated list of names (each once), in the paper's
-/// order.
+/// order. `all` stands alone: inside a list it would either repeat the tasks named beside it
+/// or, read as one name, stand for the first task only.
 fn resolve_task_list(task: &str) -> Result<Vec<&'static str>> {
-    if task == "all" {
-        return resolve_tasks(task);
+    if task.trim() == "all" {
+        return resolve_tasks("all");
     }
     let mut names = Vec::new();
     for t in task.split(',').map(str::trim).filter(|t| !t.is_empty()) {
+        anyhow::ensure!(
+            t != "all",
+            "--task {task}: `all` stands alone (every task with an expert); to run some tasks, \
+             name each of them"
+        );
         let name = resolve_tasks(t)?[0];
         anyhow::ensure!(!names.contains(&name), "--task names `{name}` twice");
         names.push(name);
@@ -467,25 +554,34 @@ struct Grid {
     several: bool,
 }
 
-/// Runs the comparison; returns its combined summary, or nothing for a shard (which writes run
-/// files alone).
+/// The comparison itself: the grid the flags describe, run (or one shard of it), and its
+/// results written task by task and as a whole; returns the combined summary, or nothing for a
+/// shard (which writes run files alone).
 fn run_sweeps(args: &SweepArgs) -> Result<Option<summary::GridSummary>> {
-    let Grid {
-        cells,
-        task_dirs,
-        root,
-        several,
-    } = grid_cells(args)?;
+    let grid = grid_cells(args)?;
     if let Some(shard) = args.shard {
-        run::run_shard(&cells, &args.experts, shard, &args.costs_from)?;
+        run::run_shard(&grid.cells, &args.experts, shard, &args.costs_from)?;
         return Ok(None);
     }
-    let summaries = run::run_grid(&cells, &args.experts, &args.costs_from)?;
+    let summaries = run::run_grid(&grid.cells, &args.experts, &args.costs_from)?;
+    let tasks = write_task_grids(&grid, &summaries)?;
+    let combined = grid::write_grid(&grid.root, tasks, Vec::new())?;
+    grid::print_aggregate(&combined.aggregate);
+    println!(
+        "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",
+        grid.root.display()
+    );
+    Ok(Some(combined))
+}
+
+/// Each task's comparisons, smallest dataset first, printed and (for a grid of several tasks)
+/// written to the task's own directory.
+fn write_task_grids(grid: &Grid, summaries: &[summary::Summary]) -> Result<Vec<summary::TaskGrid>> {
     let mut tasks = Vec::new();
-    for (name, task_out) in task_dirs {
+    for (name, task_out) in &grid.task_dirs {
         let mut sizes: Vec<summary::Summary> = summaries
             .iter()
-            .filter(|s| s.task == name)
+            .filter(|s| s.task == *name)
             .cloned()
             .collect();
         sizes.sort_by_key(|s| s.trajectories);
@@ -493,24 +589,19 @@ fn run_sweeps(args: &SweepArgs) -> Result<Option<summary::GridSummary>> {
             summary::print_table(summary);
         }
         let task = summary::TaskGrid {
-            task: name.to_owned(),
+            task: (*name).to_owned(),
             sizes,
         };
-        if several {
-            grid::write_grid(&task_out, vec![task.clone()], Vec::new())?;
+        if grid.several {
+            grid::write_grid(task_out, vec![task.clone()], Vec::new())?;
         }
         tasks.push(task);
     }
-    let combined = grid::write_grid(&root, tasks, Vec::new())?;
-    grid::print_aggregate(&combined.aggregate);
-    println!(
-        "results: {} (summary.json, table.md, claims.md, figure2.png, aggregate.png; one folder per dataset size)",
-        root.display()
-    );
-    Ok(Some(combined))
+    Ok(tasks)
 }
 
-/// The grid the comparison flags describe, checked (flags, task names, dataset sizes).
+/// The grid the comparison flags describe, checked (flags, task names, dataset sizes): one
+/// cell per task and dataset size, each task in its own directory when there are several.
 fn grid_cells(args: &SweepArgs) -> Result<Grid> {
     let Some(task) = &args.task else {
         anyhow::bail!(
@@ -521,20 +612,8 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         Some(list) => Some(settings::learner_list(list)?),
         None => None,
     };
-    if let Some(sizes) = &args.trajectories {
-        anyhow::ensure!(
-            !sizes.is_empty() && !sizes.contains(&0),
-            "--trajectories takes positive counts, e.g. --trajectories 1,4,7,10"
-        );
-        let mut sorted = sizes.clone();
-        sorted.sort_unstable();
-        sorted.dedup();
-        anyhow::ensure!(
-            sorted.len() == sizes.len(),
-            "--trajectories names a count twice: {sizes:?}"
-        );
-    }
-    let all = task == "all";
+    check_dataset_sizes(args.trajectories.as_deref())?;
+    let all = task.trim() == "all";
     let names = resolve_task_list(task)?;
     let several = names.len() > 1;
     let root = match (&args.out, several) {
@@ -542,10 +621,13 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
         (None, true) => "results".into(),
         (None, false) => settings::default_out(names[0]),
     };
-    let mut cells = Vec::new();
-    let mut task_dirs = Vec::new();
+    let mut grid = Grid {
+        cells: Vec::new(),
+        task_dirs: Vec::new(),
+        root,
+        several,
+    };
     for name in names {
-        let spec = envs::make(name)?.spec().clone();
         // `--task all` compares every task that has an expert and says which it skipped; a
         // named task without one is an error (naming the file) before anything runs.
         if all && !imitation::Expert::is_present(&args.experts.join(name)) {
@@ -555,42 +637,20 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
             );
             continue;
         }
-        let mut settings = settings::SweepSettings::defaults(&spec)?;
-        if args.quick {
-            settings.seeds = 2;
-            settings.budget = if spec.family == envs::TaskFamily::Basic {
-                50_000
-            } else {
-                200_000
-            };
-            settings.eval_every = 2;
-            settings.curve_episodes = 5;
-        }
-        if let Some(l) = &learners {
-            settings.learners = l.clone();
-        }
-        if let Some(n) = args.seeds {
-            settings.seeds = n;
-        }
-        if let Some(b) = args.budget {
-            settings.budget = b;
-        }
-        if let Some(w) = args.warm_start {
-            settings.warm_start = w;
-        }
-        settings.overrides = args.overrides.clone();
+        let spec = envs::make(name)?.spec().clone();
+        let settings = task_settings(&spec, args, learners.as_deref())?;
         let sizes = match &args.trajectories {
             Some(sizes) => sizes.clone(),
             None if all => envs::protocol(spec.name)?.dataset_sizes.to_vec(),
             None => vec![settings.trajectories],
         };
         let task_out = if several {
-            root.join(name)
+            grid.root.join(name)
         } else {
-            root.clone()
+            grid.root.clone()
         };
         for trajectories in sizes {
-            cells.push(settings::Cell {
+            grid.cells.push(settings::Cell {
                 settings: settings::SweepSettings {
                     trajectories,
                     ..settings.clone()
@@ -598,19 +658,67 @@ fn grid_cells(args: &SweepArgs) -> Result<Grid> {
                 out: settings::cell_dir(&task_out, trajectories),
             });
         }
-        task_dirs.push((name, task_out));
+        grid.task_dirs.push((name, task_out));
     }
     anyhow::ensure!(
-        !cells.is_empty(),
+        !grid.cells.is_empty(),
         "--task all: no task has an expert in {}",
         args.experts.display()
     );
-    Ok(Grid {
-        cells,
-        task_dirs,
-        root,
-        several,
-    })
+    Ok(grid)
+}
+
+/// `--trajectories`, if given: positive counts, each once.
+fn check_dataset_sizes(sizes: Option<&[usize]>) -> Result<()> {
+    let Some(sizes) = sizes else {
+        return Ok(());
+    };
+    anyhow::ensure!(
+        !sizes.is_empty() && !sizes.contains(&0),
+        "--trajectories takes positive counts, e.g. --trajectories 1,4,7,10"
+    );
+    let mut sorted = sizes.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    anyhow::ensure!(
+        sorted.len() == sizes.len(),
+        "--trajectories names a count twice: {sizes:?}"
+    );
+    Ok(())
+}
+
+/// One task's settings: its protocol's defaults, `--quick`'s smoke-run sizes, then each flag
+/// given (the learners already checked).
+fn task_settings(
+    spec: &envs::EnvSpec,
+    args: &SweepArgs,
+    learners: Option<&[learners::LearnerName]>,
+) -> Result<settings::SweepSettings> {
+    let mut settings = settings::SweepSettings::defaults(spec)?;
+    if args.quick {
+        settings.seeds = 2;
+        settings.budget = if spec.family == envs::TaskFamily::Basic {
+            50_000
+        } else {
+            200_000
+        };
+        settings.eval_every = 2;
+        settings.curve_episodes = 5;
+    }
+    if let Some(l) = learners {
+        settings.learners = l.to_vec();
+    }
+    if let Some(n) = args.seeds {
+        settings.seeds = n;
+    }
+    if let Some(b) = args.budget {
+        settings.budget = b;
+    }
+    if let Some(w) = args.warm_start {
+        settings.warm_start = w;
+    }
+    settings.overrides = args.overrides.clone();
+    Ok(settings)
 }
 
 #[cfg(test)]

@@ -10,11 +10,13 @@ use anyhow::{Context, Result};
 use envs::{Env, EnvSpec, Fnv};
 use imitation::{Expert, write_atomically};
 
-use crate::learner_config::{self, LearnerConfig, TaskDefaults, check_overrides, learner_config};
+use crate::learner_config::{
+    self, LearnerConfig, TaskDefaults, check_overrides, learner_config, relevant_overrides,
+};
 use crate::learners::LearnerName;
-use crate::overrides::{self, Override};
-use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
-use crate::settings::{Cell, SweepSettings, WarmStart};
+use crate::overrides::Override;
+use crate::run_file::{RUN_FORMAT, RunResult, declared_format, expert_fingerprint};
+use crate::settings::{Cell, SweepSettings};
 
 /// One (learner, seed) run of a cell, finished or not.
 pub(crate) struct PlannedRun {
@@ -22,12 +24,12 @@ pub(crate) struct PlannedRun {
     pub(crate) learner: LearnerName,
     pub(crate) seed: u64,
     pub(crate) path: PathBuf,
-    /// The learner's config, built once: it is both what a finished run must match (as
-    /// JSON) and what an unfinished one is built from.
-    pub(crate) learner_config: LearnerConfig,
-    pub(crate) config: serde_json::Value,
+    /// The learner's config, built once per cell and learner and shared by its seeds: it is
+    /// both what a finished run must match (as JSON) and what an unfinished one is built from.
+    pub(crate) learner_config: Arc<LearnerConfig>,
+    pub(crate) config: Arc<serde_json::Value>,
     /// BC's config where the run starts from BC's policy ([`RunResult::warm_start_config`]).
-    pub(crate) warm_start_config: Option<serde_json::Value>,
+    pub(crate) warm_start_config: Option<Arc<serde_json::Value>>,
     pub(crate) done: Option<RunResult>,
     /// Why the file at `path`, if there is one and it is not reusable, will be replaced.
     replaces: Option<Stale>,
@@ -40,8 +42,12 @@ pub enum Stale {
     /// Not a run file (truncated, not JSON of a run, or a field outside its range: see
     /// [`RunResult::from_json`]).
     Unreadable,
-    /// Written by an older version, in another run-file format.
+    /// Written by an older version, in another run-file format. (A newer format is never
+    /// replaced: [`prepare`] refuses it.)
     OlderFormat,
+    /// Holds another run than its path names: another task, dataset size, learner or seed
+    /// (a file copied or moved by hand; reusing it would count that run twice).
+    OtherRun,
     /// Scored against an expert whose files have changed since.
     OtherExpert,
     /// Made with another budget, warm start, evaluation schedule or dataset size.
@@ -56,7 +62,11 @@ impl Stale {
     fn describe(self) -> &'static str {
         match self {
             Stale::Unreadable => "unreadable",
-            Stale::OlderFormat => "written by an older compare (another run-file format)",
+            Stale::OlderFormat => "written by an older compare (an older run-file format)",
+            Stale::OtherRun => {
+                "holds another run than its name and folder say (another task, dataset size, \
+                 learner or seed)"
+            }
             Stale::OtherExpert => "scored against an expert whose files have changed",
             Stale::OtherSettings => "made with another budget, warm start or evaluation schedule",
             Stale::OtherOverrides => "made with other --set flags",
@@ -132,12 +142,14 @@ pub fn print_runs(
     format: PlanFormat,
     costs_from: &[PathBuf],
 ) -> Result<()> {
-    let (_, plan) = prepare(cells, experts_dir, false)?;
+    let costs = cost_model(cells, costs_from)?;
     if format == PlanFormat::Count {
-        println!("{}", plan.len());
+        // Counted, not listed: any grid the flags allow has a count, however large.
+        ready_cells(cells, experts_dir, false)?;
+        println!("{}", run_count(cells));
         return Ok(());
     }
-    let costs = cost_model(cells, costs_from);
+    let (_, plan) = prepare(cells, experts_dir, false)?;
     let mut total = 0.0;
     let mut unknown = 0;
     for (index, run) in plan.iter().enumerate() {
@@ -185,14 +197,54 @@ fn fingerprint(config: &serde_json::Value) -> String {
     format!("{:016x}", hash.finish())
 }
 
+/// The most runs one sweep or plan lists: 54 times the full Figure 2 at 10 seeds (1,840
+/// runs). Each planned run is held in memory with its path and its file's verdict, so a grid
+/// of millions (`--task all --seeds 100000`, 18.4M runs) would exhaust memory before the
+/// first run; `compare plan --format count` counts any grid without listing it.
+pub const MAX_PLANNED_RUNS: u64 = 100_000;
+
+/// How many runs the grid of `cells` has: each cell's learners times its seeds.
+pub(crate) fn run_count(cells: &[Cell]) -> u64 {
+    cells
+        .iter()
+        .map(|c| c.settings.learners.len() as u64 * c.settings.seeds)
+        .sum()
+}
+
 /// Checks every cell (its overrides, expert, dataset size and budget) and lists its runs,
 /// finished or not. To run them (`for_running`), also makes each output directory and gets the
 /// demonstrations, recording those beyond the committed ones ([`experts::demonstrations`]).
+///
+/// # Errors
+/// A cell that does not check out, or a grid of more than [`MAX_PLANNED_RUNS`] runs.
 pub(crate) fn prepare(
     cells: &[Cell],
     experts_dir: &Path,
     for_running: bool,
 ) -> Result<(Vec<ReadyCell>, Vec<PlannedRun>)> {
+    let runs = run_count(cells);
+    if runs > MAX_PLANNED_RUNS {
+        let seeds = cells.iter().map(|c| c.settings.seeds).max().unwrap_or(0);
+        anyhow::bail!(
+            "the grid has {runs} runs ({} comparisons, their learners times --seeds {seeds}), \
+             more than the {MAX_PLANNED_RUNS} one sweep or plan lists: run it in parts (fewer \
+             tasks, dataset sizes or --seeds at a time); `compare plan --format count` counts it",
+            cells.len()
+        );
+    }
+    let ready = ready_cells(cells, experts_dir, for_running)?;
+    let plan = list_runs(cells, &ready)?;
+    Ok((ready, plan))
+}
+
+/// Checks every cell (its overrides, expert, dataset size and budget) and readies it: its
+/// expert and fingerprint, its parsed overrides, and to run it (`for_running`) its output
+/// directory and demonstrations.
+pub(crate) fn ready_cells(
+    cells: &[Cell],
+    experts_dir: &Path,
+    for_running: bool,
+) -> Result<Vec<ReadyCell>> {
     type Loaded = (
         String,
         Arc<Expert>,
@@ -201,8 +253,7 @@ pub(crate) fn prepare(
     );
     let mut experts: Vec<Loaded> = Vec::new();
     let mut ready = Vec::with_capacity(cells.len());
-    let mut plan = Vec::new();
-    for (index, cell) in cells.iter().enumerate() {
+    for cell in cells {
         let settings = &cell.settings;
         let overrides = check_overrides(settings)?;
         let spec = envs::make(&settings.task)
@@ -223,13 +274,24 @@ pub(crate) fn prepare(
                     .map(|c| c.settings.trajectories)
                     .max()
                     .unwrap_or(settings.trajectories);
+                // Beyond the committed demonstrations a sweep records more from the expert's
+                // policy, up to the protocol's largest dataset; beyond both, nothing.
                 let protocol = envs::protocol(spec.name)?.largest_dataset();
-                if largest > e.demos.num_episodes().max(protocol) {
-                    // Beyond the protocol's sizes nothing is recorded: the committed count is
-                    // the limit, and the loader's error says so.
-                    e.demos
-                        .first_episodes(largest)
-                        .with_context(|| format!("{}: --trajectories {largest}", spec.name))?;
+                let committed = e.demos.num_episodes();
+                let limit = committed.max(protocol);
+                if largest > limit {
+                    let recorded = if protocol > committed {
+                        format!(
+                            ": demos.npz holds {committed}, and up to {protocol} (the protocol's \
+                             largest dataset) are recorded from the expert's policy"
+                        )
+                    } else {
+                        format!(" (the expert's demos.npz holds {committed})")
+                    };
+                    anyhow::bail!(
+                        "{}: --trajectories {largest}: choose 1..={limit}{recorded}",
+                        spec.name
+                    );
                 }
                 let d = if for_running {
                     Some(Arc::new(experts::demonstrations(&e, &spec, largest)?))
@@ -260,19 +322,53 @@ pub(crate) fn prepare(
                 .and_then(|()| std::fs::remove_file(&probe))
                 .with_context(|| format!("--out: cannot write in {}", runs_dir.display()))?;
         }
+        ready.push(ReadyCell {
+            spec,
+            expert,
+            expert_id,
+            demos,
+            overrides,
+        });
+    }
+    Ok(ready)
+}
+
+/// Every (learner, seed) run of every readied cell, each with its run file's verdict (see
+/// [`read_run`]).
+fn list_runs(cells: &[Cell], ready: &[ReadyCell]) -> Result<Vec<PlannedRun>> {
+    let mut plan = Vec::new();
+    for (index, (cell, ready)) in cells.iter().zip(ready).enumerate() {
+        let settings = &cell.settings;
+        let (overrides, expert_id) = (&ready.overrides, &ready.expert_id);
+        let runs_dir = cell.out.join("runs");
         for &learner in &settings.learners {
-            let task = TaskDefaults::of(spec.name)?;
-            let built = learner_config(learner, task, &overrides)?;
-            let config = serde_json::to_value(&built)?;
+            let task = TaskDefaults::of(ready.spec.name)?;
+            let built = learner_config(learner, task, overrides)?;
+            let config = Arc::new(serde_json::to_value(&built)?);
             let warm_start_config =
-                learner_config::warm_start_json(learner, task, settings.warm_start, &overrides)?;
+                learner_config::warm_start_json(learner, task, settings.warm_start, overrides)?
+                    .map(Arc::new);
+            let built = Arc::new(built);
             for seed in 0..settings.seeds {
                 let path = runs_dir.join(format!("{learner}-seed{seed}.json"));
-                let planned = (&config, warm_start_config.as_ref());
-                let (done, replaces) = match read_run(&path, settings, planned, &expert_id) {
+                let wanted = Wanted {
+                    settings,
+                    learner,
+                    seed,
+                    config: &config,
+                    warm_start_config: warm_start_config.as_deref(),
+                    expert_id,
+                };
+                let (done, replaces) = match read_run(&path, &wanted) {
                     OnDisk::Nothing => (None, None),
                     OnDisk::Finished(run) => (Some(*run), None),
                     OnDisk::Stale(why) => (None, Some(why)),
+                    OnDisk::Newer(format) => anyhow::bail!(
+                        "{}: a run file of format {format}, newer than the format {RUN_FORMAT} \
+                         this compare writes; it is never overwritten: run the newer compare \
+                         that wrote it, or move the file away",
+                        path.display()
+                    ),
                 };
                 plan.push(PlannedRun {
                     cell: index,
@@ -287,15 +383,8 @@ pub(crate) fn prepare(
                 });
             }
         }
-        ready.push(ReadyCell {
-            spec,
-            expert,
-            expert_id,
-            demos,
-            overrides,
-        });
     }
-    Ok((ready, plan))
+    Ok(plan)
 }
 
 /// The plan, before anything runs: runs in all, finished, and the CPU-hours still to go,
@@ -341,13 +430,37 @@ fn replacements(plan: &[PlannedRun]) -> Vec<(Stale, usize)> {
 /// sizes) and under `extra` directories (a task's, `DIR/trajectories-N/`, a grid's,
 /// `DIR/TASK/trajectories-N/`, or one level above, such as `docs/results`: short calibration
 /// runs of tasks the grid has not run yet).
-pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::CostModel {
+///
+/// # Errors
+/// An `extra` directory (a `--costs-from` flag) that is missing, a file, or holds no run file
+/// or one that does not read: the caller asked for its costs, so they must be there. (The
+/// grid's own run files that do not read are the plan's to replace, and price nothing.)
+pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> Result<crate::cost::CostModel> {
     let mut task_dirs: Vec<PathBuf> = cells
         .iter()
         .filter_map(|c| c.out.parent().map(Path::to_path_buf))
         .collect();
-    // Every directory down to three levels (`docs/results/calibration/TASK/`) may be a
-    // task's; those that are not hold no `trajectories-N/` and add nothing.
+    for dir in extra {
+        task_dirs.extend(lent_task_dirs(dir)?);
+    }
+    task_dirs.sort();
+    task_dirs.dedup();
+    Ok(crate::cost::CostModel::from_runs(
+        task_dirs.iter().flat_map(|d| crate::cost::runs_under(d)),
+    ))
+}
+
+/// The task directories under a `--costs-from` directory, down to three levels
+/// (`docs/results/calibration/TASK/`), once every run file in them has been read.
+fn lent_task_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
+    let flag = format!("--costs-from {}", dir.display());
+    if !dir.exists() {
+        anyhow::bail!("{flag}: no such folder");
+    }
+    if !dir.is_dir() {
+        anyhow::bail!("{flag}: a file, not a folder of results");
+    }
+    // Directories that are not a task's hold no `trajectories-N/` and add nothing.
     fn below(dir: &Path, depth: usize, found: &mut Vec<PathBuf>) {
         found.push(dir.to_owned());
         if depth == 0 {
@@ -359,12 +472,25 @@ pub(crate) fn cost_model(cells: &[Cell], extra: &[PathBuf]) -> crate::cost::Cost
             }
         }
     }
-    for dir in extra {
-        below(dir, 3, &mut task_dirs);
+    let mut task_dirs = Vec::new();
+    below(dir, 3, &mut task_dirs);
+    let mut files = 0;
+    for path in task_dirs
+        .iter()
+        .flat_map(|d| crate::cost::run_paths_under(d))
+    {
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("{flag}: reading {}", path.display()))?;
+        RunResult::from_json(&bytes)
+            .with_context(|| format!("{flag}: run file {}", path.display()))?;
+        files += 1;
     }
-    task_dirs.sort();
-    task_dirs.dedup();
-    crate::cost::CostModel::from_runs(task_dirs.iter().flat_map(|d| crate::cost::runs_under(d)))
+    anyhow::ensure!(
+        files > 0,
+        "{flag}: no run files (expected DIR/trajectories-N/runs/*.json, up to three levels \
+         below it)"
+    );
+    Ok(task_dirs)
 }
 
 /// What is on disk for a planned run.
@@ -372,27 +498,45 @@ enum OnDisk {
     Nothing,
     Finished(Box<RunResult>),
     Stale(Stale),
+    /// A run file of a newer format than this version's, which it must not overwrite.
+    Newer(u32),
+}
+
+/// The planned run a run file must hold to stand for it.
+struct Wanted<'a> {
+    settings: &'a SweepSettings,
+    learner: LearnerName,
+    seed: u64,
+    /// The learner's config, as run files record it.
+    config: &'a serde_json::Value,
+    /// BC's config, for a run started from BC's policy.
+    warm_start_config: Option<&'a serde_json::Value>,
+    /// [`expert_fingerprint`] of the expert the run is scored against.
+    expert_id: &'a str,
 }
 
 /// The run file at `path`, if there is one, and whether it stands for the planned run: it must
-/// be of this version's format, scored against the same expert files (`expert_id`), made with
-/// the settings that shape a run (the learner list and seed count of the sweep that made it do
-/// not: a run of `--learners ebgail` counts for a later sweep of all four; nor do `--set` flags
-/// addressed to other learners) and with the same learner config, and where it started from
-/// BC's policy, the same BC config: `planned` is (learner config, BC's config if warm-started).
-fn read_run(
-    path: &Path,
-    settings: &SweepSettings,
-    planned: (&serde_json::Value, Option<&serde_json::Value>),
-    expert_id: &str,
-) -> OnDisk {
-    let (config, warm_start_config) = planned;
+/// be of this version's format, hold this run (task, dataset size, learner and seed), be scored
+/// against the same expert files, made with the settings that shape a run (the learner list and
+/// seed count of the sweep that made it do not: a run of `--learners ebgail` counts for a later
+/// sweep of all four; nor do `--set` flags addressed to other learners) and with the same
+/// learner config, and where it started from BC's policy, the same BC config.
+fn read_run(path: &Path, wanted: &Wanted) -> OnDisk {
+    let settings = wanted.settings;
     let Ok(bytes) = std::fs::read(path) else {
         return OnDisk::Nothing;
     };
-    let Ok(run) = RunResult::from_json(&bytes) else {
-        return OnDisk::Stale(Stale::Unreadable);
+    let run = match RunResult::from_json(&bytes) {
+        Ok(run) => run,
+        Err(_) => match declared_format(&bytes) {
+            Some(format) if format > RUN_FORMAT => return OnDisk::Newer(format),
+            _ => return OnDisk::Stale(Stale::Unreadable),
+        },
     };
+    let this_run = run.settings.task == settings.task
+        && run.settings.trajectories == settings.trajectories
+        && run.learner == wanted.learner
+        && run.seed == wanted.seed;
     let shaped_alike = SweepSettings {
         learners: settings.learners.clone(),
         seeds: settings.seeds,
@@ -402,7 +546,9 @@ fn read_run(
     } == *settings;
     let stale = if run.format != RUN_FORMAT {
         Stale::OlderFormat
-    } else if run.expert != expert_id {
+    } else if !this_run {
+        Stale::OtherRun
+    } else if run.expert != wanted.expert_id {
         Stale::OtherExpert
     } else if !shaped_alike {
         Stale::OtherSettings
@@ -410,8 +556,8 @@ fn read_run(
         != relevant_overrides(settings, run.learner)
     {
         Stale::OtherOverrides
-    } else if run.config.as_ref() != Some(config)
-        || run.warm_start_config.as_ref() != warm_start_config
+    } else if run.config.as_ref() != Some(wanted.config)
+        || run.warm_start_config.as_ref() != wanted.warm_start_config
     {
         Stale::OtherConfig
     } else {
@@ -420,25 +566,10 @@ fn read_run(
     OnDisk::Stale(stale)
 }
 
-/// The `--set` flags that can change `learner`'s runs: its own, and BC's where the
-/// adversarial learners start from BC's policy. A flag that does not parse (a run file may
-/// hold anything) changes no learner's runs.
-fn relevant_overrides(settings: &SweepSettings, learner: LearnerName) -> Vec<&str> {
-    let from_bc = settings.warm_start == WarmStart::Bc;
-    settings
-        .overrides
-        .iter()
-        .filter(|text| match overrides::parse(text) {
-            Ok(o) => o.learner == learner || (o.learner == LearnerName::Bc && from_bc),
-            Err(_) => false,
-        })
-        .map(String::as_str)
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::WarmStart;
 
     #[test]
     fn a_learner_s_runs_depend_on_its_own_flags_and_bc_s_when_started_from_bc() {
@@ -504,13 +635,28 @@ mod tests {
             warm_start_config: None,
         };
         let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
+        let learner_verdict = |learner,
+                               config: &serde_json::Value,
+                               warm: Option<&serde_json::Value>,
+                               expert: &str| {
+            let wanted = Wanted {
+                settings: &settings,
+                learner,
+                seed: 0,
+                config,
+                warm_start_config: warm,
+                expert_id: expert,
+            };
+            match read_run(&path, &wanted) {
+                OnDisk::Nothing => "nothing".to_owned(),
+                OnDisk::Finished(_) => "finished".to_owned(),
+                OnDisk::Stale(why) => format!("{why:?}"),
+                OnDisk::Newer(format) => format!("Newer({format})"),
+            }
+        };
         let warm_verdict =
             |config: &serde_json::Value, warm: Option<&serde_json::Value>, expert: &str| {
-                match read_run(&path, &settings, (config, warm), expert) {
-                    OnDisk::Nothing => "nothing".to_owned(),
-                    OnDisk::Finished(_) => "finished".to_owned(),
-                    OnDisk::Stale(why) => format!("{why:?}"),
-                }
+                learner_verdict(LearnerName::Gcl, config, warm, expert)
             };
         let verdict = |config: &serde_json::Value, expert: &str| warm_verdict(config, None, expert);
         assert_eq!(verdict(&config(1e-3), "e1"), "nothing");
@@ -562,7 +708,45 @@ mod tests {
             ..other_budget.clone()
         })
         .unwrap();
-        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
+        assert_eq!(
+            learner_verdict(LearnerName::Bc, &config(1e-3), None, "e1"),
+            "finished"
+        );
+        // A file that holds another run than its path names (seed 0's copied over seed 1's,
+        // another learner's, another dataset size's) is replaced, not counted twice.
+        write(&RunResult {
+            seed: 1,
+            settings: SweepSettings {
+                seeds: 2,
+                ..settings.clone()
+            },
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherRun");
+        write(&RunResult {
+            learner: LearnerName::Gail,
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherRun");
+        write(&RunResult {
+            settings: SweepSettings {
+                trajectories: 4,
+                ..settings.clone()
+            },
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "OtherRun");
+        // A file of a newer format is neither reused nor replaced.
+        let mut newer = serde_json::to_value(&run).unwrap();
+        newer["format"] = (RUN_FORMAT + 1).into();
+        std::fs::write(&path, newer.to_string()).unwrap();
+        assert_eq!(
+            verdict(&config(1e-3), "e1"),
+            format!("Newer({})", RUN_FORMAT + 1)
+        );
         let with_flag = RunResult {
             settings: SweepSettings {
                 overrides: vec!["gcl.lr=0.001".into()],

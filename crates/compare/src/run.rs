@@ -39,8 +39,8 @@ pub fn run_grid(
     experts_dir: &Path,
     costs_from: &[PathBuf],
 ) -> Result<Vec<Summary>> {
+    let costs = cost_model(cells, costs_from)?;
     let (ready, mut plan) = prepare(cells, experts_dir, true)?;
-    let costs = cost_model(cells, costs_from);
     print_plan(cells, &plan, &costs);
     execute(cells, &ready, &mut plan, &costs)?;
     let mut summaries = Vec::with_capacity(cells.len());
@@ -68,6 +68,7 @@ pub fn run_shard(
     shard: Shard,
     costs_from: &[PathBuf],
 ) -> Result<()> {
+    let costs = cost_model(cells, costs_from)?;
     let (ready, plan) = prepare(cells, experts_dir, true)?;
     let total = plan.len();
     let mut mine: Vec<PlannedRun> = plan
@@ -77,7 +78,6 @@ pub fn run_shard(
         .map(|(_, run)| run)
         .collect();
     print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
-    let costs = cost_model(cells, costs_from);
     print_plan(cells, &mine, &costs);
     execute(cells, &ready, &mut mine, &costs)?;
     println!(
@@ -236,7 +236,7 @@ fn train_and_score(
     );
     let (started, cpu_started) = (Instant::now(), process_cpu_seconds());
     let mut learner = build(
-        run.learner_config.clone(),
+        (*run.learner_config).clone(),
         &ctx,
         settings.warm_start,
         &ready.overrides,
@@ -294,8 +294,8 @@ fn train_and_score(
             evaluation,
         }),
         curve,
-        config: Some(run.config.clone()),
-        warm_start_config: run.warm_start_config.clone(),
+        config: Some((*run.config).clone()),
+        warm_start_config: run.warm_start_config.as_deref().cloned(),
     })
 }
 

@@ -328,8 +328,9 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
         fn strip(v: &mut serde_json::Value) {
             match v {
                 serde_json::Value::Object(m) => {
-                    m.remove("mean_wall_seconds");
-                    m.remove("mean_time_spent");
+                    for measured in compare::summary::MEASURED_FIELDS {
+                        m.remove(measured);
+                    }
                     m.values_mut().for_each(strip);
                 }
                 serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
@@ -449,7 +450,7 @@ fn bad_input_names_the_problem_and_the_fix() {
         ),
         (
             &["--set", "bc.lr=-1"],
-            "bc.lr must be positive and finite, got -1",
+            "bc.lr must be positive and at most 1, got -1",
         ),
         (&["--seeds", "0"], "invalid value '0' for '--seeds"),
         (
@@ -471,8 +472,28 @@ fn bad_input_names_the_problem_and_the_fix() {
         ),
         (&["--warm-start", "dagger"], "--warm-start"),
     ];
-    let whole: [(&[&str], &str); 5] = [
+    let whole: [(&[&str], &str); 8] = [
         (&["--task", "cartpole,cartpole"], "names `cartpole` twice"),
+        (
+            &["plan", "--task", "all,hopper", "--format", "count"],
+            "--task all,hopper: `all` stands alone",
+        ),
+        (
+            &["plan", "--task", "cartpole, all", "--format", "count"],
+            "`all` stands alone",
+        ),
+        (
+            &[
+                "plan",
+                "--task",
+                "humanoid",
+                "--trajectories",
+                "241",
+                "--format",
+                "count",
+            ],
+            "humanoid: --trajectories 241: choose 1..=240: demos.npz holds 25, and up to 240",
+        ),
         (
             &["--seeds", "3", "random"],
             "--seeds is a comparison option",
@@ -514,7 +535,7 @@ fn expert_flags_are_checked_before_anything_is_trained() {
     let experts = scratch("expert-flags");
     std::fs::create_dir_all(&experts).unwrap();
     let dir = experts.to_str().unwrap();
-    let cases: [(&[&str], &str); 4] = [
+    let cases: [(&[&str], &str); 5] = [
         (&["--iterations", "0"], "--iterations must be at least 1"),
         (
             &["--entropy-coef=-0.5"],
@@ -524,6 +545,11 @@ fn expert_flags_are_checked_before_anything_is_trained() {
         (
             &["--batch", "9"],
             "--batch must be at least 10 (one step per environment copy)",
+        ),
+        // Held in memory at once: refused before anything is allocated.
+        (
+            &["--batch", "100000000000000"],
+            "--batch must be at most 1000000 steps per iteration",
         ),
     ];
     for (flags, expected) in cases {
@@ -860,4 +886,401 @@ fn tasks_lists_each_protocols_budget_and_dataset_sizes() {
         row("double-pendulum")[6..],
         ["1500000", "1500000", "5", "1,4,7,10"]
     );
+}
+
+/// Runs `compare report DIRS... --to TO`.
+fn report_into(dirs: &[&Path], to: &Path) -> Output {
+    let mut args = vec!["report"];
+    args.extend(dirs.iter().map(|d| d.to_str().unwrap()));
+    args.extend(["--to", to.to_str().unwrap()]);
+    compare(&args)
+}
+
+/// A merge counts missing runs against the plan its run files record, not against the seeds it
+/// happened to find: shards 0/3 and 1/3 of a 3-seed grid ran and 2/3 never did, so every
+/// learner's seed 2 is missing, and a run of a sweep with more seeds says so.
+#[test]
+fn a_merge_counts_missing_runs_against_the_plan_its_runs_record() {
+    let out = scratch("merge-missing");
+    let grid = out.join("grid");
+    let flags = "--task cartpole --trajectories 1 --learners bc,gail --seeds 3 --budget 5000";
+    for k in 0..2 {
+        let mut args = args_into(flags, &grid);
+        let shard = format!("{k}/3");
+        args.extend(["--shard", &shard]);
+        let ran = compare(&args);
+        assert!(ran.status.success(), "{}", text(&ran));
+    }
+    let merged = out.join("merged");
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(report.status.success(), "{log}");
+    assert!(
+        log.contains("2 runs missing")
+            && log.contains("cartpole (1 traj.) bc seed 2")
+            && log.contains("cartpole (1 traj.) gail seed 2"),
+        "{log}"
+    );
+
+    // A run of a sweep of 5 seeds (the same run otherwise): the plan is the larger one, and the
+    // report says that the runs disagree on it.
+    let path = grid.join("trajectories-1/runs/bc-seed0.json");
+    let mut wider = json(&path);
+    wider["settings"]["seeds"] = 5.into();
+    std::fs::write(&path, wider.to_string()).unwrap();
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(report.status.success(), "{log}");
+    assert!(
+        log.contains("6 runs missing")
+            && log.contains("cartpole (1 traj.) bc seeds 2-4")
+            && log.contains("cartpole (1 traj.) gail seeds 2-4")
+            && log.contains("sweeps with different --seeds")
+            && log.contains("cartpole (1 traj.): --seeds 3 in ")
+            && log.contains(", 5 in "),
+        "{log}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Runs of one learner in one comparison must share its config: the last shard run with
+/// `--set gail.adversarial.reward_updates=2` is refused, naming both files and the field, and
+/// so is a run file in a folder of another task or dataset size, or named for another run.
+#[test]
+fn a_merge_refuses_runs_that_disagree_with_each_other_or_with_their_folder() {
+    let out = scratch("merge-refuses");
+    let grid = out.join("grid");
+    let flags = "--task cartpole --trajectories 1 --learners bc,gail --seeds 3 --budget 5000";
+    for (k, extra) in [
+        (0, ""),
+        (1, ""),
+        (2, " --set gail.adversarial.reward_updates=2"),
+    ] {
+        let flags = format!("{flags}{extra}");
+        let mut args = args_into(&flags, &grid);
+        let shard = format!("{k}/3");
+        args.extend(["--shard", &shard]);
+        let ran = compare(&args);
+        assert!(ran.status.success(), "{}", text(&ran));
+    }
+    let merged = out.join("merged");
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("gail-seed0.json")
+            && log.contains("gail-seed2.json")
+            && log.contains("adversarial.reward_updates")
+            && log.contains("one config per learner"),
+        "{log}"
+    );
+    let runs = grid.join("trajectories-1/runs");
+    std::fs::remove_file(runs.join("gail-seed2.json")).unwrap();
+    let report = report_into(&[&grid], &merged);
+    assert!(report.status.success(), "{}", text(&report));
+
+    // A run file in the folder of another dataset size.
+    let misplaced = out.join("misplaced/trajectories-4/runs");
+    std::fs::create_dir_all(&misplaced).unwrap();
+    std::fs::copy(runs.join("bc-seed0.json"), misplaced.join("bc-seed0.json")).unwrap();
+    let report = report_into(&[&out.join("misplaced")], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("trajectories-4") && log.contains("holds a run with 1 trajectories"),
+        "{log}"
+    );
+
+    // A cart-pole run in a folder named for Hopper.
+    let hopper = out.join("tasks/hopper/trajectories-1/runs");
+    std::fs::create_dir_all(&hopper).unwrap();
+    std::fs::copy(runs.join("bc-seed0.json"), hopper.join("bc-seed0.json")).unwrap();
+    let report = report_into(&[&out.join("tasks")], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("a cartpole run in a folder named for hopper"),
+        "{log}"
+    );
+
+    // Two tasks' runs in one task's folder (not named for a task).
+    let mixed = out.join("mixed/trajectories-1/runs");
+    std::fs::create_dir_all(&mixed).unwrap();
+    std::fs::copy(runs.join("bc-seed0.json"), mixed.join("bc-seed0.json")).unwrap();
+    let mut other_task = json(&runs.join("bc-seed1.json"));
+    other_task["settings"]["task"] = "mountain-car".into();
+    std::fs::write(mixed.join("bc-seed1.json"), other_task.to_string()).unwrap();
+    let report = report_into(&[&out.join("mixed")], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("bc-seed1.json: a mountain-car run")
+            && log.contains("holds cartpole runs")
+            && log.contains("one task per folder"),
+        "{log}"
+    );
+
+    // Seed 0's file copied over seed 1's: the same run twice under two names.
+    std::fs::copy(runs.join("gail-seed0.json"), runs.join("gail-seed1.json")).unwrap();
+    let report = report_into(&[&grid], &merged);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(log.contains("gail-seed1.json: holds gail seed 0"), "{log}");
+
+    // And the report's own files never go among run files: every later report would read them.
+    std::fs::remove_file(runs.join("gail-seed1.json")).unwrap();
+    let report = report_into(&[&grid], &runs);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(log.contains("--to") && log.contains("runs/"), "{log}");
+    assert!(!runs.join("summary.json").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// A resumed sweep reuses a run file only if it holds the planned run: seed 0's file copied
+/// over seed 1's is replaced (and the plan says why) rather than counted as seed 1. A file of a
+/// newer run-file format is never overwritten: the sweep stops, naming it.
+#[test]
+fn a_resumed_sweep_replaces_a_file_of_another_run_and_never_overwrites_a_newer_format() {
+    let out = scratch("resume-identity");
+    let args = args_into(
+        "--task cartpole --trajectories 1 --learners bc --seeds 2 --budget 5000",
+        &out,
+    );
+    let first = compare(&args);
+    assert!(first.status.success(), "{}", text(&first));
+    let runs = out.join("trajectories-1/runs");
+    std::fs::copy(runs.join("bc-seed0.json"), runs.join("bc-seed1.json")).unwrap();
+    let resumed = compare(&args);
+    let log = text(&resumed);
+    assert!(resumed.status.success(), "{log}");
+    assert!(
+        log.contains("1 finished, 1 to run")
+            && log.contains("1 run file(s) will be run again and replaced: holds another run")
+            && log.contains("bc seed 1: scaled score"),
+        "{log}"
+    );
+    assert_eq!(json(&runs.join("bc-seed1.json"))["seed"], 1);
+
+    let path = runs.join("bc-seed0.json");
+    let mut newer = json(&path);
+    newer["format"] = 3.into();
+    let bytes = serde_json::to_vec_pretty(&newer).unwrap();
+    std::fs::write(&path, &bytes).unwrap();
+    for (what, mut command) in [("sweep", args.clone()), ("plan", args.clone())] {
+        if what == "plan" {
+            command.insert(0, "plan");
+        }
+        let refused = compare(&command);
+        let log = text(&refused);
+        assert!(!refused.status.success(), "{what}: {log}");
+        assert!(
+            log.contains("bc-seed0.json") && log.contains("format 3, newer than"),
+            "{what}: {log}"
+        );
+        assert_eq!(std::fs::read(&path).unwrap(), bytes, "{what} left it alone");
+    }
+    let report = compare(&["report", out.to_str().unwrap()]);
+    let log = text(&report);
+    assert!(!report.status.success(), "{log}");
+    assert!(
+        log.contains("format 3, newer than") && !log.contains("older"),
+        "{log}"
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Numeric flags refuse what they cannot take with their range, naming the flag: a negative
+/// value is a value (not another flag), a budget beyond 2^53 (which no run file records
+/// exactly) is refused at the flag; `--costs-from` must name a folder of readable run files;
+/// `compare plan` lists the whole grid and takes no `--shard`.
+#[test]
+fn flags_refuse_what_they_cannot_take_and_name_the_bound() {
+    let out = scratch("flag-bounds");
+    std::fs::create_dir_all(&out).unwrap();
+    let broken = out.join("broken/trajectories-1/runs");
+    std::fs::create_dir_all(&broken).unwrap();
+    std::fs::write(broken.join("bc-seed0.json"), "{\"learner\": \"bc\"").unwrap();
+    let empty = out.join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let plan = ["plan", "--task", "cartpole", "--format", "count"];
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["--budget", "9007199254740993"],
+            "9007199254740993 is not in 1..=2^53",
+        ),
+        (vec!["--budget", "-5"], "-5 is not in 1..=2^53"),
+        (vec!["--seeds", "-1"], "-1 is not in 1..=100000"),
+        (vec!["--trajectories", "-1"], "takes positive counts"),
+        (vec!["--trajectories", "1,-4"], "takes positive counts"),
+        (vec!["--threads", "-1"], "-1 is not in 1..=1024"),
+        (
+            vec!["--costs-from", "/nonexistent"],
+            "--costs-from /nonexistent: no such folder",
+        ),
+        (
+            vec!["--costs-from", "Cargo.toml"],
+            "--costs-from Cargo.toml: a file",
+        ),
+        (
+            vec![
+                "--costs-from",
+                broken.parent().unwrap().parent().unwrap().to_str().unwrap(),
+            ],
+            "bc-seed0.json",
+        ),
+        (
+            vec!["--costs-from", empty.to_str().unwrap()],
+            "no run files",
+        ),
+        (vec!["--shard", "1/3"], "--shard is the sweep's"),
+    ];
+    for (flags, expected) in cases {
+        let args = [&plan[..], &flags].concat();
+        let o = compare(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
+    let others: [(&[&str], &str); 6] = [
+        (
+            &["random", "--task", "cartpole", "--episodes", "-1"],
+            "-1 is negative: a count must be positive",
+        ),
+        (
+            &["random", "--task", "cartpole", "--seed", "-1"],
+            "-1 is not in 0..=",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--batch", "-1"],
+            "-1 is negative: a count must be positive",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--iterations", "-1"],
+            "-1 is negative: a count must be positive",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--seed", "-1"],
+            "-1 is not in 0..=",
+        ),
+        (
+            &["expert", "--task", "cartpole", "--entropy-coef", "-0.5"],
+            "--entropy-coef must be a non-negative number",
+        ),
+    ];
+    for (args, expected) in others {
+        let mut args = args.to_vec();
+        if args[0] == "expert" {
+            args.extend(["--experts", out.to_str().unwrap()]);
+        }
+        let o = compare(&args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
+    // The sweep checks --costs-from before it runs anything.
+    let sweep = out.join("sweep");
+    let mut args = args_into(
+        "--task cartpole --learners bc --seeds 1 --trajectories 1 --quick",
+        &sweep,
+    );
+    args.extend(["--costs-from", "/nonexistent"]);
+    let o = compare(&args);
+    assert!(!o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("--costs-from /nonexistent: no such folder"),
+        "{}",
+        text(&o)
+    );
+    assert!(!sweep.join("trajectories-1/runs/bc-seed0.json").exists());
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Sizes that would exhaust memory are checked before anything is allocated and named: a plan
+/// counts a grid of 18.4M runs without listing it, and refuses to list (or a sweep to run) more
+/// than it holds; a hidden layer of 10^12 units and a step size of 1e30 are refused at `--set`.
+#[test]
+fn sizes_are_checked_before_anything_is_allocated() {
+    let count = compare(&[
+        "plan", "--task", "all", "--seeds", "100000", "--format", "count",
+    ]);
+    assert!(count.status.success(), "{}", text(&count));
+    // 46 comparisons (12 tasks at the protocol's dataset sizes), 4 learners, 100,000 seeds.
+    assert_eq!(String::from_utf8_lossy(&count.stdout).trim(), "18400000");
+    let cases: [(&[&str], &str); 4] = [
+        (
+            &["plan", "--task", "cartpole", "--seeds", "100000"],
+            "the grid has 400000 runs (1 comparisons, their learners times --seeds 100000), \
+             more than the 100000",
+        ),
+        (
+            &[
+                "--task",
+                "cartpole",
+                "--seeds",
+                "100000",
+                "--out",
+                "/nonexistent/never",
+            ],
+            "more than the 100000 one sweep or plan lists",
+        ),
+        (
+            &[
+                "plan",
+                "--task",
+                "cartpole",
+                "--set",
+                "gail.hidden=[1000000000000]",
+                "--format",
+                "count",
+            ],
+            "--set gail.hidden=[1000000000000]: gail.hidden must be at most 8 layer widths of at \
+             most 4096 each",
+        ),
+        (
+            &[
+                "plan",
+                "--task",
+                "cartpole",
+                "--set",
+                "ebgail.lr=1e30",
+                "--format",
+                "count",
+            ],
+            "--set ebgail.lr=1e30: ebgail.lr must be positive and at most 1",
+        ),
+    ];
+    for (args, expected) in cases {
+        let o = compare(args);
+        assert!(!o.status.success(), "{args:?} should fail");
+        assert!(text(&o).contains(expected), "{args:?}: {}", text(&o));
+    }
+}
+
+/// The fields a rerun may change are named once for the scripts (`scripts/timing_fields.py`,
+/// which every equality check of runs and summaries imports) and once for the harness: the
+/// two lists must be the same.
+#[test]
+fn the_timing_fields_are_named_once() {
+    let module = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scripts/timing_fields.py");
+    let text = std::fs::read_to_string(&module).unwrap();
+    let named = |list: &str| -> Vec<String> {
+        let line = text
+            .lines()
+            .find(|l| l.starts_with(&format!("{list} = frozenset(")))
+            .unwrap_or_else(|| panic!("{list} in {}", module.display()));
+        let mut names: Vec<String> = line
+            .split('"')
+            .skip(1)
+            .step_by(2)
+            .map(str::to_owned)
+            .collect();
+        names.sort();
+        names
+    };
+    let sorted = |fields: &[&str]| {
+        let mut v: Vec<String> = fields.iter().map(|f| (*f).to_owned()).collect();
+        v.sort();
+        v
+    };
+    assert_eq!(named("RUN"), sorted(&compare::run_file::MEASURED_FIELDS));
+    assert_eq!(named("SUMMARY"), sorted(&compare::summary::MEASURED_FIELDS));
 }

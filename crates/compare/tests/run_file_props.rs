@@ -305,10 +305,16 @@ fn the_valid_run_file_is_reportable_and_its_mutations_change_it() {
     );
 }
 
-/// Every run file in `docs/results` loads: the checks refuse nothing a sweep wrote.
+/// Every run file in `docs/results` loads: the checks refuse nothing a sweep wrote. The MuJoCo
+/// tasks' files need a build with that backend; without it they are refused with that reason.
 #[test]
 fn every_committed_run_file_loads() {
     let mut count = 0;
+    let mujoco = |path: &std::path::Path| {
+        envs::MUJOCO_TASKS
+            .iter()
+            .any(|t| path.components().any(|c| c.as_os_str() == *t))
+    };
     let mut stack = vec![root().join("docs/results")];
     while let Some(dir) = stack.pop() {
         for entry in std::fs::read_dir(&dir).unwrap().flatten() {
@@ -319,10 +325,13 @@ fn every_committed_run_file_loads() {
                 && path.extension().is_some_and(|e| e == "json")
             {
                 let bytes = std::fs::read(&path).unwrap();
-                if let Err(e) = RunResult::from_json(&bytes) {
-                    panic!("{}: {e:#}", path.display());
+                match RunResult::from_json(&bytes) {
+                    Err(e) if mujoco(&path) && !envs::task_names().contains(&"hopper-mujoco") => {
+                        assert!(format!("{e:#}").contains("--features mujoco"), "{e:#}");
+                    }
+                    Err(e) => panic!("{}: {e:#}", path.display()),
+                    Ok(_) => count += 1,
                 }
-                count += 1;
             }
         }
     }

@@ -34,11 +34,15 @@ struct Rapier<T: Task> {
 
 impl<T: Task> Engine for Rapier<T> {
     fn reference_pose(&self) -> Vec<f64> {
-        T::initial_qpos(self.env.robot()).into_iter().map(f64::from).collect()
+        T::initial_qpos(self.env.robot())
+            .into_iter()
+            .map(f64::from)
+            .collect()
     }
     fn set(&mut self, qpos: &[f64], qvel: &[f64]) {
         let narrow = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<_>>();
-        self.env.set_state(&narrow(qpos), &narrow(qvel), &mut self.obs);
+        self.env
+            .set_state(&narrow(qpos), &narrow(qvel), &mut self.obs);
     }
     fn step(&mut self, action: &[f32]) -> bool {
         self.env.step(action, &mut self.obs).unwrap().terminated
@@ -152,7 +156,11 @@ fn main() {
             Box::new(MuJoCo { env, obs })
         };
         let dt = theirs.dt();
-        assert!((ours.dt() - dt).abs() < 1e-6, "{}: control periods differ", definition.name);
+        assert!(
+            (ours.dt() - dt).abs() < 1e-6,
+            "{}: control periods differ",
+            definition.name
+        );
         let zero = |e: &mut dyn Engine| open_loop(e, |_, _| 0.0);
         let sine = |e: &mut dyn Engine| {
             open_loop(e, |t, j| {
@@ -180,7 +188,9 @@ fn main() {
             let mut steps = [0usize; 2];
             let mut both_x = [0.0; 2];
             for t in 0..1000 {
-                action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+                action
+                    .iter_mut()
+                    .for_each(|a| *a = rng.random_range(-1.0..=1.0));
                 for (e, engine) in [ours.as_mut(), theirs.as_mut()].into_iter().enumerate() {
                     if alive[e] {
                         alive[e] = !engine.step(&action);
@@ -210,7 +220,11 @@ fn main() {
             if v.is_empty() {
                 "-".to_owned()
             } else {
-                format!("{:.3} (n={})", v.iter().sum::<f64>() / v.len() as f64, v.len())
+                format!(
+                    "{:.3} (n={})",
+                    v.iter().sum::<f64>() / v.len() as f64,
+                    v.len()
+                )
             }
         };
         println!(

@@ -26,7 +26,9 @@ fn main() {
     env.reset(episode, &mut obs);
     let started = std::time::Instant::now();
     for _ in 0..steps {
-        action.iter_mut().for_each(|a| *a = rng.random_range(-1.0..=1.0));
+        action
+            .iter_mut()
+            .for_each(|a| *a = rng.random_range(-1.0..=1.0));
         let step = env.step(&action, &mut obs).expect("valid action");
         t += 1;
         if step.terminated || t >= 1000 {

@@ -49,6 +49,17 @@ pub fn physics_engine(name: &str) -> Option<String> {
     mujoco::TASK_NAMES.contains(&name).then(mujoco::physics)
 }
 
+/// The MuJoCo tasks' names, in a build with the backend or without it: a build without it
+/// refuses them with [`EnvError::Backend`] saying how to get it, not as unknown names.
+pub const MUJOCO_TASKS: [&str; 6] = [
+    "swimmer-mujoco",
+    "hopper-mujoco",
+    "walker-mujoco",
+    "half-cheetah-mujoco",
+    "ant-mujoco",
+    "humanoid-mujoco",
+];
+
 /// The MuJoCo backend when the `mujoco` feature is on, and no tasks otherwise.
 #[cfg(feature = "mujoco")]
 mod mujoco {
@@ -57,8 +68,14 @@ mod mujoco {
 #[cfg(not(feature = "mujoco"))]
 mod mujoco {
     pub const TASK_NAMES: [&str; 0] = [];
-    pub fn make_raw(_: &str) -> Option<Result<Box<dyn envs_core::Env>, envs_core::EnvError>> {
-        None
+    pub fn make_raw(name: &str) -> Option<Result<Box<dyn envs_core::Env>, envs_core::EnvError>> {
+        let task = super::MUJOCO_TASKS.into_iter().find(|&t| t == name)?;
+        Some(Err(envs_core::EnvError::Backend {
+            task,
+            message: "this build has no MuJoCo backend; build with `--features mujoco` \
+                      (after `scripts/mujoco-setup.sh`)"
+                .to_owned(),
+        }))
     }
     pub fn physics() -> String {
         unreachable!("no MuJoCo task without the `mujoco` feature")
@@ -91,6 +108,9 @@ pub fn protocol(name: &str) -> Result<TaskProtocol, EnvError> {
 /// [`EnvError::UnknownTask`], listing the valid names, if there is no such task;
 /// [`EnvError::Backend`] if its physics cannot run here.
 pub fn factory(name: &str) -> Result<EnvFactory, EnvError> {
+    if MUJOCO_TASKS.contains(&name) && !task_names().contains(&name) {
+        make(name)?;
+    }
     let name = task_names()
         .into_iter()
         .find(|&known| known == name)
@@ -124,6 +144,22 @@ pub fn make(name: &str) -> Result<BoxedEnv, EnvError> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Without the backend a MuJoCo task is refused with how to get it; with it, the names
+    /// here are the backend's.
+    #[test]
+    fn a_mujoco_task_is_known_with_or_without_the_backend() {
+        #[cfg(feature = "mujoco")]
+        assert_eq!(MUJOCO_TASKS, envs_mujoco::TASK_NAMES);
+        #[cfg(not(feature = "mujoco"))]
+        for name in MUJOCO_TASKS {
+            let Err(e) = make(name) else {
+                panic!("{name} needs the backend");
+            };
+            assert!(e.to_string().contains("--features mujoco"), "{e}");
+            assert!(factory(name).is_err());
+        }
+    }
 
     #[test]
     fn an_unknown_name_lists_the_valid_ones() {
