@@ -303,35 +303,57 @@ fn refuse_output_among_run_files(out: &Path) -> Result<()> {
 }
 
 /// Leaves out the runs that today's defaults would not make again: they are not this
-/// version's results (a sweep reruns them). Returns them by comparison and learner, and drops
-/// the comparisons left without runs.
+/// version's results (a sweep reruns them). Those are runs of an older learner config, and, in
+/// a comparison whose runs were made under several budgets one of which is the task's
+/// protocol budget (a rerun after the budget changed, part way), the runs of the other
+/// budgets. Returns them by comparison and learner, and drops the comparisons left without
+/// runs.
 fn leave_out_older_configs(found: &mut FoundCells) -> Result<Vec<LeftOut>> {
     let mut left_out: Vec<LeftOut> = Vec::new();
-    let mut defaults: BTreeMap<String, TaskDefaults> = BTreeMap::new();
+    let mut defaults: BTreeMap<String, (TaskDefaults, u64)> = BTreeMap::new();
     for ((t, trajectories), runs) in found.cells.iter_mut() {
         let task = &found.names[t];
         if !defaults.contains_key(task) {
-            defaults.insert(task.clone(), TaskDefaults::of(task)?);
+            let budget = envs::protocol(task)
+                .with_context(|| format!("task {task}"))?
+                .budget;
+            defaults.insert(task.clone(), (TaskDefaults::of(task)?, budget));
         }
-        let task_defaults = defaults[task];
-        let stale: Vec<(LearnerName, u64)> = runs
-            .iter()
-            .filter(|(_, f)| is_older_config(&f.run, task_defaults))
-            .map(|(&key, _)| key)
+        let (task_defaults, protocol_budget) = defaults[task];
+        let budgets: std::collections::BTreeSet<u64> = runs
+            .values()
+            .filter_map(|f| f.run.shaping_budget())
             .collect();
-        for key in stale {
+        let rerun_at_protocol_budget = budgets.len() > 1 && budgets.contains(&protocol_budget);
+        let stale: Vec<((LearnerName, u64), &str)> = runs
+            .iter()
+            .filter_map(|(&key, f)| {
+                if is_older_config(&f.run, task_defaults) {
+                    Some((key, "older config"))
+                } else if rerun_at_protocol_budget
+                    && f.run.shaping_budget().is_some_and(|b| b != protocol_budget)
+                {
+                    Some((key, "older budget"))
+                } else {
+                    None
+                }
+            })
+            .collect();
+        for (key, why) in stale {
             runs.remove(&key);
-            match left_out
-                .iter_mut()
-                .find(|l| l.task == *task && l.trajectories == *trajectories && l.learner == key.0)
-            {
+            match left_out.iter_mut().find(|l| {
+                l.task == *task
+                    && l.trajectories == *trajectories
+                    && l.learner == key.0
+                    && l.why == why
+            }) {
                 Some(l) => l.runs += 1,
                 None => left_out.push(LeftOut {
                     task: task.clone(),
                     trajectories: *trajectories,
                     learner: key.0,
                     runs: 1,
-                    why: "older config".to_owned(),
+                    why: why.to_owned(),
                 }),
             }
         }
@@ -676,6 +698,40 @@ mod tests {
     fn committed(path: &str) -> RunResult {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
         RunResult::from_json(&std::fs::read(root.join(path)).unwrap()).unwrap()
+    }
+
+    /// A comparison being rerun after its task's budget changed: the runs at the old budget
+    /// are left out (listed as an older budget) while some runs have the protocol's; a
+    /// comparison whose budgets disagree with none of them the protocol's stays refused.
+    #[test]
+    fn runs_at_an_older_budget_are_left_out_of_a_comparison_being_rerun() {
+        let gail = committed("docs/results/figure2/walker/trajectories-25/runs/gail-seed1.json");
+        let protocol = envs::protocol("walker").unwrap().budget;
+        let at = |budget: u64, seed: u64| {
+            let mut run = gail.clone();
+            run.settings.budget = budget;
+            run.seed = seed;
+            let found = Found {
+                path: PathBuf::from(format!("gail-seed{seed}.json")),
+                run,
+            };
+            ((LearnerName::Gail, seed), found)
+        };
+        let cells = |runs: Vec<((LearnerName, u64), Found)>| FoundCells {
+            cells: [((0, 25), runs.into_iter().collect())].into(),
+            names: [(0, "walker".to_owned())].into(),
+        };
+        let mut rerun = cells(vec![at(protocol, 0), at(protocol / 5, 1)]);
+        let left_out = leave_out_older_configs(&mut rerun).unwrap();
+        assert_eq!(left_out.len(), 1);
+        assert_eq!(
+            (left_out[0].runs, left_out[0].why.as_str()),
+            (1, "older budget")
+        );
+        assert_eq!(rerun.cells[&(0, 25)].len(), 1);
+        let mut mixed = cells(vec![at(protocol / 2, 0), at(protocol / 5, 1)]);
+        assert!(leave_out_older_configs(&mut mixed).unwrap().is_empty());
+        assert_eq!(mixed.cells[&(0, 25)].len(), 2);
     }
 
     /// A committed Walker GAIL run stands; the same run with one field of its config changed
