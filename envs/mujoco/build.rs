@@ -35,7 +35,7 @@ fn main() {
         "MUJOCO_DIR",
         "MUJOCO_PYTHON",
         "GYMNASIUM_ASSETS",
-        "EBGAIL_PY_VENVS",
+        "EBGAIL_MUJOCO_VENV",
     ] {
         println!("cargo:rerun-if-env-changed={var}");
     }
@@ -114,10 +114,12 @@ fn python() -> PathBuf {
     if let Some(python) = std::env::var_os("MUJOCO_PYTHON") {
         return PathBuf::from(python);
     }
-    let venvs = std::env::var_os("EBGAIL_PY_VENVS")
+    // The repository's `.venvs/mujoco`, two levels above this crate.
+    let repository = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let venv = std::env::var_os("EBGAIL_MUJOCO_VENV")
         .map(PathBuf::from)
-        .unwrap_or_else(|| PathBuf::from("/tmp/ebgail-py-checks"));
-    let venv = venvs.join("mujoco/bin/python");
+        .unwrap_or_else(|| repository.join(".venvs/mujoco"))
+        .join("bin/python");
     if venv.exists() {
         venv
     } else {

@@ -20,6 +20,7 @@ use rand::{Rng, SeedableRng};
 /// A robot in one engine, driven through its MuJoCo-layout state.
 trait Engine {
     fn reference_pose(&self) -> Vec<f64>;
+    fn nv(&self) -> usize;
     fn set(&mut self, qpos: &[f64], qvel: &[f64]);
     fn step(&mut self, action: &[f32]) -> bool;
     fn qpos(&self) -> Vec<f64>;
@@ -38,6 +39,9 @@ impl<T: Task> Engine for Rapier<T> {
             .into_iter()
             .map(f64::from)
             .collect()
+    }
+    fn nv(&self) -> usize {
+        self.env.qvel().len()
     }
     fn set(&mut self, qpos: &[f64], qvel: &[f64]) {
         let narrow = |x: &[f64]| x.iter().map(|&v| v as f32).collect::<Vec<_>>();
@@ -66,6 +70,9 @@ struct MuJoCo {
 impl Engine for MuJoCo {
     fn reference_pose(&self) -> Vec<f64> {
         self.env.sim().qpos0().to_vec()
+    }
+    fn nv(&self) -> usize {
+        self.env.sim().nv()
     }
     fn set(&mut self, qpos: &[f64], qvel: &[f64]) {
         self.env.set_state(qpos, qvel, &mut self.obs);
@@ -106,8 +113,7 @@ fn twin(name: &str) -> Box<dyn Engine> {
 /// Steps to termination (the horizon if none) and root x travelled, under `policy(t)`.
 fn open_loop(engine: &mut dyn Engine, policy: impl Fn(usize, usize) -> f32) -> (usize, f64) {
     let pose = engine.reference_pose();
-    let nv = velocity_len(&pose);
-    engine.set(&pose, &vec![0.0; nv]);
+    engine.set(&pose, &vec![0.0; engine.nv()]);
     let x0 = engine.qpos()[0];
     let mut action = vec![0.0; engine.act_dim()];
     for t in 0..1000 {
@@ -119,15 +125,6 @@ fn open_loop(engine: &mut dyn Engine, policy: impl Fn(usize, usize) -> f32) -> (
         }
     }
     (1000, engine.qpos()[0] - x0)
-}
-
-/// `nv` from `nq`: one less for each free joint's quaternion (the Ant's and Humanoid's roots).
-fn velocity_len(qpos: &[f64]) -> usize {
-    match qpos.len() {
-        15 => 14, // Ant
-        24 => 23, // Humanoid
-        n => n,
-    }
 }
 
 fn distance(a: &[f64], b: &[f64]) -> f64 {

@@ -126,34 +126,42 @@ impl Progress {
 
 /// `np.sum` of a float64 array: NumPy's pairwise summation (eight running sums in blocks of up
 /// to 128 values, halves above), whose rounding a plain left-to-right sum does not reproduce.
-pub fn numpy_sum(values: impl Iterator<Item = f64>) -> f64 {
-    let values: Vec<f64> = values.collect();
-    pairwise(&values)
+/// A block is summed as the values stream by, with no buffer (it runs in every step's reward:
+/// no task sums more than 84 values); a longer array is gathered once and halved.
+pub fn numpy_sum(values: impl ExactSizeIterator<Item = f64>) -> f64 {
+    if values.len() <= BLOCK {
+        block_sum(values)
+    } else {
+        halves_sum(&values.collect::<Vec<_>>())
+    }
 }
 
-fn pairwise(a: &[f64]) -> f64 {
-    const BLOCK: usize = 128;
-    let n = a.len();
+/// NumPy's `PW_BLOCKSIZE`.
+const BLOCK: usize = 128;
+
+fn block_sum(mut values: impl ExactSizeIterator<Item = f64>) -> f64 {
+    let n = values.len();
     if n < 8 {
-        a.iter().fold(0.0, |sum, x| sum + x)
-    } else if n <= BLOCK {
-        let mut r: [f64; 8] = a[..8].try_into().expect("eight values");
-        let whole = n - n % 8;
-        for chunk in a[8..whole].chunks_exact(8) {
-            for (r, x) in r.iter_mut().zip(chunk) {
-                *r += x;
-            }
-        }
-        let mut sum = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
-        for x in &a[whole..] {
-            sum += x;
-        }
-        sum
-    } else {
-        let half = n / 2;
-        let half = half - half % 8;
-        pairwise(&a[..half]) + pairwise(&a[half..])
+        return values.fold(0.0, |sum, x| sum + x);
     }
+    let mut r = [0.0; 8];
+    for (r, x) in r.iter_mut().zip(values.by_ref()) {
+        *r = x;
+    }
+    for i in 8..n - n % 8 {
+        r[i % 8] += values.next().expect("n values");
+    }
+    let tree = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
+    values.fold(tree, |sum, x| sum + x)
+}
+
+fn halves_sum(a: &[f64]) -> f64 {
+    if a.len() <= BLOCK {
+        return block_sum(a.iter().copied());
+    }
+    let half = a.len() / 2;
+    let half = half - half % 8;
+    halves_sum(&a[..half]) + halves_sum(&a[half..])
 }
 
 /// `weight * np.sum(np.square(ctrl))`.
@@ -366,11 +374,16 @@ mod tests {
     /// keeps the ones summed among themselves, block by block.
     #[test]
     fn sums_round_as_numpys_pairwise_summation() {
-        let ones = |n: usize| std::iter::once(1e16).chain(std::iter::repeat_n(1.0, n));
-        assert_eq!(numpy_sum(ones(7)), 1.0000000000000006e16);
-        assert_eq!(numpy_sum(ones(20)), 1.0000000000000016e16);
-        assert_eq!(numpy_sum(ones(300)), 1.0000000000000292e16);
-        assert_eq!(ones(7).fold(0.0, |s, x| s + x), 1e16);
-        assert_eq!(numpy_sum(std::iter::empty()), 0.0);
+        let ones = |n: usize| {
+            let mut v = vec![1.0; n + 1];
+            v[0] = 1e16;
+            v
+        };
+        let sum = |v: Vec<f64>| numpy_sum(v.iter().copied());
+        assert_eq!(sum(ones(7)), 1.0000000000000006e16);
+        assert_eq!(sum(ones(20)), 1.0000000000000016e16);
+        assert_eq!(sum(ones(300)), 1.0000000000000292e16);
+        assert_eq!(ones(7).iter().fold(0.0, |s, x| s + x), 1e16);
+        assert_eq!(sum(Vec::new()), 0.0);
     }
 }

@@ -108,17 +108,7 @@ pub fn protocol(name: &str) -> Result<TaskProtocol, EnvError> {
 /// [`EnvError::UnknownTask`], listing the valid names, if there is no such task;
 /// [`EnvError::Backend`] if its physics cannot run here.
 pub fn factory(name: &str) -> Result<EnvFactory, EnvError> {
-    if MUJOCO_TASKS.contains(&name) && !task_names().contains(&name) {
-        make(name)?;
-    }
-    let name = task_names()
-        .into_iter()
-        .find(|&known| known == name)
-        .ok_or_else(|| EnvError::UnknownTask {
-            name: name.to_owned(),
-            valid: task_names(),
-        })?;
-    make(name)?;
+    let name = make(name)?.spec().name;
     Ok(std::sync::Arc::new(move || {
         make(name).expect("a task that was made once")
     }))
