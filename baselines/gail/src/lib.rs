@@ -210,7 +210,7 @@ impl RewardModel for Discriminator {
             loss: 0.5 * (loss_sum[1] / np + loss_sum[0] / ne),
             expert_score: d_sum[0] / ne,
             policy_score: d_sum[1] / np,
-            mean_reward: 0.0,
+            ..RewardModelStats::default()
         }
     }
 
@@ -221,6 +221,12 @@ impl RewardModel for Discriminator {
             RewardMap::LogOneMinusD => logits.iter().map(|&z| -softplus(z)).collect(),
             RewardMap::Logit => logits.iter().map(|&z| -z).collect(),
         }
+    }
+
+    /// The logit of D ("policy" high): unlike D itself, it does not saturate at 0 and 1 once
+    /// the discriminator separates the two sides, so its spread still says by how much.
+    fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+        self.logits_policy_is_high(inputs)
     }
 }
 

@@ -14,20 +14,22 @@ use testkit::{
 /// what they gave before the option existed: the fingerprints and numbers below were captured
 /// at the parent commit (1161d99) with a scratch copy of this test. They hold on the machine they
 /// were captured on; faer may pick other SIMD kernels on another CPU, so a failure there first
-/// needs the capture rerun at that commit.
+/// needs the capture rerun at that commit. The fingerprints were taken again when
+/// every report gained its reward model's scores over the whole batch: the loss, KL and
+/// return (the training itself) stayed bit for bit those of the capture.
 #[test]
 fn absorbing_off_gives_the_numbers_from_before_the_option() {
     let pinned = [
         Pinned {
             task: "cartpole",
-            fingerprint: 0xdf70_9431_51dc_7ccb,
+            fingerprint: 0xc3bd_8e3d_260c_5fe3,
             loss: 0.322949351936586,
             kl: 0.009842711500823498,
             train_return: 83.63147421633259,
         },
         Pinned {
             task: "mountain-car",
-            fingerprint: 0x4b02_b91c_4f2f_15dc,
+            fingerprint: 0xe8bd_912a_2527_4afd,
             loss: 0.7083054718095809,
             kl: 0.008589164353907108,
             train_return: -409.4836154341698,

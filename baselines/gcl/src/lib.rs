@@ -340,7 +340,7 @@ impl RewardModel for CostModel {
             loss,
             expert_score: mean(&costs[..ne]),
             policy_score: mean(&costs[ne..]),
-            mean_reward: 0.0,
+            ..RewardModelStats::default()
         }
     }
 
@@ -361,6 +361,11 @@ impl RewardModel for CostModel {
                 costs.iter().map(|&c| top - c).collect()
             }
         }
+    }
+
+    /// The cost itself: the batch-shifted rewards move with every batch, the cost does not.
+    fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+        self.cost(inputs)
     }
 }
 

@@ -10,20 +10,22 @@ use testkit::{Pinned, assert_two_iterations_pinned, auto_forms_on_mountain_car};
 /// what they gave before the option existed: the fingerprints and numbers below were captured
 /// at the parent commit (1161d99) with a scratch copy of this test. They hold on the machine they
 /// were captured on; faer may pick other SIMD kernels on another CPU, so a failure there first
-/// needs the capture rerun at that commit.
+/// needs the capture rerun at that commit. The fingerprints were taken again when
+/// every report gained its reward model's scores over the whole batch: the loss, KL and
+/// return (the training itself) stayed bit for bit those of the capture.
 #[test]
 fn absorbing_off_gives_the_numbers_from_before_the_option() {
     let pinned = [
         Pinned {
             task: "cartpole",
-            fingerprint: 0xd0e5_97a8_8ccf_b427,
+            fingerprint: 0xe0e0_d345_8168_3c47,
             loss: 1.0811982636131647,
             kl: 0.010453610680997372,
             train_return: 84.3218812706357,
         },
         Pinned {
             task: "mountain-car",
-            fingerprint: 0x905d_1e3b_b715_604a,
+            fingerprint: 0x4e17_7bcd_4abf_50e5,
             loss: 2.0255315248410124,
             kl: 0.008638843894004822,
             train_return: -411.253227442503,

@@ -4,7 +4,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
-use crate::{grid, learners, migrate, plan, report, run, run_file, settings, summary};
+use crate::{grid, inspect, learners, migrate, plan, report, run, run_file, settings, summary};
 
 pub mod comparison;
 
@@ -99,6 +99,19 @@ enum Command {
         /// Directory holding one folder per expert.
         #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
+    },
+    /// Draw what each iteration of some runs reported (the reward model's loss and scores on
+    /// both sides, the relabelled reward, TRPO's step) under their evaluation curves, one
+    /// column per run, one figure per learner: `OUT.svg` and `OUT.png`.
+    Inspect {
+        /// Run files, or folders of them (a comparison's `trajectories-N/` or its `runs/`).
+        #[arg(required = true)]
+        runs: Vec<std::path::PathBuf>,
+        /// The figure's path without extension (default: `inspect` beside the first run:
+        /// `trajectories-N/inspect` for a comparison's folder); with several learners, one
+        /// figure each, `OUT-LEARNER`.
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
     },
     /// Rewrite run files of the first run-file format (before runs recorded their expert) in
     /// the current one, where their scores check out against the current expert; lists the
@@ -293,6 +306,7 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
             assume_current_config,
         } => migrate_command(&dirs, &experts, assume_current_config),
         Command::Report { dirs, to, experts } => report_command(&dirs, to, &experts),
+        Command::Inspect { runs, out } => inspect_command(&runs, out),
         Command::Expert(args) => expert_command(&args, invocation),
     }
 }
@@ -405,10 +419,38 @@ fn migrate_command(
     println!(
         "{} run files migrated to format {}, {} already current, {} left as they are",
         done.stamped.len(),
-        run_file::RUN_FORMAT,
+        run_file::FIRST_SCORED_FORMAT,
         done.current,
         done.refused.len()
     );
+    Ok(())
+}
+
+/// `compare inspect`: the runs' diagnostics drawn, by default beside the first of them.
+fn inspect_command(paths: &[std::path::PathBuf], out: Option<std::path::PathBuf>) -> Result<()> {
+    let runs = inspect::read_runs(paths)?;
+    let out = out.unwrap_or_else(|| {
+        let first = &paths[0];
+        let cell = match first.is_dir() {
+            true if first.ends_with("runs") => first.parent().unwrap_or(first).to_path_buf(),
+            true => first.clone(),
+            false => {
+                let runs = first.parent().unwrap_or(std::path::Path::new("."));
+                runs.parent().unwrap_or(runs).to_path_buf()
+            }
+        };
+        let name = match (paths.len(), first.is_file()) {
+            (1, true) => format!(
+                "inspect-{}",
+                first.file_stem().and_then(|s| s.to_str()).unwrap_or("run")
+            ),
+            _ => "inspect".to_owned(),
+        };
+        cell.join(name)
+    });
+    for written in inspect::inspect(&runs, &out)? {
+        println!("wrote {}.svg and .png", written.display());
+    }
     Ok(())
 }
 

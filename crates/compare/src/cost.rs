@@ -262,6 +262,7 @@ mod tests {
             time_spent: None,
             curve: Vec::new(),
             config: None,
+            diagnostics: None,
             warm_start_config: None,
         }
     }

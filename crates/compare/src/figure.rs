@@ -119,7 +119,7 @@ fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         })
 }
 
-fn page(width: f64, height: f64, body: &str) -> String {
+pub(crate) fn page(width: f64, height: f64, body: &str) -> String {
     format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"12\">\n\
          <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n{body}</svg>\n"
@@ -617,7 +617,7 @@ pub fn steps_label(s: u64) -> String {
     }
 }
 
-fn escape(s: &str) -> String {
+pub(crate) fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -12,10 +12,10 @@
 //! The modules in dependency order: each imports only modules listed before it (`crate::`
 //! paths), so no two import each other, directly or through others. Data types come first,
 //! the writers of files and tables after them, the command line last.
-//! - [`learners`], [`speed`] import none
+//! - [`learners`], [`speed`], [`diagnostics`] import none
 //! - [`overrides`] imports learners
 //! - [`settings`] imports learners
-//! - [`run_file`] imports settings, learners
+//! - [`run_file`] imports diagnostics, settings, learners
 //! - [`summary`] imports run_file, settings, speed, learners
 //! - [`figure`] imports summary, run_file, learners
 //! - [`grid`] imports figure, summary, run_file, settings, speed, learners
@@ -25,14 +25,17 @@
 //! - [`run`] imports plan, grid, summary, cost, learner_config, run_file, settings, learners
 //! - [`report`] imports grid, summary, learner_config, run_file, settings, learners
 //! - [`migrate`] imports report, learner_config, run_file
-//! - [`cli`] imports run, plan, report, migrate, grid, summary, run_file, settings, learners;
+//! - [`inspect`] imports figure, diagnostics, run_file, learners
+//! - [`cli`] imports run, plan, report, migrate, inspect, grid, summary, run_file, settings, learners;
 //!   its child [`cli::comparison`] (the comparison as a typed call, [`run_comparison`]) runs
 //!   the command's own sweep
 
 pub mod cli;
 pub mod cost;
+pub mod diagnostics;
 pub mod figure;
 pub mod grid;
+pub mod inspect;
 pub mod learner_config;
 pub mod learners;
 pub mod migrate;

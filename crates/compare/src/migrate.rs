@@ -1,5 +1,6 @@
 //! `compare migrate DIR...`: brings run files written before run-file formats were numbered
-//! (format 1) to [`RUN_FORMAT`], so that finished results survive the new rule that a run is
+//! (format 1) to format 2 ([`FIRST_SCORED_FORMAT`], which adds the expert's fingerprint and
+//! nothing else a format-1 file lacks: such a file has no diagnostics to give format 3), so that finished results survive the new rule that a run is
 //! reused or reported only with the fingerprint of the expert it was scored against.
 //!
 //! A format-1 file recorded no expert, so a migration can check only what the file itself
@@ -22,12 +23,12 @@ use anyhow::{Context, Result};
 use envs::Env;
 use imitation::write_atomically;
 
-use crate::run_file::{RUN_FORMAT, RunResult, expert_fingerprint};
+use crate::run_file::{FIRST_SCORED_FORMAT, RunResult, expert_fingerprint};
 
 /// What a migration did.
 #[derive(Debug, Default)]
 pub struct Migrated {
-    /// Format-1 files that passed the checks and were rewritten in [`RUN_FORMAT`].
+    /// Format-1 files that passed the checks and were rewritten in [`FIRST_SCORED_FORMAT`].
     pub stamped: Vec<PathBuf>,
     /// Files already in [`RUN_FORMAT`], left alone.
     pub current: usize,
@@ -59,7 +60,7 @@ pub fn migrate(
                     continue;
                 }
             };
-            if run.format == RUN_FORMAT {
+            if run.records_its_expert() {
                 done.current += 1;
                 continue;
             }
@@ -89,9 +90,9 @@ pub fn migrate(
                 done.refused.push((path, why));
                 continue;
             }
-            run.format = RUN_FORMAT;
+            run.format = FIRST_SCORED_FORMAT;
             run.expert = id.clone();
-            write_atomically(&path, serde_json::to_string_pretty(&run)?.as_bytes())
+            write_atomically(&path, &run.to_json()?)
                 .with_context(|| format!("writing {}", path.display()))?;
             done.stamped.push(path);
         }
@@ -103,7 +104,7 @@ pub fn migrate(
 fn why_not(run: &RunResult, expert: &imitation::Expert) -> Option<String> {
     if run.format != 1 {
         return Some(format!(
-            "format {} is neither 1 nor {RUN_FORMAT}: written by a newer compare?",
+            "format {} is not 1, and not one this compare reports: written by a newer compare?",
             run.format
         ));
     }

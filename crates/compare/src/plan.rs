@@ -516,7 +516,7 @@ struct Wanted<'a> {
 }
 
 /// The run file at `path`, if there is one, and whether it stands for the planned run: it must
-/// be of this version's format, hold this run (task, dataset size, learner and seed), be scored
+/// be of a format that records its expert, hold this run (task, dataset size, learner and seed), be scored
 /// against the same expert files, made with the settings that shape a run (the learner list and
 /// seed count of the sweep that made it do not: a run of `--learners ebgail` counts for a later
 /// sweep of all four; nor do `--set` flags addressed to other learners) and with the same
@@ -544,7 +544,7 @@ fn read_run(path: &Path, wanted: &Wanted) -> OnDisk {
         budget: run.shaping_budget().unwrap_or(settings.budget),
         ..run.settings.clone()
     } == *settings;
-    let stale = if run.format != RUN_FORMAT {
+    let stale = if !run.records_its_expert() {
         Stale::OlderFormat
     } else if !this_run {
         Stale::OtherRun
@@ -632,6 +632,7 @@ mod tests {
             time_spent: None,
             curve: Vec::new(),
             config: Some(config(1e-3)),
+            diagnostics: None,
             warm_start_config: None,
         };
         let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
@@ -763,6 +764,14 @@ mod tests {
         old.as_object_mut().unwrap().remove("expert");
         std::fs::write(&path, old.to_string()).unwrap();
         assert_eq!(verdict(&config(1e-3), "e1"), "OlderFormat");
+        // A format-2 file (the expert recorded, no diagnostics) is reused: the grid's runs
+        // made before the diagnostics need no rerun.
+        write(&RunResult {
+            format: crate::run_file::FIRST_SCORED_FORMAT,
+            ..run.clone()
+        })
+        .unwrap();
+        assert_eq!(verdict(&config(1e-3), "e1"), "finished");
         std::fs::write(&path, &b"{\"learner\": \"gcl\", \"se"[..]).unwrap();
         assert_eq!(verdict(&config(1e-3), "e1"), "Unreadable");
         // So is a file that parses but holds what no run makes (a score of 1e300 would make

@@ -646,17 +646,18 @@ fn first_difference(a: &serde_json::Value, b: &serde_json::Value, at: &str) -> S
 }
 
 /// A run is reported only if it was scored against the expert the report scores with: of
-/// this version's format, with the current expert files' fingerprint.
+/// a format that records its expert, with the current expert files' fingerprint.
 fn check_scored_against(found: &Found, expert_id: &str, experts_dir: &Path) -> Result<()> {
     let (path, run) = (found.path.display(), &found.run);
-    if run.format != run_file::RUN_FORMAT {
+    if !run.records_its_expert() {
         bail!(
-            "{path}: a run file of format {} (this compare reads format {}); `compare migrate \
-             DIR` brings format-1 files whose scores agree with the current expert to format \
-             {}, or delete it and rerun",
+            "{path}: a run file of format {} (this compare reports formats {} to {}); \
+             `compare migrate DIR` brings format-1 files whose scores agree with the current \
+             expert to format {}, or delete it and rerun",
             run.format,
+            run_file::FIRST_SCORED_FORMAT,
             run_file::RUN_FORMAT,
-            run_file::RUN_FORMAT
+            run_file::FIRST_SCORED_FORMAT
         );
     }
     if run.expert != expert_id {

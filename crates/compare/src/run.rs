@@ -21,6 +21,7 @@ use imitation::{EVALUATION_EPISODES, EVALUATION_SEED, LearnerContext, evaluate, 
 use indicatif::{ProgressBar, ProgressStyle};
 use nn::ActionMode;
 
+use crate::diagnostics::Diagnostics;
 use crate::grid::write_cell;
 use crate::learner_config::build;
 use crate::learners::LearnerName;
@@ -150,7 +151,7 @@ fn execute(
                 result.wall_seconds
             )
         });
-        write_atomically(&run.path, serde_json::to_string_pretty(&result)?.as_bytes())
+        write_atomically(&run.path, &result.to_json()?)
             .with_context(|| format!("writing {}", run.path.display()))?;
         run.done = Some(result);
     }
@@ -242,11 +243,13 @@ fn train_and_score(
         &ready.overrides,
     )?;
     let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
+    let mut diagnostics = Diagnostics::default();
     let mut evaluation = 0.0;
     while steps < settings.budget {
         let report = learner.train_iteration()?;
         steps += report.env_steps;
         iterations += 1;
+        diagnostics.push(steps, &report);
         bar.inc((report.env_steps as f64 * bar_ms_per_step) as u64);
         if iterations % settings.eval_every == 0 || report.finished {
             let evaluating = Instant::now();
@@ -295,6 +298,7 @@ fn train_and_score(
         }),
         curve,
         config: Some((*run.config).clone()),
+        diagnostics: Some(diagnostics),
         warm_start_config: run.warm_start_config.as_deref().cloned(),
     })
 }
@@ -331,6 +335,7 @@ mod tests {
             time_spent: None,
             curve: Vec::new(),
             config: None,
+            diagnostics: None,
             warm_start_config: None,
         };
         let costs = crate::cost::CostModel::from_runs([

@@ -9,13 +9,20 @@ use anyhow::{Context, Result, bail};
 use envs::Fnv;
 use serde::{Deserialize, Serialize};
 
+use crate::diagnostics::Diagnostics;
 use crate::learners::LearnerName;
 use crate::settings::SweepSettings;
 
-/// The format of the run files this version writes. Format 2 added [`RunResult::expert`]; a
-/// file of another format is neither reused nor reported (`compare migrate` brings format-1
-/// files whose scores check out against the current expert to format 2).
-pub const RUN_FORMAT: u32 = 2;
+/// The format of the run files this version writes. Format 2 added [`RunResult::expert`],
+/// format 3 [`RunResult::diagnostics`]; a file of format 1 is neither reused nor reported
+/// (`compare migrate` brings format-1 files whose scores check out against the current expert
+/// to the current format).
+pub const RUN_FORMAT: u32 = 3;
+
+/// The first format that records the expert a run was scored against: files of this format
+/// and later ones are reused and reported (a format-2 file is a format-3 one without
+/// diagnostics).
+pub const FIRST_SCORED_FORMAT: u32 = 2;
 
 /// One (learner, seed) run, as written to `runs/LEARNER-seedK.json`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -74,6 +81,9 @@ pub struct RunResult {
     /// existed have none and are reused as before.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub config: Option<serde_json::Value>,
+    /// What every iteration reported (format 3; runs of earlier formats have none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diagnostics: Option<Diagnostics>,
     /// BC's config, for an adversarial run whose policy started from BC's (`--warm-start bc`):
     /// BC's defaults and data shape such a run as much as its own config does. Runs written
     /// before it was recorded have none, and are not reused by a warm-started sweep.
@@ -128,6 +138,23 @@ const MAX_MAGNITUDE: f64 = 1e100;
 pub const MAX_STEPS: u64 = 1 << 53;
 
 impl RunResult {
+    /// Whether the file records the expert it was scored against ([`FIRST_SCORED_FORMAT`]), so
+    /// that it can be reused and reported.
+    pub fn records_its_expert(&self) -> bool {
+        self.format >= FIRST_SCORED_FORMAT
+    }
+
+    /// The run as its file holds it: objects indented, arrays on one line (a curve point, a
+    /// config's layer sizes, a diagnostics column), so that a run of hundreds of iterations
+    /// stays a file to read and to diff.
+    pub fn to_json(&self) -> Result<Vec<u8>> {
+        let mut bytes = Vec::new();
+        let mut writer =
+            serde_json::Serializer::with_formatter(&mut bytes, ArraysOnOneLine::default());
+        self.serialize(&mut writer).context("serialising a run")?;
+        Ok(bytes)
+    }
+
     /// The budget that shaped this run: none for BC, which takes no environment steps, so that
     /// its runs are the same under any budget.
     pub fn shaping_budget(&self) -> Option<u64> {
@@ -245,7 +272,82 @@ impl RunResult {
         if self.threads == Some(0) {
             bail!("threads is 0");
         }
+        if let Some(d) = &self.diagnostics {
+            d.check(self.iterations, self.env_steps)?;
+        }
         Ok(())
+    }
+}
+
+/// serde_json's pretty layout outside arrays and its compact one inside them.
+#[derive(Default)]
+struct ArraysOnOneLine {
+    pretty: serde_json::ser::PrettyFormatter<'static>,
+    /// Arrays open around the value being written.
+    depth: usize,
+}
+
+impl serde_json::ser::Formatter for ArraysOnOneLine {
+    fn begin_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.depth += 1;
+        w.write_all(b"[")
+    }
+
+    fn end_array<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        self.depth -= 1;
+        w.write_all(b"]")
+    }
+
+    fn begin_array_value<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        if first { Ok(()) } else { w.write_all(b",") }
+    }
+
+    fn end_array_value<W: ?Sized + std::io::Write>(&mut self, _: &mut W) -> std::io::Result<()> {
+        Ok(())
+    }
+
+    fn begin_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        match self.depth {
+            0 => self.pretty.begin_object(w),
+            _ => w.write_all(b"{"),
+        }
+    }
+
+    fn end_object<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        match self.depth {
+            0 => self.pretty.end_object(w),
+            _ => w.write_all(b"}"),
+        }
+    }
+
+    fn begin_object_key<W: ?Sized + std::io::Write>(
+        &mut self,
+        w: &mut W,
+        first: bool,
+    ) -> std::io::Result<()> {
+        match (self.depth, first) {
+            (0, _) => self.pretty.begin_object_key(w, first),
+            (_, true) => Ok(()),
+            (_, false) => w.write_all(b","),
+        }
+    }
+
+    fn begin_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        match self.depth {
+            0 => self.pretty.begin_object_value(w),
+            _ => w.write_all(b":"),
+        }
+    }
+
+    fn end_object_value<W: ?Sized + std::io::Write>(&mut self, w: &mut W) -> std::io::Result<()> {
+        match self.depth {
+            0 => self.pretty.end_object_value(w),
+            _ => Ok(()),
+        }
     }
 }
 

@@ -151,6 +151,81 @@ fn a_tiny_sweep_writes_a_valid_summary_and_a_rerun_skips_finished_runs() {
         sum <= wall && sum > 0.5 * wall,
         "parts {sum} s of {wall} s: {run}"
     );
+    // What every iteration reported (run-file format 3): two iterations of 5,000 steps, each
+    // with the energy model's loss and scores and TRPO's step.
+    assert_eq!(run["format"], 3);
+    let diagnostics = &run["diagnostics"];
+    assert_eq!(diagnostics["env_steps"], serde_json::json!([5000, 10000]));
+    let column = |name: &str| -> Vec<f64> {
+        let values = diagnostics["columns"][name].as_array();
+        let values = values.unwrap_or_else(|| panic!("no column {name}: {diagnostics}"));
+        values.iter().map(|v| v.as_f64().expect(name)).collect()
+    };
+    for name in [
+        "reward_model.loss",
+        "reward_model.mean_reward",
+        "policy.kl",
+        "policy.entropy",
+        "policy.surrogate_gain",
+        "policy.line_search_steps",
+        "policy.value_loss",
+    ] {
+        assert_eq!(column(name).len(), 2, "{name}");
+    }
+    // Energies are norms, and the policy's batch of thousands of pairs has a spread.
+    for side in ["expert", "policy"] {
+        let (mean, std) = (
+            column(&format!("reward_model.{side}_score")),
+            column(&format!("reward_model.{side}_score_std")),
+        );
+        assert!(
+            mean.iter().chain(&std).all(|&v| v > 0.0),
+            "{side}: {diagnostics}"
+        );
+    }
+    // BC's iterations are epochs: its columns are the supervised losses, with no steps taken.
+    let bc = json(&size.join("runs/bc-seed0.json"));
+    let epochs = bc["iterations"].as_u64().unwrap() as usize;
+    let bc_columns = bc["diagnostics"]["columns"].as_object().unwrap();
+    assert!(
+        bc_columns.contains_key("supervised.validation_loss"),
+        "{bc}"
+    );
+    assert!(
+        bc_columns.keys().all(|k| k.starts_with("supervised.")),
+        "{bc}"
+    );
+    assert_eq!(
+        bc["diagnostics"]["env_steps"],
+        serde_json::json!(vec![0; epochs])
+    );
+
+    // `compare inspect` draws them: one figure per learner beside the comparison, each run a
+    // column under its file's name.
+    let inspected = compare(&["inspect", size.to_str().unwrap()]);
+    assert!(inspected.status.success(), "{}", text(&inspected));
+    for (learner, row) in [("ebgail", "energy D"), ("bc", "validation loss")] {
+        let svg = std::fs::read_to_string(size.join(format!("inspect-{learner}.svg"))).unwrap();
+        assert!(
+            svg.contains(row) && svg.contains(&format!("{learner}-seed0")),
+            "{learner}"
+        );
+        let png = std::fs::read(size.join(format!("inspect-{learner}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG\r\n\x1a\n"), "{learner}");
+    }
+    // A run from before the diagnostics has nothing to draw, and says so.
+    let mut old = json(&size.join("runs/ebgail-seed0.json"));
+    old["format"] = 2.into();
+    old.as_object_mut().unwrap().remove("diagnostics");
+    let old_path = out.join("ebgail-seed0.json");
+    std::fs::write(&old_path, old.to_string()).unwrap();
+    let refused = compare(&["inspect", old_path.to_str().unwrap()]);
+    assert!(!refused.status.success());
+    assert!(
+        text(&refused).contains("ebgail-seed0.json: a run of format 2 recorded no diagnostics"),
+        "{}",
+        text(&refused)
+    );
 }
 
 /// The grid: `--trajectories 1,4 --quick` on cart-pole writes one comparison per size,
@@ -709,7 +784,7 @@ fn bc_runs_are_kept_under_another_budget_and_the_others_are_not() {
 }
 
 /// A run file is reused and reported only with the fingerprint of the expert it was scored
-/// against, in this version's format; `compare migrate` brings an old file whose score checks
+/// against, in a format that records it; `compare migrate` brings an old file whose score checks
 /// out back, and a sweep says what it will replace before it runs.
 #[test]
 fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
@@ -728,7 +803,7 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
     let other_seed = out.join("trajectories-1/runs/bc-seed1.json");
     let other_original = std::fs::read(&other_seed).unwrap();
     let mut file: serde_json::Value = serde_json::from_slice(&original).unwrap();
-    assert_eq!(file["format"], 2);
+    assert_eq!(file["format"], 3);
     assert_eq!(file["expert"].as_str().unwrap().len(), 16);
 
     // As written before formats were numbered: the report refuses it, naming the file.
@@ -767,6 +842,7 @@ fn runs_are_reported_only_against_the_expert_they_were_scored_with() {
     );
     let migrated = json(&path);
     assert_eq!(migrated["expert"], expert);
+    assert_eq!(migrated["format"], 2);
     assert!(compare(&["report", dir]).status.success());
 
     // A score that is not the expert's score of the return was made against another expert.
@@ -1064,7 +1140,7 @@ fn a_resumed_sweep_replaces_a_file_of_another_run_and_never_overwrites_a_newer_f
 
     let path = runs.join("bc-seed0.json");
     let mut newer = json(&path);
-    newer["format"] = 3.into();
+    newer["format"] = 4.into();
     let bytes = serde_json::to_vec_pretty(&newer).unwrap();
     std::fs::write(&path, &bytes).unwrap();
     for (what, mut command) in [("sweep", args.clone()), ("plan", args.clone())] {
@@ -1075,7 +1151,7 @@ fn a_resumed_sweep_replaces_a_file_of_another_run_and_never_overwrites_a_newer_f
         let log = text(&refused);
         assert!(!refused.status.success(), "{what}: {log}");
         assert!(
-            log.contains("bc-seed0.json") && log.contains("format 3, newer than"),
+            log.contains("bc-seed0.json") && log.contains("format 4, newer than"),
             "{what}: {log}"
         );
         assert_eq!(std::fs::read(&path).unwrap(), bytes, "{what} left it alone");
@@ -1084,7 +1160,7 @@ fn a_resumed_sweep_replaces_a_file_of_another_run_and_never_overwrites_a_newer_f
     let log = text(&report);
     assert!(!report.status.success(), "{log}");
     assert!(
-        log.contains("format 3, newer than") && !log.contains("older"),
+        log.contains("format 4, newer than") && !log.contains("older"),
         "{log}"
     );
     std::fs::remove_dir_all(&out).unwrap();

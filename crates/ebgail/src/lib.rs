@@ -293,7 +293,7 @@ impl RewardModel for EnergyModel {
             loss,
             expert_score: mean(&energies[..ne]),
             policy_score: mean(&energies[ne..]),
-            mean_reward: 0.0,
+            ..RewardModelStats::default()
         }
     }
 
@@ -311,6 +311,12 @@ impl RewardModel for EnergyModel {
                 .map(|&d| softplus_cut_at_20(self.margin - d))
                 .collect(),
         }
+    }
+
+    /// The energy D (eq. 4), the quantity the margin loss pushes down on the expert's pairs
+    /// and up to the margin on the policy's.
+    fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+        self.energy(inputs)
     }
 }
 

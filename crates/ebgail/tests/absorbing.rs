@@ -10,20 +10,22 @@ use testkit::{Pinned, assert_two_iterations_pinned, auto_forms_on_mountain_car};
 /// what they gave before the option existed: the fingerprints and numbers below were captured
 /// at the parent commit (1161d99) with a scratch copy of this test. They hold on the machine they
 /// were captured on; faer may pick other SIMD kernels on another CPU, so a failure there first
-/// needs the capture rerun at that commit.
+/// needs the capture rerun at that commit. The fingerprints were taken again when
+/// every report gained its reward model's scores over the whole batch: the loss, KL and
+/// return (the training itself) stayed bit for bit those of the capture.
 #[test]
 fn absorbing_off_gives_the_numbers_from_before_the_option() {
     let pinned = [
         Pinned {
             task: "cartpole",
-            fingerprint: 0x8c2e_b9d5_f2a9_579b,
+            fingerprint: 0x7a26_4906_0410_4d97,
             loss: 2.7661541206762195,
             kl: 0.010606780648231506,
             train_return: 79.8186160452276,
         },
         Pinned {
             task: "mountain-car",
-            fingerprint: 0x2faf_4615_e672_4293,
+            fingerprint: 0xa96d_8921_a3fd_6bc4,
             loss: 3.5287903090938926,
             kl: 0.010005950927734375,
             train_return: -399.32639612555505,

@@ -93,6 +93,14 @@ pub trait RewardModel: Send {
     /// should maximise it.
     fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32>;
 
+    /// The model's own output on each normalised row, before it becomes a reward: EB-GAIL's
+    /// energy D, GAIL's probability that a pair is the policy's, GCL's cost. The diagnostics
+    /// of every iteration report its mean and spread on each side. Default: the reward, for a
+    /// model whose output is its reward.
+    fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+        self.reward(inputs)
+    }
+
     /// How many runs of three consecutive steps per side each update wants
     /// ([`RewardBatch::triples`], for terms on how the reward changes along a trajectory, such
     /// as GCL's local-constancy regulariser). Default 0: none are drawn, and the driver's
@@ -711,6 +719,27 @@ impl<R: RewardModel> Adversarial<R> {
         (policy, expert)
     }
 
+    /// The scores' mean and spread on every real pair of the policy's batch (the first
+    /// `steps` rows of `inputs`) and on every real expert pair, under the model as it is now.
+    /// Absorbing rows are left out: one point each, they would mostly measure how often
+    /// episodes end.
+    fn score_both_sides(
+        &self,
+        stats: &mut RewardModelStats,
+        inputs: MatRef<'_, f32>,
+        steps: usize,
+    ) {
+        let real_expert = self.expert.len() - self.expert_absorbing;
+        let mut expert = self.expert_raw.as_ref().subrows(0, real_expert).to_owned();
+        let normalized = self.input_normalizer.dim();
+        self.input_normalizer
+            .normalize(expert.as_mut().subcols_mut(0, normalized));
+        let policy = self.reward_model.score(inputs.subrows(0, steps));
+        let expert = self.reward_model.score(expert.as_ref());
+        (stats.policy_score, stats.policy_score_std) = mean_and_std(&policy);
+        (stats.expert_score, stats.expert_score_std) = mean_and_std(&expert);
+    }
+
     fn update_reward_model(
         &mut self,
         batch: &Rollouts,
@@ -835,6 +864,7 @@ impl<R: RewardModel> Learner for Adversarial<R> {
             self.last_update = self.update_reward_model(&batch, inputs.as_ref());
         }
         let mut reward_stats = self.last_update;
+        self.score_both_sides(&mut reward_stats, inputs.as_ref(), batch.len());
         self.time_spent.reward_model += lap();
         let (rewards, terminal_value) = self.relabel(inputs.as_ref(), batch.len());
         self.time_spent.relabel += lap();
@@ -876,6 +906,21 @@ impl<R: RewardModel> Learner for Adversarial<R> {
     fn time_spent(&self) -> Option<TimeSpent> {
         Some(self.time_spent)
     }
+}
+
+/// Mean and (population) standard deviation, summed in f64; (0, 0) for no values.
+fn mean_and_std(x: &[f32]) -> (f64, f64) {
+    if x.is_empty() {
+        return (0.0, 0.0);
+    }
+    let n = x.len() as f64;
+    let mean = x.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
+    let var = x
+        .iter()
+        .map(|&v| (f64::from(v) - mean).powi(2))
+        .sum::<f64>()
+        / n;
+    (mean, var.sqrt())
 }
 
 /// The value of the absorbing state when every step in it earns `reward`:
@@ -1680,6 +1725,56 @@ mod tests {
         fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
             vec![0.0; inputs.nrows()]
         }
+    }
+
+    /// Scores a row by its first column, so that a test can compute what it should report.
+    struct FirstColumn;
+
+    impl RewardModel for FirstColumn {
+        fn name(&self) -> &'static str {
+            "first-column"
+        }
+        fn update(&mut self, _: &RewardBatch<'_>) -> RewardModelStats {
+            RewardModelStats::default()
+        }
+        fn reward(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+            vec![0.0; inputs.nrows()]
+        }
+        fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
+            (0..inputs.nrows()).map(|i| inputs[(i, 0)]).collect()
+        }
+    }
+
+    /// The reported scores are of every real pair of each side, normalised as the model sees
+    /// them: the policy's batch without its absorbing rows, and every expert pair without the
+    /// absorbing ones.
+    #[test]
+    fn the_reported_scores_are_over_every_real_pair_of_each_side() {
+        let mut learner = learner_on("cartpole", FirstColumn, [true, false, true], true);
+        let (od, ad) = (learner.expert.obs_dim, learner.expert.act_dim);
+        let batch = batch_shaped(od, ad);
+        let inputs = learner.policy_inputs(&batch, true);
+        assert!(inputs.nrows() > batch.len(), "the batch has absorbing rows");
+        let mut stats = RewardModelStats::default();
+        learner.score_both_sides(&mut stats, inputs.as_ref(), batch.len());
+        let policy: Vec<f32> = (0..batch.len()).map(|i| inputs[(i, 0)]).collect();
+        assert_eq!(
+            (stats.policy_score, stats.policy_score_std),
+            mean_and_std(&policy)
+        );
+        let real = learner.expert.len() - learner.expert_absorbing;
+        assert!(learner.expert_absorbing > 0 && real > 1);
+        let mut expert = learner.expert_raw.as_ref().subrows(0, real).to_owned();
+        learner
+            .input_normalizer
+            .normalize(expert.as_mut().subcols_mut(0, od + ad));
+        let expert: Vec<f32> = (0..real).map(|i| expert[(i, 0)]).collect();
+        assert_eq!(
+            (stats.expert_score, stats.expert_score_std),
+            mean_and_std(&expert)
+        );
+        assert!(stats.expert_score_std > 0.0 && stats.policy_score_std > 0.0);
+        assert_eq!(mean_and_std(&[1.0, 3.0]), (2.0, 1.0));
     }
 
     /// The index of the row of `m` that is bitwise `row`.

@@ -64,14 +64,26 @@ impl LearnerContext {
 }
 
 /// Statistics of a reward model's update, in the names the logs and JSON use.
+///
+/// A model's own [`crate::RewardModel::update`] fills the scores from its minibatch; the
+/// adversarial driver then replaces them by the scores of the whole iteration: every pair of
+/// the policy's batch and every expert pair, under the model after the iteration's update
+/// ([`crate::RewardModel::score`]), which is what a diagnostic of the model wants to see.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RewardModelStats {
     /// The model's training loss on the last minibatch pair.
     pub loss: f64,
-    /// Mean score of expert pairs (EB-GAIL: energy; GAIL: D, the probability "policy").
+    /// Mean score of expert pairs (EB-GAIL: the energy D; GAIL: D, the probability "policy",
+    /// on a minibatch and its logit over the whole iteration; GCL: the cost).
     pub expert_score: f64,
+    /// Standard deviation of the expert pairs' scores (0 where only the mean was measured).
+    #[serde(default)]
+    pub expert_score_std: f64,
     /// Mean score of policy pairs.
     pub policy_score: f64,
+    /// Standard deviation of the policy pairs' scores.
+    #[serde(default)]
+    pub policy_score_std: f64,
     /// Mean reward given to the policy's batch after relabelling.
     pub mean_reward: f64,
 }
