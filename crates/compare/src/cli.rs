@@ -4,7 +4,9 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use envs::Env;
 
-use crate::{grid, inspect, learners, migrate, plan, report, run, run_file, settings, summary};
+use crate::{
+    energy, grid, inspect, learners, migrate, plan, report, run, run_file, settings, summary,
+};
 
 pub mod comparison;
 
@@ -112,6 +114,25 @@ enum Command {
         /// figure each, `OUT-LEARNER`.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
+    },
+    /// Draw the learned reward (EB-GAIL's energy, GAIL's discriminator) over a plane of the
+    /// task's states at some iterations of committed runs, with the expert's and the policy's
+    /// states and the level line between them: each run is trained again from its file
+    /// (checked to be the recorded run, bit for bit) and its model read off. Mountain car and
+    /// the cart-pole swing-up.
+    Energy {
+        /// Run files of one task, a row each.
+        #[arg(required = true)]
+        runs: Vec<std::path::PathBuf>,
+        /// Iterations to draw, 1-based, comma-separated (a column each).
+        #[arg(long, value_delimiter = ',', required = true)]
+        iterations: Vec<usize>,
+        /// The figure's path without extension.
+        #[arg(long)]
+        out: std::path::PathBuf,
+        /// Directory holding one folder per expert.
+        #[arg(long, default_value_os_t = experts::default_experts_dir())]
+        experts: std::path::PathBuf,
     },
     /// Rewrite run files of the first run-file format (before runs recorded their expert) in
     /// the current one, where their scores check out against the current expert; lists the
@@ -307,6 +328,12 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
         } => migrate_command(&dirs, &experts, assume_current_config),
         Command::Report { dirs, to, experts } => report_command(&dirs, to, &experts),
         Command::Inspect { runs, out } => inspect_command(&runs, out),
+        Command::Energy {
+            runs,
+            iterations,
+            out,
+            experts,
+        } => energy_command(&runs, &iterations, &out, &experts),
         Command::Expert(args) => expert_command(&args, invocation),
     }
 }
@@ -423,6 +450,28 @@ fn migrate_command(
         done.current,
         done.refused.len()
     );
+    Ok(())
+}
+
+/// `compare energy`: the runs' reward models drawn at some iterations.
+fn energy_command(
+    paths: &[std::path::PathBuf],
+    iterations: &[usize],
+    out: &std::path::Path,
+    experts: &std::path::Path,
+) -> Result<()> {
+    let runs = paths
+        .iter()
+        .map(|path| {
+            let bytes =
+                std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
+            let run = run_file::RunResult::from_json(&bytes)
+                .with_context(|| path.display().to_string())?;
+            Ok((path.display().to_string(), run))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    energy::draw_energy(&runs, iterations, experts, out)?;
+    println!("wrote {}.svg and .png", out.display());
     Ok(())
 }
 

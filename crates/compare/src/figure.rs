@@ -549,16 +549,27 @@ pub fn aggregate_svg(a: &Aggregate) -> String {
 
 /// Writes `DIR/NAME.svg` and `DIR/NAME.png`, each atomically.
 pub fn write_figure(dir: &Path, name: &str, svg: &str) -> Result<()> {
+    write_figure_at(dir, name, svg, PNG_SCALE)
+}
+
+/// [`write_figure`] with the PNG at `scale` pixels per SVG unit (a figure of many fine
+/// cells, whose PNG at the usual scale would be megabytes, is clear enough at 1).
+pub fn write_figure_at(dir: &Path, name: &str, svg: &str, scale: f32) -> Result<()> {
     let path = dir.join(format!("{name}.svg"));
     write_atomically(&path, svg.as_bytes())
         .with_context(|| format!("writing {}", path.display()))?;
     let path = dir.join(format!("{name}.png"));
-    let png = png(svg).with_context(|| format!("rendering {}", path.display()))?;
+    let png = png_at(svg, scale).with_context(|| format!("rendering {}", path.display()))?;
     write_atomically(&path, &png).with_context(|| format!("writing {}", path.display()))
 }
 
 /// Renders one of this module's SVGs to PNG bytes at `PNG_SCALE` pixels per unit.
 pub fn png(svg: &str) -> Result<Vec<u8>> {
+    png_at(svg, PNG_SCALE)
+}
+
+/// Renders an SVG to PNG bytes at `scale` pixels per unit.
+pub fn png_at(svg: &str, scale: f32) -> Result<Vec<u8>> {
     use resvg::{tiny_skia, usvg};
     use std::sync::{Arc, OnceLock};
     // Scanning the system's fonts takes milliseconds; a sweep renders a few figures.
@@ -595,14 +606,14 @@ pub fn png(svg: &str) -> Result<Vec<u8>> {
     let tree = usvg::Tree::from_str(svg, &options).context("parsing the figure's SVG")?;
     let size = tree.size();
     let (w, h) = (
-        (size.width() * PNG_SCALE).ceil() as u32,
-        (size.height() * PNG_SCALE).ceil() as u32,
+        (size.width() * scale).ceil() as u32,
+        (size.height() * scale).ceil() as u32,
     );
     let mut pixmap = tiny_skia::Pixmap::new(w, h)
         .with_context(|| format!("a {w}x{h} pixel figure is too large to render"))?;
     resvg::render(
         &tree,
-        tiny_skia::Transform::from_scale(PNG_SCALE, PNG_SCALE),
+        tiny_skia::Transform::from_scale(scale, scale),
         &mut pixmap.as_mut(),
     );
     pixmap.encode_png().context("encoding the figure as PNG")

@@ -26,13 +26,15 @@
 //! - [`report`] imports grid, summary, learner_config, run_file, settings, learners
 //! - [`migrate`] imports report, learner_config, run_file
 //! - [`inspect`] imports figure, diagnostics, run_file, learners
-//! - [`cli`] imports run, plan, report, migrate, inspect, grid, summary, run_file, settings, learners;
+//! - [`energy`] imports run, figure, run_file, learners
+//! - [`cli`] imports run, plan, report, migrate, inspect, energy, grid, summary, run_file, settings, learners;
 //!   its child [`cli::comparison`] (the comparison as a typed call, [`run_comparison`]) runs
 //!   the command's own sweep
 
 pub mod cli;
 pub mod cost;
 pub mod diagnostics;
+pub mod energy;
 pub mod figure;
 pub mod grid;
 pub mod inspect;

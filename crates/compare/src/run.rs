@@ -136,7 +136,7 @@ fn execute(
         }
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
         let per_step = work_of(k).ms_per_step;
-        let result = train_and_score(cell, ready, run, &bar, per_step)?;
+        let result = train_and_score(cell, ready, run, &bar, per_step, &mut |_, _| Ok(()))?;
         finished_ms += work_of(k).total_ms(cell.settings.budget);
         bar.set_position(finished_ms as u64);
         bar.suspend(|| {
@@ -157,6 +157,75 @@ fn execute(
     }
     bar.finish_and_clear();
     Ok(())
+}
+
+/// Trains the run a run file records once more, from the same settings, expert, seed and
+/// config, showing `observe` the learner after every iteration, and checks that it is the
+/// recorded run: the same learning curve and final return, bit for bit. This is how a
+/// committed run is looked inside (its reward model at any iteration, say) without saving
+/// every model with every run: the runs are deterministic, so the run file is enough.
+///
+/// # Errors
+/// A run whose config today's defaults no longer give, or whose expert files changed (it is
+/// not this version's to retrain); a retrained run that differs from the file (another
+/// machine's floating-point paths, or a change that altered training); what a sweep's run
+/// can fail with.
+pub fn retrain(
+    recorded: &RunResult,
+    experts_dir: &Path,
+    observe: &mut Observer<'_>,
+) -> Result<RunResult> {
+    let scratch = std::env::temp_dir().join(format!(
+        "compare-retrain-{}-{}",
+        std::process::id(),
+        recorded.seed
+    ));
+    let cell = Cell {
+        settings: SweepSettings {
+            learners: vec![recorded.learner],
+            seeds: recorded.seed + 1,
+            ..recorded.settings.clone()
+        },
+        out: scratch.clone(),
+    };
+    let retrained = (|| {
+        let cells = [cell];
+        let (ready, plan) = prepare(&cells, experts_dir, true)?;
+        let run = plan
+            .iter()
+            .find(|r| r.seed == recorded.seed)
+            .context("the plan holds the run")?;
+        if recorded.expert != ready[0].expert_id {
+            anyhow::bail!(
+                "it was scored against other expert files (fingerprint {}) than {}'s ({})",
+                recorded.expert,
+                experts_dir.join(&recorded.settings.task).display(),
+                ready[0].expert_id
+            );
+        }
+        if recorded.config.as_ref() != Some(&*run.config) {
+            anyhow::bail!("it was made with a learner config today's defaults no longer give");
+        }
+        let bar = ProgressBar::hidden();
+        train_and_score(&cells[0], &ready[0], run, &bar, 0.0, observe)
+    })();
+    let _ = std::fs::remove_dir_all(&scratch);
+    let retrained = retrained?;
+    let same_curve = retrained.curve.len() == recorded.curve.len()
+        && retrained
+            .curve
+            .iter()
+            .zip(&recorded.curve)
+            .all(|(a, b)| a.0 == b.0 && a.1.to_bits() == b.1.to_bits());
+    if !same_curve || retrained.final_return.to_bits() != recorded.final_return.to_bits() {
+        anyhow::bail!(
+            "retrained, it is not the recorded run: final return {} against the file's {} \
+             (another CPU's floating-point paths, or a change since that altered training)",
+            retrained.final_return,
+            recorded.final_return
+        );
+    }
+    Ok(retrained)
 }
 
 /// A run's estimated CPU milliseconds: per environment step, plus once per run (BC, which
@@ -216,13 +285,19 @@ impl RunWork {
     }
 }
 
-/// Trains one learner for the cell's budget and scores its final policy.
+/// What a caller sees of a run after each of its iterations: the number of iterations so far
+/// and the learner, to look at and not to change (training goes on with it).
+pub type Observer<'a> = dyn FnMut(usize, &dyn imitation::Learner) -> Result<()> + 'a;
+
+/// Trains one learner for the cell's budget and scores its final policy, showing `observe`
+/// the learner after every iteration.
 fn train_and_score(
     cell: &Cell,
     ready: &ReadyCell,
     run: &PlannedRun,
     bar: &ProgressBar,
     bar_ms_per_step: f64,
+    observe: &mut Observer<'_>,
 ) -> Result<RunResult> {
     let seed = run.seed;
     let settings = &cell.settings;
@@ -250,6 +325,7 @@ fn train_and_score(
         steps += report.env_steps;
         iterations += 1;
         diagnostics.push(steps, &report);
+        observe(iterations, &*learner)?;
         bar.inc((report.env_steps as f64 * bar_ms_per_step) as u64);
         if iterations % settings.eval_every == 0 || report.finished {
             let evaluating = Instant::now();

@@ -1360,3 +1360,53 @@ fn the_timing_fields_are_named_once() {
     assert_eq!(named("RUN"), sorted(&compare::run_file::MEASURED_FIELDS));
     assert_eq!(named("SUMMARY"), sorted(&compare::summary::MEASURED_FIELDS));
 }
+
+/// `compare energy` trains a run again from its file, checks that it is the recorded run, and
+/// draws its reward model over mountain car's state plane; a file whose numbers the retrained
+/// run does not give, or a task without a plane, is refused, naming why.
+#[test]
+fn energy_redraws_a_recorded_run_and_refuses_one_it_cannot_reproduce() {
+    let out = scratch("energy");
+    let args = args_into(
+        "--task mountain-car --learners ebgail --seeds 1 --trajectories 4 --budget 10000",
+        &out,
+    );
+    let sweep = compare(&args);
+    assert!(sweep.status.success(), "{}", text(&sweep));
+    let run = out.join("trajectories-4/runs/ebgail-seed0.json");
+    let figure = out.join("energy");
+    let (run_arg, figure_arg) = (run.to_str().unwrap(), figure.to_str().unwrap());
+    let drawn = compare(&[
+        "energy",
+        run_arg,
+        "--iterations",
+        "1,2",
+        "--out",
+        figure_arg,
+    ]);
+    assert!(drawn.status.success(), "{}", text(&drawn));
+    let svg = std::fs::read_to_string(out.join("energy.svg")).unwrap();
+    assert!(
+        svg.contains("iteration 2") && svg.contains("D = m = 5"),
+        "{svg:.400}"
+    );
+    assert!(
+        std::fs::read(out.join("energy.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+
+    let past = compare(&["energy", run_arg, "--iterations", "3", "--out", figure_arg]);
+    assert!(text(&past).contains("--iterations 3") && text(&past).contains("1 to 2"));
+    let mut tampered = json(&run);
+    tampered["final_return"] = (tampered["final_return"].as_f64().unwrap() + 1e-9).into();
+    std::fs::write(&run, tampered.to_string()).unwrap();
+    let refused = compare(&["energy", run_arg, "--iterations", "1", "--out", figure_arg]);
+    assert!(!refused.status.success());
+    assert!(
+        text(&refused).contains("it is not the recorded run"),
+        "{}",
+        text(&refused)
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -906,6 +906,15 @@ impl<R: RewardModel> Learner for Adversarial<R> {
     fn time_spent(&self) -> Option<TimeSpent> {
         Some(self.time_spent)
     }
+
+    fn reward_scores(&self, obs: &[f32], acts: &[f32]) -> Option<Vec<f32>> {
+        let (od, ad) = (self.expert.obs_dim, self.expert.act_dim);
+        // Real pairs, never absorbing: the indicator column (if any) stays 0.
+        let mut rows = raw_inputs(&self.config, obs, acts, od, ad, 0);
+        self.input_normalizer
+            .normalize(rows.as_mut().subcols_mut(0, od + ad));
+        Some(self.reward_model.score(rows.as_ref()))
+    }
 }
 
 /// Mean and (population) standard deviation, summed in f64; (0, 0) for no values.

@@ -156,6 +156,15 @@ pub trait Learner: Send {
     /// The policy to score now, with the observation statistics it expects.
     fn snapshot(&self) -> PolicySnapshot;
 
+    /// The learned reward model's own output ([`crate::RewardModel::score`]: EB-GAIL's energy,
+    /// GAIL's logit, GCL's cost) on raw pairs, row-major `obs` and `acts` of one row per pair,
+    /// for learners that learn one (BC does not: None). For pictures of the model; training
+    /// never calls it.
+    fn reward_scores(&self, obs: &[f32], acts: &[f32]) -> Option<Vec<f32>> {
+        let _ = (obs, acts);
+        None
+    }
+
     /// Wall seconds spent so far in each part of training, for learners that measure them
     /// (the adversarial driver does; what it costs is recorded with every run).
     fn time_spent(&self) -> Option<TimeSpent> {
