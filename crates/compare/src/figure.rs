@@ -119,7 +119,9 @@ fn y_range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         })
 }
 
-fn page(width: f64, height: f64, body: &str) -> String {
+/// A white `width x height` SVG page around `body`, in the figures' font (12-unit sans-serif
+/// unless an element says otherwise).
+pub fn page(width: f64, height: f64, body: &str) -> String {
     format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{width}\" height=\"{height}\" viewBox=\"0 0 {width} {height}\" font-family=\"sans-serif\" font-size=\"12\">\n\
          <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n{body}</svg>\n"
@@ -617,7 +619,8 @@ pub fn steps_label(s: u64) -> String {
     }
 }
 
-fn escape(s: &str) -> String {
+/// `s` with the characters SVG text cannot hold as they are (`&`, `<`, `>`) escaped.
+pub fn escape(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -44,6 +44,12 @@
 //! learned energy of the absorbing state decides whether ending pays, and `Auto` takes the
 //! smooth hinge whatever the demonstrations do. The measurements behind this are in
 //! `docs/defaults.md` and `docs/lab-notes.md`.
+//!
+//! ## The equilibrium
+//! [`equilibrium`] checks Theorem 1 on the energy model alone: fed the expert's pairs on both
+//! sides, its margin loss settles at the margin and no lower (`docs/energy.md`).
+
+pub mod equilibrium;
 
 use faer::{Mat, MatRef};
 use imitation::{
