@@ -444,7 +444,7 @@ fn heat_panel(
         let fx = (p[0] - bounds[0][0]) / (bounds[0][1] - bounds[0][0]);
         let fy = (p[1] - bounds[1][0]) / (bounds[1][1] - bounds[1][0]);
         ((0.0..=1.0).contains(&fx) && (0.0..=1.0).contains(&fy))
-            .then(|| (x + fx * PANEL, y + PANEL - fy * PANEL))
+            .then_some((x + fx * PANEL, y + PANEL - fy * PANEL))
     };
     // Each side's dots as one path of zero-length round-capped strokes: a dot in a dozen bytes.
     for (points, colour) in [(demos, "black"), (&s.policy[..], "#e7298a")] {
