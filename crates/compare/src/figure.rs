@@ -307,7 +307,10 @@ pub fn figure2_svg(tasks: &[TaskGrid]) -> String {
     }
     let columns = tasks.len().clamp(1, COLUMNS);
     let rows = tasks.len().div_ceil(COLUMNS).max(1);
-    page(columns as f64 * W, LEGEND + rows as f64 * H, &body)
+    // A sheet of one or two panels is narrower than the legend of four learners: the page
+    // widens to hold it.
+    let width = (columns as f64 * W).max(x);
+    page(width, LEGEND + rows as f64 * H, &body)
 }
 
 fn figure2_panel(out: &mut String, px: f64, py: f64, task: &TaskGrid) {
@@ -722,6 +725,44 @@ mod tests {
                 })
                 .collect(),
         }
+    }
+
+    /// One task's sheet is one panel wide, narrower than four learners' names: the page
+    /// widens to the legend's end, so that no name is cut off.
+    #[test]
+    fn a_one_task_sheet_is_as_wide_as_its_legend() {
+        let mut one = grid("hopper-mujoco", &[(4, 0.5), (25, 0.9)]);
+        for size in &mut one.sizes {
+            let ours = size.learners[0].clone();
+            size.learners = [
+                LearnerName::Bc,
+                LearnerName::Gcl,
+                LearnerName::Gail,
+                LearnerName::Ebgail,
+            ]
+            .map(|name| crate::summary::LearnerSummary {
+                name,
+                ..ours.clone()
+            })
+            .to_vec();
+        }
+        let svg = figure2_svg(&[one]);
+        let width: f64 = svg
+            .split("width=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .and_then(|w| w.parse().ok())
+            .unwrap();
+        assert!(width > sheet::W, "{width}");
+        // The last name starts inside the page with room for its letters.
+        let last = svg.find(">EB-GAIL</text>").unwrap();
+        let x: f64 = svg[..last]
+            .rsplit("<text x=\"")
+            .next()
+            .and_then(|s| s.split('"').next())
+            .and_then(|x| x.parse().ok())
+            .unwrap();
+        assert!(x + 11.0 * 7.0 <= width, "EB-GAIL at {x} on a page {width} wide");
     }
 
     #[test]
