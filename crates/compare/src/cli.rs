@@ -109,9 +109,10 @@ enum Command {
         /// Run files, or folders of them (a comparison's `trajectories-N/` or its `runs/`).
         #[arg(required = true)]
         runs: Vec<std::path::PathBuf>,
-        /// The figure's path without extension (default: `inspect` beside the first run:
-        /// `trajectories-N/inspect` for a comparison's folder); with several learners, one
-        /// figure each, `OUT-LEARNER`.
+        /// The figure's path without extension (default: beside the comparison, one figure
+        /// per learner, `trajectories-N/inspect-LEARNER`; for one run file,
+        /// `trajectories-N/inspect-LEARNER-seedK`); with several learners, one figure each,
+        /// `OUT-LEARNER`.
         #[arg(long)]
         out: Option<std::path::PathBuf>,
     },
@@ -478,6 +479,8 @@ fn energy_command(
 /// `compare inspect`: the runs' diagnostics drawn, by default beside the first of them.
 fn inspect_command(paths: &[std::path::PathBuf], out: Option<std::path::PathBuf>) -> Result<()> {
     let runs = inspect::read_runs(paths)?;
+    let one_file = paths.len() == 1 && paths[0].is_file();
+    let name_each = out.is_none() && !one_file;
     let out = out.unwrap_or_else(|| {
         let first = &paths[0];
         let cell = match first.is_dir() {
@@ -488,17 +491,26 @@ fn inspect_command(paths: &[std::path::PathBuf], out: Option<std::path::PathBuf>
                 runs.parent().unwrap_or(runs).to_path_buf()
             }
         };
-        let name = match (paths.len(), first.is_file()) {
-            (1, true) => format!(
+        // A single run's figure is named after it; a folder's after each learner.
+        let name = match one_file {
+            true => format!(
                 "inspect-{}",
                 first.file_stem().and_then(|s| s.to_str()).unwrap_or("run")
             ),
-            _ => "inspect".to_owned(),
+            false => "inspect".to_owned(),
         };
         cell.join(name)
     });
-    for written in inspect::inspect(&runs, &out)? {
+    let done = inspect::inspect(&runs, &out, name_each)?;
+    for written in &done.written {
         println!("wrote {}.svg and .png", written.display());
+    }
+    if !done.left_out.is_empty() {
+        println!(
+            "left out {} run(s) written before run files kept diagnostics (format 3), e.g. {}",
+            done.left_out.len(),
+            done.left_out[0].display()
+        );
     }
     Ok(())
 }

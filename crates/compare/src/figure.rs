@@ -762,7 +762,10 @@ mod tests {
             .and_then(|s| s.split('"').next())
             .and_then(|x| x.parse().ok())
             .unwrap();
-        assert!(x + 11.0 * 7.0 <= width, "EB-GAIL at {x} on a page {width} wide");
+        assert!(
+            x + 11.0 * 7.0 <= width,
+            "EB-GAIL at {x} on a page {width} wide"
+        );
     }
 
     #[test]

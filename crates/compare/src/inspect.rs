@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 
 use crate::diagnostics::Diagnostics;
-use crate::figure::{escape, page, steps_label, write_figure};
+use crate::figure::{escape, page, steps_label, write_figure_at};
 use crate::learners::LearnerName;
 use crate::run_file::RunResult;
 
@@ -186,20 +186,31 @@ fn display_list(paths: &[PathBuf]) -> String {
     names.join(", ")
 }
 
+/// What [`inspect`] wrote and left out.
+pub struct Inspection {
+    /// The figures' paths without extension.
+    pub written: Vec<PathBuf>,
+    /// Runs that recorded no diagnostics (written before run-file format 3).
+    pub left_out: Vec<PathBuf>,
+}
+
 /// Draws the runs' diagnostics, one figure per learner among them, and writes each as
-/// `OUT.svg` and `OUT.png` (`OUT-LEARNER` when there are several learners). Returns the files'
-/// stems.
+/// `OUT.svg` and `OUT.png` (`OUT-LEARNER` when there are several learners, or always with
+/// `name_each`, so that a folder's figures keep their names as learners come). Runs written
+/// before the diagnostics (a comparison's older runs beside its new ones) are left out and
+/// listed.
 ///
 /// # Errors
-/// A run that recorded no diagnostics (written before run-file format 3), or runs of several
-/// tasks in one figure.
-pub fn inspect(runs: &[Inspected], out: &Path) -> Result<Vec<PathBuf>> {
-    if let Some(old) = runs.iter().find(|r| r.run.diagnostics.is_none()) {
+/// No run with diagnostics, naming the first one given.
+pub fn inspect(runs: &[Inspected], out: &Path, name_each: bool) -> Result<Inspection> {
+    let (runs, old): (Vec<&Inspected>, Vec<&Inspected>) =
+        runs.iter().partition(|r| r.run.diagnostics.is_some());
+    if let (true, Some(first)) = (runs.is_empty(), old.first()) {
         bail!(
             "{}: a run of format {} recorded no diagnostics (they came with format 3); \
              rerun it to see inside it",
-            old.path.display(),
-            old.run.format
+            first.path.display(),
+            first.run.format
         );
     }
     let mut learners: Vec<LearnerName> = runs.iter().map(|r| r.run.learner).collect();
@@ -214,15 +225,24 @@ pub fn inspect(runs: &[Inspected], out: &Path) -> Result<Vec<PathBuf>> {
         .trim_end_matches(".svg");
     let mut written = Vec::new();
     for &learner in &learners {
-        let mine: Vec<&Inspected> = runs.iter().filter(|r| r.run.learner == learner).collect();
-        let name = match learners.len() {
-            1 => stem.to_owned(),
+        let mine: Vec<&Inspected> = runs
+            .iter()
+            .copied()
+            .filter(|r| r.run.learner == learner)
+            .collect();
+        let name = match (learners.len(), name_each) {
+            (1, false) => stem.to_owned(),
             _ => format!("{stem}-{learner}"),
         };
-        write_figure(dir, &name, &inspect_svg(&mine))?;
+        // Ten seeds of nine rows are a wide page: at the sheets' scale the PNG would be
+        // megabytes.
+        write_figure_at(dir, &name, &inspect_svg(&mine), 1.0)?;
         written.push(dir.join(name));
     }
-    Ok(written)
+    Ok(Inspection {
+        written,
+        left_out: old.iter().map(|r| r.path.clone()).collect(),
+    })
 }
 
 /// One learner's runs side by side.
