@@ -36,7 +36,9 @@ line = re.compile(r"it\s+\d+ steps\s+(\d+) train return\s+(-?[\d.]+)")
 def curve(task):
     text = (logs / f"{task}.txt").read_text()
     return [(int(s), float(r)) for s, r in line.findall(text)]
-marks = [250_000, 500_000, 1_000_000, 2_000_000, 5_000_000]
+last = min(max((s for s, _ in curve(t)), default=0)
+           for r in robots for t in (r, f"{r}-mujoco"))
+marks = [m for m in (250_000, 500_000, 1_000_000, 2_000_000, 5_000_000, 10_000_000) if m <= last]
 print("| robot | engine | " + " | ".join(f"{m / 1e6:g}M" for m in marks) + " |")
 print("|---|---|" + "---|" * len(marks))
 for robot in robots:
