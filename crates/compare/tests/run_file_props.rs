@@ -310,10 +310,12 @@ fn the_valid_run_file_is_reportable_and_its_mutations_change_it() {
 #[test]
 fn every_committed_run_file_loads() {
     let mut count = 0;
-    let mujoco = |path: &std::path::Path| {
-        envs::MUJOCO_TASKS
-            .iter()
-            .any(|t| path.components().any(|c| c.as_os_str() == *t))
+    // A MuJoCo run by what it records, not by where it sits (a budget study's folder is named
+    // for the study, not the task).
+    let mujoco = |bytes: &[u8]| {
+        let run: Option<serde_json::Value> = serde_json::from_slice(bytes).ok();
+        run.and_then(|v| v["settings"]["task"].as_str().map(str::to_owned))
+            .is_some_and(|task| envs::MUJOCO_TASKS.contains(&task.as_str()))
     };
     let mut stack = vec![root().join("docs/results")];
     while let Some(dir) = stack.pop() {
@@ -326,7 +328,7 @@ fn every_committed_run_file_loads() {
             {
                 let bytes = std::fs::read(&path).unwrap();
                 match RunResult::from_json(&bytes) {
-                    Err(e) if mujoco(&path) && !envs::task_names().contains(&"hopper-mujoco") => {
+                    Err(e) if mujoco(&bytes) && !envs::task_names().contains(&"hopper-mujoco") => {
                         assert!(format!("{e:#}").contains("--features mujoco"), "{e:#}");
                     }
                     Err(e) => panic!("{}: {e:#}", path.display()),
