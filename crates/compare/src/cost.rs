@@ -27,31 +27,26 @@ pub fn runs_under(task_out: &Path) -> Vec<RunResult> {
 }
 
 /// The paths of the run files (`*.json`) in the `trajectories-*/runs/` directories of a task's
-/// output directory.
+/// output directory, in name order (the cost model's sums do not depend on how the file system
+/// lists them).
 pub fn run_paths_under(task_out: &Path) -> Vec<PathBuf> {
     let Ok(sizes) = std::fs::read_dir(task_out) else {
         return Vec::new();
     };
-    let mut paths = Vec::new();
-    for size in sizes.flatten() {
-        if !size
-            .file_name()
-            .to_string_lossy()
-            .starts_with("trajectories-")
-        {
-            continue;
-        }
-        let Ok(files) = std::fs::read_dir(size.path().join("runs")) else {
-            continue;
-        };
-        for file in files.flatten() {
-            let path = file.path();
-            if path.extension().is_some_and(|e| e == "json") {
-                paths.push(path);
-            }
-        }
-    }
-    paths
+    let mut sizes: Vec<PathBuf> = sizes
+        .flatten()
+        .filter(|size| {
+            size.file_name()
+                .to_string_lossy()
+                .starts_with("trajectories-")
+        })
+        .map(|size| size.path().join("runs"))
+        .collect();
+    sizes.sort();
+    sizes
+        .iter()
+        .flat_map(|runs| crate::report::json_files_in(runs).unwrap_or_default())
+        .collect()
 }
 
 /// Measured costs per (task, learner).

@@ -8,12 +8,16 @@
 //! [`SIGNIFICANT_DIGITS`] digits: they are for reading a run, not for recomputing it (the
 //! scores, which are, keep every digit elsewhere in the file), and the rounding keeps a
 //! 10M-step Ant run's file small. A value the iteration did not report, or that was not a
-//! finite number, is `null`.
+//! finite number of magnitude at most [`MAX_MAGNITUDE`] (a diverged value loss can pass it),
+//! is `null`: the figures take ranges and logarithms of these values, and beyond the bound
+//! their arithmetic overflows.
 
 use std::collections::BTreeMap;
 
 use anyhow::{Result, bail};
 use imitation::IterationReport;
+
+use crate::run_file::MAX_MAGNITUDE;
 use serde::{Deserialize, Serialize};
 
 /// Significant digits kept of each value.
@@ -50,7 +54,7 @@ impl Diagnostics {
                 .columns
                 .entry(name)
                 .or_insert_with(|| vec![None; before]);
-            column.push(v.is_finite().then(|| round_significant(v)));
+            column.push(recordable(v).then(|| round_significant(v)));
         }
         // Columns this iteration did not report.
         for column in self.columns.values_mut() {
@@ -65,7 +69,7 @@ impl Diagnostics {
     }
 
     /// Checks the record against its run: one entry per iteration in every column, steps in
-    /// order and at most the run's, values finite.
+    /// order and at most the run's, values finite and of magnitude at most [`MAX_MAGNITUDE`].
     ///
     /// # Errors
     /// The first field out of line, by its path in the run file.
@@ -93,11 +97,15 @@ impl Diagnostics {
                     column.len()
                 );
             }
-            if let Some(k) = column
+            if let Some((k, v)) = column
                 .iter()
-                .position(|v| v.is_some_and(|v| !v.is_finite()))
+                .enumerate()
+                .find_map(|(k, v)| v.filter(|&v| !recordable(v)).map(|v| (k, v)))
             {
-                bail!("diagnostics.columns.{name}[{k}] is not a finite number");
+                bail!(
+                    "diagnostics.columns.{name}[{k}] is {v:e}, not a number of magnitude at most \
+                     {MAX_MAGNITUDE:e}"
+                );
             }
         }
         Ok(())
@@ -127,6 +135,12 @@ fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, f64)>
         Value::Bool(b) => out.push((prefix.to_owned(), f64::from(u8::from(*b)))),
         Value::Null | Value::String(_) | Value::Array(_) => {}
     }
+}
+
+/// Whether a statistic is kept: finite, of magnitude at most [`MAX_MAGNITUDE`] (after rounding,
+/// which may carry a value at the bound past it).
+fn recordable(v: f64) -> bool {
+    v.is_finite() && round_significant(v).abs() <= MAX_MAGNITUDE
 }
 
 /// `v` to [`SIGNIFICANT_DIGITS`] significant digits, through its decimal form so that the
@@ -201,7 +215,7 @@ mod tests {
     }
 
     #[test]
-    fn a_statistic_reported_late_is_null_before_and_a_non_finite_one_null() {
+    fn a_statistic_reported_late_is_null_before_and_a_non_finite_or_huge_one_null() {
         let mut d = Diagnostics::default();
         d.push(
             0,
@@ -215,14 +229,20 @@ mod tests {
             },
         );
         d.push(5_000, &adversarial(0.01, None));
-        assert_eq!(d.column("policy.kl").unwrap(), [None, Some(0.01)]);
+        // A diverged statistic past the run file's bound is as absent as a NaN.
+        d.push(10_000, &adversarial(1e101, Some(-1e100)));
+        assert_eq!(d.column("policy.kl").unwrap(), [None, Some(0.01), None]);
+        assert_eq!(
+            d.column("train_return").unwrap(),
+            [None, None, Some(-1e100)]
+        );
         // Never finite, never recorded.
         assert!(d.column("supervised.train_loss").is_none());
         assert_eq!(
             d.column("supervised.validation_loss").unwrap(),
-            [Some(1.0), None]
+            [Some(1.0), None, None]
         );
-        d.check(2, 5_000).unwrap();
+        d.check(3, 10_000).unwrap();
     }
 
     #[test]
@@ -241,5 +261,12 @@ mod tests {
         let mut infinite = d.clone();
         infinite.columns.get_mut("policy.kl").unwrap()[1] = Some(f64::INFINITY);
         assert!(err(&infinite, 2, 10_000).contains("diagnostics.columns.policy.kl[1]"));
+        let mut huge = d.clone();
+        huge.columns.get_mut("reward_model.loss").unwrap()[0] = Some(f64::MAX);
+        let huge = err(&huge, 2, 10_000);
+        assert!(
+            huge.contains("diagnostics.columns.reward_model.loss[0] is 1.7976931348623157e308"),
+            "{huge}"
+        );
     }
 }

@@ -150,14 +150,7 @@ pub fn read_runs(paths: &[PathBuf]) -> Result<Vec<Inspected>> {
             } else {
                 path.clone()
             };
-            let mut found: Vec<PathBuf> = std::fs::read_dir(&runs)
-                .with_context(|| format!("reading {}", runs.display()))?
-                .flatten()
-                .map(|e| e.path())
-                .filter(|p| p.extension().is_some_and(|e| e == "json"))
-                .collect();
-            found.sort();
-            files.extend(found);
+            files.extend(crate::report::json_files_in(&runs)?);
         } else if path.is_file() {
             files.push(path.clone());
         } else {

@@ -61,16 +61,22 @@ fn runs_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
 pub(crate) fn run_files(dir: &Path) -> Result<Vec<PathBuf>> {
     let mut all = Vec::new();
     for runs in runs_dirs(dir)? {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&runs)
-            .with_context(|| format!("reading {}", runs.display()))?
-            .flatten()
-            .map(|e| e.path())
-            .filter(|p| p.extension().is_some_and(|e| e == "json"))
-            .collect();
-        files.sort();
-        all.extend(files);
+        all.extend(json_files_in(&runs)?);
     }
     Ok(all)
+}
+
+/// The `*.json` files directly in `dir`, in name order (so that whatever reads them in turn,
+/// sums included, does not depend on the order the file system lists them in).
+pub(crate) fn json_files_in(dir: &Path) -> Result<Vec<PathBuf>> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.extension().is_some_and(|e| e == "json"))
+        .collect();
+    files.sort();
+    Ok(files)
 }
 
 /// Merges the run files under `dirs` and writes every comparison's summary and figures, each

@@ -3,7 +3,8 @@
 //! through: arbitrary bytes, byte-level and number-level damage to a valid run file, and fields
 //! removed or replaced by values of the wrong type or out of range, give an error, or a run
 //! whose summary, figures and cost estimate hold only finite numbers and are made in bounded
-//! time. The case count is `PROPTEST_CASES` (default 48; `scripts/proptest-long.sh` runs many).
+//! time. A format-3 file's per-iteration diagnostics get the same damage, and what survives it
+//! must draw as a finite `compare inspect` figure. The case count is `PROPTEST_CASES` (default 48; `scripts/proptest-long.sh` runs many).
 
 #[path = "../../imitation/tests/common/mutations.rs"]
 mod mutations;
@@ -11,10 +12,10 @@ mod mutations;
 use std::path::{Path, PathBuf};
 
 use compare::cost::CostModel;
-use compare::figure;
 use compare::run_file::{self, RunResult};
 use compare::settings::SweepSettings;
 use compare::summary::{Summary, summarize};
+use compare::{figure, inspect};
 use imitation::ExpertMeta;
 use mutations::*;
 use proptest::prelude::*;
@@ -35,9 +36,21 @@ fn valid() -> RunResult {
     RunResult::from_json(&valid_bytes()).unwrap()
 }
 
-fn walker_meta() -> ExpertMeta {
-    let text = std::fs::read_to_string(root().join("experts/walker/meta.json")).unwrap();
+/// A committed format-3 run file: its diagnostics hold 300 iterations of EB-GAIL's statistics.
+fn valid_with_diagnostics_bytes() -> Vec<u8> {
+    std::fs::read(
+        root().join("docs/results/figure2/double-pendulum/trajectories-4/runs/ebgail-seed8.json"),
+    )
+    .unwrap()
+}
+
+fn meta(task: &str) -> ExpertMeta {
+    let text = std::fs::read_to_string(root().join(format!("experts/{task}/meta.json"))).unwrap();
     serde_json::from_str(&text).unwrap()
+}
+
+fn walker_meta() -> ExpertMeta {
+    meta("walker")
 }
 
 fn finite(what: &str, v: f64) {
@@ -47,18 +60,41 @@ fn finite(what: &str, v: f64) {
 /// What every consumer of a loaded run computes from it, checked: the run's own numbers, its
 /// summary beside a valid run of the same comparison, both figures, and the cost estimate.
 fn reported(run: &RunResult) {
+    reported_beside(run, valid(), &walker_meta());
+}
+
+/// [`reported`] for a run of the format-3 file's comparison, and its diagnostics drawn as
+/// `compare inspect` draws them.
+fn reported_with_diagnostics(run: &RunResult) {
+    let companion = RunResult::from_json(&valid_with_diagnostics_bytes()).unwrap();
+    reported_beside(run, companion, &meta("double-pendulum"));
+    if run.diagnostics.is_some() {
+        let inspected = inspect::Inspected {
+            path: PathBuf::from("ebgail-seed8.json"),
+            run: run.clone(),
+        };
+        let svg = inspect::inspect_svg(&[&inspected]);
+        // Eight rows of 300 points is about 150 kB; an axis gone wild makes megabytes.
+        assert!(svg.len() < 1_000_000, "a figure of {} bytes", svg.len());
+        assert!(
+            !svg.contains("NaN") && !svg.contains("inf"),
+            "a non-finite coordinate"
+        );
+    }
+}
+
+fn reported_beside(run: &RunResult, companion: RunResult, meta: &ExpertMeta) {
     finite("final_return", run.final_return);
     finite("final_score", run.final_score);
     for &(_, score) in &run.curve {
         finite("a curve score", score);
     }
-    let companion = valid();
     let settings = SweepSettings {
         learners: vec![run.learner, companion.learner],
         ..run.settings.clone()
     };
     let runs = [run.clone(), companion];
-    let summary = summarize(&settings, &walker_meta(), &runs);
+    let summary = summarize(&settings, meta, &runs);
     summary_is_finite(&summary);
     for svg in [
         figure::scores_svg(&summary),
@@ -198,8 +234,12 @@ fn field_paths(v: &serde_json::Value) -> Vec<Vec<String>> {
     all
 }
 
-/// A field to change, picked among the `n` fields a run file has at the time of the change.
-type Pick<'a> = &'a dyn Fn(usize) -> usize;
+/// A field to change, picked among the fields (their paths) a run file has at the time of the
+/// change.
+type Pick<'a> = &'a dyn Fn(&[Vec<String>]) -> usize;
+
+/// An owned [`Pick`].
+type BoxedPick<'a> = Box<dyn Fn(&[Vec<String>]) -> usize + 'a>;
 
 /// Applies changes to the fields of a run file, each a field and its new text (`None` removes
 /// it).
@@ -208,7 +248,7 @@ fn change_fields(bytes: &[u8], changes: &[(Pick<'_>, Option<&'static str>)]) -> 
     let mut raw = Vec::new();
     for &(pick, text) in changes {
         let all = field_paths(&v);
-        let path = &all[pick(all.len())];
+        let path = &all[pick(&all)];
         match text {
             None => {
                 let (last, parent) = path.split_last().unwrap();
@@ -237,13 +277,25 @@ fn change_fields(bytes: &[u8], changes: &[(Pick<'_>, Option<&'static str>)]) -> 
 }
 
 fn apply_fields(bytes: &[u8], mutations: &[FieldMutation]) -> Vec<u8> {
-    let picks: Vec<Box<dyn Fn(usize) -> usize + '_>> = mutations
+    apply_fields_under(bytes, &[], mutations)
+}
+
+/// [`apply_fields`] with every change made to a field below the path `under` (each picked
+/// among the fields there at the time of its change).
+fn apply_fields_under(bytes: &[u8], under: &[&str], mutations: &[FieldMutation]) -> Vec<u8> {
+    let below = |path: &Vec<String>| {
+        path.len() > under.len() && path.iter().zip(under).all(|(a, b)| a == b)
+    };
+    let picks: Vec<BoxedPick<'_>> = mutations
         .iter()
         .map(|m| {
             let i = match m {
                 FieldMutation::Remove(i) | FieldMutation::Replace(i, _) => i,
             };
-            Box::new(move |n: usize| i.index(n)) as Box<dyn Fn(usize) -> usize>
+            Box::new(move |all: &[Vec<String>]| {
+                let candidates: Vec<usize> = (0..all.len()).filter(|&k| below(&all[k])).collect();
+                candidates[i.index(candidates.len())]
+            }) as BoxedPick<'_>
         })
         .collect();
     let changes: Vec<(Pick<'_>, Option<&'static str>)> = mutations
@@ -281,6 +333,20 @@ proptest! {
     ) {
         load(&apply_fields(&valid_bytes(), &mutations));
     }
+
+    #[test]
+    fn damaged_diagnostics_are_refused_or_reportable(
+        mutations in proptest::collection::vec(field_mutation(), 1..4),
+        bytes in json_file_mutations(),
+    ) {
+        let fields = apply_fields_under(&valid_with_diagnostics_bytes(), &["diagnostics"], &mutations);
+        if let Ok(run) = RunResult::from_json(&fields) {
+            reported_with_diagnostics(&run);
+        }
+        if let Ok(run) = RunResult::from_json(&apply_all(&valid_with_diagnostics_bytes(), &bytes)) {
+            reported_with_diagnostics(&run);
+        }
+    }
 }
 
 #[test]
@@ -295,8 +361,11 @@ fn the_valid_run_file_is_reportable_and_its_mutations_change_it() {
         .iter()
         .position(|p| p == &["final_score".to_owned()])
         .unwrap();
-    let text =
-        String::from_utf8(change_fields(&valid_bytes(), &[(&|_| k, Some("1e101"))])).unwrap();
+    let text = String::from_utf8(change_fields(
+        &valid_bytes(),
+        &[(&|_: &[Vec<String>]| k, Some("1e101"))],
+    ))
+    .unwrap();
     assert!(text.contains("\"final_score\": 1e101"), "{text}");
     let err = format!("{:#}", RunResult::from_json(text.as_bytes()).unwrap_err());
     assert!(
