@@ -14,6 +14,9 @@
 #   scripts/figure2.sh all      # every task at the protocol's sizes, 10 seeds (the whole figure)
 #   scripts/figure2.sh report   # only merge what is finished
 #
+# STUDIES=0 makes `next` pass over the budget studies: each runs for hours without a break, and
+# a run killed in flight is lost, so start one only with that much time ahead.
+#
 # TASKS=cartpole,acrobot runs only those tasks of a numbered block; JOBS=2 (the default) runs
 # in two processes of one thread each (results do not depend on threads): a numbered block's
 # tasks split between them, `next` each step's runs (`--shard K/JOBS`).
@@ -88,6 +91,10 @@ step() {
 # grid run of the same seed (`scripts/budget-prefix.py` checks it).
 study() {
   local task="$1" sizes="$2" seeds="$3" learners="$4"
+  if [ "${STUDIES:-1}" = 0 ]; then
+    echo "== budget study of $task passed over (STUDIES=0)"
+    return
+  fi
   echo "== budget study: $task at $sizes trajectories, $seeds seeds, $learners, 25M steps"
   local jobs="${JOBS:-2}"
   for ((k = 0; k < jobs; k++)); do
@@ -123,9 +130,15 @@ queue() {
   step ten-seeds simple-humanoid 80 10 gcl,gail,ebgail
   step ten-seeds hopper 11,18 10 gcl,gail,ebgail
   step ten-seeds ant 25 10 gcl,gail,ebgail
-  step sizes swimmer,walker,half-cheetah 4,11,18 10 gcl,gail,ebgail
-  step sizes ant 4,11,18 10 gcl,gail,ebgail
-  step sizes simple-humanoid 160,240 10 gcl,gail,ebgail
+  # The sizes not yet run: each task's smallest (and the humanoids' largest) first, as they
+  # bound its axis; then the middle sizes. Within each, cheapest comparison first (docs/
+  # results.md, "The size axis", measures what the middle sizes add).
+  step smallest swimmer,walker,half-cheetah 4 10 gcl,gail,ebgail
+  step largest simple-humanoid 240 10 gcl,gail,ebgail
+  step smallest ant 4 10 gcl,gail,ebgail
+  step middle swimmer,walker,half-cheetah 11,18 10 gcl,gail,ebgail
+  step middle simple-humanoid 160 10 gcl,gail,ebgail
+  step middle ant 11,18 10 gcl,gail,ebgail
 }
 if [ "$block" = next ]; then
   queue
