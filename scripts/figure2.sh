@@ -13,6 +13,8 @@
 #   scripts/figure2.sh 3        # Hopper and Ant over 4, 11, 18, 25 trajectories, 5 seeds
 #   scripts/figure2.sh all      # every task at the protocol's sizes, 10 seeds (the whole figure)
 #   scripts/figure2.sh report   # only merge what is finished
+#   scripts/figure2.sh steps    # print the queue's steps, one a line, and run nothing
+#                               # (`scripts/progress.py` reads them)
 #
 # STUDIES=0 makes `next` pass over the budget studies: each runs for hours without a break, and
 # a run killed in flight is lost, so start one only with that much time ahead.
@@ -22,7 +24,7 @@
 # tasks split between them, `next` each step's runs (`--shard K/JOBS`).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-block="${1:?usage: scripts/figure2.sh next|1|2|3|all|report}"
+block="${1:?usage: scripts/figure2.sh next|1|2|3|all|report|steps}"
 out=docs/results/figure2
 case "$block" in
   1) tasks=walker,half-cheetah,swimmer,simple-humanoid,humanoid; grid=(--seeds 5) ;;
@@ -31,13 +33,15 @@ case "$block" in
   3) tasks=hopper,ant; grid=(--trajectories 4,11,18,25 --seeds 5) ;;
   all) tasks=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum,swimmer,hopper,walker,half-cheetah,ant,simple-humanoid,humanoid
      grid=(--seeds 10) ;;
-  report|next) tasks="" ;;
-  *) echo "unknown block $block: next, 1, 2, 3, all or report" >&2; exit 2 ;;
+  report|next|steps) tasks="" ;;
+  *) echo "unknown block $block: next, 1, 2, 3, all, report or steps" >&2; exit 2 ;;
 esac
 tasks="${TASKS:-$tasks}"
 # BIN=path uses an already built compare instead of building one.
 source scripts/compare-binary.sh
-bin="$(compare_binary)"
+if [ "$block" != steps ]; then
+  bin="$(compare_binary)"
+fi
 if [ -n "$tasks" ]; then
   IFS=, read -r -a list <<< "$tasks"
   jobs="${JOBS:-2}"
@@ -72,6 +76,10 @@ humanoids=simple-humanoid,humanoid
 # folder, the runs split over JOBS shards.
 step() {
   local name="$1" tasks="$2" sizes="$3" seeds="$4" learners="$5"
+  if [ "$block" = steps ]; then
+    echo "step $name $tasks $sizes $seeds $learners"
+    return
+  fi
   echo "== $name: $tasks at $sizes trajectories, $seeds seeds, $learners"
   IFS=, read -r -a list <<< "$tasks"
   local jobs="${JOBS:-2}"
@@ -91,6 +99,10 @@ step() {
 # grid run of the same seed (`scripts/budget-prefix.py` checks it).
 study() {
   local task="$1" sizes="$2" seeds="$3" learners="$4"
+  if [ "$block" = steps ]; then
+    echo "study $task-25m $task $sizes $seeds $learners"
+    return
+  fi
   if [ "${STUDIES:-1}" = 0 ]; then
     echo "== budget study of $task passed over (STUDIES=0)"
     return
@@ -140,8 +152,11 @@ queue() {
   step middle simple-humanoid 160 10 gcl,gail,ebgail
   step middle ant 11,18 10 gcl,gail,ebgail
 }
-if [ "$block" = next ]; then
+if [ "$block" = next ] || [ "$block" = steps ]; then
   queue
+fi
+if [ "$block" = steps ]; then
+  exit 0
 fi
 # A grid in the middle of a change (a cell whose runs are partly at a new budget) cannot be
 # merged yet; the runs stay, and the next report merges them.

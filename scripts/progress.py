@@ -4,7 +4,10 @@ whole grid (`compare plan --task all --seeds 10`, the protocol's sizes and budge
 files already on disk: runs finished of all, the CPU-hours the finished runs took (CPU time of
 all threads, as each run file records it; runs written before that was recorded count their wall
 time, and are listed), the runs that exist but will be rerun (made under an older data protocol,
-budget or expert), and the CPU-hours the plan estimates for what is left.
+budget or expert), and the CPU-hours the plan estimates for what is left. A second table
+follows the queue of `scripts/figure2.sh next` step by step (`scripts/figure2.sh steps` lists
+them): each planned run counts in the first step that runs it, so the steps add up to the grid,
+and what no step runs yet is its own row.
 
     scripts/progress.py            # uses target/release/compare (built if missing) or $BIN
 """
@@ -20,13 +23,19 @@ out_dir = root / "docs/results/figure2"
 binary = os.environ.get("BIN") or str(root / "target/release/compare")
 if not os.environ.get("BIN") and not pathlib.Path(binary).exists():
     subprocess.run(["cargo", "build", "--release", "-p", "compare"], cwd=root, check=True)
-plan = subprocess.run(
-    [binary, "plan", "--task", "all", "--seeds", "10", "--out", str(out_dir),
-     "--costs-from", str(root / "docs/results/calibration"), "--format", "json"],
-    cwd=root, check=True, capture_output=True, text=True,
-).stdout.splitlines()
-runs = [json.loads(line) for line in plan if '"index"' in line]
-totals = json.loads(plan[-1])
+
+
+def plan_of(*args):
+    """The runs `compare plan ARGS` lists, and its line of totals."""
+    lines = subprocess.run(
+        [binary, "plan", *args, "--costs-from", str(root / "docs/results/calibration"),
+         "--format", "json"],
+        cwd=root, check=True, capture_output=True, text=True,
+    ).stdout.splitlines()
+    return [json.loads(line) for line in lines if '"index"' in line], json.loads(lines[-1])
+
+
+runs, totals = plan_of("--task", "all", "--seeds", "10", "--out", str(out_dir))
 
 rows = collections.OrderedDict()
 for r in runs:
@@ -70,5 +79,74 @@ lines.append(
     f"| all | {sums['finished']} of {sums['runs']} | {sums['spent']:.2f}{wall} | "
     f"{sums['to run']} ({sums['rerun']}) | {totals['estimated_cpu_hours_to_run']:.1f} |"
 )
+
+
+def key(r):
+    return (r["task"], r["trajectories"], r["learner"], r["seed"])
+
+
+grid = {key(r): r for r in runs}
+steps = subprocess.run(
+    [str(root / "scripts/figure2.sh"), "steps"], cwd=root, check=True, capture_output=True,
+    text=True,
+).stdout.splitlines()
+lines += [
+    "",
+    "## By step of the queue",
+    "",
+    "The steps of `scripts/figure2.sh next` in the order it runs them. A grid run counts in the",
+    "first step that runs it; a budget study's runs are its own, outside the grid.",
+    "",
+    "| step | tasks | trajectories | seeds | learners | runs finished | runs to go | CPU-hours left | "
+    "CPU-hours left, cumulative |",
+    "|---|---|---|---|---|---|---|---|---|",
+]
+counted = set()
+cumulative = 0.0
+for line in steps:
+    kind, name, tasks, sizes, seeds, learners = line.split()
+    finished = to_go = 0
+    left = 0.0
+    for task in tasks.split(","):
+        if kind == "study":
+            # Priced from the grid's own runs of the task as well (the study's folder starts
+            # empty, and the calibration runs are short).
+            args = ["--budget", "25000000", "--out", str(root / f"docs/results/experiments/{name}"),
+                    "--costs-from", str(out_dir / task)]
+        else:
+            args = ["--out", str(out_dir / task)]
+        planned, _ = plan_of("--task", task, "--trajectories", sizes, "--seeds", seeds,
+                             "--learners", learners, *args)
+        for r in planned:
+            if kind == "step":
+                if key(r) in counted or key(r) not in grid:
+                    continue
+                counted.add(key(r))
+                r = grid[key(r)]
+            finished += r["finished"]
+            to_go += not r["finished"]
+            left += 0.0 if r["finished"] else (r.get("estimated_cpu_seconds") or 0.0) / 3600
+    cumulative += left
+    label = f"{name} (budget study, 25M steps)" if kind == "study" else name
+    lines.append(
+        f"| {label} | {tasks.replace(',', ', ')} | {sizes.replace(',', ', ')} | {seeds} | "
+        f"{learners.replace(',', ', ')} | {finished} | {to_go} | {left:.1f} | {cumulative:.1f} |"
+    )
+# Runs no step makes: those the numbered blocks made before the queue existed, and those that
+# wait for a step (Humanoid's cells, until its budget study has set their budget).
+rest = [r for k, r in grid.items() if k not in counted]
+before = [r for r in rest if r["finished"]]
+waiting = [r for r in rest if not r["finished"]]
+if before:
+    lines.append(
+        f"| made before the queue | {', '.join(sorted({r['task'] for r in before}))} | | | | "
+        f"{len(before)} | 0 | 0.0 | {cumulative:.1f} |"
+    )
+if waiting:
+    left = sum((r.get("estimated_cpu_seconds") or 0.0) for r in waiting) / 3600
+    lines.append(
+        f"| in no step yet | {', '.join(sorted({r['task'] for r in waiting}))} | | | | 0 | "
+        f"{len(waiting)} | {left:.1f} | {cumulative + left:.1f} |"
+    )
 (root / "docs/results/progress.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
