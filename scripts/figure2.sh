@@ -16,8 +16,11 @@
 #   scripts/figure2.sh steps    # print the queue's steps, one a line, and run nothing
 #                               # (`scripts/progress.py` reads them)
 #
-# STUDIES=0 makes `next` pass over the budget studies: each runs for hours without a break, and
-# a run killed in flight is lost, so start one only with that much time ahead.
+# STOP_BY=TIME starts no run that would still be running at TIME (any time GNU `date -d` reads:
+# `17:00`, `now + 2 hours 30 minutes`), by the run's estimated CPU time, so that a job with a
+# wall-time limit loses no run in flight; what it passes over, the next invocation runs. The
+# estimate is of an idle core: leave a margin. STUDIES=0 makes `next` pass over the budget
+# studies altogether (each runs for hours without a break).
 #
 # TASKS=cartpole,acrobot runs only those tasks of a numbered block; JOBS=2 (the default) runs
 # in two processes of one thread each (results do not depend on threads): a numbered block's
@@ -42,6 +45,11 @@ source scripts/compare-binary.sh
 if [ "$block" != steps ]; then
   bin="$(compare_binary)"
 fi
+# One deadline for every step, fixed now (`--stop-by` takes a UTC time).
+stop_by=()
+if [ -n "${STOP_BY:-}" ]; then
+  stop_by=(--stop-by "$(date -u -d "$STOP_BY" +%Y-%m-%dT%H:%M:%SZ)")
+fi
 if [ -n "$tasks" ]; then
   IFS=, read -r -a list <<< "$tasks"
   jobs="${JOBS:-2}"
@@ -61,7 +69,7 @@ if [ -n "$tasks" ]; then
         fi
         # The calibration runs price the runs of tasks the grid has not run yet (plan, ETA).
         "$bin" --threads 1 --task "$t" "${grid[@]}" "${extra[@]}" --out "$out/$t" \
-          --costs-from docs/results/calibration \
+          --costs-from docs/results/calibration "${stop_by[@]}" \
           > "$out/.log-$t.txt" 2>&1 || echo "$t failed: see $out/.log-$t.txt" >&2
       done
     ) &
@@ -87,7 +95,7 @@ step() {
     for ((k = 0; k < jobs; k++)); do
       "$bin" --threads 1 --task "$t" --trajectories "$sizes" --seeds "$seeds" \
         --learners "$learners" --out "$out/$t" --costs-from docs/results/calibration \
-        --shard "$k/$jobs" >> "$out/.log-$t.txt" 2>&1 \
+        --shard "$k/$jobs" "${stop_by[@]}" >> "$out/.log-$t.txt" 2>&1 \
         || echo "$t ($name, shard $k/$jobs) failed: see $out/.log-$t.txt" >&2 &
     done
     wait
@@ -112,7 +120,8 @@ study() {
   for ((k = 0; k < jobs; k++)); do
     "$bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
       --learners "$learners" --budget 25000000 --out "docs/results/experiments/$task-25m" \
-      --shard "$k/$jobs" >> "$out/.log-$task-25m.txt" 2>&1 \
+      --costs-from "$out/$task" --shard "$k/$jobs" "${stop_by[@]}" \
+      >> "$out/.log-$task-25m.txt" 2>&1 \
       || echo "$task budget study (shard $k/$jobs) failed: see $out/.log-$task-25m.txt" >&2 &
   done
   wait

@@ -17,5 +17,8 @@ set -euo pipefail
 : "${SLURM_ARRAY_TASK_COUNT:?}"
 compare="${COMPARE:-target/release/compare}"
 # SHARDS: the original array's size when only some of its indices are resubmitted.
+# STOP_BY: start no run that would not end within this much of the job's start (by its
+# estimated CPU time), so that the time limit above kills no run in flight; keep it below
+# --time by a margin, and resubmit to run what was passed over.
 exec "$compare" "$@" --shard "$SLURM_ARRAY_TASK_ID/${SHARDS:-$SLURM_ARRAY_TASK_COUNT}" \
-  --threads "${SLURM_CPUS_PER_TASK:-1}"
+  --threads "${SLURM_CPUS_PER_TASK:-1}" --stop-by "${STOP_BY:-22h}"

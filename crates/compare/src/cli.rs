@@ -64,6 +64,11 @@ struct SweepArgs {
     /// writing run files alone; `compare report OUT` merges the shards afterwards.
     #[arg(long, value_name = "K/N")]
     shard: Option<plan::Shard>,
+    /// Start no run that would still be running at this time, by its estimated CPU time: a
+    /// duration from now (`2h30m`) or a UTC time (`2026-12-24T17:00:00Z`). The runs passed
+    /// over are listed, and a later sweep runs them. For a job with a wall-time limit.
+    #[arg(long, value_name = "WHEN")]
+    stop_by: Option<run::StopBy>,
     /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
     #[arg(long)]
     quick: bool,
@@ -351,6 +356,7 @@ fn refuse_comparison_flags(s: &SweepArgs) -> Result<()> {
         ("--warm-start", s.warm_start.is_some()),
         ("--set", !s.overrides.is_empty()),
         ("--shard", s.shard.is_some()),
+        ("--stop-by", s.stop_by.is_some()),
         ("--quick", s.quick),
     ];
     if let Some((flag, _)) = sweep_flags.iter().find(|(_, given)| *given) {
@@ -428,6 +434,10 @@ fn plan_command(sweep: &SweepArgs, format: plan::PlanFormat) -> Result<()> {
         sweep.shard.is_none(),
         "plan: --shard is the sweep's: the plan lists every run of the grid with its index, and \
          `compare --shard K/N` runs the runs whose index is K mod N"
+    );
+    anyhow::ensure!(
+        sweep.stop_by.is_none(),
+        "plan: --stop-by is the sweep's: the plan lists every run, with its estimated CPU seconds"
     );
     let grid = grid_cells(sweep)?;
     plan::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)
@@ -663,10 +673,16 @@ struct Grid {
 fn run_sweeps(args: &SweepArgs) -> Result<Option<summary::GridSummary>> {
     let grid = grid_cells(args)?;
     if let Some(shard) = args.shard {
-        run::run_shard(&grid.cells, &args.experts, shard, &args.costs_from)?;
+        run::run_shard(
+            &grid.cells,
+            &args.experts,
+            shard,
+            &args.costs_from,
+            args.stop_by,
+        )?;
         return Ok(None);
     }
-    let summaries = run::run_grid(&grid.cells, &args.experts, &args.costs_from)?;
+    let summaries = run::run_grid(&grid.cells, &args.experts, &args.costs_from, args.stop_by)?;
     let tasks = write_task_grids(&grid, &summaries)?;
     let combined = grid::write_grid(&grid.root, tasks, Vec::new())?;
     grid::print_aggregate(&combined.aggregate);

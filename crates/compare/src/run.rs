@@ -11,10 +11,12 @@
 //! `curves.svg`/`.png` are rewritten at the end; [`crate::grid`] combines the cells.
 //!
 //! This module runs a grid's plan ([`crate::plan`]) one run at a time, or one shard's share of
-//! it, under a progress bar that weighs each run by its estimated cost ([`crate::cost`]).
+//! it, under a progress bar that weighs each run by its estimated cost ([`crate::cost`]). With
+//! a [`StopBy`] time it starts no run that its estimate says would still be running then, so
+//! that a job with a wall-time limit (a cluster's, a working day's) loses no run in flight.
 
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::time::{Duration, Instant, SystemTime};
 
 use anyhow::{Context, Result};
 use imitation::{EVALUATION_EPISODES, EVALUATION_SEED, LearnerContext, evaluate, write_atomically};
@@ -30,20 +32,50 @@ use crate::run_file::{RUN_FORMAT, RunResult, RunTime, cpu_model, process_cpu_sec
 use crate::settings::{Cell, SweepSettings};
 use crate::summary::{Summary, summarize};
 
+/// The time by which a sweep is to have stopped (`--stop-by`): it starts a run only if the
+/// run's estimated CPU time ([`crate::cost`]) ends before it, and passes over the others,
+/// which a later sweep runs. The estimate is of one thread on an idle core; on a loaded
+/// machine a run takes longer, so the time given should leave a margin.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct StopBy(pub SystemTime);
+
+impl std::str::FromStr for StopBy {
+    type Err = String;
+
+    /// A duration from now (`2h30m`, `90min`, `45s`) or a UTC time in RFC 3339
+    /// (`2026-12-24T17:00:00Z`).
+    fn from_str(text: &str) -> Result<Self, String> {
+        if let Ok(d) = humantime::parse_duration(text) {
+            return SystemTime::now()
+                .checked_add(d)
+                .map(StopBy)
+                .ok_or_else(|| format!("{text} from now is past the clock's range"));
+        }
+        humantime::parse_rfc3339(text).map(StopBy).map_err(|_| {
+            format!(
+                "{text:?} is neither a duration from now (`2h30m`, `45min`) nor a UTC time \
+                 (`2026-12-24T17:00:00Z`)"
+            )
+        })
+    }
+}
+
 /// Runs (or resumes) every comparison of a grid, one run at a time, and writes each cell's
 /// results. Everything a run needs (the expert, enough demonstrations, the overrides, a
 /// writable output directory) is checked for every cell before the first run starts, and the
 /// plan (runs, finished runs, estimated CPU-hours) is printed first. Costs are estimated from
-/// the cells' finished runs and those in `costs_from`.
+/// the cells' finished runs and those in `costs_from`. Runs that would end after `stop_by`
+/// are passed over (and missing from the summaries).
 pub fn run_grid(
     cells: &[Cell],
     experts_dir: &Path,
     costs_from: &[PathBuf],
+    stop_by: Option<StopBy>,
 ) -> Result<Vec<Summary>> {
     let costs = cost_model(cells, costs_from)?;
     let (ready, mut plan) = prepare(cells, experts_dir, true)?;
     print_plan(cells, &plan, &costs);
-    execute(cells, &ready, &mut plan, &costs)?;
+    execute(cells, &ready, &mut plan, &costs, stop_by)?;
     let mut summaries = Vec::with_capacity(cells.len());
     for (index, cell) in cells.iter().enumerate() {
         let results: Vec<RunResult> = plan
@@ -68,6 +100,7 @@ pub fn run_shard(
     experts_dir: &Path,
     shard: Shard,
     costs_from: &[PathBuf],
+    stop_by: Option<StopBy>,
 ) -> Result<()> {
     let costs = cost_model(cells, costs_from)?;
     let (ready, plan) = prepare(cells, experts_dir, true)?;
@@ -80,7 +113,7 @@ pub fn run_shard(
         .collect();
     print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
     print_plan(cells, &mine, &costs);
-    execute(cells, &ready, &mut mine, &costs)?;
+    execute(cells, &ready, &mut mine, &costs, stop_by)?;
     println!(
         "shard {}/{}: done; merge the shards with `compare report DIR`",
         shard.index, shard.count
@@ -88,12 +121,14 @@ pub fn run_shard(
     Ok(())
 }
 
-/// Runs every unfinished run of `plan`, one at a time, writing each as it finishes.
+/// Runs every unfinished run of `plan` (that fits before `stop_by`), one at a time, writing
+/// each as it finishes.
 fn execute(
     cells: &[Cell],
     ready: &[ReadyCell],
     plan: &mut [PlannedRun],
     costs: &crate::cost::CostModel,
+    stop_by: Option<StopBy>,
 ) -> Result<()> {
     // The bar counts estimated CPU milliseconds, from the measured cost of each task and
     // learner (per step; BC per run), so that its ETA weighs an Ant step above a cart-pole
@@ -130,14 +165,36 @@ fn execute(
         .expect("valid template"),
     );
     let mut finished_ms = 0.0;
+    let mut passed_over = Vec::new();
     for (k, run) in plan.iter_mut().enumerate() {
         if run.done.is_some() {
             continue;
         }
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
+        let estimate_ms = work_of(k).total_ms(cell.settings.budget);
+        if let Some(StopBy(by)) = stop_by {
+            let ends = SystemTime::now().checked_add(Duration::from_secs_f64(estimate_ms / 1e3));
+            if ends.is_none_or(|ends| ends > by) {
+                passed_over.push(format!(
+                    "{} ({} traj.) {} seed {} (about {:.0} s)",
+                    ready.spec.name,
+                    cell.settings.trajectories,
+                    run.learner,
+                    run.seed,
+                    estimate_ms / 1e3
+                ));
+                bar.set_length(
+                    bar.length()
+                        .unwrap_or(0)
+                        .saturating_sub(estimate_ms as u64)
+                        .max(1),
+                );
+                continue;
+            }
+        }
         let per_step = work_of(k).ms_per_step;
         let result = train_and_score(cell, ready, run, &bar, per_step, &mut |_, _| Ok(()))?;
-        finished_ms += work_of(k).total_ms(cell.settings.budget);
+        finished_ms += estimate_ms;
         bar.set_position(finished_ms as u64);
         bar.suspend(|| {
             println!(
@@ -156,6 +213,13 @@ fn execute(
         run.done = Some(result);
     }
     bar.finish_and_clear();
+    if !passed_over.is_empty() {
+        println!(
+            "passed over {} run(s) that would not end by --stop-by (left for a later sweep): {}",
+            passed_over.len(),
+            passed_over.join(", ")
+        );
+    }
     Ok(())
 }
 

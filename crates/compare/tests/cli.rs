@@ -922,6 +922,56 @@ fn costs_from_other_results_estimate_a_grid_with_no_finished_runs() {
     assert!(plan.contains("estimated"), "{plan}");
 }
 
+/// `--stop-by` starts only the runs whose estimate ends in time and lists the others, which a
+/// later sweep runs: BC's run (measured, well under a second) starts, EB-GAIL's (10,000 steps
+/// at the unmeasured millisecond a step: 10 s) does not start 5 s before the deadline.
+#[test]
+fn stop_by_starts_only_the_runs_that_end_in_time() {
+    let out = scratch("stop-by");
+    let sweep = |flags: &str| {
+        let o = compare(&args_into(flags, &out));
+        assert!(o.status.success(), "{flags}: {}", text(&o));
+        text(&o)
+    };
+    let runs = out.join("trajectories-10/runs");
+    let now = sweep("--task cartpole --learners bc,ebgail --seeds 1 --budget 10000 --stop-by 0s");
+    assert!(now.contains("passed over 2 run(s)"), "{now}");
+    assert!(!runs.join("bc-seed0.json").exists() && !runs.join("ebgail-seed0.json").exists());
+    sweep("--task cartpole --learners bc --seeds 1 --budget 10000");
+    let soon = sweep("--task cartpole --learners bc,ebgail --seeds 2 --budget 10000 --stop-by 5s");
+    assert!(runs.join("bc-seed1.json").exists(), "{soon}");
+    assert!(!runs.join("ebgail-seed0.json").exists() && !runs.join("ebgail-seed1.json").exists());
+    assert!(
+        soon.contains("passed over 2 run(s)")
+            && soon.contains("cartpole (10 traj.) ebgail seed 0 (about 10 s)"),
+        "{soon}"
+    );
+    // A time already past passes everything over; so does a shard.
+    let past = sweep(
+        "--task cartpole --learners bc --seeds 3 --budget 10000 --shard 0/1 \
+         --stop-by 2020-01-01T00:00:00Z",
+    );
+    assert!(past.contains("passed over 1 run(s)"), "{past}");
+    assert!(!runs.join("bc-seed2.json").exists());
+
+    for (flags, said) in [
+        ("--task cartpole --stop-by yesterday", "neither a duration"),
+        (
+            "--task cartpole --stop-by 2026-13-01T00:00:00Z",
+            "neither a duration",
+        ),
+        (
+            "plan --task cartpole --stop-by 1h",
+            "--stop-by is the sweep's",
+        ),
+    ] {
+        let o = compare(&args_into(flags, &out));
+        assert!(!o.status.success(), "{flags}");
+        let t = text(&o);
+        assert!(t.contains(said) && t.contains("stop-by"), "{flags}: {t}");
+    }
+}
+
 /// `compare tasks` lists each task's protocol beside its dimensions: Ant's 10M-step budget
 /// (raised from the locomotion tasks' 5M) beside GAIL's 25M, cart-pole's demonstration step of
 /// 10, and the humanoids' dataset sizes.

@@ -132,6 +132,7 @@ pub fn run_comparison(comparison: &Comparison) -> Result<GridSummary> {
         warm_start: comparison.warm_start,
         overrides: comparison.overrides.clone(),
         shard: None,
+        stop_by: None,
         quick: comparison.quick,
         experts: comparison.experts.clone(),
         costs_from: Vec::new(),
