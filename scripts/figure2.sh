@@ -153,7 +153,7 @@ queue() {
   step ten-seeds ant 25 10 gcl,gail,ebgail
   # The sizes not yet run: each task's smallest (and the humanoids' largest) first, as they
   # bound its axis; then the middle sizes. Within each, cheapest comparison first (docs/
-  # results.md, "The size axis", measures what the middle sizes add).
+  # results.md, "What the middle sizes and the late seeds add").
   step smallest swimmer,walker,half-cheetah 4 10 gcl,gail,ebgail
   step largest simple-humanoid 240 10 gcl,gail,ebgail
   step smallest ant 4 10 gcl,gail,ebgail
