@@ -35,6 +35,7 @@ def test_bad_arguments_are_value_errors_naming_the_argument(tmp_path):
         (dict(threads=0), "threads=0"),
         (dict(learners=["gial"]), "unknown learner `gial`"),
         (dict(warm_start="sometimes"), 'warm_start="sometimes"'),
+        (dict(stop_by="tomorrow"), "stop_by: \"tomorrow\" is neither a duration"),
     ]
     for kwargs, message in bad:
         with pytest.raises(ValueError, match=message):
@@ -42,4 +43,15 @@ def test_bad_arguments_are_value_errors_naming_the_argument(tmp_path):
     with pytest.raises(ValueError, match="task: unknown task `cartpol`"):
         ebgail_rs.compare(task="cartpol", out=tmp_path)
     assert not any(tmp_path.iterdir()), "nothing ran"
+
+
+def test_stop_by_passes_over_the_runs_that_would_not_end_in_time(tmp_path):
+    out = tmp_path / "cartpole"
+    args = dict(task="cartpole", learners=["bc"], seeds=2, budget=2000, trajectories=1, out=out)
+    summary = ebgail_rs.compare(**args, stop_by="0s")
+    runs = out / "trajectories-1" / "runs"
+    assert not runs.is_dir() or not any(runs.iterdir()), "no run started"
+    assert summary == json.loads((out / "summary.json").read_text())
+    ebgail_rs.compare(**args, stop_by="1h")
+    assert sorted(r.name for r in runs.glob("*.json")) == ["bc-seed0.json", "bc-seed1.json"]
 

@@ -18,7 +18,7 @@ use pyo3::prelude::*;
 #[pyfunction]
 #[pyo3(name = "compare", signature = (
     tasks, *, learners, seeds, budget, trajectories, out, threads, quick, warm_start, overrides,
-    experts_dir
+    stop_by, experts_dir
 ))]
 #[allow(clippy::too_many_arguments)]
 pub fn run(
@@ -33,6 +33,7 @@ pub fn run(
     quick: bool,
     warm_start: Option<String>,
     overrides: Vec<String>,
+    stop_by: Option<String>,
     experts_dir: Option<PathBuf>,
 ) -> PyResult<String> {
     let tasks = if tasks == ["all"] {
@@ -50,6 +51,13 @@ pub fn run(
         quick,
         warm_start: warm_start.as_deref().map(warm_start_of).transpose()?,
         overrides,
+        stop_by: stop_by
+            .as_deref()
+            .map(|text| {
+                text.parse()
+                    .map_err(|e| PyValueError::new_err(format!("stop_by: {e}")))
+            })
+            .transpose()?,
         experts: experts_dir.unwrap_or_else(experts::default_experts_dir),
         ..Comparison::new(tasks)
     };

@@ -12,6 +12,7 @@ use anyhow::{Context, Result, ensure};
 
 use super::{SweepArgs, run_sweeps};
 use crate::learners::LearnerName;
+use crate::run::StopBy;
 use crate::run_file::MAX_SEEDS;
 use crate::settings::WarmStart;
 use crate::summary::GridSummary;
@@ -50,6 +51,8 @@ pub struct Comparison {
     pub warm_start: Option<WarmStart>,
     /// `--set LEARNER.FIELD=VALUE`, in order.
     pub overrides: Vec<String>,
+    /// `--stop-by`: start no run that would not end by then (by its estimated CPU time).
+    pub stop_by: Option<StopBy>,
     /// `--experts`: the folder of one folder per expert.
     pub experts: PathBuf,
 }
@@ -68,6 +71,7 @@ impl Comparison {
             quick: false,
             warm_start: None,
             overrides: Vec::new(),
+            stop_by: None,
             experts: experts::default_experts_dir(),
         }
     }
@@ -132,7 +136,7 @@ pub fn run_comparison(comparison: &Comparison) -> Result<GridSummary> {
         warm_start: comparison.warm_start,
         overrides: comparison.overrides.clone(),
         shard: None,
-        stop_by: None,
+        stop_by: comparison.stop_by,
         quick: comparison.quick,
         experts: comparison.experts.clone(),
         costs_from: Vec::new(),

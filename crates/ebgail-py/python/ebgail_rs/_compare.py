@@ -29,6 +29,7 @@ def compare(
     quick: bool = False,
     warm_start: str | None = None,
     set: Mapping[str, Any] | Iterable[str] | None = None,  # noqa: A002 (the CLI's flag)
+    stop_by: str | None = None,
     experts_dir: str | os.PathLike | None = None,
 ) -> dict[str, Any]:
     """Runs the comparison and returns its combined summary (what it writes to
@@ -36,8 +37,10 @@ def compare(
 
     Each argument is the ``compare`` flag of the same name (``--task``, ``--learners``,
     ``--seeds``, ``--budget``, ``--trajectories``, ``--out``, ``--threads``, ``--quick``,
-    ``--warm-start``, ``--set``, ``--experts``); what is not given keeps the command's
-    default. Lists may be given as Python lists. ``set`` is a mapping
+    ``--warm-start``, ``--set``, ``--stop-by``, ``--experts``); what is not given keeps the
+    command's default. ``stop_by`` (``"2h30m"``, or a UTC time ``"2026-12-24T17:00:00Z"``)
+    starts no run that its estimated CPU time says would not end by then; the runs passed
+    over are missing from the summary, and a later call with the same ``out`` runs them. Lists may be given as Python lists. ``set`` is a mapping
     ``{"gail.adversarial.reward_updates": 2}`` (values are written as JSON) or a list of
     ``"LEARNER.FIELD=VALUE"`` strings. The run writes the same files as the command: one JSON
     file per run under ``OUT/trajectories-N/runs/``, each size's ``summary.json``,
@@ -88,6 +91,7 @@ def compare(
         quick=bool(quick),
         warm_start=warm_start,
         overrides=overrides,
+        stop_by=None if stop_by is None else str(stop_by),
         experts_dir=None if experts_dir is None else os.fspath(experts_dir),
     )
     return json.loads(summary)
