@@ -1,8 +1,11 @@
-//! The committed Figure-2 results are what the committed run files give: `compare report` over
-//! `docs/results/figure2` into a scratch folder writes every table, summary and claim the
-//! repository holds, byte for byte, and the README's aggregate and verdict blocks are the
-//! committed `aggregate.md` and `verdict.md`. A run file committed without its tables being
-//! regenerated, a hand-edited table or a stale README fails here, naming the file.
+//! The committed results are what the committed run files give: `compare report` over a results
+//! folder into a scratch folder writes every table, summary and claim the repository holds
+//! there, byte for byte. Checked: Figure 2 (`docs/results/figure2`, and the README's aggregate
+//! and verdict blocks, which must be its `aggregate.md` and `verdict.md`), the queue's 25M-step
+//! budget studies (`docs/results/experiments/*-25m`), and, built with `--features mujoco`, the
+//! MuJoCo panels (`docs/results/mujoco/*`). A run file committed without its tables being
+//! regenerated, a hand-edited table or a stale README fails here, naming the file. (The other
+//! experiments ran under configs or formats that today's report leaves out, by design.)
 //!
 //! Figures are left out: their SVG and PNG bytes depend on the fonts a machine has.
 
@@ -10,7 +13,10 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .canonicalize()
+        .unwrap()
 }
 
 /// Every file below `dir` whose extension is one of `extensions`, as paths relative to `dir`.
@@ -50,28 +56,32 @@ fn readme_block<'a>(readme: &'a str, name: &str) -> &'a str {
     &readme[start..start + end]
 }
 
-#[test]
-fn the_committed_tables_are_what_the_committed_runs_give() {
-    let committed = root().join("docs/results/figure2");
-    let scratch =
-        std::env::temp_dir().join(format!("ebgail-committed-report-{}", std::process::id()));
+/// Reports `committed` into a scratch folder and fails, naming the files, unless every table,
+/// summary and CSV it writes is the committed one and nothing else is committed there.
+fn holds_what_its_runs_give(committed: &Path) {
+    let scratch = std::env::temp_dir().join(format!(
+        "ebgail-committed-report-{}-{}",
+        std::process::id(),
+        committed.file_name().unwrap().to_string_lossy()
+    ));
     let _ = std::fs::remove_dir_all(&scratch);
     let report = Command::new(env!("CARGO_BIN_EXE_compare"))
         .arg("report")
-        .arg(&committed)
+        .arg(committed)
         .arg("--to")
         .arg(&scratch)
         .output()
         .expect("the compare binary runs");
     assert!(
         report.status.success(),
-        "{}",
+        "{}: {}",
+        committed.display(),
         String::from_utf8_lossy(&report.stderr)
     );
 
     let outputs = ["md", "json", "csv"];
     let written = files_below(&scratch, &outputs);
-    assert!(written.len() > 100, "{} files written", written.len());
+    assert!(written.len() >= 4, "{} files written", written.len());
     let mut stale = Vec::new();
     for file in &written {
         let ours = std::fs::read(committed.join(file)).ok();
@@ -80,19 +90,48 @@ fn the_committed_tables_are_what_the_committed_runs_give() {
         }
     }
     // And nothing committed that the report no longer writes (a size or task given up).
-    let extra: Vec<String> = files_below(&committed, &outputs)
+    let extra: Vec<String> = files_below(committed, &outputs)
         .into_iter()
         .filter(|f| !written.contains(f))
         .map(|f| f.display().to_string())
         .collect();
     let _ = std::fs::remove_dir_all(&scratch);
+    let name = committed
+        .strip_prefix(root())
+        .unwrap_or(committed)
+        .display();
     assert!(
         stale.is_empty() && extra.is_empty(),
-        "docs/results/figure2 differs from `compare report docs/results/figure2` in {stale:?} \
-         and holds files it no longer writes {extra:?}: run the report and \
-         scripts/update-readme-table.py, and commit what they write"
+        "{name} differs from `compare report {name}` in {stale:?} and holds files it no longer \
+         writes {extra:?}: run the report (and scripts/update-readme-table.py for Figure 2), and \
+         commit what it writes"
     );
+}
 
+/// The folders directly in `dir` whose name ends with `suffix` and that hold a run file (a
+/// study whose first runs are still going holds none yet).
+fn folders_in(dir: &Path, suffix: &str) -> Vec<PathBuf> {
+    let holds_runs = |p: &Path| {
+        std::fs::read_dir(p).unwrap().flatten().any(|size| {
+            std::fs::read_dir(size.path().join("runs")).is_ok_and(|mut runs| {
+                runs.any(|r| r.is_ok_and(|r| r.path().extension().is_some_and(|e| e == "json")))
+            })
+        })
+    };
+    let mut found: Vec<PathBuf> = std::fs::read_dir(dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .filter(|p| p.is_dir() && p.to_string_lossy().ends_with(suffix) && holds_runs(p))
+        .collect();
+    found.sort();
+    found
+}
+
+#[test]
+fn the_committed_figure2_tables_and_the_readme_are_what_the_runs_give() {
+    let committed = root().join("docs/results/figure2");
+    holds_what_its_runs_give(&committed);
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
     for name in ["aggregate.md", "verdict.md"] {
         let file = std::fs::read_to_string(committed.join(name)).unwrap();
@@ -102,5 +141,24 @@ fn the_committed_tables_are_what_the_committed_runs_give() {
             "README.md's {name} block is not docs/results/figure2/{name}: run \
              scripts/update-readme-table.py"
         );
+    }
+}
+
+#[test]
+fn the_committed_budget_studies_are_what_their_runs_give() {
+    let studies = folders_in(&root().join("docs/results/experiments"), "-25m");
+    assert!(!studies.is_empty());
+    for study in studies {
+        holds_what_its_runs_give(&study);
+    }
+}
+
+#[cfg(feature = "mujoco")]
+#[test]
+fn the_committed_mujoco_panels_are_what_their_runs_give() {
+    let panels = folders_in(&root().join("docs/results/mujoco"), "");
+    assert!(panels.len() >= 3, "{panels:?}");
+    for panel in panels {
+        holds_what_its_runs_give(&panel);
     }
 }
