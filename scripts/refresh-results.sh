@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# Brings every generated result file up to date with the run files on disk, so that finished
+# runs can be committed with their tables: Figure 2's report (tables, sheets, claims, verdict),
+# each 25M-step budget study's report, docs/results/progress.md and the README's aggregate and
+# verdict blocks. `crates/compare/tests/committed_results.rs` fails on a commit that skipped
+# this. Runs in flight are not touched (their files do not exist until they finish), so it may
+# run beside a sweep.
+#
+#   scripts/refresh-results.sh          # uses target/release/compare (built) or $BIN
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source scripts/compare-binary.sh
+bin="$(compare_binary)"
+"$bin" report docs/results/figure2 > /dev/null
+for study in docs/results/experiments/*-25m; do
+  if compgen -G "$study/trajectories-*/runs/*.json" > /dev/null; then
+    "$bin" report "$study" > /dev/null
+  fi
+done
+# The rapier grid's plan: a binary built with MuJoCo would count its tasks in the grid.
+BIN="$bin" python3 scripts/progress.py > /dev/null
+python3 scripts/update-readme-table.py
+git status --short -- docs/results README.md | grep -v '/runs/' || true
