@@ -80,8 +80,10 @@ fi
 basic=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum
 locomotion=swimmer,hopper,walker,half-cheetah,ant
 humanoids=simple-humanoid,humanoid
-# One step of the queue: `step NAME TASKS TRAJECTORIES SEEDS LEARNERS`, each task in its own
-# folder, the runs split over JOBS shards.
+# One step of the queue: `step NAME TASKS TRAJECTORIES SEEDS LEARNERS`, its runs split over JOBS
+# shards. A step of several tasks is one sweep over all of them (each task in its own folder),
+# so that the shards' round-robin spans the step and one core waits for the other once a step,
+# not once a task.
 step() {
   local name="$1" tasks="$2" sizes="$3" seeds="$4" learners="$5"
   if [ "$block" = steps ]; then
@@ -89,17 +91,20 @@ step() {
     return
   fi
   echo "== $name: $tasks at $sizes trajectories, $seeds seeds, $learners"
-  IFS=, read -r -a list <<< "$tasks"
+  # One task's sweep writes into its --out itself, several tasks' into --out/TASK.
+  local into="$out" log="$out/.log-$name.txt"
+  if [[ "$tasks" != *,* ]]; then
+    into="$out/$tasks"
+    log="$out/.log-$tasks.txt"
+  fi
   local jobs="${JOBS:-2}"
-  for t in "${list[@]}"; do
-    for ((k = 0; k < jobs; k++)); do
-      "$bin" --threads 1 --task "$t" --trajectories "$sizes" --seeds "$seeds" \
-        --learners "$learners" --out "$out/$t" --costs-from docs/results/calibration \
-        --shard "$k/$jobs" "${stop_by[@]}" >> "$out/.log-$t.txt" 2>&1 \
-        || echo "$t ($name, shard $k/$jobs) failed: see $out/.log-$t.txt" >&2 &
-    done
-    wait
+  for ((k = 0; k < jobs; k++)); do
+    "$bin" --threads 1 --task "$tasks" --trajectories "$sizes" --seeds "$seeds" \
+      --learners "$learners" --out "$into" --costs-from docs/results/calibration \
+      --shard "$k/$jobs" "${stop_by[@]}" >> "$log" 2>&1 \
+      || echo "$tasks ($name, shard $k/$jobs) failed: see $log" >&2 &
   done
+  wait
 }
 # A budget study: `study TASK TRAJECTORIES SEEDS LEARNERS` runs them at the locomotion protocol's
 # 25M steps into docs/results/experiments/TASK-25m, to see where their curves flatten before the
