@@ -173,7 +173,11 @@ fn execute(
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
         let estimate_ms = work_of(k).total_ms(cell.settings.budget);
         if let Some(StopBy(by)) = stop_by {
-            let ends = SystemTime::now().checked_add(Duration::from_secs_f64(estimate_ms / 1e3));
+            // An estimate past what a time can hold (from a hand-edited run file's CPU time,
+            // say) does not fit either.
+            let ends = Duration::try_from_secs_f64(estimate_ms / 1e3)
+                .ok()
+                .and_then(|d| SystemTime::now().checked_add(d));
             if ends.is_none_or(|ends| ends > by) {
                 passed_over.push(format!(
                     "{} ({} traj.) {} seed {} (about {:.0} s)",
