@@ -846,18 +846,17 @@ mod tests {
 
     #[test]
     fn an_expert_records_its_command_without_this_machine_s_paths() {
-        let args: Vec<std::ffi::OsString> = [
-            "/build/target/release/compare",
-            "expert",
-            "--task",
-            "hopper",
-            "--experts",
-            "/home/me/ebgail-rs/experts",
-        ]
-        .iter()
-        .map(Into::into)
-        .collect();
-        let cwd = std::path::Path::new("/home/me/ebgail-rs");
+        // An absolute checkout somewhere on this machine, built at run time.
+        let cwd = std::env::temp_dir().join("ebgail-rs");
+        let args: Vec<std::ffi::OsString> = vec![
+            cwd.join("target/release/compare").into(),
+            "expert".into(),
+            "--task".into(),
+            "hopper".into(),
+            "--experts".into(),
+            cwd.join("experts").into(),
+        ];
+        let cwd = cwd.as_path();
         assert_eq!(
             recorded_invocation(&args, cwd),
             "compare expert --task hopper --experts experts"
