@@ -54,7 +54,7 @@ impl Diagnostics {
                 .columns
                 .entry(name)
                 .or_insert_with(|| vec![None; before]);
-            column.push(recordable(v).then(|| round_significant(v)));
+            column.push(recordable(v));
         }
         // Columns this iteration did not report.
         for column in self.columns.values_mut() {
@@ -100,7 +100,7 @@ impl Diagnostics {
             if let Some((k, v)) = column
                 .iter()
                 .enumerate()
-                .find_map(|(k, v)| v.filter(|&v| !recordable(v)).map(|v| (k, v)))
+                .find_map(|(k, v)| v.filter(|&v| !within_bound(v)).map(|v| (k, v)))
             {
                 bail!(
                     "diagnostics.columns.{name}[{k}] is {v:e}, not a number of magnitude at most \
@@ -137,10 +137,17 @@ fn flatten(prefix: &str, value: &serde_json::Value, out: &mut Vec<(String, f64)>
     }
 }
 
-/// Whether a statistic is kept: finite, of magnitude at most [`MAX_MAGNITUDE`] (after rounding,
-/// which may carry a value at the bound past it).
-fn recordable(v: f64) -> bool {
-    v.is_finite() && round_significant(v).abs() <= MAX_MAGNITUDE
+/// A statistic as recorded: rounded, if it is finite and of magnitude at most
+/// [`MAX_MAGNITUDE`] after rounding (which may carry a value at the bound past it).
+fn recordable(v: f64) -> Option<f64> {
+    v.is_finite()
+        .then(|| round_significant(v))
+        .filter(|&r| within_bound(r))
+}
+
+/// Finite and of magnitude at most [`MAX_MAGNITUDE`].
+fn within_bound(v: f64) -> bool {
+    v.is_finite() && v.abs() <= MAX_MAGNITUDE
 }
 
 /// `v` to [`SIGNIFICANT_DIGITS`] significant digits, through its decimal form so that the
