@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
 # The paper's Figure 2 from our own runs, into docs/results/figure2/TASK/ (one folder per dataset
 # size), then merged into docs/results/figure2/summary.json, figure2.png and aggregate.png by
-# `compare report`. Resumable: kill it at any time and rerun; finished runs are skipped (only
-# the runs in flight are lost).
+# `compare report`. Resumable: kill it at any time and rerun; finished runs are skipped, and
+# the runs in flight resume from their checkpoints (saved every 5 minutes, `compare
+# --checkpoint-every`) with the numbers of an unstopped run.
 #
 #   scripts/figure2.sh next     # the grid's queue, most information per CPU-hour first: each
 #                               # step runs what it lacks and passes on, so a rerun picks up at

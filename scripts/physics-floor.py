@@ -13,7 +13,7 @@ files; applied to the CPU cost it gives the seconds the physics alone would take
 with no run file carrying `time_spent` (BC counts no environment steps) gets share 0.
 
 Prints a Markdown table per task and the totals, in CPU-hours and in hours of a two-core
-machine running two one-thread lanes.
+machine running two one-thread processes.
 """
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ import os
 import sys
 from collections import defaultdict
 
-LANES = 2
+PROCESSES = 2
 
 
 def run_file(root: str, run: dict) -> str:
@@ -104,9 +104,9 @@ def main() -> int:
     done, todo, floor = (sum(costs[k] for costs in rows.values()) for k in range(3))
     print(line("all", done, todo, floor))
     print()
-    print(f"Whole grid: {(done + todo) / 3600:.1f} CPU-hours, {(done + todo) / 3600 / LANES:.1f} hours "
-          f"of {LANES} one-thread lanes; physics alone {floor / 3600:.1f} CPU-hours, "
-          f"{floor / 3600 / LANES:.1f} hours.")
+    print(f"Whole grid: {(done + todo) / 3600:.1f} CPU-hours, {(done + todo) / 3600 / PROCESSES:.1f} hours "
+          f"of {PROCESSES} one-thread processes; physics alone {floor / 3600:.1f} CPU-hours, "
+          f"{floor / 3600 / PROCESSES:.1f} hours.")
     if missing_estimate:
         print(f"{missing_estimate} runs to do have no estimate and are left out.")
     return 0

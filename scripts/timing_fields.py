@@ -1,7 +1,8 @@
 """The fields a rerun of the same runs may change, named once for every equality check.
 
 Run files (`runs/LEARNER-seedK.json`) record what the machine measured (wall and CPU seconds,
-where the time went) and what it ran on (threads, physics build, CPU model); summaries
+where the time went), what it ran on (threads, physics build, CPU model) and where a run
+resumed from a checkpoint; summaries
 (`summary.json`) record the mean wall time of each learner's runs and where it went. None of
 them is a result: two runs of the same (task, dataset size, learner, seed, config) agree on
 everything else, bit for bit. Every script that compares runs or summaries for equality leaves
@@ -19,7 +20,7 @@ the same lists (`run_file::MEASURED_FIELDS`, `summary::MEASURED_FIELDS`), and it
 """
 
 # Fields of a run file.
-RUN = frozenset({"wall_seconds", "cpu_seconds", "time_spent", "threads", "physics_build", "cpu"})
+RUN = frozenset({"wall_seconds", "cpu_seconds", "time_spent", "threads", "physics_build", "cpu", "resumed_at"})
 
 # Fields of a summary, at any depth (per learner, in every comparison of a grid).
 SUMMARY = frozenset({"mean_wall_seconds", "mean_time_spent"})

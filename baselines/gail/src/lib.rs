@@ -225,6 +225,14 @@ impl RewardModel for Discriminator {
 
     /// The logit of D ("policy" high): unlike D itself, it does not saturate at 0 and 1 once
     /// the discriminator separates the two sides, so its spread still says by how much.
+    fn state(&self) -> Option<nn::TrainerState> {
+        Some(self.net.state())
+    }
+
+    fn restore(&mut self, state: nn::TrainerState) -> Result<(), String> {
+        self.net.restore(state)
+    }
+
     fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         self.logits_policy_is_high(inputs)
     }

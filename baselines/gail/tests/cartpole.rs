@@ -32,3 +32,12 @@ fn a_bad_config_is_a_config_error_naming_the_field() {
 // Seeds 1, 2, 3 (same setup) reached 1.00 at iterations 9, 7 and 8 and stayed there to 12.
 const ITERATIONS: usize = 12;
 const THRESHOLD: f64 = 0.5;
+
+/// A run checkpointed after 2 iterations and resumed in a learner built afresh goes on bit for
+/// bit as the run that was never stopped.
+#[test]
+fn a_checkpointed_run_resumes_bit_for_bit() {
+    testkit::assert_resumes_bit_for_bit("cartpole", 2, |ctx| {
+        gail(&GailConfig::for_family(ctx.spec.family), ctx).unwrap()
+    });
+}

@@ -364,6 +364,14 @@ impl RewardModel for CostModel {
     }
 
     /// The cost itself: the batch-shifted rewards move with every batch, the cost does not.
+    fn state(&self) -> Option<nn::TrainerState> {
+        Some(self.net.state())
+    }
+
+    fn restore(&mut self, state: nn::TrainerState) -> Result<(), String> {
+        self.net.restore(state)
+    }
+
     fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         self.cost(inputs)
     }

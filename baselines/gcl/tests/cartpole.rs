@@ -87,3 +87,17 @@ fn the_driver_hands_every_update_the_demonstrations_density() {
         );
     }
 }
+
+/// A run checkpointed after 2 iterations and resumed in a learner built afresh goes on bit for
+/// bit as the run that was never stopped, with the local-constancy term's runs of three steps
+/// drawn (the demonstration density is refitted from the same demonstrations at the build).
+#[test]
+fn a_checkpointed_run_resumes_bit_for_bit() {
+    testkit::assert_resumes_bit_for_bit("cartpole", 2, |ctx| {
+        let config = GclConfig {
+            lcr_weight: 0.1,
+            ..GclConfig::for_family(ctx.spec.family)
+        };
+        gcl(&config, ctx).unwrap()
+    });
+}

@@ -69,6 +69,12 @@ struct SweepArgs {
     /// over are listed, and a later sweep runs them. For a job with a wall-time limit.
     #[arg(long, value_name = "WHEN")]
     stop_by: Option<run::StopBy>,
+    /// Save each run in flight this often (`5min`, `30s`; `0s` after every iteration) or
+    /// `off`, beside its run file (`runs/LEARNER-seedK.checkpoint`): a killed sweep's next
+    /// start resumes the run from there, with the numbers it would have had unstopped.
+    /// Default 5min. BC's runs (seconds each) are not saved.
+    #[arg(long, value_name = "EVERY")]
+    checkpoint_every: Option<run::CheckpointEvery>,
     /// A minutes-long smoke run: 2 seeds, 50,000 steps, short curves.
     #[arg(long)]
     quick: bool,
@@ -357,6 +363,7 @@ fn refuse_comparison_flags(s: &SweepArgs) -> Result<()> {
         ("--set", !s.overrides.is_empty()),
         ("--shard", s.shard.is_some()),
         ("--stop-by", s.stop_by.is_some()),
+        ("--checkpoint-every", s.checkpoint_every.is_some()),
         ("--quick", s.quick),
     ];
     if let Some((flag, _)) = sweep_flags.iter().find(|(_, given)| *given) {
@@ -438,6 +445,10 @@ fn plan_command(sweep: &SweepArgs, format: plan::PlanFormat) -> Result<()> {
     anyhow::ensure!(
         sweep.stop_by.is_none(),
         "plan: --stop-by is the sweep's: the plan lists every run, with its estimated CPU seconds"
+    );
+    anyhow::ensure!(
+        sweep.checkpoint_every.is_none(),
+        "plan: --checkpoint-every is the sweep's: the plan runs nothing"
     );
     let grid = grid_cells(sweep)?;
     plan::print_runs(&grid.cells, &sweep.experts, format, &sweep.costs_from)
@@ -672,17 +683,17 @@ struct Grid {
 /// shard (which writes run files alone).
 fn run_sweeps(args: &SweepArgs) -> Result<Option<summary::GridSummary>> {
     let grid = grid_cells(args)?;
+    let pacing = run::Pacing {
+        stop_by: args.stop_by,
+        checkpoint_every: args
+            .checkpoint_every
+            .map_or(run::Pacing::default().checkpoint_every, |every| every.0),
+    };
     if let Some(shard) = args.shard {
-        run::run_shard(
-            &grid.cells,
-            &args.experts,
-            shard,
-            &args.costs_from,
-            args.stop_by,
-        )?;
+        run::run_shard(&grid.cells, &args.experts, shard, &args.costs_from, pacing)?;
         return Ok(None);
     }
-    let summaries = run::run_grid(&grid.cells, &args.experts, &args.costs_from, args.stop_by)?;
+    let summaries = run::run_grid(&grid.cells, &args.experts, &args.costs_from, pacing)?;
     let tasks = write_task_grids(&grid, &summaries)?;
     let combined = grid::write_grid(&grid.root, tasks, Vec::new())?;
     grid::print_aggregate(&combined.aggregate);

@@ -259,6 +259,7 @@ mod tests {
             config: None,
             diagnostics: None,
             warm_start_config: None,
+            resumed_at: Vec::new(),
         }
     }
 

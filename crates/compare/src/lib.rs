@@ -31,6 +31,7 @@
 //!   its child [`cli::comparison`] (the comparison as a typed call, [`run_comparison`]) runs
 //!   the command's own sweep
 
+pub mod checkpoint;
 pub mod cli;
 pub mod cost;
 pub mod diagnostics;

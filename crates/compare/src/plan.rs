@@ -634,6 +634,7 @@ mod tests {
             config: Some(config(1e-3)),
             diagnostics: None,
             warm_start_config: None,
+            resumed_at: Vec::new(),
         };
         let write = |run: &RunResult| std::fs::write(&path, serde_json::to_vec(run).unwrap());
         let learner_verdict = |learner,
@@ -678,6 +679,7 @@ mod tests {
         );
         write(&RunResult {
             warm_start_config: Some(bc_json(10)),
+            resumed_at: Vec::new(),
             ..run.clone()
         })
         .unwrap();

@@ -14,6 +14,9 @@
 //! it, under a progress bar that weighs each run by its estimated cost ([`crate::cost`]). With
 //! a [`StopBy`] time it starts no run that its estimate says would still be running then, so
 //! that a job with a wall-time limit (a cluster's, a working day's) loses no run in flight.
+//! Every run of a learner that takes checkpoints is saved every few minutes as well
+//! ([`crate::checkpoint`]; `--checkpoint-every`), so that one killed in flight resumes where
+//! it was saved, with the numbers it would have had unstopped.
 
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
@@ -23,6 +26,7 @@ use imitation::{EVALUATION_EPISODES, EVALUATION_SEED, LearnerContext, evaluate, 
 use indicatif::{ProgressBar, ProgressStyle};
 use nn::ActionMode;
 
+use crate::checkpoint;
 use crate::diagnostics::Diagnostics;
 use crate::grid::write_cell;
 use crate::learner_config::build;
@@ -60,22 +64,66 @@ impl std::str::FromStr for StopBy {
     }
 }
 
+/// How often a sweep saves a run in flight (`--checkpoint-every`): a duration, or `off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CheckpointEvery(pub Option<Duration>);
+
+impl std::str::FromStr for CheckpointEvery {
+    type Err = String;
+
+    /// A duration (`5min`, `30s`; `0s` after every iteration) or `off`.
+    fn from_str(text: &str) -> Result<Self, String> {
+        if text == "off" {
+            return Ok(Self(None));
+        }
+        humantime::parse_duration(text)
+            .map(|d| Self(Some(d)))
+            .map_err(|_| format!("{text:?} is neither a duration (`5min`, `30s`) nor `off`"))
+    }
+}
+
+/// How a sweep paces its runs, which changes no result: the time to have stopped by, and how
+/// often a run in flight is saved.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pacing {
+    /// Start no run that would still be running then (`--stop-by`).
+    pub stop_by: Option<StopBy>,
+    /// Save a run in flight this often, at the end of an iteration (`--checkpoint-every`);
+    /// None saves none. Zero saves after every iteration.
+    pub checkpoint_every: Option<Duration>,
+}
+
+impl Default for Pacing {
+    /// No deadline, a checkpoint every [`CHECKPOINT_EVERY`].
+    fn default() -> Self {
+        Self {
+            stop_by: None,
+            checkpoint_every: Some(CHECKPOINT_EVERY),
+        }
+    }
+}
+
+/// How often a run in flight is saved by default: a killed run loses at most this much work,
+/// and a Humanoid checkpoint (a few megabytes, a few milliseconds to write) costs nothing at
+/// this rate.
+pub const CHECKPOINT_EVERY: Duration = Duration::from_secs(5 * 60);
+
 /// Runs (or resumes) every comparison of a grid, one run at a time, and writes each cell's
 /// results. Everything a run needs (the expert, enough demonstrations, the overrides, a
 /// writable output directory) is checked for every cell before the first run starts, and the
 /// plan (runs, finished runs, estimated CPU-hours) is printed first. Costs are estimated from
 /// the cells' finished runs and those in `costs_from`. Runs that would end after `stop_by`
-/// are passed over (and missing from the summaries).
+/// are passed over (and missing from the summaries); runs are checkpointed as `pacing` says.
 pub fn run_grid(
     cells: &[Cell],
     experts_dir: &Path,
     costs_from: &[PathBuf],
-    stop_by: Option<StopBy>,
+    pacing: Pacing,
 ) -> Result<Vec<Summary>> {
     let costs = cost_model(cells, costs_from)?;
     let (ready, mut plan) = prepare(cells, experts_dir, true)?;
     print_plan(cells, &plan, &costs);
-    execute(cells, &ready, &mut plan, &costs, stop_by)?;
+    execute(cells, &ready, &mut plan, &costs, pacing)?;
     let mut summaries = Vec::with_capacity(cells.len());
     for (index, cell) in cells.iter().enumerate() {
         let results: Vec<RunResult> = plan
@@ -100,7 +148,7 @@ pub fn run_shard(
     experts_dir: &Path,
     shard: Shard,
     costs_from: &[PathBuf],
-    stop_by: Option<StopBy>,
+    pacing: Pacing,
 ) -> Result<()> {
     let costs = cost_model(cells, costs_from)?;
     let (ready, plan) = prepare(cells, experts_dir, true)?;
@@ -113,7 +161,7 @@ pub fn run_shard(
         .collect();
     print!("shard {}/{} of {total} runs: ", shard.index, shard.count);
     print_plan(cells, &mine, &costs);
-    execute(cells, &ready, &mut mine, &costs, stop_by)?;
+    execute(cells, &ready, &mut mine, &costs, pacing)?;
     println!(
         "shard {}/{}: done; merge the shards with `compare report DIR`",
         shard.index, shard.count
@@ -128,8 +176,9 @@ fn execute(
     ready: &[ReadyCell],
     plan: &mut [PlannedRun],
     costs: &crate::cost::CostModel,
-    stop_by: Option<StopBy>,
+    pacing: Pacing,
 ) -> Result<()> {
+    let stop_by = pacing.stop_by;
     // The bar counts estimated CPU milliseconds, from the measured cost of each task and
     // learner (per step; BC per run), so that its ETA weighs an Ant step above a cart-pole
     // step and a BC run at its own few seconds.
@@ -172,10 +221,18 @@ fn execute(
         }
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
         let estimate_ms = work_of(k).total_ms(cell.settings.budget);
+        // A run to resume has only the rest of its steps to go.
+        let mut remaining_ms = estimate_ms;
+        if pacing.checkpoint_every.is_some() {
+            let budget = cell.settings.budget.max(1);
+            if let Some(saved) = checkpoint::saved_steps(&checkpoint::path_of(&run.path)) {
+                remaining_ms *= 1.0 - saved.min(budget) as f64 / budget as f64;
+            }
+        }
         if let Some(StopBy(by)) = stop_by {
             // An estimate past what a time can hold (from a hand-edited run file's CPU time,
             // say) does not fit either.
-            let ends = Duration::try_from_secs_f64(estimate_ms / 1e3)
+            let ends = Duration::try_from_secs_f64(remaining_ms / 1e3)
                 .ok()
                 .and_then(|d| SystemTime::now().checked_add(d));
             if ends.is_none_or(|ends| ends > by) {
@@ -185,7 +242,7 @@ fn execute(
                     cell.settings.trajectories,
                     run.learner,
                     run.seed,
-                    estimate_ms / 1e3
+                    remaining_ms / 1e3
                 ));
                 bar.set_length(
                     bar.length()
@@ -197,7 +254,20 @@ fn execute(
             }
         }
         let per_step = work_of(k).ms_per_step;
-        let result = train_and_score(cell, ready, run, &bar, per_step, &mut |_, _| Ok(()))?;
+        let saving = pacing.checkpoint_every.map(|every| Saving {
+            every,
+            path: checkpoint::path_of(&run.path),
+            identity: checkpoint::identity(&cell.settings, run, &ready.expert_id),
+        });
+        let result = train_and_score(
+            cell,
+            ready,
+            run,
+            &bar,
+            per_step,
+            saving.as_ref(),
+            &mut |_, _| Ok(()),
+        )?;
         finished_ms += estimate_ms;
         bar.set_position(finished_ms as u64);
         bar.suspend(|| {
@@ -214,6 +284,20 @@ fn execute(
         });
         write_atomically(&run.path, &result.to_json()?)
             .with_context(|| format!("writing {}", run.path.display()))?;
+        if let Some(saving) = &saving {
+            // The run file holds everything now; a checkpoint left behind would only be
+            // refused later as the checkpoint of a finished run.
+            match std::fs::remove_file(&saving.path) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                Err(e) => bar.suspend(|| {
+                    eprintln!(
+                        "{}: cannot remove the checkpoint: {e}",
+                        saving.path.display()
+                    )
+                }),
+            }
+        }
         run.done = Some(result);
     }
     bar.finish_and_clear();
@@ -275,7 +359,8 @@ pub fn retrain(
             anyhow::bail!("it was made with a learner config today's defaults no longer give");
         }
         let bar = ProgressBar::hidden();
-        train_and_score(&cells[0], &ready[0], run, &bar, 0.0, observe)
+        // From the start, never from a checkpoint: the point is to watch every iteration.
+        train_and_score(&cells[0], &ready[0], run, &bar, 0.0, None, observe)
     })();
     let _ = std::fs::remove_dir_all(&scratch);
     let retrained = retrained?;
@@ -357,14 +442,23 @@ impl RunWork {
 /// and the learner, to look at and not to change (training goes on with it).
 pub type Observer<'a> = dyn FnMut(usize, &dyn imitation::Learner) -> Result<()> + 'a;
 
+/// Where and how often a run in flight is saved, and what it is ([`checkpoint::identity`]).
+struct Saving {
+    every: Duration,
+    path: PathBuf,
+    identity: String,
+}
+
 /// Trains one learner for the cell's budget and scores its final policy, showing `observe`
-/// the learner after every iteration.
+/// the learner after every iteration. With `saving`, the run resumes from its checkpoint if
+/// it has one that fits, and saves one as often as `saving` says.
 fn train_and_score(
     cell: &Cell,
     ready: &ReadyCell,
     run: &PlannedRun,
     bar: &ProgressBar,
     bar_ms_per_step: f64,
+    saving: Option<&Saving>,
     observe: &mut Observer<'_>,
 ) -> Result<RunResult> {
     let seed = run.seed;
@@ -388,6 +482,48 @@ fn train_and_score(
     let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
     let mut diagnostics = Diagnostics::default();
     let mut evaluation = 0.0;
+    // Time spent by the processes that trained the run before this one.
+    let (mut wall_before, mut cpu_before, mut resumed_at) = (0.0, 0.0, Vec::new());
+    if let Some(saving) = saving {
+        match checkpoint::read(&saving.path, &saving.identity) {
+            Ok(None) => {}
+            Ok(Some(saved)) => match learner.resume(saved.learner.get()) {
+                Ok(()) => {
+                    steps = saved.env_steps;
+                    iterations = saved.iterations;
+                    curve = saved.curve;
+                    diagnostics = saved.diagnostics;
+                    evaluation = saved.evaluation_seconds;
+                    (wall_before, cpu_before) = (saved.wall_seconds, saved.cpu_seconds);
+                    resumed_at = saved.resumed_at;
+                    resumed_at.push(iterations);
+                    bar.inc((steps as f64 * bar_ms_per_step) as u64);
+                    bar.suspend(|| {
+                        println!(
+                            "{task} ({} traj.) {} seed {seed}: resumed at iteration {iterations} \
+                             ({steps} steps) from {}",
+                            settings.trajectories,
+                            run.learner,
+                            saving.path.display()
+                        )
+                    });
+                }
+                Err(e) => {
+                    bar.suspend(|| {
+                        eprintln!("{}: {e}; starting the run afresh", saving.path.display())
+                    });
+                    learner = build(
+                        (*run.learner_config).clone(),
+                        &ctx,
+                        settings.warm_start,
+                        &ready.overrides,
+                    )?;
+                }
+            },
+            Err(reason) => bar.suspend(|| eprintln!("{reason}; starting the run afresh")),
+        }
+    }
+    let mut last_saved = Instant::now();
     while steps < settings.budget {
         let report = learner.train_iteration()?;
         steps += report.env_steps;
@@ -410,6 +546,26 @@ fn train_and_score(
         if report.finished {
             break;
         }
+        if let Some(saving) = saving.filter(|s| last_saved.elapsed() >= s.every) {
+            if let Some(learner_state) = learner.checkpoint() {
+                let saved = checkpoint::RunCheckpoint {
+                    format: checkpoint::CHECKPOINT_FORMAT,
+                    identity: saving.identity.clone(),
+                    env_steps: steps,
+                    iterations,
+                    curve: curve.clone(),
+                    diagnostics: diagnostics.clone(),
+                    evaluation_seconds: evaluation,
+                    wall_seconds: wall_before + started.elapsed().as_secs_f64(),
+                    cpu_seconds: cpu_before + process_cpu_seconds() - cpu_started,
+                    resumed_at: resumed_at.clone(),
+                    learner: serde_json::value::RawValue::from_string(learner_state)?,
+                };
+                write_atomically(&saving.path, &serde_json::to_vec(&saved)?)
+                    .with_context(|| format!("writing {}", saving.path.display()))?;
+            }
+            last_saved = Instant::now();
+        }
     }
     let evaluating = Instant::now();
     let eval = evaluate(
@@ -430,8 +586,8 @@ fn train_and_score(
         final_score: ready.expert.scaled_score(eval.mean_return),
         env_steps: steps,
         iterations,
-        wall_seconds: started.elapsed().as_secs_f64(),
-        cpu_seconds: Some(process_cpu_seconds() - cpu_started),
+        wall_seconds: wall_before + started.elapsed().as_secs_f64(),
+        cpu_seconds: Some(cpu_before + process_cpu_seconds() - cpu_started),
         threads: Some(rayon::current_num_threads()),
         physics_build: physics.is_none().then_some(envs::PHYSICS_BUILD),
         physics,
@@ -444,6 +600,7 @@ fn train_and_score(
         config: Some((*run.config).clone()),
         diagnostics: Some(diagnostics),
         warm_start_config: run.warm_start_config.as_deref().cloned(),
+        resumed_at,
     })
 }
 
@@ -481,6 +638,7 @@ mod tests {
             config: None,
             diagnostics: None,
             warm_start_config: None,
+            resumed_at: Vec::new(),
         };
         let costs = crate::cost::CostModel::from_runs([
             run(LearnerName::Bc, 2.0, 0),

@@ -89,6 +89,11 @@ pub struct RunResult {
     /// before it was recorded have none, and are not reused by a warm-started sweep.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warm_start_config: Option<serde_json::Value>,
+    /// The iterations at which the run resumed from a checkpoint (`crate::checkpoint`), in
+    /// order; none for a run trained in one process. Its numbers are those of an unstopped
+    /// run; its times add up the processes that trained it.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_at: Vec<usize>,
 }
 
 fn first_format() -> u32 {
@@ -114,13 +119,14 @@ pub fn declared_format(bytes: &[u8]) -> Option<u32> {
 /// build, CPU model), none of which a run's results depend on. A report merges two files of
 /// one run that differ only in these; `scripts/timing_fields.py` names the same for the
 /// scripts that compare runs (a test keeps the two lists equal).
-pub const MEASURED_FIELDS: [&str; 6] = [
+pub const MEASURED_FIELDS: [&str; 7] = [
     "wall_seconds",
     "cpu_seconds",
     "time_spent",
     "threads",
     "physics_build",
     "cpu",
+    "resumed_at",
 ];
 
 /// The most seeds a sweep runs (`--seeds`), and so the bound on a run file's seed count: a

@@ -1460,3 +1460,118 @@ fn energy_redraws_a_recorded_run_and_refuses_one_it_cannot_reproduce() {
     );
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A run killed in flight resumes from its last checkpoint and ends with the run file an
+/// unstopped run writes, bit for bit but for what the machine measured; its checkpoint is
+/// removed once the run file is written. A broken checkpoint is reported and the run starts
+/// afresh, with the same numbers again.
+#[test]
+fn a_killed_run_resumes_from_its_checkpoint_with_the_numbers_of_an_unstopped_run() {
+    let flags = "--task cartpole --learners gail --seeds 1 --trajectories 10 --budget 60000";
+    let run_file = |out: &Path| out.join("trajectories-10/runs/gail-seed0.json");
+    let checkpoint = |out: &Path| out.join("trajectories-10/runs/gail-seed0.checkpoint");
+    let without_measured = |path: &Path| {
+        let mut v = json(path);
+        for field in compare::run_file::MEASURED_FIELDS {
+            v.as_object_mut().unwrap().remove(field);
+        }
+        v
+    };
+    let unstopped = scratch("resume-unstopped");
+    let o = compare(&args_into(
+        &format!("{flags} --checkpoint-every off"),
+        &unstopped,
+    ));
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!checkpoint(&unstopped).exists());
+
+    let killed = scratch("resume-killed");
+    let every_iteration = format!("{flags} --checkpoint-every 0s");
+    let args = args_into(&every_iteration, &killed);
+    let mut victim = Command::new(env!("CARGO_BIN_EXE_compare"))
+        .args(&args)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill it once a checkpoint a few iterations in exists (written atomically, so whole).
+    let started = std::time::Instant::now();
+    let saved_at = loop {
+        let iterations = std::fs::read(checkpoint(&killed))
+            .ok()
+            .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+            .and_then(|v| v["iterations"].as_u64());
+        if let Some(k) = iterations.filter(|&k| k >= 3) {
+            victim.kill().unwrap();
+            victim.wait().unwrap();
+            break k;
+        }
+        assert!(
+            victim.try_wait().unwrap().is_none(),
+            "the run ended before it could be killed: raise the budget"
+        );
+        assert!(
+            started.elapsed().as_secs() < 300,
+            "no checkpoint after 5 minutes"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    };
+    assert!(
+        !run_file(&killed).exists(),
+        "killed after its run file was written"
+    );
+    let o = compare(&args);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("gail seed 0: resumed at iteration"),
+        "{}",
+        text(&o)
+    );
+    assert!(
+        !checkpoint(&killed).exists(),
+        "the checkpoint outlived its run"
+    );
+    let resumed = json(&run_file(&killed));
+    let resumed_at = resumed["resumed_at"]
+        .as_array()
+        .expect("resumed_at recorded");
+    assert!(resumed_at.len() == 1 && resumed_at[0].as_u64().unwrap() >= saved_at);
+    assert_eq!(
+        without_measured(&run_file(&killed)),
+        without_measured(&run_file(&unstopped))
+    );
+
+    // A checkpoint that is not one: reported, and the run starts afresh.
+    let broken = scratch("resume-broken");
+    std::fs::create_dir_all(checkpoint(&broken).parent().unwrap()).unwrap();
+    std::fs::write(checkpoint(&broken), b"{\"format\": 1, \"iden").unwrap();
+    let o = compare(&args_into(
+        &format!("{flags} --checkpoint-every 10min"),
+        &broken,
+    ));
+    assert!(o.status.success(), "{}", text(&o));
+    let said = text(&o);
+    assert!(
+        said.contains("gail-seed0.checkpoint: not a checkpoint") && said.contains("afresh"),
+        "{said}"
+    );
+    assert!(json(&run_file(&broken)).get("resumed_at").is_none());
+    assert_eq!(
+        without_measured(&run_file(&broken)),
+        without_measured(&run_file(&unstopped))
+    );
+    assert!(!checkpoint(&broken).exists());
+
+    let o = compare(&args_into(
+        "--task cartpole --checkpoint-every sometimes",
+        &broken,
+    ));
+    assert!(
+        !o.status.success() && text(&o).contains("nor `off`"),
+        "{}",
+        text(&o)
+    );
+    for dir in [unstopped, killed, broken] {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+}

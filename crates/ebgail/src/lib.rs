@@ -321,6 +321,14 @@ impl RewardModel for EnergyModel {
 
     /// The energy D (eq. 4), the quantity the margin loss pushes down on the expert's pairs
     /// and up to the margin on the policy's.
+    fn state(&self) -> Option<nn::TrainerState> {
+        Some(self.net.state())
+    }
+
+    fn restore(&mut self, state: nn::TrainerState) -> Result<(), String> {
+        self.net.restore(state)
+    }
+
     fn score(&self, inputs: MatRef<'_, f32>) -> Vec<f32> {
         self.energy(inputs)
     }

@@ -77,3 +77,13 @@ fn a_zero_hidden_width_is_a_config_error() {
         assert!(reason.starts_with(&format!("{field} must be")), "{reason}");
     }
 }
+
+/// A run checkpointed after 2 iterations and resumed in a learner built afresh goes on bit for
+/// bit as the run that was never stopped (the environments replayed, the energy model's
+/// network and Adam state, the policy, the generator): what `compare`'s resumable runs rest on.
+#[test]
+fn a_checkpointed_run_resumes_bit_for_bit() {
+    testkit::assert_resumes_bit_for_bit("cartpole", 2, |ctx| {
+        ebgail(&EbGailConfig::for_family(ctx.spec.family), ctx).unwrap()
+    });
+}

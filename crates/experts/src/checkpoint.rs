@@ -79,15 +79,6 @@ pub(crate) fn read_checkpoint(path: &Path, spec: &EnvSpec) -> Result<Option<Chec
 /// corruption, and would overflow as training adds to it.
 const MAX_ENV_STEPS: u64 = 1 << 53;
 
-/// The value function's parts as `trpo::ValueFunction` serialises them; its fields are private
-/// to trpo, so the checkpoint's JSON is read a second time into this to check them.
-#[derive(Deserialize)]
-struct ValueParts {
-    net: nn::Mlp,
-    targets: nn::Normalizer,
-    optimizer: nn::Adam,
-}
-
 impl Checkpoint {
     fn validate(&self, spec: &EnvSpec) -> Result<(), String> {
         if self.wall_seconds.is_nan() || self.wall_seconds < 0.0 {
@@ -113,7 +104,9 @@ impl Checkpoint {
             obs_normalizer: self.agent.obs_normalizer.clone(),
         };
         check_snapshot(&snapshot, spec).map_err(|e| format!("agent: {e}"))?;
-        check_value(&self.agent.value, spec.obs_dim).map_err(|e| format!("agent: {e}"))?;
+        (self.agent.value)
+            .check(spec.obs_dim)
+            .map_err(|e| format!("agent: {e}"))?;
         if let Some((_, _, best)) = &self.best {
             check_snapshot(best, spec).map_err(|e| format!("selection-best policy: {e}"))?;
         }
@@ -124,61 +117,8 @@ impl Checkpoint {
 /// Checks a policy with its normaliser as `PolicySnapshot`'s file loader does, and its sizes
 /// against the task's.
 fn check_snapshot(s: &PolicySnapshot, spec: &EnvSpec) -> Result<(), String> {
-    use nn::Persist;
-    s.policy.validate().map_err(|e| format!("policy: {e}"))?;
-    s.obs_normalizer
-        .validate()
-        .map_err(|e| format!("observation normaliser: {e}"))?;
-    let (obs, act, norm) = (
-        s.policy.obs_dim(),
-        s.policy.act_dim(),
-        s.obs_normalizer.dim(),
-    );
-    if (obs, act, norm) != (spec.obs_dim, spec.act_dim, spec.obs_dim) {
-        return Err(format!(
-            "policy maps {obs} observations to {act} actions (normaliser: {norm}), task `{}` has {} and {}",
-            spec.name, spec.obs_dim, spec.act_dim
-        ));
-    }
-    Ok(())
-}
-
-fn check_value(value: &trpo::ValueFunction, obs_dim: usize) -> Result<(), String> {
-    use nn::Persist;
-    let parts: ValueParts = serde_json::to_value(value)
-        .and_then(serde_json::from_value)
-        .map_err(|e| format!("value function: {e}"))?;
-    parts
-        .net
-        .validate()
-        .map_err(|e| format!("value network: {e}"))?;
-    let (inputs, outputs) = (parts.net.input_dim(), parts.net.output_dim());
-    if (inputs, outputs) != (obs_dim, 1) {
-        return Err(format!(
-            "value network maps {inputs} inputs to {outputs}, expected {obs_dim} to 1"
-        ));
-    }
-    parts
-        .targets
-        .validate()
-        .map_err(|e| format!("value targets' normaliser: {e}"))?;
-    if parts.targets.dim() != 1 {
-        return Err(format!(
-            "value targets' normaliser has {} dimensions, expected 1",
-            parts.targets.dim()
-        ));
-    }
-    let adam = &parts.optimizer;
-    adam.validate()
-        .map_err(|e| format!("value optimiser: {e}"))?;
-    if adam.num_params() != parts.net.num_params() {
-        return Err(format!(
-            "value optimiser holds moments of {} parameters, the value network has {}",
-            adam.num_params(),
-            parts.net.num_params()
-        ));
-    }
-    Ok(())
+    trpo::check_policy(&s.policy, &s.obs_normalizer, spec.obs_dim, spec.act_dim)
+        .map_err(|e| format!("{e} (task `{}`)", spec.name))
 }
 
 #[cfg(test)]
@@ -373,6 +313,15 @@ mod proptests {
     use super::*;
     use crate::mutations::*;
     use crate::train::snapshot_of;
+
+    /// The value function's parts as `trpo::ValueFunction` serialises them; its fields are
+    /// private to trpo, so the checkpoint's JSON is read a second time into this to use them
+    /// as training does.
+    #[derive(Deserialize)]
+    struct ValueParts {
+        net: nn::Mlp,
+        optimizer: nn::Adam,
+    }
 
     fn spec() -> EnvSpec {
         envs::make("cartpole").unwrap().spec().clone()

@@ -108,6 +108,22 @@ pub trait RewardModel: Send {
     fn triples_per_update(&self) -> usize {
         0
     }
+
+    /// What the model has learned so far (its network and optimiser), for a run's
+    /// checkpoint. Default None: a model that cannot be saved, whose runs are not
+    /// checkpointed.
+    fn state(&self) -> Option<nn::TrainerState> {
+        None
+    }
+
+    /// Continues from `state`, taken by [`RewardModel::state`] of a model built the same way.
+    ///
+    /// # Errors
+    /// If `state` does not fit the model (the message says how).
+    fn restore(&mut self, state: nn::TrainerState) -> Result<(), String> {
+        let _ = state;
+        Err(format!("{} cannot be restored", self.name()))
+    }
 }
 
 /// The two sides of one reward-model update.
@@ -445,6 +461,21 @@ pub struct Adversarial<R> {
     expert_steps: Option<ConsecutiveSteps>,
 }
 
+/// What [`Adversarial`]'s training changes, saved by [`Learner::checkpoint`]; the rest of the
+/// learner (the expert pairs, the demonstration density, the config) is rebuilt from the
+/// context as it was at the start.
+#[derive(Serialize, Deserialize)]
+struct AdversarialState {
+    agent: Agent,
+    reward_model: nn::TrainerState,
+    envs: envs_core::VecEnvState,
+    input_normalizer: Normalizer,
+    rng: nn::Rng,
+    time_spent: TimeSpent,
+    iterations: usize,
+    last_update: RewardModelStats,
+}
+
 /// Raw reward-model rows of whole episodes, and the rows `t` whose `t - 1` and `t + 1` are
 /// steps of the same episode.
 struct ConsecutiveSteps {
@@ -539,11 +570,13 @@ impl<R: RewardModel> Adversarial<R> {
             .then(|| ConsecutiveSteps::of(&config, &ctx.demos));
 
         let make = ctx.make_env.clone();
+        // Resumable: each copy keeps its episode's actions, so a checkpoint can save it.
         let envs = VecEnv::new(
             ctx.num_envs,
             envs_core::derive_seed(ctx.seed, 2),
             move || make(),
-        );
+        )
+        .resumable();
         let agent = Agent::try_new(
             ctx.spec.obs_dim,
             ctx.spec.act_dim,
@@ -905,6 +938,59 @@ impl<R: RewardModel> Learner for Adversarial<R> {
 
     fn time_spent(&self) -> Option<TimeSpent> {
         Some(self.time_spent)
+    }
+
+    fn checkpoint(&self) -> Option<String> {
+        let state = AdversarialState {
+            agent: self.agent.clone(),
+            reward_model: self.reward_model.state()?,
+            envs: self.envs.state()?,
+            input_normalizer: self.input_normalizer.clone(),
+            rng: self.rng.clone(),
+            time_spent: self.time_spent,
+            iterations: self.iterations,
+            last_update: self.last_update,
+        };
+        // Every field is plain numbers and vectors, which serde_json always encodes (a
+        // non-finite value becomes null, and resuming refuses it).
+        serde_json::to_string(&state).ok()
+    }
+
+    fn resume(&mut self, checkpoint: &str) -> Result<(), LearnerError> {
+        let learner = self.name();
+        let refuse = |reason: String| LearnerError::Checkpoint { learner, reason };
+        let state: AdversarialState =
+            serde_json::from_str(checkpoint).map_err(|e| refuse(e.to_string()))?;
+        let fits = |what: &str, saved: usize, built: usize| {
+            (saved == built)
+                .then_some(())
+                .ok_or_else(|| refuse(format!("{what}: {saved} saved, {built} built")))
+        };
+        let (obs_dim, act_dim) = (self.envs.spec().obs_dim, self.envs.spec().act_dim);
+        state.agent.check(obs_dim, act_dim).map_err(&refuse)?;
+        let (policy, built) = (&state.agent.policy, &self.agent.policy);
+        fits("policy parameters", policy.num_params(), built.num_params())?;
+        let inputs = (&state.input_normalizer, &self.input_normalizer);
+        fits(
+            "reward-model input statistics",
+            inputs.0.dim(),
+            inputs.1.dim(),
+        )?;
+        nn::Persist::validate(inputs.0)
+            .map_err(|e| refuse(format!("reward-model input statistics: {e}")))?;
+        self.reward_model
+            .restore(state.reward_model)
+            .map_err(|e| refuse(format!("reward model: {e}")))?;
+        self.envs
+            .restore(&state.envs)
+            .map_err(|e| refuse(e.to_string()))?;
+        self.agent = state.agent;
+        self.input_normalizer = state.input_normalizer;
+        self.rng = state.rng;
+        self.time_spent = state.time_spent;
+        self.iterations = state.iterations;
+        self.last_update = state.last_update;
+        Ok(())
     }
 
     fn reward_scores(&self, obs: &[f32], acts: &[f32]) -> Option<Vec<f32>> {

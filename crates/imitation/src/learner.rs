@@ -136,6 +136,14 @@ pub enum LearnerError {
         /// What is wrong and how to fix it.
         reason: String,
     },
+    /// A checkpoint does not fit this learner ([`Learner::resume`]).
+    #[error("{learner}: cannot resume from the checkpoint: {reason}")]
+    Checkpoint {
+        /// The learner.
+        learner: &'static str,
+        /// What does not fit.
+        reason: String,
+    },
 }
 
 /// An imitation learner: BC, GCL, GAIL and EB-GAIL all implement this.
@@ -163,6 +171,29 @@ pub trait Learner: Send {
     fn reward_scores(&self, obs: &[f32], acts: &[f32]) -> Option<Vec<f32>> {
         let _ = (obs, acts);
         None
+    }
+
+    /// Everything training has changed so far, from which [`Learner::resume`] continues the
+    /// run in another process exactly as this one would go on: the same numbers to the bit.
+    /// None for a learner whose runs are not checkpointed (BC's take seconds). Taken between
+    /// iterations, as JSON text (not a `serde_json::Value`, whose numbers cannot hold a
+    /// random generator's 128-bit state).
+    fn checkpoint(&self) -> Option<String> {
+        None
+    }
+
+    /// Continues from `checkpoint`, taken by [`Learner::checkpoint`] of a learner built from
+    /// the same context and config (the caller checks that; this checks that the state fits).
+    ///
+    /// # Errors
+    /// [`LearnerError::Checkpoint`] if the learner takes no checkpoints or this one does not
+    /// fit it; the learner is then as it was built, or part-restored: build it anew.
+    fn resume(&mut self, checkpoint: &str) -> Result<(), LearnerError> {
+        let _ = checkpoint;
+        Err(LearnerError::Checkpoint {
+            learner: self.name(),
+            reason: "this learner takes no checkpoints".into(),
+        })
     }
 
     /// Wall seconds spent so far in each part of training, for learners that measure them

@@ -43,7 +43,7 @@ pub use optim::{Adam, AdamConfig, Sgd};
 pub use policy::{
     ActionMode, FisherOperator, GaussianPolicy, GaussianPolicyConfig, fisher_vector_product,
 };
-pub use trainer::MlpTrainer;
+pub use trainer::{MlpTrainer, TrainerState};
 
 /// The project-wide random number generator: small, fast, with a stable stream across
 /// platforms and rand versions. Seed it with `rand::SeedableRng::seed_from_u64`.

@@ -12,7 +12,10 @@
 use faer::{Mat, MatRef};
 use rayon::prelude::*;
 
+use serde::{Deserialize, Serialize};
+
 use crate::check::{self, ConfigError};
+use crate::io::Persist;
 pub use crate::mlp::{CHUNKS, PARALLEL_MIN_ROWS, row_blocks};
 use crate::{Activation, Adam, AdamConfig, Mlp, MlpCache, MlpConfig};
 
@@ -28,6 +31,16 @@ pub struct MlpTrainer {
     blocks: Vec<(usize, usize)>,
     /// The output of a split forward pass, gathered from the blocks.
     output: Mat<f32>,
+}
+
+/// What an update changes: the network and its Adam state. A run's checkpoint saves it, and
+/// [`MlpTrainer::restore`] puts it back, so training continues as if never stopped.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TrainerState {
+    /// The network's weights (and shape).
+    pub net: Mlp,
+    /// Adam's moments and step count.
+    pub optimizer: Adam,
 }
 
 impl MlpTrainer {
@@ -76,6 +89,47 @@ impl MlpTrainer {
             net,
             optimizer,
         })
+    }
+
+    /// The network and its optimiser as they are now ([`MlpTrainer::restore`]).
+    pub fn state(&self) -> TrainerState {
+        TrainerState {
+            net: self.net.clone(),
+            optimizer: self.optimizer.clone(),
+        }
+    }
+
+    /// Continues from `state`, saved by [`MlpTrainer::state`] of a trainer built the same way.
+    ///
+    /// # Errors
+    /// If `state`'s network has other sizes or activation than this one's, its optimiser is
+    /// for another number of parameters, or either is inconsistent (non-finite weights or
+    /// moments, say): the message says which. Nothing changes then.
+    pub fn restore(&mut self, state: TrainerState) -> Result<(), String> {
+        let TrainerState { net, optimizer } = state;
+        if net.sizes() != self.net.sizes() || net.activation() != self.net.activation() {
+            return Err(format!(
+                "the saved network is {:?} {:?}, this one {:?} {:?}",
+                net.sizes(),
+                net.activation(),
+                self.net.sizes(),
+                self.net.activation()
+            ));
+        }
+        net.validate().map_err(|e| format!("network: {e}"))?;
+        optimizer
+            .validate()
+            .map_err(|e| format!("optimiser: {e}"))?;
+        if optimizer.num_params() != net.num_params() {
+            return Err(format!(
+                "the optimiser is for {} parameters, the network has {}",
+                optimizer.num_params(),
+                net.num_params()
+            ));
+        }
+        self.net = net;
+        self.optimizer = optimizer;
+        Ok(())
     }
 
     /// The network, e.g. to `predict` without touching the training cache.
@@ -189,5 +243,49 @@ mod tests {
             params.push(t.net.params());
         }
         assert_eq!(params[0], params[1], "bitwise the same on 1 and 2 threads");
+    }
+
+    /// A trainer restored from another's state (through JSON) descends exactly as the one it
+    /// was saved from; a state of another shape is refused and changes nothing.
+    #[test]
+    fn a_restored_trainer_continues_bit_for_bit() {
+        let mut rng = crate::Rng::seed_from_u64(8);
+        let x = Mat::from_fn(32, 6, |_, _| rng.random_range(-1.0f32..1.0));
+        let d = Mat::from_fn(32, 3, |_, _| rng.random_range(-1.0f32..1.0) / 32.0);
+        let step = |t: &mut MlpTrainer| {
+            t.forward(x.as_ref());
+            t.descend(d.as_ref());
+        };
+        let mut saved = trainer();
+        (0..3).for_each(|_| step(&mut saved));
+        let json = serde_json::to_string(&saved.state()).unwrap();
+        let mut restored = MlpTrainer::new(
+            vec![6, 16, 16, 3],
+            Activation::Tanh,
+            1e-3,
+            &mut crate::Rng::seed_from_u64(99),
+        );
+        restored
+            .restore(serde_json::from_str(&json).unwrap())
+            .unwrap();
+        (0..2).for_each(|_| {
+            step(&mut saved);
+            step(&mut restored);
+        });
+        assert_eq!(restored.state(), saved.state());
+        assert_eq!(restored.optimizer.step_count(), 5);
+
+        let mut other = MlpTrainer::new(vec![6, 8, 3], Activation::Tanh, 1e-3, &mut rng);
+        let before = other.state();
+        let e = other.restore(saved.state()).unwrap_err();
+        assert!(
+            e.contains("[6, 16, 16, 3]") && e.contains("[6, 8, 3]"),
+            "{e}"
+        );
+        assert_eq!(other.state(), before);
+        let mut broken = saved.state();
+        broken.optimizer = Adam::new(AdamConfig::default(), 7);
+        let e = trainer().restore(broken).unwrap_err();
+        assert!(e.contains("for 7 parameters"), "{e}");
     }
 }

@@ -181,6 +181,55 @@ pub fn fingerprint(learner: &mut dyn Learner, iterations: usize) -> (u64, Vec<It
     (hash.finish(), reports)
 }
 
+/// Checks that `make`'s learner resumes bit for bit: one learner trains `before` iterations
+/// on `task` (seed 3, 2 trajectories) and is checkpointed; a second learner, built afresh, resumes from it. Both then train
+/// 3 iterations, which must give the same reports, policy and next checkpoint to the bit.
+///
+/// # Panics
+///
+/// If they differ, or the learner takes no checkpoint.
+pub fn assert_resumes_bit_for_bit<L: Learner>(
+    task: &str,
+    before: usize,
+    make: impl Fn(&LearnerContext) -> L,
+) {
+    let (ctx, _) = committed_expert_context(task, 2, 3);
+    let mut saved = make(&ctx);
+    fingerprint(&mut saved, before);
+    let text = saved.checkpoint().expect("a checkpoint");
+    let mut resumed = make(&ctx);
+    resumed.resume(&text).unwrap();
+    let (ahead, ahead_reports) = fingerprint(&mut saved, 3);
+    let (after, after_reports) = fingerprint(&mut resumed, 3);
+    assert_eq!(format!("{after_reports:?}"), format!("{ahead_reports:?}"));
+    assert_eq!(after, ahead, "{task}: the resumed learner's policy differs");
+    // Everything but the wall seconds by part, which are measured (the generator's 128-bit
+    // state is compared as a float here, and exactly by the iterations above).
+    let untimed = |learner: &L| {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&learner.checkpoint().unwrap()).unwrap();
+        v.as_object_mut().unwrap().remove("time_spent");
+        v
+    };
+    assert!(
+        untimed(&saved) == untimed(&resumed),
+        "{task}: the checkpoints differ after 3 more iterations"
+    );
+    // The checkpoint of another task's learner does not fit this one.
+    let other = if task == "cartpole" {
+        "acrobot"
+    } else {
+        "cartpole"
+    };
+    let (other_ctx, _) = committed_expert_context(other, 2, 3);
+    let mut wrong = make(&other_ctx);
+    let e = wrong.resume(&saved.checkpoint().unwrap()).unwrap_err();
+    assert!(
+        matches!(e, LearnerError::Checkpoint { .. }),
+        "{task} into {other}: {e}"
+    );
+}
+
 /// Whether this CPU takes the floating-point paths of the machine on which every committed
 /// expert was checked to reproduce its recorded returns bit for bit (an x86-64 Sapphire
 /// Rapids Xeon), and on which the episode fingerprints were captured. An evaluation runs one

@@ -19,7 +19,9 @@ pub use cg::{CgSolution, conjugate_gradient, dot};
 pub use gae::{Advantages, Boundary, gae, standardize};
 pub use line_search::{LineSearchOutcome, backtracking_line_search};
 pub use rollout::{Rollouts, collect};
-pub use update::{Agent, TrpoConfig, TrpoSeconds, TrpoStats, trpo_step, trpo_step_timed};
+pub use update::{
+    Agent, TrpoConfig, TrpoSeconds, TrpoStats, check_policy, trpo_step, trpo_step_timed,
+};
 pub use value::{ValueConfig, ValueFunction};
 
 use envs_core::{Env, EnvError, VecEnv};

@@ -161,7 +161,44 @@ pub struct Agent {
     pub value: ValueFunction,
 }
 
+/// Checks a policy and its observation normaliser read from a file as nn's loader checks
+/// them, and that they fit a task of `obs_dim` observations and `act_dim` actions.
+///
+/// # Errors
+/// What is wrong, naming the part.
+pub fn check_policy(
+    policy: &GaussianPolicy,
+    obs_normalizer: &Normalizer,
+    obs_dim: usize,
+    act_dim: usize,
+) -> Result<(), String> {
+    use nn::Persist;
+    policy.validate().map_err(|e| format!("policy: {e}"))?;
+    obs_normalizer
+        .validate()
+        .map_err(|e| format!("observation normaliser: {e}"))?;
+    let (obs, act, norm) = (policy.obs_dim(), policy.act_dim(), obs_normalizer.dim());
+    if (obs, act, norm) != (obs_dim, act_dim, obs_dim) {
+        return Err(format!(
+            "policy maps {obs} observations to {act} actions (normaliser: {norm}), the task has \
+             {obs_dim} and {act_dim}"
+        ));
+    }
+    Ok(())
+}
+
 impl Agent {
+    /// Checks an agent read from a file (a checkpoint): its policy and normaliser
+    /// ([`check_policy`]) and its value function ([`ValueFunction::check`]) for a task of
+    /// `obs_dim` observations and `act_dim` actions.
+    ///
+    /// # Errors
+    /// What is wrong, naming the part.
+    pub fn check(&self, obs_dim: usize, act_dim: usize) -> Result<(), String> {
+        check_policy(&self.policy, &self.obs_normalizer, obs_dim, act_dim)?;
+        self.value.check(obs_dim)
+    }
+
     /// A fresh agent for a task with these dimensions.
     ///
     /// # Panics

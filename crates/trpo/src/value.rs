@@ -60,6 +60,46 @@ pub struct ValueFunction {
 }
 
 impl ValueFunction {
+    /// Checks a value function read from a file (a checkpoint) as nn's loader checks its
+    /// files: the network's weights fit its sizes and map `obs_dim` inputs to one value, the
+    /// targets' statistics are one-dimensional and consistent, the optimiser holds moments of
+    /// the network's parameters; every number finite and in its domain.
+    ///
+    /// # Errors
+    /// What is wrong, naming the part.
+    pub fn check(&self, obs_dim: usize) -> Result<(), String> {
+        use nn::Persist;
+        self.net
+            .validate()
+            .map_err(|e| format!("value network: {e}"))?;
+        let (inputs, outputs) = (self.net.input_dim(), self.net.output_dim());
+        if (inputs, outputs) != (obs_dim, 1) {
+            return Err(format!(
+                "value network maps {inputs} inputs to {outputs}, expected {obs_dim} to 1"
+            ));
+        }
+        self.targets
+            .validate()
+            .map_err(|e| format!("value targets' normaliser: {e}"))?;
+        if self.targets.dim() != 1 {
+            return Err(format!(
+                "value targets' normaliser has {} dimensions, expected 1",
+                self.targets.dim()
+            ));
+        }
+        self.optimizer
+            .validate()
+            .map_err(|e| format!("value optimiser: {e}"))?;
+        if self.optimizer.num_params() != self.net.num_params() {
+            return Err(format!(
+                "value optimiser holds moments of {} parameters, the value network has {}",
+                self.optimizer.num_params(),
+                self.net.num_params()
+            ));
+        }
+        Ok(())
+    }
+
     /// A fresh value function for `obs_dim` inputs.
     ///
     /// # Panics

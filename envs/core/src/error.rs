@@ -65,6 +65,15 @@ pub enum EnvError {
         /// Every registered name.
         valid: Vec<&'static str>,
     },
+    /// A saved [`crate::VecEnvState`] does not fit these copies, or its replay does not
+    /// retrace the episodes it recorded (another task or build wrote it).
+    #[error("task `{task}`: cannot restore the saved copies: {reason}")]
+    BadState {
+        /// Task name.
+        task: &'static str,
+        /// What does not fit.
+        reason: String,
+    },
     /// The task's physics backend cannot run here (MuJoCo not installed, or of another
     /// version).
     #[error("task `{task}`: {message}")]

@@ -31,7 +31,7 @@ pub mod task_table {
 }
 pub use seed::{EnvRng, derive_seed};
 pub use spec::{EnvSpec, Sampling, TaskFamily};
-pub use vec_env::{Autoreset, EpisodeSummary, VecEnv, VecStep};
+pub use vec_env::{Autoreset, CopyState, EpisodeSummary, VecEnv, VecEnvState, VecStep};
 
 /// The outcome of one control step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]

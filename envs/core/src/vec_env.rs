@@ -1,4 +1,5 @@
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::{Env, EnvError, EnvSpec, Step, derive_seed};
 
@@ -23,6 +24,9 @@ pub struct VecEnv<E> {
     /// Whether steps may use the rayon pool at all (see [`VecEnv::on_calling_thread`]).
     may_spread: bool,
     autoreset: Autoreset,
+    /// Whether each copy keeps the actions of its current episode, so that [`VecEnv::state`]
+    /// can save the copies (see [`VecEnv::resumable`]).
+    resumable: bool,
 }
 
 /// When a copy whose episode ended starts its next one: the two modes of Gymnasium 1.x's
@@ -53,6 +57,40 @@ struct Slot<E> {
     last_len: usize,
     /// Next-step autoreset: the episode ended in the last step and the next step resets it.
     reset_pending: bool,
+    /// The actions of the current episode, in order, when the batch is resumable.
+    actions: Vec<f32>,
+}
+
+/// Everything a [`VecEnv`] built with [`VecEnv::resumable`] needs to continue in another
+/// process, from [`VecEnv::state`].
+///
+/// A copy is saved as the number of its episode and the actions taken in it, not as its
+/// physics state: every task is a deterministic function of its reset seed and the actions
+/// since, so replaying them rebuilds the copy bit for bit, the physics engine's caches
+/// included, which no serialisation of a rapier world restores exactly. It costs one
+/// episode's worth of steps per copy at most, once.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct VecEnvState {
+    /// Vectorised steps taken so far.
+    pub calls: u64,
+    /// Each copy, in order.
+    pub copies: Vec<CopyState>,
+}
+
+/// One copy of a [`VecEnvState`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CopyState {
+    /// Episodes started so far, the current one included.
+    pub episodes: u64,
+    /// The current episode's actions as they were passed in (before clipping), row after row.
+    pub actions: Vec<f32>,
+    /// Return of the episode that ended last.
+    pub last_return: f64,
+    /// Length of the episode that ended last.
+    pub last_len: usize,
+    /// The current episode ended in the last step and the next step resets it (next-step
+    /// autoreset only).
+    pub reset_pending: bool,
 }
 
 /// What one vectorised step produced, for every copy (index `i` is copy `i`).
@@ -117,6 +155,7 @@ impl<E: Env> VecEnv<E> {
                 last_return: 0.0,
                 last_len: 0,
                 reset_pending: false,
+                actions: Vec::new(),
             })
             .collect();
         let spec = slots[0].env.spec().clone();
@@ -134,6 +173,7 @@ impl<E: Env> VecEnv<E> {
             parallel: false,
             may_spread: true,
             autoreset: Autoreset::SameStep,
+            resumable: false,
         };
         let obs_dim = this.spec.obs_dim;
         for (slot, obs) in this.slots.iter_mut().zip(this.obs.chunks_mut(obs_dim)) {
@@ -155,6 +195,102 @@ impl<E: Env> VecEnv<E> {
     pub fn on_calling_thread(mut self) -> Self {
         self.may_spread = false;
         self
+    }
+
+    /// The same copies, keeping each episode's actions so that [`VecEnv::state`] can save
+    /// them: a learner whose runs are checkpointed builds its batch so. The log is as long as
+    /// an episode at most (the horizon times the action length, per copy).
+    pub fn resumable(mut self) -> Self {
+        self.resumable = true;
+        self
+    }
+
+    /// What another process needs to continue these copies exactly where they are
+    /// ([`VecEnv::restore`]); None unless the batch was built [`VecEnv::resumable`].
+    pub fn state(&self) -> Option<VecEnvState> {
+        self.resumable.then(|| VecEnvState {
+            calls: self.calls,
+            copies: self
+                .slots
+                .iter()
+                .map(|slot| CopyState {
+                    episodes: slot.episodes,
+                    actions: slot.actions.clone(),
+                    last_return: slot.last_return,
+                    last_len: slot.last_len,
+                    reset_pending: slot.reset_pending,
+                })
+                .collect(),
+        })
+    }
+
+    /// Puts every copy where `state` says, by resetting it with its current episode's seed and
+    /// replaying that episode's actions: afterwards the copies step exactly as the batch that
+    /// saved `state` does (their observations are its; [`VecEnv::last_step`] starts empty).
+    ///
+    /// # Errors
+    /// [`EnvError::BadState`] if `state` has another number of copies, a copy with no episode
+    /// or a partial action row, or a replay that ends its episode before the last action (or
+    /// not at it, when a reset is pending): the state was saved from another task or build.
+    /// An action the task refuses is that error. On error the copies are left mid-replay:
+    /// build the batch anew.
+    pub fn restore(&mut self, state: &VecEnvState) -> Result<(), EnvError> {
+        let (task, obs_dim, act_dim) = (self.spec.name, self.spec.obs_dim, self.spec.act_dim);
+        let bad = |reason: String| EnvError::BadState { task, reason };
+        if state.copies.len() != self.slots.len() {
+            return Err(bad(format!(
+                "{} copies saved, {} built",
+                state.copies.len(),
+                self.slots.len()
+            )));
+        }
+        for (i, (slot, copy)) in self.slots.iter_mut().zip(&state.copies).enumerate() {
+            if copy.episodes == 0 {
+                return Err(bad(format!("copy {i} has no episode")));
+            }
+            if !copy.actions.len().is_multiple_of(act_dim) {
+                return Err(bad(format!(
+                    "copy {i} has {} action values, not rows of {act_dim}",
+                    copy.actions.len()
+                )));
+            }
+            let obs = &mut self.obs[i * obs_dim..(i + 1) * obs_dim];
+            slot.episodes = copy.episodes - 1;
+            slot.start_episode(obs);
+            let rows = copy.actions.len() / act_dim;
+            for (t, action) in copy.actions.chunks(act_dim).enumerate() {
+                let step = slot.env.step(action, obs)?;
+                slot.episode_return += f64::from(step.reward);
+                slot.episode_len += 1;
+                let last = t + 1 == rows;
+                if step.done() && !(last && copy.reset_pending) {
+                    return Err(bad(format!(
+                        "copy {i}'s episode ends at step {} of the {rows} saved",
+                        t + 1
+                    )));
+                }
+                if last && copy.reset_pending && !step.done() {
+                    return Err(bad(format!(
+                        "copy {i} waits for a reset, but its episode does not end"
+                    )));
+                }
+            }
+            if copy.reset_pending && rows == 0 {
+                return Err(bad(format!("copy {i} waits for a reset after no step")));
+            }
+            slot.actions.clone_from(&copy.actions);
+            slot.last_return = copy.last_return;
+            slot.last_len = copy.last_len;
+            slot.reset_pending = copy.reset_pending;
+        }
+        self.calls = state.calls;
+        self.out = VecStep {
+            rewards: vec![0.0; self.slots.len()],
+            steps: vec![Step::default(); self.slots.len()],
+            final_obs: vec![0.0; self.slots.len() * obs_dim],
+            finished: Vec::new(),
+        };
+        Ok(())
     }
 
     /// The task's spec.
@@ -222,7 +358,7 @@ impl<E: Env> VecEnv<E> {
         if threads > 1 && self.parallel && !retime {
             let block = n.div_ceil(threads);
             let out = &mut self.out;
-            let (spec, autoreset) = (&self.spec, self.autoreset);
+            let (spec, autoreset, resumable) = (&self.spec, self.autoreset, self.resumable);
             self.slots
                 .par_chunks_mut(block)
                 .zip(self.obs.par_chunks_mut(block * obs_dim))
@@ -231,7 +367,8 @@ impl<E: Env> VecEnv<E> {
                 .zip(out.steps.par_chunks_mut(block))
                 .zip(out.final_obs.par_chunks_mut(block * obs_dim))
                 .try_for_each(|(((((slots, obs), acts), rewards), steps), finals)| {
-                    step_slots(slots, obs, acts, rewards, steps, finals, spec, autoreset)
+                    let rows = (rewards, steps, finals);
+                    step_slots(slots, obs, acts, rows, spec, autoreset, resumable)
                 })?;
         } else {
             let started = std::time::Instant::now();
@@ -240,11 +377,10 @@ impl<E: Env> VecEnv<E> {
                 &mut self.slots,
                 &mut self.obs,
                 actions,
-                &mut out.rewards,
-                &mut out.steps,
-                &mut out.final_obs,
+                (&mut out.rewards, &mut out.steps, &mut out.final_obs),
                 &self.spec,
                 self.autoreset,
+                self.resumable,
             )?;
             if retime {
                 self.parallel = started.elapsed() >= MIN_PARALLEL_STEP;
@@ -277,17 +413,16 @@ const MIN_PARALLEL_STEP: std::time::Duration = std::time::Duration::from_micros(
 /// Steps between two timings of a vectorised step.
 const RETIME_EVERY: u64 = 1024;
 
-/// Steps a contiguous block of copies with their rows of the batch's buffers.
-#[allow(clippy::too_many_arguments)] // the rows of one batch, split the same way
+/// Steps a contiguous block of copies with their rows of the batch's buffers (the output's
+/// rewards, step flags and final observations), logging the actions when `resumable`.
 fn step_slots<E: Env>(
     slots: &mut [Slot<E>],
     obs: &mut [f32],
     acts: &[f32],
-    rewards: &mut [f32],
-    steps: &mut [Step],
-    finals: &mut [f32],
+    (rewards, steps, finals): (&mut [f32], &mut [Step], &mut [f32]),
     spec: &EnvSpec,
     autoreset: Autoreset,
+    resumable: bool,
 ) -> Result<(), EnvError> {
     let (obs_dim, act_dim) = (spec.obs_dim, spec.act_dim);
     for (i, slot) in slots.iter_mut().enumerate() {
@@ -299,7 +434,11 @@ fn step_slots<E: Env>(
             steps[i] = Step::default();
             continue;
         }
-        let step = slot.env.step(&acts[i * act_dim..(i + 1) * act_dim], o)?;
+        let action = &acts[i * act_dim..(i + 1) * act_dim];
+        let step = slot.env.step(action, o)?;
+        if resumable {
+            slot.actions.extend_from_slice(action);
+        }
         slot.episode_return += f64::from(step.reward);
         slot.episode_len += 1;
         rewards[i] = step.reward;
@@ -328,6 +467,7 @@ impl<E: Env> Slot<E> {
         self.episodes += 1;
         self.episode_return = 0.0;
         self.episode_len = 0;
+        self.actions.clear();
     }
 }
 
@@ -569,5 +709,99 @@ mod tests {
             );
             assert_eq!(same_trace[i][..common], next_trace[i][..common], "copy {i}");
         }
+    }
+
+    /// Steps `envs` `steps` times with actions drawn from the step count, tracing every
+    /// reward, flag, final and current observation and finished episode, bit for bit.
+    fn trace_steps<E: Env>(envs: &mut VecEnv<E>, from: usize, steps: usize) -> Vec<u64> {
+        let n = envs.num_envs();
+        let mut trace = Vec::new();
+        for t in from..from + steps {
+            let actions: Vec<f32> = (0..n)
+                .map(|i| ((i * 5 + t * 3) % 7) as f32 / 3.0 - 1.0)
+                .collect();
+            let out = envs.step(&actions).unwrap();
+            trace.extend(out.rewards.iter().map(|r| u64::from(r.to_bits())));
+            trace.extend(out.steps.iter().map(|s| u64::from(s.done())));
+            for (i, step) in out.steps.iter().enumerate() {
+                if step.done() {
+                    let row = &out.final_obs[i * 2..i * 2 + 2];
+                    trace.extend(row.iter().map(|x| u64::from(x.to_bits())));
+                }
+            }
+            for e in &out.finished {
+                trace.extend([
+                    e.env_index as u64,
+                    e.episode_return.to_bits(),
+                    e.length as u64,
+                ]);
+            }
+            trace.extend(envs.observations().iter().map(|x| u64::from(x.to_bits())));
+        }
+        trace
+    }
+
+    /// A batch restored from another's state (through JSON, as a checkpoint stores it) steps
+    /// exactly as the batch that saved it, in both autoreset modes, whether the state was
+    /// taken mid-episode or with a reset pending.
+    #[test]
+    fn a_restored_batch_steps_exactly_as_the_one_it_was_saved_from() {
+        for autoreset in [Autoreset::SameStep, Autoreset::NextStep] {
+            for saved_at in [0, 1, 17, 33, 57] {
+                let make = || {
+                    VecEnv::new(4, 11, || Checked::new(Walk::new()))
+                        .with_autoreset(autoreset)
+                        .resumable()
+                };
+                let mut original = make();
+                trace_steps(&mut original, 0, saved_at);
+                let json = serde_json::to_string(&original.state().unwrap()).unwrap();
+                let mut restored = make();
+                restored
+                    .restore(&serde_json::from_str(&json).unwrap())
+                    .unwrap();
+                assert_eq!(restored.observations(), original.observations());
+                let ahead = trace_steps(&mut original, saved_at, 80);
+                let after = trace_steps(&mut restored, saved_at, 80);
+                assert_eq!(ahead, after, "{autoreset:?}, saved after {saved_at} steps");
+                assert_eq!(restored.state(), original.state());
+            }
+        }
+    }
+
+    #[test]
+    fn only_a_resumable_batch_has_a_state_and_a_state_that_does_not_fit_is_refused() {
+        let plain = VecEnv::new(2, 3, || Checked::new(Walk::new()));
+        assert!(plain.state().is_none());
+        let make = || VecEnv::new(2, 3, || Checked::new(Walk::new())).resumable();
+        let mut saved = make();
+        trace_steps(&mut saved, 0, 5);
+        let state = saved.state().unwrap();
+        let refused = |edit: &dyn Fn(&mut VecEnvState), what: &str| {
+            let mut bad = state.clone();
+            edit(&mut bad);
+            let e = make().restore(&bad).unwrap_err();
+            assert!(matches!(e, EnvError::BadState { task: "walk", .. }), "{e}");
+            assert!(e.to_string().contains(what), "{e} lacks {what:?}");
+        };
+        refused(&|s| s.copies.truncate(1), "1 copies saved, 2 built");
+        refused(&|s| s.copies[0].episodes = 0, "copy 0 has no episode");
+        // A reset pending after steps that did not end the episode.
+        refused(&|s| s.copies[0].reset_pending = true, "does not end");
+        // An episode that the replay ends early: the walk leaves [-1, 1] under full pushes.
+        refused(&|s| s.copies[0].actions = vec![1.0; 25], "ends at step");
+        let e = make()
+            .restore(&VecEnvState {
+                copies: vec![
+                    CopyState {
+                        actions: vec![f32::NAN],
+                        ..state.copies[0].clone()
+                    },
+                    state.copies[1].clone(),
+                ],
+                ..state.clone()
+            })
+            .unwrap_err();
+        assert!(matches!(e, EnvError::ActionNotFinite { .. }), "{e}");
     }
 }

@@ -21,7 +21,8 @@ pub use envs_classic::control::{Controller, teacher};
 // (what `VecEnv` returns), are named only in `trpo`, which depends on `envs_core` itself.
 pub use envs_core::{
     Autoreset, BoxedEnv, Checked, Env, EnvError, EnvFactory, EnvRng, EnvSpec, ExpertCriterion, Fnv,
-    Sampling, StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, derive_seed,
+    Sampling, StartingPolicy, Step, TaskEntry, TaskFamily, TaskProtocol, VecEnv, VecEnvState,
+    derive_seed,
 };
 pub use pinned::{FINGERPRINT_STEPS, Fingerprint, PINNED, Pinned, fingerprint, pinned};
 

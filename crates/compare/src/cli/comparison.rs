@@ -137,6 +137,7 @@ pub fn run_comparison(comparison: &Comparison) -> Result<GridSummary> {
         overrides: comparison.overrides.clone(),
         shard: None,
         stop_by: comparison.stop_by,
+        checkpoint_every: None,
         quick: comparison.quick,
         experts: comparison.experts.clone(),
         costs_from: Vec::new(),

@@ -1,0 +1,159 @@
+//! A run's state while it trains, saved every few minutes beside its run file
+//! (`runs/LEARNER-seedK.checkpoint`), so that a run killed in flight (a job's wall-time limit,
+//! a machine switched off) resumes where it was last saved instead of from the start, and ends
+//! with the numbers it would have had if never stopped, to the bit: the learner saves
+//! everything its training changes ([`imitation::Learner::checkpoint`]), and its environments
+//! are rebuilt by replaying each copy's current episode ([`envs::VecEnv::state`]).
+//!
+//! A checkpoint resumes only the run it was saved from: the same expert files, task, dataset
+//! size, learner, seed, settings that shape a run and learner config, as a run file must match
+//! to be reused. One that does not (a default changed since, a broken file) is reported and
+//! the run starts from the beginning, overwriting it. The file is removed once the run file is
+//! written, and never committed (`.gitignore`).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use serde_json::value::RawValue;
+
+use crate::diagnostics::Diagnostics;
+use crate::learner_config::relevant_overrides;
+use crate::plan::PlannedRun;
+use crate::settings::SweepSettings;
+
+/// The checkpoint format this build writes and resumes from.
+pub const CHECKPOINT_FORMAT: u32 = 1;
+
+/// The checkpoint file of the run whose run file is `run_path` (`ebgail-seed3.json` ->
+/// `ebgail-seed3.checkpoint`): not a `.json`, so that nothing reading run files takes it for
+/// one.
+pub fn path_of(run_path: &Path) -> PathBuf {
+    run_path.with_extension("checkpoint")
+}
+
+/// What a run is, as far as its numbers go: a checkpoint resumes a planned run only if this
+/// is the same. The sweep's learner list and seed count do not shape a run, nor do `--set`
+/// flags addressed to other learners.
+pub(crate) fn identity(settings: &SweepSettings, run: &PlannedRun, expert_id: &str) -> String {
+    let settings = SweepSettings {
+        learners: Vec::new(),
+        seeds: 0,
+        overrides: relevant_overrides(settings, run.learner)
+            .into_iter()
+            .map(String::from)
+            .collect(),
+        ..settings.clone()
+    };
+    serde_json::json!({
+        "expert": expert_id,
+        "learner": run.learner,
+        "seed": run.seed,
+        "settings": settings,
+        "config": *run.config,
+        "warm_start_config": run.warm_start_config.as_deref(),
+    })
+    .to_string()
+}
+
+/// How far a run had got when it was saved: the harness's side (steps, curve, diagnostics,
+/// time so far) and the learner's, which only the learner reads.
+#[derive(Serialize, Deserialize)]
+pub(crate) struct RunCheckpoint {
+    pub(crate) format: u32,
+    /// [`identity`] of the run.
+    pub(crate) identity: String,
+    pub(crate) env_steps: u64,
+    pub(crate) iterations: usize,
+    pub(crate) curve: Vec<(u64, f64)>,
+    pub(crate) diagnostics: Diagnostics,
+    /// Seconds spent so far, over every process that trained the run.
+    pub(crate) evaluation_seconds: f64,
+    pub(crate) wall_seconds: f64,
+    pub(crate) cpu_seconds: f64,
+    /// The iterations at which the run resumed so far, this checkpoint's own not included.
+    pub(crate) resumed_at: Vec<usize>,
+    /// [`imitation::Learner::checkpoint`], kept as the text the learner wrote.
+    pub(crate) learner: Box<RawValue>,
+}
+
+/// The environment steps a checkpoint at `path` was saved at, if there is one that reads as a
+/// checkpoint (whichever run it is of): what is left of a run to resume is priced by it.
+pub(crate) fn saved_steps(path: &Path) -> Option<u64> {
+    #[derive(Deserialize)]
+    struct Steps {
+        env_steps: u64,
+    }
+    let bytes = std::fs::read(path).ok()?;
+    serde_json::from_slice::<Steps>(&bytes)
+        .ok()
+        .map(|s| s.env_steps)
+}
+
+/// The checkpoint at `path` for the run of `identity`: None if there is none, or (with the
+/// reason, to print) if it cannot resume this run.
+pub(crate) fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String> {
+    let bytes = match std::fs::read(path) {
+        Ok(bytes) => bytes,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
+        Err(e) => return Err(format!("{}: cannot read it: {e}", path.display())),
+    };
+    let checkpoint: RunCheckpoint = serde_json::from_slice(&bytes).map_err(|e| {
+        format!(
+            "{}: not a checkpoint this build reads (truncated or corrupted?): {e}",
+            path.display()
+        )
+    })?;
+    if checkpoint.format != CHECKPOINT_FORMAT {
+        return Err(format!(
+            "{}: checkpoint format {}, this build resumes format {CHECKPOINT_FORMAT}",
+            path.display(),
+            checkpoint.format
+        ));
+    }
+    if checkpoint.identity != identity {
+        return Err(format!(
+            "{}: saved from another run (other expert files, settings or learner config)",
+            path.display()
+        ));
+    }
+    let times = [
+        checkpoint.evaluation_seconds,
+        checkpoint.wall_seconds,
+        checkpoint.cpu_seconds,
+    ];
+    if times.iter().any(|t| !(0.0..1e12).contains(t)) {
+        return Err(format!(
+            "{}: a time out of range: {times:?}",
+            path.display()
+        ));
+    }
+    let resumed_in_order = checkpoint.resumed_at.windows(2).all(|w| w[0] < w[1])
+        && checkpoint
+            .resumed_at
+            .last()
+            .is_none_or(|&last| last <= checkpoint.iterations);
+    if !resumed_in_order {
+        return Err(format!(
+            "{}: resumptions at {:?} of a run at iteration {}",
+            path.display(),
+            checkpoint.resumed_at,
+            checkpoint.iterations
+        ));
+    }
+    (checkpoint.diagnostics)
+        .check(checkpoint.iterations, checkpoint.env_steps)
+        .map_err(|e| format!("{}: {e}", path.display()))?;
+    let curve_in_order = checkpoint.curve.windows(2).all(|w| w[0].0 <= w[1].0)
+        && checkpoint
+            .curve
+            .iter()
+            .all(|&(steps, score)| steps <= checkpoint.env_steps && score.is_finite());
+    if !curve_in_order {
+        return Err(format!(
+            "{}: a curve point out of order or past the run's {} steps",
+            path.display(),
+            checkpoint.env_steps
+        ));
+    }
+    Ok(Some(checkpoint))
+}
