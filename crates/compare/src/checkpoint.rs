@@ -21,6 +21,9 @@ use crate::learner_config::relevant_overrides;
 use crate::plan::PlannedRun;
 use crate::settings::SweepSettings;
 
+/// More steps than any run takes; a larger count is damage.
+const MAX_ENV_STEPS: u64 = 1 << 53;
+
 /// The checkpoint format this build writes and resumes from.
 pub const CHECKPOINT_FORMAT: u32 = 1;
 
@@ -58,27 +61,34 @@ pub(crate) fn identity(settings: &SweepSettings, run: &PlannedRun, expert_id: &s
 /// How far a run had got when it was saved: the harness's side (steps, curve, diagnostics,
 /// time so far) and the learner's, which only the learner reads.
 #[derive(Serialize, Deserialize)]
-pub(crate) struct RunCheckpoint {
-    pub(crate) format: u32,
-    /// [`identity`] of the run.
-    pub(crate) identity: String,
-    pub(crate) env_steps: u64,
-    pub(crate) iterations: usize,
-    pub(crate) curve: Vec<(u64, f64)>,
-    pub(crate) diagnostics: Diagnostics,
-    /// Seconds spent so far, over every process that trained the run.
-    pub(crate) evaluation_seconds: f64,
-    pub(crate) wall_seconds: f64,
-    pub(crate) cpu_seconds: f64,
+pub struct RunCheckpoint {
+    /// [`CHECKPOINT_FORMAT`] of the build that wrote it.
+    pub format: u32,
+    /// What the run is ([`identity`]).
+    pub identity: String,
+    /// Environment steps trained so far.
+    pub env_steps: u64,
+    /// Iterations trained so far.
+    pub iterations: usize,
+    /// The learning curve so far.
+    pub curve: Vec<(u64, f64)>,
+    /// Every iteration's statistics so far.
+    pub diagnostics: Diagnostics,
+    /// Seconds of evaluation so far, over every process that trained the run.
+    pub evaluation_seconds: f64,
+    /// Wall seconds so far, likewise.
+    pub wall_seconds: f64,
+    /// CPU seconds so far, likewise.
+    pub cpu_seconds: f64,
     /// The iterations at which the run resumed so far, this checkpoint's own not included.
-    pub(crate) resumed_at: Vec<usize>,
+    pub resumed_at: Vec<usize>,
     /// [`imitation::Learner::checkpoint`], kept as the text the learner wrote.
-    pub(crate) learner: Box<RawValue>,
+    pub learner: Box<RawValue>,
 }
 
 /// The environment steps a checkpoint at `path` was saved at, if there is one that reads as a
 /// checkpoint (whichever run it is of): what is left of a run to resume is priced by it.
-pub(crate) fn saved_steps(path: &Path) -> Option<u64> {
+pub fn saved_steps(path: &Path) -> Option<u64> {
     #[derive(Deserialize)]
     struct Steps {
         env_steps: u64,
@@ -89,9 +99,13 @@ pub(crate) fn saved_steps(path: &Path) -> Option<u64> {
         .map(|s| s.env_steps)
 }
 
-/// The checkpoint at `path` for the run of `identity`: None if there is none, or (with the
-/// reason, to print) if it cannot resume this run.
-pub(crate) fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String> {
+/// The checkpoint at `path` for the run of `identity`, if there is one.
+///
+/// # Errors
+/// Why it cannot resume this run, naming the file (to print before starting afresh): it
+/// cannot be read, is not a checkpoint of this format, is another run's, or holds a count,
+/// time, curve or diagnostics out of line. The learner's part is checked by the learner.
+pub fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String> {
     let bytes = match std::fs::read(path) {
         Ok(bytes) => bytes,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),
@@ -108,6 +122,13 @@ pub(crate) fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>,
             "{}: checkpoint format {}, this build resumes format {CHECKPOINT_FORMAT}",
             path.display(),
             checkpoint.format
+        ));
+    }
+    if checkpoint.env_steps > MAX_ENV_STEPS {
+        return Err(format!(
+            "{}: {} environment steps, more than any run takes (2^53)",
+            path.display(),
+            checkpoint.env_steps
         ));
     }
     if checkpoint.identity != identity {
