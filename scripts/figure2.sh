@@ -137,9 +137,9 @@ study() {
 # (seconds a run), the adversarial learners where their data changed (cart-pole's step, the
 # swing-up's BC start), the double pendulum at its new budget, and GCL, whose demonstration
 # density is fitted to the subsampled pairs; then seeds 5-9 where 5 exist, then the sizes not
-# yet run. Simple Humanoid runs at the 15M steps its 25M-step study chose
-# (docs/results/experiments/simple-humanoid-25m); Humanoid's cells wait for its own study, a
-# step of this queue.
+# yet run. The humanoids run at the 15M steps their 25M-step studies chose
+# (docs/results/experiments/simple-humanoid-25m and humanoid-25m, the latter a step of this
+# queue), each Humanoid step beside Simple Humanoid's.
 queue() {
   step protocol-bc "$basic" 1,4,7,10 10 bc
   step protocol-bc "$locomotion" 4,11,18,25 10 bc
@@ -155,6 +155,7 @@ queue() {
   step ten-seeds hopper 4,25 10 gcl,gail,ebgail
   step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail
   step ten-seeds simple-humanoid 80 10 gcl,gail,ebgail
+  step ten-seeds humanoid 80 10 gcl,gail,ebgail
   step ten-seeds hopper 11,18 10 gcl,gail,ebgail
   step ten-seeds ant 25 10 gcl,gail,ebgail
   # The sizes not yet run: each task's smallest (and the humanoids' largest) first, as they
@@ -162,9 +163,11 @@ queue() {
   # results.md, "What the middle sizes and the late seeds add").
   step smallest swimmer,walker,half-cheetah 4 10 gcl,gail,ebgail
   step largest simple-humanoid 240 10 gcl,gail,ebgail
+  step largest humanoid 240 10 gcl,gail,ebgail
   step smallest ant 4 10 gcl,gail,ebgail
   step middle swimmer,walker,half-cheetah 11,18 10 gcl,gail,ebgail
   step middle simple-humanoid 160 10 gcl,gail,ebgail
+  step middle humanoid 160 10 gcl,gail,ebgail
   step middle ant 11,18 10 gcl,gail,ebgail
 }
 if [ "$block" = next ] || [ "$block" = steps ]; then

@@ -998,7 +998,7 @@ fn tasks_lists_each_protocols_budget_and_dataset_sizes() {
     );
     assert_eq!(
         row("humanoid")[6..],
-        ["5000000", "75000000", "20", "80,160,240"]
+        ["15000000", "75000000", "20", "80,160,240"]
     );
     assert_eq!(
         row("cartpole")[6..],

@@ -200,7 +200,12 @@ impl Task for HumanoidTask {
     const NAME: &'static str = "humanoid";
     // GAIL ran Humanoid for 1,501 iterations (75M steps), three times its other locomotion
     // tasks; Simple Humanoid, not in GAIL's pipeline, keeps the locomotion protocol's 25M.
+    // The grid runs 15M, not 5M: in the 25M-step budget study (`docs/results.md`, the
+    // humanoids' budget) GAIL reached the expert's level at 5.75-7.5M steps and stayed there
+    // from 5.75-12.5M, EB-GAIL from 4.5-4.75M; 15M leaves the last fifth on the plateau. A
+    // protocol setting, not the dynamics: the task and its expert are unchanged.
     const PROTOCOL: envs_core::TaskProtocol = envs_core::TaskProtocol {
+        budget: 15_000_000,
         paper_budget: 75_000_000,
         ..crate::task::humanoid(5600.0)
     };
