@@ -132,7 +132,8 @@ pub enum PlanFormat {
 
 /// Prints the runs of a grid without running anything or creating a directory: each run's
 /// identity (task, learner, seed, dataset size, budget, a fingerprint of its learner config),
-/// whether it is finished, and its estimated CPU seconds, then the total.
+/// whether it is finished, its estimated CPU seconds and, for a run killed in flight, the steps
+/// its checkpoint was saved at; then the total.
 ///
 /// # Errors
 /// As [`run_grid`](crate::run::run_grid)'s checks.
@@ -174,6 +175,12 @@ pub fn print_runs(
                 "finished": run.done.is_some(),
                 "replaces": run.replaces.map(Stale::describe),
                 "estimated_cpu_seconds": estimate,
+                // The steps a checkpoint left by a run killed in flight was saved at.
+                "checkpoint_steps": run
+                    .done
+                    .is_none()
+                    .then(|| crate::checkpoint::saved_steps(&crate::checkpoint::path_of(&run.path)))
+                    .flatten(),
             })
         );
     }
@@ -413,6 +420,24 @@ pub(crate) fn print_plan(cells: &[Cell], plan: &[PlannedRun], costs: &crate::cos
         println!(
             "  {count} run file(s) will be run again and replaced: {}",
             why.describe()
+        );
+    }
+    // Runs killed in flight that left a checkpoint (a sweep checks that it is theirs).
+    let (mut resumable, mut saved, mut budgets) = (0, 0u64, 0u64);
+    for run in plan.iter().filter(|r| r.done.is_none()) {
+        let path = crate::checkpoint::path_of(&run.path);
+        if let Some(steps) = crate::checkpoint::saved_steps(&path) {
+            let budget = cells[run.cell].settings.budget;
+            resumable += 1;
+            saved += steps.min(budget);
+            budgets += budget;
+        }
+    }
+    if resumable > 0 {
+        println!(
+            "  {resumable} of them left a checkpoint, {:.0}% of their steps done (a sweep \
+             resumes them, the estimate counts them whole)",
+            100.0 * saved as f64 / budgets.max(1) as f64
         );
     }
 }

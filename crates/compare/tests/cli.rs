@@ -1520,8 +1520,21 @@ fn a_killed_run_resumes_from_its_checkpoint_with_the_numbers_of_an_unstopped_run
         !run_file(&killed).exists(),
         "killed after its run file was written"
     );
+    // The plan shows how far the checkpoint got.
+    let planned = compare(&args_into(&format!("plan {flags}"), &killed));
+    let saved_steps = json(&checkpoint(&killed))["env_steps"].as_u64().unwrap();
+    assert!(
+        text(&planned).contains(&format!("\"checkpoint_steps\":{saved_steps},")),
+        "{}",
+        text(&planned)
+    );
     let o = compare(&args);
     assert!(o.status.success(), "{}", text(&o));
+    assert!(
+        text(&o).contains("1 of them left a checkpoint"),
+        "{}",
+        text(&o)
+    );
     assert!(
         text(&o).contains("gail seed 0: resumed at iteration"),
         "{}",
