@@ -58,30 +58,38 @@ pub(crate) fn identity(settings: &SweepSettings, run: &PlannedRun, expert_id: &s
     .to_string()
 }
 
-/// How far a run had got when it was saved: the harness's side (steps, curve, diagnostics,
-/// time so far) and the learner's, which only the learner reads.
+/// A run's own progress, which its run file is made from: steps, curve, statistics and time
+/// so far. The times are those of every process that trained the run up to this one.
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct Progress {
+    /// Environment steps trained.
+    pub env_steps: u64,
+    /// Iterations trained.
+    pub iterations: usize,
+    /// The learning curve.
+    pub curve: Vec<(u64, f64)>,
+    /// Every iteration's statistics.
+    pub diagnostics: Diagnostics,
+    /// Seconds spent evaluating (the curve's points).
+    pub evaluation_seconds: f64,
+    /// Wall seconds.
+    pub wall_seconds: f64,
+    /// CPU seconds.
+    pub cpu_seconds: f64,
+    /// The iterations at which the run resumed from a checkpoint, in order.
+    pub resumed_at: Vec<usize>,
+}
+
+/// How far a run had got when it was saved: the harness's side ([`Progress`]) and the
+/// learner's, which only the learner reads.
 #[derive(Serialize, Deserialize)]
 pub struct RunCheckpoint {
     /// [`CHECKPOINT_FORMAT`] of the build that wrote it.
     pub format: u32,
     /// What the run is ([`identity`]).
     pub identity: String,
-    /// Environment steps trained so far.
-    pub env_steps: u64,
-    /// Iterations trained so far.
-    pub iterations: usize,
-    /// The learning curve so far.
-    pub curve: Vec<(u64, f64)>,
-    /// Every iteration's statistics so far.
-    pub diagnostics: Diagnostics,
-    /// Seconds of evaluation so far, over every process that trained the run.
-    pub evaluation_seconds: f64,
-    /// Wall seconds so far, likewise.
-    pub wall_seconds: f64,
-    /// CPU seconds so far, likewise.
-    pub cpu_seconds: f64,
-    /// The iterations at which the run resumed so far, this checkpoint's own not included.
-    pub resumed_at: Vec<usize>,
+    /// The run's progress when saved.
+    pub progress: Progress,
     /// [`imitation::Learner::checkpoint`], kept as the text the learner wrote.
     pub learner: Box<RawValue>,
 }
@@ -93,10 +101,13 @@ pub fn saved_steps(path: &Path) -> Option<u64> {
     struct Steps {
         env_steps: u64,
     }
+    #[derive(Deserialize)]
+    struct Saved {
+        progress: Steps,
+    }
     let bytes = std::fs::read(path).ok()?;
-    serde_json::from_slice::<Steps>(&bytes)
-        .ok()
-        .map(|s| s.env_steps)
+    let saved: Saved = serde_json::from_slice(&bytes).ok()?;
+    Some(saved.progress.env_steps)
 }
 
 /// The checkpoint at `path` for the run of `identity`, if there is one.
@@ -117,6 +128,7 @@ pub fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String
             path.display()
         )
     })?;
+    let progress = &checkpoint.progress;
     if checkpoint.format != CHECKPOINT_FORMAT {
         return Err(format!(
             "{}: checkpoint format {}, this build resumes format {CHECKPOINT_FORMAT}",
@@ -124,11 +136,11 @@ pub fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String
             checkpoint.format
         ));
     }
-    if checkpoint.env_steps > MAX_ENV_STEPS {
+    if progress.env_steps > MAX_ENV_STEPS {
         return Err(format!(
             "{}: {} environment steps, more than any run takes (2^53)",
             path.display(),
-            checkpoint.env_steps
+            progress.env_steps
         ));
     }
     if checkpoint.identity != identity {
@@ -138,9 +150,9 @@ pub fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String
         ));
     }
     let times = [
-        checkpoint.evaluation_seconds,
-        checkpoint.wall_seconds,
-        checkpoint.cpu_seconds,
+        progress.evaluation_seconds,
+        progress.wall_seconds,
+        progress.cpu_seconds,
     ];
     if times.iter().any(|t| !(0.0..1e12).contains(t)) {
         return Err(format!(
@@ -148,32 +160,33 @@ pub fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String
             path.display()
         ));
     }
-    let resumed_in_order = checkpoint.resumed_at.windows(2).all(|w| w[0] < w[1])
-        && checkpoint
+    let resumed_in_order = progress.resumed_at.windows(2).all(|w| w[0] < w[1])
+        && progress
             .resumed_at
             .last()
-            .is_none_or(|&last| last <= checkpoint.iterations);
+            .is_none_or(|&last| last <= progress.iterations);
     if !resumed_in_order {
         return Err(format!(
             "{}: resumptions at {:?} of a run at iteration {}",
             path.display(),
-            checkpoint.resumed_at,
-            checkpoint.iterations
+            progress.resumed_at,
+            progress.iterations
         ));
     }
-    (checkpoint.diagnostics)
-        .check(checkpoint.iterations, checkpoint.env_steps)
+    progress
+        .diagnostics
+        .check(progress.iterations, progress.env_steps)
         .map_err(|e| format!("{}: {e}", path.display()))?;
-    let curve_in_order = checkpoint.curve.windows(2).all(|w| w[0].0 <= w[1].0)
-        && checkpoint
+    let curve_in_order = progress.curve.windows(2).all(|w| w[0].0 <= w[1].0)
+        && progress
             .curve
             .iter()
-            .all(|&(steps, score)| steps <= checkpoint.env_steps && score.is_finite());
+            .all(|&(steps, score)| steps <= progress.env_steps && score.is_finite());
     if !curve_in_order {
         return Err(format!(
             "{}: a curve point out of order or past the run's {} steps",
             path.display(),
-            checkpoint.env_steps
+            progress.env_steps
         ));
     }
     Ok(Some(checkpoint))

@@ -26,8 +26,7 @@ use imitation::{EVALUATION_EPISODES, EVALUATION_SEED, LearnerContext, evaluate, 
 use indicatif::{ProgressBar, ProgressStyle};
 use nn::ActionMode;
 
-use crate::checkpoint;
-use crate::diagnostics::Diagnostics;
+use crate::checkpoint::{self, Progress, RunCheckpoint};
 use crate::grid::write_cell;
 use crate::learner_config::build;
 use crate::learners::LearnerName;
@@ -479,59 +478,47 @@ fn train_and_score(
         settings.warm_start,
         &ready.overrides,
     )?;
-    let (mut steps, mut iterations, mut curve) = (0u64, 0usize, Vec::new());
-    let mut diagnostics = Diagnostics::default();
-    let mut evaluation = 0.0;
-    // Time spent by the processes that trained the run before this one.
-    let (mut wall_before, mut cpu_before, mut resumed_at) = (0.0, 0.0, Vec::new());
+    // With the time spent by the processes that trained the run before this one.
+    let mut progress = Progress::default();
     if let Some(saving) = saving {
-        match checkpoint::read(&saving.path, &saving.identity) {
-            Ok(None) => {}
-            Ok(Some(saved)) => match learner.resume(saved.learner.get()) {
-                Ok(()) => {
-                    steps = saved.env_steps;
-                    iterations = saved.iterations;
-                    curve = saved.curve;
-                    diagnostics = saved.diagnostics;
-                    evaluation = saved.evaluation_seconds;
-                    (wall_before, cpu_before) = (saved.wall_seconds, saved.cpu_seconds);
-                    resumed_at = saved.resumed_at;
-                    resumed_at.push(iterations);
-                    bar.inc((steps as f64 * bar_ms_per_step) as u64);
-                    bar.suspend(|| {
-                        println!(
-                            "{task} ({} traj.) {} seed {seed}: resumed at iteration {iterations} \
-                             ({steps} steps) from {}",
-                            settings.trajectories,
-                            run.learner,
-                            saving.path.display()
-                        )
-                    });
-                }
-                Err(e) => {
-                    bar.suspend(|| {
-                        eprintln!("{}: {e}; starting the run afresh", saving.path.display())
-                    });
-                    learner = build(
-                        (*run.learner_config).clone(),
-                        &ctx,
-                        settings.warm_start,
-                        &ready.overrides,
-                    )?;
-                }
-            },
-            Err(reason) => bar.suspend(|| eprintln!("{reason}; starting the run afresh")),
+        if let Some(saved) = resume(saving, &mut *learner) {
+            progress = saved;
+            bar.inc((progress.env_steps as f64 * bar_ms_per_step) as u64);
+            bar.suspend(|| {
+                println!(
+                    "{task} ({} traj.) {} seed {seed}: resumed at iteration {} ({} steps) from {}",
+                    settings.trajectories,
+                    run.learner,
+                    progress.iterations,
+                    progress.env_steps,
+                    saving.path.display()
+                )
+            });
+        } else if saving.path.exists() {
+            // Refused, and the learner may be part-restored: the run starts afresh.
+            learner = build(
+                (*run.learner_config).clone(),
+                &ctx,
+                settings.warm_start,
+                &ready.overrides,
+            )?;
         }
     }
+    let (wall_before, cpu_before) = (progress.wall_seconds, progress.cpu_seconds);
+    let so_far = |progress: &Progress| Progress {
+        wall_seconds: wall_before + started.elapsed().as_secs_f64(),
+        cpu_seconds: cpu_before + process_cpu_seconds() - cpu_started,
+        ..progress.clone()
+    };
     let mut last_saved = Instant::now();
-    while steps < settings.budget {
+    while progress.env_steps < settings.budget {
         let report = learner.train_iteration()?;
-        steps += report.env_steps;
-        iterations += 1;
-        diagnostics.push(steps, &report);
-        observe(iterations, &*learner)?;
+        progress.env_steps += report.env_steps;
+        progress.iterations += 1;
+        progress.diagnostics.push(progress.env_steps, &report);
+        observe(progress.iterations, &*learner)?;
         bar.inc((report.env_steps as f64 * bar_ms_per_step) as u64);
-        if iterations % settings.eval_every == 0 || report.finished {
+        if progress.iterations % settings.eval_every == 0 || report.finished {
             let evaluating = Instant::now();
             let eval = evaluate(
                 &learner.snapshot(),
@@ -540,30 +527,15 @@ fn train_and_score(
                 EVALUATION_SEED,
                 ActionMode::Deterministic,
             )?;
-            curve.push((steps, ready.expert.scaled_score(eval.mean_return)));
-            evaluation += evaluating.elapsed().as_secs_f64();
+            let score = ready.expert.scaled_score(eval.mean_return);
+            progress.curve.push((progress.env_steps, score));
+            progress.evaluation_seconds += evaluating.elapsed().as_secs_f64();
         }
         if report.finished {
             break;
         }
         if let Some(saving) = saving.filter(|s| last_saved.elapsed() >= s.every) {
-            if let Some(learner_state) = learner.checkpoint() {
-                let saved = checkpoint::RunCheckpoint {
-                    format: checkpoint::CHECKPOINT_FORMAT,
-                    identity: saving.identity.clone(),
-                    env_steps: steps,
-                    iterations,
-                    curve: curve.clone(),
-                    diagnostics: diagnostics.clone(),
-                    evaluation_seconds: evaluation,
-                    wall_seconds: wall_before + started.elapsed().as_secs_f64(),
-                    cpu_seconds: cpu_before + process_cpu_seconds() - cpu_started,
-                    resumed_at: resumed_at.clone(),
-                    learner: serde_json::value::RawValue::from_string(learner_state)?,
-                };
-                write_atomically(&saving.path, &serde_json::to_vec(&saved)?)
-                    .with_context(|| format!("writing {}", saving.path.display()))?;
-            }
+            save(saving, &*learner, so_far(&progress))?;
             last_saved = Instant::now();
         }
     }
@@ -575,7 +547,8 @@ fn train_and_score(
         EVALUATION_SEED,
         ActionMode::Deterministic,
     )?;
-    evaluation += evaluating.elapsed().as_secs_f64();
+    progress.evaluation_seconds += evaluating.elapsed().as_secs_f64();
+    let progress = so_far(&progress);
     Ok(RunResult {
         format: RUN_FORMAT,
         expert: ready.expert_id.clone(),
@@ -584,24 +557,60 @@ fn train_and_score(
         settings: settings.clone(),
         final_return: eval.mean_return,
         final_score: ready.expert.scaled_score(eval.mean_return),
-        env_steps: steps,
-        iterations,
-        wall_seconds: wall_before + started.elapsed().as_secs_f64(),
-        cpu_seconds: Some(cpu_before + process_cpu_seconds() - cpu_started),
+        env_steps: progress.env_steps,
+        iterations: progress.iterations,
+        wall_seconds: progress.wall_seconds,
+        cpu_seconds: Some(progress.cpu_seconds),
         threads: Some(rayon::current_num_threads()),
         physics_build: physics.is_none().then_some(envs::PHYSICS_BUILD),
         physics,
         cpu: cpu_model(),
         time_spent: Some(RunTime {
             training: learner.time_spent().unwrap_or_default(),
-            evaluation,
+            evaluation: progress.evaluation_seconds,
         }),
-        curve,
+        curve: progress.curve,
         config: Some((*run.config).clone()),
-        diagnostics: Some(diagnostics),
+        diagnostics: Some(progress.diagnostics),
         warm_start_config: run.warm_start_config.as_deref().cloned(),
-        resumed_at,
+        resumed_at: progress.resumed_at,
     })
+}
+
+/// The progress of the run `saving` saved, with `learner` resumed to where it was; None if
+/// there is no checkpoint, or one that cannot resume the run (said on stderr; the learner may
+/// then be part-restored).
+fn resume(saving: &Saving, learner: &mut dyn imitation::Learner) -> Option<Progress> {
+    let saved = match checkpoint::read(&saving.path, &saving.identity) {
+        Ok(saved) => saved?,
+        Err(reason) => {
+            eprintln!("{reason}; starting the run afresh");
+            return None;
+        }
+    };
+    if let Err(e) = learner.resume(saved.learner.get()) {
+        eprintln!("{}: {e}; starting the run afresh", saving.path.display());
+        return None;
+    }
+    let mut progress = saved.progress;
+    progress.resumed_at.push(progress.iterations);
+    Some(progress)
+}
+
+/// Writes the checkpoint of a run at `progress` (atomically: a kill mid-write leaves the last
+/// one), if the learner takes checkpoints.
+fn save(saving: &Saving, learner: &dyn imitation::Learner, progress: Progress) -> Result<()> {
+    let Some(state) = learner.checkpoint() else {
+        return Ok(());
+    };
+    let saved = RunCheckpoint {
+        format: checkpoint::CHECKPOINT_FORMAT,
+        identity: saving.identity.clone(),
+        progress,
+        learner: serde_json::value::RawValue::from_string(state)?,
+    };
+    write_atomically(&saving.path, &serde_json::to_vec(&saved)?)
+        .with_context(|| format!("writing {}", saving.path.display()))
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@ mod mutations;
 use std::path::PathBuf;
 use std::sync::OnceLock;
 
-use compare::checkpoint::{self, CHECKPOINT_FORMAT, RunCheckpoint};
+use compare::checkpoint::{self, CHECKPOINT_FORMAT, Progress, RunCheckpoint};
 use compare::diagnostics::Diagnostics;
 use gail::{GailConfig, gail};
 use imitation::{Learner, LearnerContext, LearnerError};
@@ -45,14 +45,16 @@ fn valid_bytes() -> &'static [u8] {
         let saved = RunCheckpoint {
             format: CHECKPOINT_FORMAT,
             identity: IDENTITY.into(),
-            env_steps: steps,
-            iterations: 2,
-            curve: vec![(steps, 0.25)],
-            diagnostics,
-            evaluation_seconds: 0.5,
-            wall_seconds: 3.0,
-            cpu_seconds: 2.9,
-            resumed_at: Vec::new(),
+            progress: Progress {
+                env_steps: steps,
+                iterations: 2,
+                curve: vec![(steps, 0.25)],
+                diagnostics,
+                evaluation_seconds: 0.5,
+                wall_seconds: 3.0,
+                cpu_seconds: 2.9,
+                resumed_at: Vec::new(),
+            },
             learner: serde_json::value::RawValue::from_string(trained.checkpoint().unwrap())
                 .unwrap(),
         };

@@ -1500,7 +1500,7 @@ fn a_killed_run_resumes_from_its_checkpoint_with_the_numbers_of_an_unstopped_run
         let iterations = std::fs::read(checkpoint(&killed))
             .ok()
             .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
-            .and_then(|v| v["iterations"].as_u64());
+            .and_then(|v| v["progress"]["iterations"].as_u64());
         if let Some(k) = iterations.filter(|&k| k >= 3) {
             victim.kill().unwrap();
             victim.wait().unwrap();
@@ -1522,7 +1522,9 @@ fn a_killed_run_resumes_from_its_checkpoint_with_the_numbers_of_an_unstopped_run
     );
     // The plan shows how far the checkpoint got.
     let planned = compare(&args_into(&format!("plan {flags}"), &killed));
-    let saved_steps = json(&checkpoint(&killed))["env_steps"].as_u64().unwrap();
+    let saved_steps = json(&checkpoint(&killed))["progress"]["env_steps"]
+        .as_u64()
+        .unwrap();
     assert!(
         text(&planned).contains(&format!("\"checkpoint_steps\":{saved_steps},")),
         "{}",
