@@ -17,9 +17,6 @@ use serde::{Deserialize, Serialize};
 use serde_json::value::RawValue;
 
 use crate::diagnostics::Diagnostics;
-use crate::learner_config::relevant_overrides;
-use crate::plan::PlannedRun;
-use crate::settings::SweepSettings;
 
 /// More steps than any run takes; a larger count is damage.
 const MAX_ENV_STEPS: u64 = 1 << 53;
@@ -32,30 +29,6 @@ pub const CHECKPOINT_FORMAT: u32 = 1;
 /// one.
 pub fn path_of(run_path: &Path) -> PathBuf {
     run_path.with_extension("checkpoint")
-}
-
-/// What a run is, as far as its numbers go: a checkpoint resumes a planned run only if this
-/// is the same. The sweep's learner list and seed count do not shape a run, nor do `--set`
-/// flags addressed to other learners.
-pub(crate) fn identity(settings: &SweepSettings, run: &PlannedRun, expert_id: &str) -> String {
-    let settings = SweepSettings {
-        learners: Vec::new(),
-        seeds: 0,
-        overrides: relevant_overrides(settings, run.learner)
-            .into_iter()
-            .map(String::from)
-            .collect(),
-        ..settings.clone()
-    };
-    serde_json::json!({
-        "expert": expert_id,
-        "learner": run.learner,
-        "seed": run.seed,
-        "settings": settings,
-        "config": *run.config,
-        "warm_start_config": run.warm_start_config.as_deref(),
-    })
-    .to_string()
 }
 
 /// A run's own progress, which its run file is made from: steps, curve, statistics and time
@@ -86,7 +59,7 @@ pub struct Progress {
 pub struct RunCheckpoint {
     /// [`CHECKPOINT_FORMAT`] of the build that wrote it.
     pub format: u32,
-    /// What the run is ([`identity`]).
+    /// What the run is (`PlannedRun::checkpoint_identity` of the plan).
     pub identity: String,
     /// The run's progress when saved.
     pub progress: Progress,

@@ -16,9 +16,14 @@ use std::collections::BTreeMap;
 
 use anyhow::{Result, bail};
 use imitation::IterationReport;
-
-use crate::run_file::MAX_MAGNITUDE;
 use serde::{Deserialize, Serialize};
+
+/// The largest magnitude a run file's returns, scores and times may have. No task reaches it
+/// (a return is a sum of f32 rewards, below 1e46 over any horizon, and `meta.json` keeps the
+/// expert-random gap that divides it from being a rounding error), and below it every sum, mean
+/// and square the summaries and figures take over any number of runs stays finite. The
+/// diagnostics' values are held to it too (a diverged statistic beyond it is recorded as absent).
+pub const MAX_MAGNITUDE: f64 = 1e100;
 
 /// Significant digits kept of each value.
 pub const SIGNIFICANT_DIGITS: usize = 4;

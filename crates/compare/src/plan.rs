@@ -35,6 +35,33 @@ pub(crate) struct PlannedRun {
     replaces: Option<Stale>,
 }
 
+impl PlannedRun {
+    /// What the run is, as far as its numbers go: a checkpoint ([`crate::checkpoint`])
+    /// resumes a planned run only if this is the same, as a run file must hold the same to be
+    /// reused ([`read_run`]). The sweep's learner list and seed count do not shape a run, nor
+    /// do `--set` flags addressed to other learners.
+    pub(crate) fn checkpoint_identity(&self, settings: &SweepSettings, expert_id: &str) -> String {
+        let settings = SweepSettings {
+            learners: Vec::new(),
+            seeds: 0,
+            overrides: relevant_overrides(settings, self.learner)
+                .into_iter()
+                .map(String::from)
+                .collect(),
+            ..settings.clone()
+        };
+        serde_json::json!({
+            "expert": expert_id,
+            "learner": self.learner,
+            "seed": self.seed,
+            "settings": settings,
+            "config": *self.config,
+            "warm_start_config": self.warm_start_config.as_deref(),
+        })
+        .to_string()
+    }
+}
+
 /// Why a run file on disk cannot stand for a planned run, which is then run again and
 /// replaces it (the plan says how many and why before anything runs).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]

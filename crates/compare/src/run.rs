@@ -256,7 +256,7 @@ fn execute(
         let saving = pacing.checkpoint_every.map(|every| Saving {
             every,
             path: checkpoint::path_of(&run.path),
-            identity: checkpoint::identity(&cell.settings, run, &ready.expert_id),
+            identity: run.checkpoint_identity(&cell.settings, &ready.expert_id),
         });
         let result = train_and_score(
             cell,
@@ -441,7 +441,8 @@ impl RunWork {
 /// and the learner, to look at and not to change (training goes on with it).
 pub type Observer<'a> = dyn FnMut(usize, &dyn imitation::Learner) -> Result<()> + 'a;
 
-/// Where and how often a run in flight is saved, and what it is ([`checkpoint::identity`]).
+/// Where and how often a run in flight is saved, and what it is
+/// ([`PlannedRun::checkpoint_identity`]).
 struct Saving {
     every: Duration,
     path: PathBuf,

@@ -133,12 +133,7 @@ pub const MEASURED_FIELDS: [&str; 7] = [
 /// report lists the missing seeds of every learner, so a corrupt count must not ask for 2^64.
 pub const MAX_SEEDS: u64 = 100_000;
 
-/// The largest magnitude a run file's returns, scores and times may have. No task reaches it
-/// (a return is a sum of f32 rewards, below 1e46 over any horizon, and `meta.json` keeps the
-/// expert-random gap that divides it from being a rounding error), and below it every sum, mean
-/// and square the summaries and figures take over any number of runs stays finite. The
-/// diagnostics' values are held to it too (a diverged statistic beyond it is recorded as absent).
-pub const MAX_MAGNITUDE: f64 = 1e100;
+pub use crate::diagnostics::MAX_MAGNITUDE;
 
 /// The largest step count a run file may record (budget, steps used, curve points): exact in an
 /// f64, and far from overflowing the products the summaries and figures take (`5 * steps`).
