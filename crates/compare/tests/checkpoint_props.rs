@@ -62,23 +62,6 @@ fn valid_bytes() -> &'static [u8] {
     })
 }
 
-/// Whether every number of `json` is 0 or of magnitude 1e-10 to 1e10, the generator's 128-bit
-/// state (any value is one) and counters aside: damage that leaves them so must leave training
-/// finite.
-fn moderate(json: &serde_json::Value) -> bool {
-    match json {
-        serde_json::Value::Number(n) => n
-            .as_f64()
-            .is_some_and(|x| x == 0.0 || (1e-10..=1e10).contains(&x.abs())),
-        serde_json::Value::Array(items) => items.iter().all(moderate),
-        serde_json::Value::Object(fields) => fields
-            .iter()
-            .filter(|(k, _)| !matches!(k.as_str(), "rng" | "t" | "calls" | "episodes"))
-            .all(|(_, v)| moderate(v)),
-        _ => true,
-    }
-}
-
 fn path(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("ebgail-checkpoint-props-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -100,7 +83,9 @@ fn resume(bytes: &[u8]) {
         }
     };
     let text = saved.learner.get();
-    let moderate = serde_json::from_str(text).is_ok_and(|v| moderate(&v));
+    // The generator's 128-bit state (any value is one) and counters aside.
+    let skip = ["rng", "t", "calls", "episodes"];
+    let moderate = serde_json::from_str(text).is_ok_and(|v| moderate(&v, &skip));
     let mut resumed = learner();
     match resumed.resume(text) {
         Err(LearnerError::Checkpoint { learner, reason }) => {

@@ -361,22 +361,6 @@ mod proptests {
         dir.join(name)
     }
 
-    /// Whether every number in `json` is 0 or between 1e-10 and 1e10 in magnitude. For the
-    /// value network and its optimiser state, one Adam step (lr times a bias-corrected moment
-    /// over sqrt(v) + eps) cannot then overflow f32, so a non-finite weight after it is a
-    /// defect; with extremes such as lr = 1e38 it is the arithmetic the file asks for, which
-    /// the loader does not refuse (docs/testing.md).
-    fn moderate(json: &serde_json::Value) -> bool {
-        match json {
-            serde_json::Value::Number(n) => n
-                .as_f64()
-                .is_some_and(|x| x == 0.0 || (1e-10..=1e10).contains(&x.abs())),
-            serde_json::Value::Array(items) => items.iter().all(moderate),
-            serde_json::Value::Object(fields) => fields.values().all(moderate),
-            _ => true,
-        }
-    }
-
     /// Uses a loaded checkpoint as training does: acts, predicts values, takes an optimiser
     /// step; every stored number must be finite and every shape must fit.
     fn check(c: &Checkpoint) {
@@ -403,7 +387,11 @@ mod proptests {
         } = serde_json::from_value(value.clone()).unwrap();
         let grads = vec![0.5f32; net.num_params()];
         optimizer.step(net.params_mut(), &grads);
-        if moderate(&value["net"]) && moderate(&value["optimizer"]) {
+        // With every number of the value network and its optimiser state 0 or between 1e-10
+        // and 1e10 in magnitude, one Adam step cannot overflow f32, so a non-finite weight
+        // after it is a defect; with extremes such as lr = 1e38 it is the arithmetic the file
+        // asks for, which the loader does not refuse (docs/testing.md).
+        if moderate(&value["net"], &[]) && moderate(&value["optimizer"], &[]) {
             assert!(net.params_slice().iter().all(|p| p.is_finite()));
         }
     }
@@ -428,7 +416,7 @@ mod proptests {
         assert_eq!(serde_json::to_vec(&c).unwrap(), valid_bytes());
         // Else `check` would never assert the weights finite after the step.
         let value = serde_json::to_value(&c.agent.value).unwrap();
-        assert!(moderate(&value["net"]) && moderate(&value["optimizer"]));
+        assert!(moderate(&value["net"], &[]) && moderate(&value["optimizer"], &[]));
         check(&c);
     }
 

@@ -1,8 +1,8 @@
 //! Mutations of files for the loaders' property tests, and the property tests' case count.
 //!
 //! One file for two crates: imitation's `tests/loader_proptests.rs` (`demos.npz`,
-//! `policy.json`, `meta.json`) and the experts crate's checkpoint properties (`src/checkpoint.rs`)
-//! include it.
+//! `policy.json`, `meta.json`), the experts crate's checkpoint properties (`src/checkpoint.rs`)
+//! and compare's run-file and checkpoint properties include it.
 
 #![allow(dead_code)]
 
@@ -217,4 +217,21 @@ pub fn apply_all(bytes: &[u8], mutations: &[AnyMutation]) -> Vec<u8> {
         }
     }
     out
+}
+
+/// Whether every number of `json` is 0 or of magnitude 1e-10 to 1e10, the values under the
+/// keys in `skip` aside (counters, a generator's state): damage that leaves a file's numbers
+/// so must leave what is computed from them finite.
+pub fn moderate(json: &serde_json::Value, skip: &[&str]) -> bool {
+    match json {
+        serde_json::Value::Number(n) => n
+            .as_f64()
+            .is_some_and(|x| x == 0.0 || (1e-10..=1e10).contains(&x.abs())),
+        serde_json::Value::Array(items) => items.iter().all(|v| moderate(v, skip)),
+        serde_json::Value::Object(fields) => fields
+            .iter()
+            .filter(|(k, _)| !skip.contains(&k.as_str()))
+            .all(|(_, v)| moderate(v, skip)),
+        _ => true,
+    }
 }
