@@ -21,11 +21,12 @@
 # `17:00`, `now + 2 hours 30 minutes`), by the run's estimated CPU time, so that a job with a
 # wall-time limit loses no run in flight; what it passes over, the next invocation runs. The
 # estimate is of an idle core: leave a margin. STUDIES=0 makes `next` pass over the budget
-# studies altogether (each runs for hours without a break).
+# studies altogether (each runs for hours without a break), MUJOCO=0 the MuJoCo panels.
 #
 # TASKS=cartpole,acrobot runs only those tasks of a numbered block; JOBS=2 (the default) runs
 # in two processes of one thread each (results do not depend on threads): a numbered block's
-# tasks split between them, `next` each step's runs (`--shard K/JOBS`).
+# tasks split between them; in `next` each walks the whole queue, taking each step's next run
+# that no other process has claimed (so a second `next` started beside one joins it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 block="${1:?usage: scripts/figure2.sh next|1|2|3|all|report|steps}"
@@ -81,31 +82,28 @@ fi
 basic=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum
 locomotion=swimmer,hopper,walker,half-cheetah,ant
 humanoids=simple-humanoid,humanoid
-# One step of the queue: `step NAME TASKS TRAJECTORIES SEEDS LEARNERS`, its runs split over JOBS
-# shards. A step of several tasks is one sweep over all of them (each task in its own folder),
-# so that the shards' round-robin spans the step and one core waits for the other once a step,
-# not once a task.
+# One step of the queue: `step NAME TASKS TRAJECTORIES SEEDS LEARNERS`, run by each of the
+# queue's JOBS workers at once: every run is claimed by the worker that trains it (a lock file
+# beside its run file), so the workers share the step's runs, and one that finds nothing left
+# to claim goes on to the next step while the other ends its last run. A step of several tasks
+# is one sweep over all of them (each task in its own folder).
 step() {
   local name="$1" tasks="$2" sizes="$3" seeds="$4" learners="$5"
   if [ "$block" = steps ]; then
     echo "step $name $tasks $sizes $seeds $learners"
     return
   fi
-  echo "== $name: $tasks at $sizes trajectories, $seeds seeds, $learners"
+  say "== $name: $tasks at $sizes trajectories, $seeds seeds, $learners"
   # One task's sweep writes into its --out itself, several tasks' into --out/TASK.
   local into="$out" log="$out/.log-$name.txt"
   if [[ "$tasks" != *,* ]]; then
     into="$out/$tasks"
     log="$out/.log-$tasks.txt"
   fi
-  local jobs="${JOBS:-2}"
-  for ((k = 0; k < jobs; k++)); do
-    "$bin" --threads 1 --task "$tasks" --trajectories "$sizes" --seeds "$seeds" \
-      --learners "$learners" --out "$into" --costs-from docs/results/calibration \
-      --shard "$k/$jobs" "${stop_by[@]}" >> "$log" 2>&1 \
-      || echo "$tasks ($name, shard $k/$jobs) failed: see $log" >&2 &
-  done
-  wait
+  "$bin" --threads 1 --task "$tasks" --trajectories "$sizes" --seeds "$seeds" \
+    --learners "$learners" --out "$into" --costs-from docs/results/calibration \
+    --shard 0/1 "${stop_by[@]}" >> "$log" 2>&1 \
+    || echo "$tasks ($name, worker $worker) failed: see $log" >&2
 }
 # A budget study: `study TASK TRAJECTORIES SEEDS LEARNERS` runs them at the locomotion protocol's
 # 25M steps into docs/results/experiments/TASK-25m, to see where their curves flatten before the
@@ -118,28 +116,56 @@ study() {
     return
   fi
   if [ "${STUDIES:-1}" = 0 ]; then
-    echo "== budget study of $task passed over (STUDIES=0)"
+    say "== budget study of $task passed over (STUDIES=0)"
     return
   fi
-  echo "== budget study: $task at $sizes trajectories, $seeds seeds, $learners, 25M steps"
-  local jobs="${JOBS:-2}"
-  for ((k = 0; k < jobs; k++)); do
-    "$bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
-      --learners "$learners" --budget 25000000 --out "docs/results/experiments/$task-25m" \
-      --costs-from "$out/$task" --shard "$k/$jobs" "${stop_by[@]}" \
-      >> "$out/.log-$task-25m.txt" 2>&1 \
-      || echo "$task budget study (shard $k/$jobs) failed: see $out/.log-$task-25m.txt" >&2 &
-  done
-  wait
+  say "== budget study: $task at $sizes trajectories, $seeds seeds, $learners, 25M steps"
+  "$bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
+    --learners "$learners" --budget 25000000 --out "docs/results/experiments/$task-25m" \
+    --costs-from "$out/$task" --shard 0/1 "${stop_by[@]}" \
+    >> "$out/.log-$task-25m.txt" 2>&1 \
+    || echo "$task budget study (worker $worker) failed: see $out/.log-$task-25m.txt" >&2
   "$bin" report "docs/results/experiments/$task-25m" > /dev/null || true
+}
+# A panel on the paper's physics: `panel TASK TRAJECTORIES SEEDS` runs every learner on the
+# MuJoCo twin of a locomotion task (`TASK-mujoco`, the rapier task's protocol) into
+# docs/results/mujoco/TASK-mujoco, with a compare built with `--features mujoco` ($BIN_MUJOCO, or
+# built here once; docs/mujoco.md). Without MuJoCo (scripts/mujoco-setup.sh not run) or with
+# MUJOCO=0, `next` passes over the panels and goes on with the grid.
+mujoco_bin=none
+if [ "$block" = next ] && [ "${MUJOCO:-1}" != 0 ]; then
+  if [ -n "${BIN_MUJOCO:-}" ]; then
+    mujoco_bin="$BIN_MUJOCO"
+  elif cargo build --release -p compare --features mujoco > "$out/.log-mujoco-build.txt" 2>&1; then
+    mujoco_bin="$(mktemp -d)/compare"
+    cp target/release/compare "$mujoco_bin"
+  fi
+fi
+panel() {
+  local task="$1-mujoco" sizes="$2" seeds="$3"
+  if [ "$block" = steps ]; then
+    echo "panel $task $task $sizes $seeds bc,gcl,gail,ebgail"
+    return
+  fi
+  if [ "$mujoco_bin" = none ]; then
+    say "== panel $task passed over: no MuJoCo build (MUJOCO=0, or see $out/.log-mujoco-build.txt)"
+    return
+  fi
+  say "== panel: $task at $sizes trajectories, $seeds seeds, every learner"
+  local into="docs/results/mujoco/$task"
+  mkdir -p "$into"
+  "$mujoco_bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
+    --out "$into" --shard 0/1 "${stop_by[@]}" >> "$into/.log.txt" 2>&1 \
+    || echo "$task panel (worker $worker) failed: see $into/.log.txt" >&2
+  "$mujoco_bin" report "$into" > /dev/null || true
 }
 # The order of the remaining grid. First what the protocol's subsampling changed: BC everywhere
 # (seconds a run), the adversarial learners where their data changed (cart-pole's step, the
 # swing-up's BC start), the double pendulum at its new budget, and GCL, whose demonstration
-# density is fitted to the subsampled pairs; then seeds 5-9 where 5 exist, then the sizes not
-# yet run. The humanoids run at the 15M steps their 25M-step studies chose
-# (docs/results/experiments/simple-humanoid-25m and humanoid-25m, the latter a step of this
-# queue), each Humanoid step beside Simple Humanoid's.
+# density is fitted to the subsampled pairs; then the MuJoCo panels not yet run, seeds 5-9
+# where 5 exist, and the sizes not yet run. The humanoids run at the 15M steps their 25M-step
+# studies chose (docs/results/experiments/simple-humanoid-25m and humanoid-25m, the latter a
+# step of this queue), each Humanoid step beside Simple Humanoid's.
 queue() {
   step protocol-bc "$basic" 1,4,7,10 10 bc
   step protocol-bc "$locomotion" 4,11,18,25 10 bc
@@ -152,6 +178,12 @@ queue() {
   study humanoid 80 2 gail,ebgail
   step protocol-gcl hopper 4,11,25 5 gcl
   step protocol-gcl swimmer,walker,half-cheetah,ant 25 5 gcl
+  # The paper's physics next to ours, where it costs least: the MuJoCo Walker and Swimmer
+  # (about 2 and 1 CPU-hours), then the Ant (about 9), beside the Hopper and Half-Cheetah
+  # panels already run.
+  panel walker 4,25 5
+  panel swimmer 4,25 5
+  panel ant 4,25 5
   step ten-seeds hopper 4,25 10 gcl,gail,ebgail
   step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail
   step ten-seeds simple-humanoid 80 10 gcl,gail,ebgail
@@ -170,8 +202,22 @@ queue() {
   step middle humanoid 160 10 gcl,gail,ebgail
   step middle ant 11,18 10 gcl,gail,ebgail
 }
-if [ "$block" = next ] || [ "$block" = steps ]; then
+# `next`: JOBS workers walk the queue side by side (each step's runs shared between them, see
+# `step`); worker 0 says which step it is at.
+worker=0
+say() {
+  if [ "$worker" = 0 ]; then echo "$@"; fi
+}
+if [ "$block" = steps ]; then
   queue
+elif [ "$block" = next ]; then
+  for ((w = 0; w < ${JOBS:-2}; w++)); do
+    (worker=$w; queue) &
+    # Each worker claims the next free run of a step; a moment apart, they do not race for the
+    # first one.
+    sleep 2
+  done
+  wait
 fi
 if [ "$block" = steps ]; then
   exit 0

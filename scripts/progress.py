@@ -10,6 +10,9 @@ them): each planned run counts in the first step that runs it, so the steps add 
 and what no step runs yet is its own row.
 
     scripts/progress.py            # uses target/release/compare (built if missing) or $BIN
+
+The queue's MuJoCo panels are planned with $BIN_MUJOCO (a compare built with `--features
+mujoco`); without it their rows count the run files on disk and leave the price out.
 """
 import collections
 import datetime
@@ -25,10 +28,13 @@ if not os.environ.get("BIN") and not pathlib.Path(binary).exists():
     subprocess.run(["cargo", "build", "--release", "-p", "compare"], cwd=root, check=True)
 
 
-def plan_of(*args):
+mujoco_binary = os.environ.get("BIN_MUJOCO")
+
+
+def plan_of(*args, using=binary):
     """The runs `compare plan ARGS` lists, and its line of totals."""
     lines = subprocess.run(
-        [binary, "plan", *args, "--costs-from", str(root / "docs/results/calibration"),
+        [using, "plan", *args, "--costs-from", str(root / "docs/results/calibration"),
          "--format", "json"],
         cwd=root, check=True, capture_output=True, text=True,
     ).stdout.splitlines()
@@ -95,7 +101,9 @@ lines += [
     "## By step of the queue",
     "",
     "The steps of `scripts/figure2.sh next` in the order it runs them. A grid run counts in the",
-    "first step that runs it; a budget study's runs are its own, outside the grid.",
+    "first step that runs it; a budget study's runs and a MuJoCo panel's are their own, outside",
+    "the grid (a panel is priced by a compare built with MuJoCo, `BIN_MUJOCO`, from its own",
+    "finished runs).",
     "",
     "| step | tasks | trajectories | seeds | learners | runs finished | runs to go | CPU-hours left | "
     "CPU-hours left, cumulative |",
@@ -107,7 +115,32 @@ for line in steps:
     kind, name, tasks, sizes, seeds, learners = line.split()
     finished = to_go = 0
     left = 0.0
+    priced = True
     for task in tasks.split(","):
+        if kind == "panel" and not mujoco_binary:
+            # Every learner at every size and seed; a run file counts as finished.
+            folder = root / "docs/results/mujoco" / task
+            planned = len(sizes.split(",")) * int(seeds) * len(learners.split(","))
+            done = sum(
+                (folder / f"trajectories-{size}" / "runs" / f"{learner}-seed{seed}.json").exists()
+                for size in sizes.split(",") for learner in learners.split(",")
+                for seed in range(int(seeds))
+            )
+            finished += done
+            to_go += planned - done
+            priced = priced and planned == done
+            continue
+        if kind == "panel":
+            planned, _ = plan_of("--task", task, "--trajectories", sizes, "--seeds", seeds,
+                                 "--out", str(root / "docs/results/mujoco" / task),
+                                 using=mujoco_binary)
+            for r in planned:
+                finished += r["finished"]
+                to_go += not r["finished"]
+                left += 0.0 if r["finished"] else (r.get("estimated_cpu_seconds") or 0.0) / 3600
+                # Until the panel's first runs of a learner finish, nothing prices it.
+                priced = priced and (r["finished"] or r.get("estimated_cpu_seconds") is not None)
+            continue
         if kind == "study":
             # Priced from the grid's own runs of the task as well (the study's folder starts
             # empty, and the calibration runs are short).
@@ -127,10 +160,12 @@ for line in steps:
             to_go += not r["finished"]
             left += 0.0 if r["finished"] else (r.get("estimated_cpu_seconds") or 0.0) / 3600
     cumulative += left
-    label = f"{name} (budget study, 25M steps)" if kind == "study" else name
+    label = {"study": f"{name} (budget study, 25M steps)", "panel": "MuJoCo panel"}
+    price = f"{left:.1f}" if priced else "not priced"
     lines.append(
-        f"| {label} | {tasks.replace(',', ', ')} | {sizes.replace(',', ', ')} | {seeds} | "
-        f"{learners.replace(',', ', ')} | {finished} | {to_go} | {left:.1f} | {cumulative:.1f} |"
+        f"| {label.get(kind, name)} | {tasks.replace(',', ', ')} | {sizes.replace(',', ', ')} | "
+        f"{seeds} | {learners.replace(',', ', ')} | {finished} | {to_go} | {price} | "
+        f"{cumulative:.1f} |"
     )
 # Runs no step makes: those the numbered blocks made before the queue existed, and those that
 # wait for a step (Humanoid's cells, until its budget study has set their budget).

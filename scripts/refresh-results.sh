@@ -17,6 +17,15 @@ for study in docs/results/experiments/*-25m; do
     "$bin" report "$study" > /dev/null
   fi
 done
+# The MuJoCo panels need a compare built with MuJoCo: $BIN_MUJOCO (progress.py prices the
+# queue's panels with it too); without it they are left as they are.
+if [ -n "${BIN_MUJOCO:-}" ]; then
+  for panel in docs/results/mujoco/*/; do
+    if compgen -G "$panel/trajectories-*/runs/*.json" > /dev/null; then
+      "$BIN_MUJOCO" report "$panel" > /dev/null
+    fi
+  done
+fi
 # The rapier grid's plan: a binary built with MuJoCo would count its tasks in the grid.
 BIN="$bin" python3 scripts/progress.py > /dev/null
 python3 scripts/update-readme-table.py

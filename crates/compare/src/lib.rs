@@ -12,17 +12,18 @@
 //! The modules in dependency order: each imports only modules listed before it (`crate::`
 //! paths), so no two import each other, directly or through others. Data types come first,
 //! the writers of files and tables after them, the command line last.
-//! - [`learners`], [`speed`], [`diagnostics`] import none
+//! - [`learners`], [`speed`], [`diagnostics`], [`claim`] import none
 //! - [`overrides`] imports learners
 //! - [`settings`] imports learners
 //! - [`run_file`] imports diagnostics, settings, learners
+//! - [`checkpoint`] imports diagnostics
 //! - [`summary`] imports run_file, settings, speed, learners
 //! - [`figure`] imports summary, run_file, learners
 //! - [`grid`] imports figure, summary, run_file, settings, speed, learners
 //! - [`learner_config`] imports settings, overrides, learners
 //! - [`cost`] imports run_file, learners (its tests: settings)
-//! - [`plan`] imports cost, learner_config, run_file, settings, overrides, learners
-//! - [`run`] imports plan, grid, summary, cost, learner_config, run_file, settings, learners
+//! - [`plan`] imports checkpoint, cost, learner_config, run_file, settings, overrides, learners
+//! - [`run`] imports claim, checkpoint, plan, grid, summary, cost, learner_config, run_file, settings, learners
 //! - [`report`] imports grid, summary, learner_config, run_file, settings, learners
 //! - [`migrate`] imports report, learner_config, run_file
 //! - [`inspect`] imports figure, diagnostics, run_file, learners
@@ -32,6 +33,7 @@
 //!   the command's own sweep
 
 pub mod checkpoint;
+pub mod claim;
 pub mod cli;
 pub mod cost;
 pub mod diagnostics;

@@ -60,6 +60,27 @@ impl PlannedRun {
         })
         .to_string()
     }
+
+    /// The run's file, if another process has finished the run since it was planned (two
+    /// sweeps over one folder, [`crate::claim`]).
+    pub(crate) fn finished_elsewhere(
+        &self,
+        settings: &SweepSettings,
+        expert_id: &str,
+    ) -> Option<RunResult> {
+        let wanted = Wanted {
+            settings,
+            learner: self.learner,
+            seed: self.seed,
+            config: &self.config,
+            warm_start_config: self.warm_start_config.as_deref(),
+            expert_id,
+        };
+        match read_run(&self.path, &wanted) {
+            OnDisk::Finished(run) => Some(*run),
+            _ => None,
+        }
+    }
 }
 
 /// Why a run file on disk cannot stand for a planned run, which is then run again and

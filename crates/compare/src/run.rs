@@ -27,6 +27,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use nn::ActionMode;
 
 use crate::checkpoint::{self, Progress, RunCheckpoint};
+use crate::claim::{self, Claimed};
 use crate::grid::write_cell;
 use crate::learner_config::build;
 use crate::learners::LearnerName;
@@ -214,12 +215,31 @@ fn execute(
     );
     let mut finished_ms = 0.0;
     let mut passed_over = Vec::new();
+    let mut held = Vec::new();
     for (k, run) in plan.iter_mut().enumerate() {
         if run.done.is_some() {
             continue;
         }
         let (cell, ready) = (&cells[run.cell], &ready[run.cell]);
         let estimate_ms = work_of(k).total_ms(cell.settings.budget);
+        // Another sweep over the same folder may be training the run, or have finished it
+        // since the plan was made.
+        let mut claim = match claim::claim(&run.path)
+            .with_context(|| format!("claiming {}", claim::path_of(&run.path).display()))?
+        {
+            Claimed::Mine(claim) => claim,
+            Claimed::Held(holder) => {
+                held.push(format!("{} ({holder})", describe(ready, cell, run)));
+                take_off_bar(&bar, estimate_ms);
+                continue;
+            }
+        };
+        if let Some(result) = run.finished_elsewhere(&cell.settings, &ready.expert_id) {
+            bar.suspend(|| println!("{}: finished by another sweep", describe(ready, cell, run)));
+            take_off_bar(&bar, estimate_ms);
+            run.done = Some(result);
+            continue;
+        }
         // A run to resume has only the rest of its steps to go.
         let mut remaining_ms = estimate_ms;
         if pacing.checkpoint_every.is_some() {
@@ -236,19 +256,11 @@ fn execute(
                 .and_then(|d| SystemTime::now().checked_add(d));
             if ends.is_none_or(|ends| ends > by) {
                 passed_over.push(format!(
-                    "{} ({} traj.) {} seed {} (about {:.0} s)",
-                    ready.spec.name,
-                    cell.settings.trajectories,
-                    run.learner,
-                    run.seed,
+                    "{} (about {:.0} s)",
+                    describe(ready, cell, run),
                     remaining_ms / 1e3
                 ));
-                bar.set_length(
-                    bar.length()
-                        .unwrap_or(0)
-                        .saturating_sub(estimate_ms as u64)
-                        .max(1),
-                );
+                take_off_bar(&bar, estimate_ms);
                 continue;
             }
         }
@@ -265,7 +277,10 @@ fn execute(
             &bar,
             per_step,
             saving.as_ref(),
-            &mut |_, _| Ok(()),
+            &mut |_, _| {
+                claim.refresh();
+                Ok(())
+            },
         )?;
         finished_ms += estimate_ms;
         bar.set_position(finished_ms as u64);
@@ -298,8 +313,17 @@ fn execute(
             }
         }
         run.done = Some(result);
+        drop(claim);
     }
     bar.finish_and_clear();
+    if !held.is_empty() {
+        println!(
+            "left {} run(s) that other sweeps are training (`compare report` merges them once \
+             they end): {}",
+            held.len(),
+            held.join(", ")
+        );
+    }
     if !passed_over.is_empty() {
         println!(
             "passed over {} run(s) that would not end by --stop-by (left for a later sweep): {}",
@@ -308,6 +332,24 @@ fn execute(
         );
     }
     Ok(())
+}
+
+/// A run as the sweep's messages name it.
+fn describe(ready: &ReadyCell, cell: &Cell, run: &PlannedRun) -> String {
+    format!(
+        "{} ({} traj.) {} seed {}",
+        ready.spec.name, cell.settings.trajectories, run.learner, run.seed
+    )
+}
+
+/// Takes a run this sweep will not train off the progress bar's total.
+fn take_off_bar(bar: &ProgressBar, estimate_ms: f64) {
+    bar.set_length(
+        bar.length()
+            .unwrap_or(0)
+            .saturating_sub(estimate_ms as u64)
+            .max(1),
+    );
 }
 
 /// Trains the run a run file records once more, from the same settings, expert, seed and

@@ -1470,13 +1470,6 @@ fn a_killed_run_resumes_from_its_checkpoint_with_the_numbers_of_an_unstopped_run
     let flags = "--task cartpole --learners gail --seeds 1 --trajectories 10 --budget 60000";
     let run_file = |out: &Path| out.join("trajectories-10/runs/gail-seed0.json");
     let checkpoint = |out: &Path| out.join("trajectories-10/runs/gail-seed0.checkpoint");
-    let without_measured = |path: &Path| {
-        let mut v = json(path);
-        for field in compare::run_file::MEASURED_FIELDS {
-            v.as_object_mut().unwrap().remove(field);
-        }
-        v
-    };
     let unstopped = scratch("resume-unstopped");
     let o = compare(&args_into(
         &format!("{flags} --checkpoint-every off"),
@@ -1589,4 +1582,87 @@ fn a_killed_run_resumes_from_its_checkpoint_with_the_numbers_of_an_unstopped_run
     for dir in [unstopped, killed, broken] {
         let _ = std::fs::remove_dir_all(dir);
     }
+}
+
+#[test]
+fn a_run_another_live_sweep_holds_is_left_to_it_and_two_sweeps_share_one_folder() {
+    let flags = "--task cartpole --learners gail --seeds 4 --trajectories 10 --budget 20000";
+    let runs = |out: &Path| out.join("trajectories-10/runs");
+    // A claim by a live process (this test's) on seed 1: the sweep trains the other three.
+    let out = scratch("claimed");
+    std::fs::create_dir_all(runs(&out)).unwrap();
+    let claim = runs(&out).join("gail-seed1.lock");
+    let holder = serde_json::json!({
+        "pid": std::process::id(),
+        "host": hostname(),
+        "since": "2026-12-24T15:00:00Z",
+    });
+    std::fs::write(&claim, holder.to_string()).unwrap();
+    let o = compare(&args_into(flags, &out));
+    assert!(o.status.success(), "{}", text(&o));
+    let said = text(&o);
+    assert!(
+        said.contains("left 1 run(s) that other sweeps are training (`compare report` merges them once they end): cartpole (10 traj.) gail seed 1 (process"),
+        "{said}"
+    );
+    assert!(!runs(&out).join("gail-seed1.json").exists());
+    assert!(claim.exists(), "another process's claim was removed");
+    for seed in [0, 2, 3] {
+        assert!(runs(&out).join(format!("gail-seed{seed}.json")).exists());
+        assert!(!runs(&out).join(format!("gail-seed{seed}.lock")).exists());
+    }
+
+    // Two sweeps started together over one folder train each run once between them.
+    let shared = scratch("shared");
+    let args = args_into(flags, &shared);
+    let sweeps: Vec<_> = (0..2)
+        .map(|_| {
+            Command::new(env!("CARGO_BIN_EXE_compare"))
+                .args(&args)
+                .stdout(std::process::Stdio::piped())
+                .stderr(std::process::Stdio::piped())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    let said: Vec<String> = sweeps
+        .into_iter()
+        .map(|s| {
+            let o = s.wait_with_output().unwrap();
+            assert!(o.status.success(), "{}", text(&o));
+            text(&o)
+        })
+        .collect();
+    let trained: usize = said
+        .iter()
+        .map(|s| s.matches(": scaled score").count())
+        .sum();
+    assert_eq!(trained, 4, "{said:?}");
+    for seed in 0..4 {
+        assert!(runs(&shared).join(format!("gail-seed{seed}.json")).exists());
+        assert!(!runs(&shared).join(format!("gail-seed{seed}.lock")).exists());
+    }
+    // The same numbers as the one sweep's (timing apart).
+    let one = runs(&out).join("gail-seed0.json");
+    assert_eq!(
+        without_measured(&runs(&shared).join("gail-seed0.json")),
+        without_measured(&one)
+    );
+}
+
+/// A run file without the fields that measure rather than compute (times, the CPU, resumes).
+fn without_measured(path: &Path) -> serde_json::Value {
+    let mut v = json(path);
+    for field in compare::run_file::MEASURED_FIELDS {
+        v.as_object_mut().unwrap().remove(field);
+    }
+    v
+}
+
+/// This machine's name, as `compare` records it in a claim.
+fn hostname() -> String {
+    std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .expect("a Linux host")
+        .trim()
+        .to_owned()
 }
