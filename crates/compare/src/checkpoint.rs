@@ -97,7 +97,7 @@ pub fn read(path: &Path, identity: &str) -> Result<Option<RunCheckpoint>, String
     };
     let checkpoint: RunCheckpoint = serde_json::from_slice(&bytes).map_err(|e| {
         format!(
-            "{}: not a checkpoint this build reads (truncated or corrupted?): {e}",
+            "{}: not a checkpoint this build reads (damaged, or written by another version of compare): {e}",
             path.display()
         )
     })?;

@@ -22,7 +22,7 @@
 //! - [`grid`] imports figure, summary, run_file, settings, speed, learners
 //! - [`learner_config`] imports settings, overrides, learners
 //! - [`cost`] imports run_file, learners (its tests: settings)
-//! - [`plan`] imports checkpoint, cost, learner_config, run_file, settings, overrides, learners
+//! - [`plan`] imports checkpoint, claim, cost, learner_config, run_file, settings, overrides, learners
 //! - [`run`] imports claim, checkpoint, plan, grid, summary, cost, learner_config, run_file, settings, learners
 //! - [`report`] imports grid, summary, learner_config, run_file, settings, learners
 //! - [`migrate`] imports report, learner_config, run_file

@@ -229,6 +229,12 @@ pub fn print_runs(
                     .is_none()
                     .then(|| crate::checkpoint::saved_steps(&crate::checkpoint::path_of(&run.path)))
                     .flatten(),
+                // The live process training it now, if another sweep is.
+                "claimed_by": run
+                    .done
+                    .is_none()
+                    .then(|| crate::claim::live_holder(&run.path).map(|h| h.to_string()))
+                    .flatten(),
             })
         );
     }
@@ -486,6 +492,16 @@ pub(crate) fn print_plan(cells: &[Cell], plan: &[PlannedRun], costs: &crate::cos
             "  {resumable} of them left a checkpoint, {:.0}% of their steps done (a sweep \
              resumes them, the estimate counts them whole)",
             100.0 * saved as f64 / budgets.max(1) as f64
+        );
+    }
+    let in_flight = plan
+        .iter()
+        .filter(|r| r.done.is_none() && crate::claim::live_holder(&r.path).is_some())
+        .count();
+    if in_flight > 0 {
+        println!(
+            "  {in_flight} of them are being trained by other sweeps now (claimed; a sweep \
+             passes over them)"
         );
     }
 }

@@ -1598,9 +1598,25 @@ fn a_run_another_live_sweep_holds_is_left_to_it_and_two_sweeps_share_one_folder(
         "since": "2026-12-24T15:00:00Z",
     });
     std::fs::write(&claim, holder.to_string()).unwrap();
+    let planned = text(&compare(&args_into(&format!("plan {flags}"), &out)));
+    let claimed_by = format!(
+        "\"claimed_by\":\"process {} on {} since 2026-12-24T15:00:00Z\"",
+        std::process::id(),
+        hostname()
+    );
+    assert_eq!(planned.matches(&claimed_by).count(), 1, "{planned}");
+    assert_eq!(
+        planned.matches("\"claimed_by\":null").count(),
+        3,
+        "{planned}"
+    );
     let o = compare(&args_into(flags, &out));
     assert!(o.status.success(), "{}", text(&o));
     let said = text(&o);
+    assert!(
+        said.contains("1 of them are being trained by other sweeps now"),
+        "{said}"
+    );
     assert!(
         said.contains("left 1 run(s) that other sweeps are training (`compare report` merges them once they end): cartpole (10 traj.) gail seed 1 (process"),
         "{said}"
