@@ -139,6 +139,9 @@ if [ "$block" = next ] && [ "${MUJOCO:-1}" != 0 ]; then
   elif cargo build --release -p compare --features mujoco > "$out/.log-mujoco-build.txt" 2>&1; then
     mujoco_bin="$(mktemp -d)/compare"
     cp target/release/compare "$mujoco_bin"
+    # Back to the build without MuJoCo at target/release/compare (cargo keeps both, so this
+    # only copies it back): scripts/progress.py's grid plan must not count the MuJoCo tasks.
+    cargo build --release -p compare >> "$out/.log-mujoco-build.txt" 2>&1 || true
   fi
 fi
 panel() {
