@@ -179,28 +179,9 @@ fn execute(
     pacing: Pacing,
 ) -> Result<()> {
     let stop_by = pacing.stop_by;
-    // The bar counts estimated CPU milliseconds, from the measured cost of each task and
-    // learner (per step; BC per run), so that its ETA weighs an Ant step above a cart-pole
-    // step and a BC run at its own few seconds.
-    let work: Vec<RunWork> = plan
-        .iter()
-        .map(|r| RunWork::of(costs, &cells[r.cell].settings, r.learner))
-        .collect();
-    let fallback = RunWork::fallback(&work);
-    let work: Vec<RunWork> = work
-        .iter()
-        .zip(plan.iter())
-        .map(|(w, r)| match (w.measured, r.learner.takes_env_steps()) {
-            (true, _) => *w,
-            // An unmeasured BC run: no steps, a second or so.
-            (false, false) => RunWork {
-                ms_per_step: 0.0,
-                ms_per_run: 1e3,
-                measured: false,
-            },
-            (false, true) => fallback,
-        })
-        .collect();
+    // The bar counts estimated CPU milliseconds, so that its ETA weighs an Ant step above a
+    // cart-pole step and a BC run at its own few seconds.
+    let work = RunWork::of_plan(cells, plan, costs);
     let work_of = |k: usize| work[k];
     let total: f64 = (0..plan.len())
         .filter(|&k| plan[k].done.is_none())
@@ -286,32 +267,14 @@ fn execute(
         bar.set_position(finished_ms as u64);
         bar.suspend(|| {
             println!(
-                "{} ({} traj.) {} seed {}: scaled score {:.3} (return {:.1}) in {:.0} s",
-                ready.spec.name,
-                cell.settings.trajectories,
-                run.learner,
-                run.seed,
+                "{}: scaled score {:.3} (return {:.1}) in {:.0} s",
+                describe(ready, cell, run),
                 result.final_score,
                 result.final_return,
                 result.wall_seconds
             )
         });
-        write_atomically(&run.path, &result.to_json()?)
-            .with_context(|| format!("writing {}", run.path.display()))?;
-        if let Some(saving) = &saving {
-            // The run file holds everything now; a checkpoint left behind would only be
-            // refused later as the checkpoint of a finished run.
-            match std::fs::remove_file(&saving.path) {
-                Ok(()) => {}
-                Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
-                Err(e) => bar.suspend(|| {
-                    eprintln!(
-                        "{}: cannot remove the checkpoint: {e}",
-                        saving.path.display()
-                    )
-                }),
-            }
-        }
+        record(run, &result, saving.as_ref(), &bar)?;
         run.done = Some(result);
         drop(claim);
     }
@@ -330,6 +293,31 @@ fn execute(
             passed_over.len(),
             passed_over.join(", ")
         );
+    }
+    Ok(())
+}
+
+/// Writes a finished run's file, then removes its checkpoint: the run file holds everything
+/// now, and a checkpoint left behind would only be refused later as a finished run's.
+fn record(
+    run: &PlannedRun,
+    result: &RunResult,
+    saving: Option<&Saving>,
+    bar: &ProgressBar,
+) -> Result<()> {
+    write_atomically(&run.path, &result.to_json()?)
+        .with_context(|| format!("writing {}", run.path.display()))?;
+    if let Some(saving) = saving {
+        match std::fs::remove_file(&saving.path) {
+            Ok(()) => {}
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+            Err(e) => bar.suspend(|| {
+                eprintln!(
+                    "{}: cannot remove the checkpoint: {e}",
+                    saving.path.display()
+                )
+            }),
+        }
     }
     Ok(())
 }
@@ -452,6 +440,34 @@ impl RunWork {
                 measured: false,
             },
         }
+    }
+
+    /// The estimated work of each of `plan`'s runs, from the measured cost of its task and
+    /// learner (per step; BC per run); unmeasured ones at [`RunWork::fallback`], or a second
+    /// for an unmeasured BC run.
+    fn of_plan(
+        cells: &[Cell],
+        plan: &[PlannedRun],
+        costs: &crate::cost::CostModel,
+    ) -> Vec<RunWork> {
+        let measured: Vec<RunWork> = plan
+            .iter()
+            .map(|r| RunWork::of(costs, &cells[r.cell].settings, r.learner))
+            .collect();
+        let fallback = RunWork::fallback(&measured);
+        measured
+            .iter()
+            .zip(plan)
+            .map(|(w, r)| match (w.measured, r.learner.takes_env_steps()) {
+                (true, _) => *w,
+                (false, false) => RunWork {
+                    ms_per_step: 0.0,
+                    ms_per_run: 1e3,
+                    measured: false,
+                },
+                (false, true) => fallback,
+            })
+            .collect()
     }
 
     /// For runs of tasks not yet measured: the mean per-step cost of the measured ones, or a
