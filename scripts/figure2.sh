@@ -130,7 +130,9 @@ study() {
 # A panel on the paper's physics: `panel TASK TRAJECTORIES SEEDS` runs every learner on the
 # MuJoCo twin of a locomotion task (`TASK-mujoco`, the rapier task's protocol) into
 # docs/results/mujoco/TASK-mujoco, with a compare built with `--features mujoco` ($BIN_MUJOCO, or
-# built here once; docs/mujoco.md). Without MuJoCo (scripts/mujoco-setup.sh not run) or with
+# built here once; docs/mujoco.md); `panel TASK TRAJECTORIES SEEDS LEARNERS BUDGET` runs those
+# learners at BUDGET steps instead, into docs/results/mujoco/TASK-mujoco-NNm (a budget study,
+# priced from the panel's own runs). Without MuJoCo (scripts/mujoco-setup.sh not run) or with
 # MUJOCO=0, `next` passes over the panels and goes on with the grid.
 mujoco_bin=none
 if [ "$block" = next ] && [ "${MUJOCO:-1}" != 0 ]; then
@@ -145,21 +147,30 @@ if [ "$block" = next ] && [ "${MUJOCO:-1}" != 0 ]; then
   fi
 fi
 panel() {
-  local task="$1-mujoco" sizes="$2" seeds="$3"
+  local task="$1-mujoco" sizes="$2" seeds="$3" learners="${4:-bc,gcl,gail,ebgail}" budget="${5:-}"
+  local name="$task" at=()
+  if [ -n "$budget" ]; then
+    name="$task-$((budget / 1000000))m"
+    at=(--budget "$budget")
+    # Priced per step from the panel's runs at the protocol's budget, once there are some.
+    if compgen -G "docs/results/mujoco/$task/trajectories-*/runs/*.json" > /dev/null; then
+      at+=(--costs-from "docs/results/mujoco/$task")
+    fi
+  fi
   if [ "$block" = steps ]; then
-    echo "panel $task $task $sizes $seeds bc,gcl,gail,ebgail"
+    echo "panel $name $task $sizes $seeds $learners ${budget:-protocol}"
     return
   fi
   if [ "$mujoco_bin" = none ]; then
-    say "== panel $task passed over: no MuJoCo build (MUJOCO=0, or see $out/.log-mujoco-build.txt)"
+    say "== panel $name passed over: no MuJoCo build (MUJOCO=0, or see $out/.log-mujoco-build.txt)"
     return
   fi
-  say "== panel: $task at $sizes trajectories, $seeds seeds, every learner"
-  local into="docs/results/mujoco/$task"
+  say "== panel: $name at $sizes trajectories, $seeds seeds, $learners${budget:+, $budget steps}"
+  local into="docs/results/mujoco/$name"
   mkdir -p "$into"
   "$mujoco_bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
-    --out "$into" --shard 0/1 "${stop_by[@]}" >> "$into/.log.txt" 2>&1 \
-    || echo "$task panel (worker $worker) failed: see $into/.log.txt" >&2
+    --learners "$learners" "${at[@]}" --out "$into" --shard 0/1 "${stop_by[@]}" >> "$into/.log.txt" 2>&1 \
+    || echo "$name panel (worker $worker) failed: see $into/.log.txt" >&2
   "$mujoco_bin" report "$into" > /dev/null || true
 }
 # The order of the remaining grid. First what the protocol's subsampling changed: BC everywhere
@@ -182,10 +193,12 @@ queue() {
   step protocol-gcl hopper 4,11,25 5 gcl
   step protocol-gcl swimmer,walker,half-cheetah,ant 25 5 gcl
   # The paper's physics next to ours, where it costs least: the MuJoCo Walker and Swimmer
-  # (about 2 and 1 CPU-hours), then the Ant (about 9), beside the Hopper and Half-Cheetah
-  # panels already run.
+  # (about 3 and 1 CPU-hours), then the Ant (about 9), beside the Hopper and Half-Cheetah
+  # panels already run. The Walker's adversarial curves all still rise at 5M steps, so GAIL
+  # and EB-GAIL run on to GAIL's 25M there (about 5 CPU-hours), as on Half-Cheetah.
   panel walker 4,25 5
   panel swimmer 4,25 5
+  panel walker 25 5 gail,ebgail 25000000
   panel ant 4,25 5
   step ten-seeds hopper 4,25 10 gcl,gail,ebgail
   step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail

@@ -103,7 +103,7 @@ lines += [
     "The steps of `scripts/figure2.sh next` in the order it runs them. A grid run counts in the",
     "first step that runs it; a budget study's runs and a MuJoCo panel's are their own, outside",
     "the grid (a panel is priced by a compare built with MuJoCo, `BIN_MUJOCO`, from its own",
-    "finished runs).",
+    "finished runs, and a panel's budget study from the panel's too).",
     "",
     "| step | tasks | trajectories | seeds | learners | runs finished | runs to go | CPU-hours left | "
     "CPU-hours left, cumulative |",
@@ -112,14 +112,15 @@ lines += [
 counted = set()
 cumulative = 0.0
 for line in steps:
-    kind, name, tasks, sizes, seeds, learners = line.split()
+    # A panel's line ends with its budget (`protocol`, or steps).
+    kind, name, tasks, sizes, seeds, learners, *budget = line.split()
     finished = to_go = 0
     left = 0.0
     priced = True
     for task in tasks.split(","):
         if kind == "panel" and not mujoco_binary:
             # Every learner at every size and seed; a run file counts as finished.
-            folder = root / "docs/results/mujoco" / task
+            folder = root / "docs/results/mujoco" / name
             planned = len(sizes.split(",")) * int(seeds) * len(learners.split(","))
             done = sum(
                 (folder / f"trajectories-{size}" / "runs" / f"{learner}-seed{seed}.json").exists()
@@ -131,8 +132,16 @@ for line in steps:
             priced = priced and planned == done
             continue
         if kind == "panel":
+            at = []
+            if budget != ["protocol"]:
+                # Priced per step from the panel's runs at the protocol's budget too.
+                at = ["--budget", budget[0]]
+                lender = root / "docs/results/mujoco" / task
+                if any(lender.glob("trajectories-*/runs/*.json")):
+                    at += ["--costs-from", str(lender)]
             planned, _ = plan_of("--task", task, "--trajectories", sizes, "--seeds", seeds,
-                                 "--out", str(root / "docs/results/mujoco" / task),
+                                 "--learners", learners, *at,
+                                 "--out", str(root / "docs/results/mujoco" / name),
                                  using=mujoco_binary)
             for r in planned:
                 finished += r["finished"]
@@ -160,7 +169,8 @@ for line in steps:
             to_go += not r["finished"]
             left += 0.0 if r["finished"] else (r.get("estimated_cpu_seconds") or 0.0) / 3600
     cumulative += left
-    label = {"study": f"{name} (budget study, 25M steps)", "panel": "MuJoCo panel"}
+    label = {"study": f"{name} (budget study, 25M steps)",
+             "panel": "MuJoCo panel" + ("" if budget == ["protocol"] else f" ({name})")}
     price = f"{left:.1f}" if priced else "not priced"
     lines.append(
         f"| {label.get(kind, name)} | {tasks.replace(',', ', ')} | {sizes.replace(',', ', ')} | "
