@@ -171,7 +171,7 @@ panel() {
   "$mujoco_bin" --threads 1 --task "$task" --trajectories "$sizes" --seeds "$seeds" \
     --learners "$learners" "${at[@]}" --out "$into" --shard 0/1 "${stop_by[@]}" >> "$into/.log.txt" 2>&1 \
     || echo "$name panel (worker $worker) failed: see $into/.log.txt" >&2
-  "$mujoco_bin" report "$into" > /dev/null || true
+  scripts/mujoco-report.sh "$mujoco_bin" || true
 }
 # The order of the remaining grid. First what the protocol's subsampling changed: BC everywhere
 # (seconds a run), the adversarial learners where their data changed (cart-pole's step, the

@@ -2,9 +2,11 @@
 # Brings every generated result file up to date with the run files on disk, so that finished
 # runs can be committed with their tables: Figure 2's report (tables, sheets, claims, verdict),
 # each 25M-step budget study's report, docs/results/progress.md and the README's aggregate and
-# verdict blocks. `crates/compare/tests/committed_results.rs` fails on a commit that skipped
-# this. Runs in flight are not touched (their files do not exist until they finish), so it may
-# run beside a sweep.
+# verdict blocks; with BIN_MUJOCO (a compare built with `--features mujoco`), the MuJoCo
+# panels' reports and their combined one too (scripts/mujoco-report.sh).
+# `crates/compare/tests/committed_results.rs` fails on a commit that skipped this. Runs in
+# flight are not touched (their files do not exist until they finish), so it may run beside a
+# sweep.
 #
 #   scripts/refresh-results.sh          # uses target/release/compare (built) or $BIN
 set -euo pipefail
@@ -20,11 +22,7 @@ done
 # The MuJoCo panels need a compare built with MuJoCo: $BIN_MUJOCO (progress.py prices the
 # queue's panels with it too); without it they are left as they are.
 if [ -n "${BIN_MUJOCO:-}" ]; then
-  for panel in docs/results/mujoco/*/; do
-    if compgen -G "$panel/trajectories-*/runs/*.json" > /dev/null; then
-      "$BIN_MUJOCO" report "$panel" > /dev/null
-    fi
-  done
+  scripts/mujoco-report.sh "$BIN_MUJOCO"
 fi
 # The rapier grid's plan: a binary built with MuJoCo would count its tasks in the grid.
 BIN="$bin" python3 scripts/progress.py > /dev/null

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
-"""Copies docs/results/figure2/aggregate.md and verdict.md (written by `compare report
-docs/results/figure2`) into the README between the `<!-- aggregate.md -->` and
-`<!-- /aggregate.md -->` markers and the `<!-- verdict.md -->` and `<!-- /verdict.md -->`
-markers.
+"""Copies generated result files into the README between their markers: Figure 2's
+docs/results/figure2/aggregate.md and verdict.md (written by `compare report
+docs/results/figure2`) between `<!-- aggregate.md -->` and `<!-- /aggregate.md -->` and between
+`<!-- verdict.md -->` and `<!-- /verdict.md -->`, and the MuJoCo panels' combined verdict,
+docs/results/mujoco/verdict.md (scripts/mujoco-report.sh), between `<!-- mujoco/verdict.md -->`
+and `<!-- /mujoco/verdict.md -->`.
 
     scripts/update-readme-table.py
 """
@@ -12,8 +14,13 @@ import re
 root = pathlib.Path(__file__).resolve().parent.parent
 readme = root / "README.md"
 text = readme.read_text()
-for name in ("aggregate.md", "verdict.md"):
-    block = (root / "docs/results/figure2" / name).read_text().strip()
+blocks = {
+    "aggregate.md": "docs/results/figure2/aggregate.md",
+    "verdict.md": "docs/results/figure2/verdict.md",
+    "mujoco/verdict.md": "docs/results/mujoco/verdict.md",
+}
+for name, source in blocks.items():
+    block = (root / source).read_text().strip()
     text, n = re.subn(
         rf"<!-- {re.escape(name)} -->.*?<!-- /{re.escape(name)} -->",
         lambda _: f"<!-- {name} -->\n{block}\n<!-- /{name} -->",

@@ -746,15 +746,22 @@ pub fn verdict(g: &GridSummary) -> String {
         .count();
     if let (Some(lo), Some(hi)) = (fractions.first(), fractions.last()) {
         let median = fractions[fractions.len() / 2];
-        out += &format!(
-            "- **Budgets**: each comparison's budget was {} to {} of GAIL's for its task (median {}), \
-             and {moving} of {} learner curves still moved by {PLATEAU_TOLERANCE} or more over their \
-             last fifth. Where a budget is a fraction of GAIL's, the final scores compare what each \
-             learner reaches by then, which is a statement about speed as much as about where it \
-             ends; a learner behind at our budget may catch up at GAIL's.\n",
+        let (lo, hi, median) = (
             fraction_label(*lo),
             fraction_label(*hi),
             fraction_label(median),
+        );
+        let budgets = if lo == hi {
+            format!("{lo} of GAIL's for its task")
+        } else {
+            format!("{lo} to {hi} of GAIL's for its task (median {median})")
+        };
+        out += &format!(
+            "- **Budgets**: each comparison's budget was {budgets}, and {moving} of {} learner \
+             curves still moved by {PLATEAU_TOLERANCE} or more over their last fifth. Where a \
+             budget is a fraction of GAIL's, the final scores compare what each learner reaches \
+             by then, which is a statement about speed as much as about where it ends; a learner \
+             behind at our budget may catch up at GAIL's.\n",
             curves.len()
         );
     }

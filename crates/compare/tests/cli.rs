@@ -351,7 +351,9 @@ fn a_grid_of_dataset_sizes_writes_every_comparison_and_the_combined_statistics()
     assert!(
         claims.contains("P(EB-GAIL reaches 0.9 sooner than GAIL)")
             && claims.contains("- **Learning speed**")
-            && claims.contains("- **Budgets**: each comparison's budget was 3% to 3% of GAIL's"),
+            && claims.contains(
+                "- **Budgets**: each comparison's budget was 3% of GAIL's for its task, and"
+            ),
         "{claims}"
     );
 

@@ -1,9 +1,11 @@
 //! The committed results are what the committed run files give: `compare report` over a results
 //! folder into a scratch folder writes every table, summary and claim the repository holds
 //! there, byte for byte. Checked: Figure 2 (`docs/results/figure2`, and the README's aggregate
-//! and verdict blocks, which must be its `aggregate.md` and `verdict.md`), the queue's 25M-step
+//! and verdict blocks, which must be its `aggregate.md` and `verdict.md`, and the MuJoCo
+//! verdict block, `docs/results/mujoco/verdict.md`), the queue's 25M-step
 //! budget studies (`docs/results/experiments/*-25m`), and, built with `--features mujoco`, the
-//! MuJoCo panels (`docs/results/mujoco/*`). A run file committed without its tables being
+//! MuJoCo panels (`docs/results/mujoco/*`) and their combined report (`docs/results/mujoco`,
+//! over the panels at the protocol's budget, `*-mujoco`). A run file committed without its tables being
 //! regenerated, a hand-edited table or a stale README fails here, naming the file. (The other
 //! experiments ran under configs or formats that today's report leaves out, by design.)
 //!
@@ -59,6 +61,23 @@ fn readme_block<'a>(readme: &'a str, name: &str) -> &'a str {
 /// Reports `committed` into a scratch folder and fails, naming the files, unless every table,
 /// summary and CSV it writes is the committed one and nothing else is committed there.
 fn holds_what_its_runs_give(committed: &Path) {
+    holds_the_report_of(&[committed.to_path_buf()], committed, Extras::Anywhere);
+}
+
+/// Where a committed output that the report no longer writes counts as stale.
+#[derive(Clone, Copy, PartialEq)]
+enum Extras {
+    /// Anywhere below the folder (a report's own folder).
+    Anywhere,
+    /// Directly in it (a combined report over some of the folders in it, which hold other
+    /// reports' files too).
+    AtTheTop,
+}
+
+/// Reports `inputs` together into a scratch folder and fails, naming the files, unless every
+/// table, summary and CSV it writes is the one committed in `committed`, and no output is
+/// committed there (as `extras` says) that the report no longer writes.
+fn holds_the_report_of(inputs: &[PathBuf], committed: &Path, extras: Extras) {
     let scratch = std::env::temp_dir().join(format!(
         "ebgail-committed-report-{}-{}",
         std::process::id(),
@@ -67,7 +86,7 @@ fn holds_what_its_runs_give(committed: &Path) {
     let _ = std::fs::remove_dir_all(&scratch);
     let report = Command::new(env!("CARGO_BIN_EXE_compare"))
         .arg("report")
-        .arg(committed)
+        .args(inputs)
         .arg("--to")
         .arg(&scratch)
         .output()
@@ -92,6 +111,7 @@ fn holds_what_its_runs_give(committed: &Path) {
     // And nothing committed that the report no longer writes (a size or task given up).
     let extra: Vec<String> = files_below(committed, &outputs)
         .into_iter()
+        .filter(|f| extras == Extras::Anywhere || f.parent() == Some(Path::new("")))
         .filter(|f| !written.contains(f))
         .map(|f| f.display().to_string())
         .collect();
@@ -102,9 +122,9 @@ fn holds_what_its_runs_give(committed: &Path) {
         .display();
     assert!(
         stale.is_empty() && extra.is_empty(),
-        "{name} differs from `compare report {name}` in {stale:?} and holds files it no longer \
-         writes {extra:?}: run the report (and scripts/update-readme-table.py for Figure 2), and \
-         commit what it writes"
+        "{name} differs from `compare report` of its runs in {stale:?} and holds files it no \
+         longer writes {extra:?}: run the report (scripts/refresh-results.sh, and \
+         scripts/update-readme-table.py for Figure 2), and commit what it writes"
     );
 }
 
@@ -133,13 +153,18 @@ fn the_committed_figure2_tables_and_the_readme_are_what_the_runs_give() {
     let committed = root().join("docs/results/figure2");
     holds_what_its_runs_give(&committed);
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
-    for name in ["aggregate.md", "verdict.md"] {
-        let file = std::fs::read_to_string(committed.join(name)).unwrap();
+    // The MuJoCo panels' combined verdict is checked against its runs where MuJoCo is built
+    // (below); the README holds the committed file, whichever build runs this.
+    for (name, file) in [
+        ("aggregate.md", "docs/results/figure2/aggregate.md"),
+        ("verdict.md", "docs/results/figure2/verdict.md"),
+        ("mujoco/verdict.md", "docs/results/mujoco/verdict.md"),
+    ] {
+        let text = std::fs::read_to_string(root().join(file)).unwrap();
         assert_eq!(
             readme_block(&readme, name),
-            file.trim(),
-            "README.md's {name} block is not docs/results/figure2/{name}: run \
-             scripts/update-readme-table.py"
+            text.trim(),
+            "README.md's {name} block is not {file}: run scripts/update-readme-table.py"
         );
     }
 }
@@ -156,9 +181,15 @@ fn the_committed_budget_studies_are_what_their_runs_give() {
 #[cfg(feature = "mujoco")]
 #[test]
 fn the_committed_mujoco_panels_are_what_their_runs_give() {
-    let panels = folders_in(&root().join("docs/results/mujoco"), "");
+    let mujoco = root().join("docs/results/mujoco");
+    let panels = folders_in(&mujoco, "");
     assert!(panels.len() >= 3, "{panels:?}");
-    for panel in panels {
-        holds_what_its_runs_give(&panel);
+    for panel in &panels {
+        holds_what_its_runs_give(panel);
     }
+    // The panels at the protocol's budget (`TASK-mujoco`, not their budget studies), reported
+    // together in the folder above them: the tasks' combined table, claims and verdict.
+    let at_the_protocol: Vec<PathBuf> = folders_in(&mujoco, "-mujoco");
+    assert!(at_the_protocol.len() >= 2, "{at_the_protocol:?}");
+    holds_the_report_of(&at_the_protocol, &mujoco, Extras::AtTheTop);
 }
