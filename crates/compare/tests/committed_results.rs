@@ -70,7 +70,8 @@ enum Extras {
     /// Anywhere below the folder (a report's own folder).
     Anywhere,
     /// Directly in it (a combined report over some of the folders in it, which hold other
-    /// reports' files too).
+    /// reports' files too): the MuJoCo panels', built only with MuJoCo.
+    #[cfg_attr(not(feature = "mujoco"), allow(dead_code))]
     AtTheTop,
 }
 
