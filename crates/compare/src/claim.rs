@@ -89,7 +89,11 @@ pub fn claim(run_path: &Path) -> std::io::Result<Claimed> {
         {
             Ok(mut file) => {
                 let text = serde_json::to_string(&me).expect("a holder serializes");
-                file.write_all(text.as_bytes())?;
+                if let Err(e) = file.write_all(text.as_bytes()) {
+                    // An empty claim would hold the run for STALE_AFTER.
+                    let _ = std::fs::remove_file(&path);
+                    return Err(e);
+                }
                 return Ok(Claimed::Mine(Claim {
                     path,
                     refreshed: Instant::now(),
