@@ -17,8 +17,16 @@ set -euo pipefail
 : "${SLURM_ARRAY_TASK_COUNT:?}"
 compare="${COMPARE:-target/release/compare}"
 # SHARDS: the original array's size when only some of its indices are resubmitted.
+# QUEUE=1: every task works through the whole grid instead of a fixed shard, taking the next
+# run that no other task has claimed (compare claims each run while it trains it), so the
+# array balances itself by cost and the runs of a task that fails are left to the tasks still
+# running; SHARDS is then unused.
 # STOP_BY: start no run that would not end within this much of the job's start (by its
 # estimated CPU time), so that the time limit above kills no run in flight; keep it below
 # --time by a margin, and resubmit to run what was passed over.
-exec "$compare" "$@" --shard "$SLURM_ARRAY_TASK_ID/${SHARDS:-$SLURM_ARRAY_TASK_COUNT}" \
+shard="$SLURM_ARRAY_TASK_ID/${SHARDS:-$SLURM_ARRAY_TASK_COUNT}"
+if [ "${QUEUE:-0}" = 1 ]; then
+  shard=0/1
+fi
+exec "$compare" "$@" --shard "$shard" \
   --threads "${SLURM_CPUS_PER_TASK:-1}" --stop-by "${STOP_BY:-22h}"

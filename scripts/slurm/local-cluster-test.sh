@@ -9,6 +9,8 @@
 #     last task before it starts (a failed Slurm array task: its shard holds every learner's
 #     seed 3, the top of the range), runs the report job after the array however it ended
 #     (afterany), and checks that the report lists exactly that shard's runs as missing;
+#  3. submits that grid again as a work queue (QUEUE=1) with the last task cancelled, and
+#     checks that the other tasks trained every run once between them, none missing;
 # prints the jobs' ids, states and times, and stops the daemons it started. Needs root
 # (apt-get, daemons); not part of CI.
 #
@@ -156,5 +158,30 @@ assert listed == unfinished == shard, (listed, unfinished, shard)
 assert {seed for *_, seed in shard} == {3}, "shard 3/4 holds the top seed of every learner"
 print(f"the report lists the {len(listed)} runs of the cancelled task (shard 3/4, every learner's seed 3)",
       "as missing, and no other")
+PY
+echo "== the same grid as a work queue (QUEUE=1), the array's last task cancelled again"
+queued="$work/queued"
+mkdir -p "$queued"
+cd "$work"
+array=$(sbatch --parsable --array=0-3 --cpus-per-task=1 --export=ALL,QUEUE=1,COMPARE="$compare" \
+  "$root/scripts/slurm/array.sbatch" "${flags[@]}" --experts "$root/experts" --out "$queued")
+scancel "${array}_3"
+report=$(sbatch --parsable --dependency="afterany:$array" --export=ALL,COMPARE="$compare" \
+  "$root/scripts/slurm/report.sbatch" "$queued" --experts "$root/experts")
+echo "array job $array (task 3 cancelled), report job $report"
+wait_for "$array,$report"
+jobs_of "$array|$report"
+cd "$root"
+python3 - "$work" "$array" "$report" "$queued" <<'PY'
+import glob, json, sys
+work, array, report, out = sys.argv[1:]
+trained = sum(open(f).read().count(": scaled score")
+              for f in glob.glob(f"{work}/slurm-{array}_*.out"))
+runs = glob.glob(f"{out}/*/runs/*.json")
+said = open(f"{work}/slurm-report-{report}.out").read()
+assert "no runs missing" in said, "the queue left runs missing"
+assert trained == len(runs) == 32, (trained, len(runs))
+assert not glob.glob(f"{out}/*/runs/*.lock"), "a claim outlived its run"
+print(f"the three tasks that ran trained each of the {len(runs)} runs once; none missing")
 PY
 echo "local Slurm test passed; logs in $work"
