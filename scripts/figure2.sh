@@ -192,10 +192,10 @@ queue() {
   study humanoid 80 2 gail,ebgail
   step protocol-gcl hopper 4,11,25 5 gcl
   step protocol-gcl swimmer,walker,half-cheetah,ant 25 5 gcl
-  # The paper's physics next to ours, where it costs least: the MuJoCo Walker and Swimmer
-  # (about 3 and 1 CPU-hours), then the Ant (about 9), beside the Hopper and Half-Cheetah
-  # panels already run. The Walker's adversarial curves all still rise at 5M steps, so GAIL
-  # and EB-GAIL run on to GAIL's 25M there (about 5 CPU-hours), as on Half-Cheetah.
+  # The paper's physics next to ours, cheapest first (the Ant's physics is the dearest on
+  # MuJoCo, docs/performance.md), beside the Hopper and Half-Cheetah panels already run. The
+  # Walker's adversarial curves all still rise at 5M steps, so GAIL and EB-GAIL run on to
+  # GAIL's 25M there, as on Half-Cheetah (docs/results/progress.md prices each step).
   panel walker 4,25 5
   panel swimmer 4,25 5
   panel walker 25 5 gail,ebgail 25000000
