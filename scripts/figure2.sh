@@ -192,8 +192,8 @@ queue() {
   study humanoid 80 2 gail,ebgail
   step protocol-gcl hopper 4,11,25 5 gcl
   step protocol-gcl swimmer,walker,half-cheetah,ant 25 5 gcl
-  # The paper's physics next to ours, cheapest first (the Ant's physics is the dearest on
-  # MuJoCo, docs/performance.md), beside the Hopper and Half-Cheetah panels already run. The
+  # The paper's physics next to ours, cheapest first (of the three the Ant's physics is the
+  # dearest on MuJoCo, docs/performance.md), beside the Hopper and Half-Cheetah panels already run. The
   # Walker's adversarial curves all still rise at 5M steps, so GAIL and EB-GAIL run on to
   # GAIL's 25M there, as on Half-Cheetah (docs/results/progress.md prices each step).
   panel walker 4,25 5
