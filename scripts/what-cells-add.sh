@@ -9,14 +9,17 @@
 #                                            # every size: its score is the one that moves
 #                                            # with the data); the basic tasks
 #   scripts/what-cells-add.sh late-seeds     # every learner's seeds 5-9; the basic tasks
+#   scripts/what-cells-add.sh middle-late-seeds  # GCL's, GAIL's and EB-GAIL's seeds 5-9 at the
+#                                            # middle sizes only: the ends keep 10 seeds, the
+#                                            # middle 5 (three quarters of the runs); basic tasks
 #   TASKS=hopper scripts/what-cells-add.sh middle-sizes    # other tasks
 set -euo pipefail
 cd "$(dirname "$0")/.."
-part="${1:?usage: scripts/what-cells-add.sh middle-sizes|late-seeds}"
+part="${1:?usage: scripts/what-cells-add.sh middle-sizes|late-seeds|middle-late-seeds}"
 case "$part" in
-  middle-sizes) default=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum ;;
-  late-seeds) default=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum ;;
-  *) echo "unknown part $part: middle-sizes or late-seeds" >&2; exit 2 ;;
+  middle-sizes | late-seeds | middle-late-seeds)
+    default=cartpole,cartpole-swingup,mountain-car,acrobot,double-pendulum ;;
+  *) echo "unknown part $part: middle-sizes, late-seeds or middle-late-seeds" >&2; exit 2 ;;
 esac
 source scripts/compare-binary.sh
 bin="$(compare_binary)"
@@ -33,8 +36,10 @@ for t in "${list[@]}"; do
     continue
   fi
   mapfile -t sizes < <(ls "$scratch/without/$t" | sed -n 's/^trajectories-//p' | sort -n)
+  if [ "$part" = middle-sizes ]; then seeds='*'; else seeds='[5-9]'; fi
   for ((k = 1; k + 1 < ${#sizes[@]}; k++)); do
-    rm -f "$scratch/without/$t/trajectories-${sizes[$k]}"/runs/{gcl,gail,ebgail}-seed*.json
+    # $seeds stays unquoted: it is a glob over the run files
+    rm -f "$scratch/without/$t/trajectories-${sizes[$k]}"/runs/{gcl,gail,ebgail}-seed$seeds.json
   done
 done
 for grid in all without; do
