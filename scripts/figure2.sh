@@ -173,6 +173,25 @@ panel() {
     || echo "$name panel (worker $worker) failed: see $into/.log.txt" >&2
   scripts/mujoco-report.sh "$mujoco_bin" || true
 }
+# A MuJoCo expert the panels still lack: `expert TASK` trains the expert of `TASK-mujoco` with
+# TRPO (`compare expert`, the recipe of the task's family: 25M steps for a locomotion task,
+# checkpointed every iteration, so a stopped queue resumes it) into experts/TASK-mujoco, on
+# worker 0 alone while the other workers go on with the queue. A task with an expert (its
+# meta.json, written whether or not the expert met its criterion) is passed over; one that
+# missed it says so in its meta.json and in docs/mujoco.md, and is not trained again here.
+expert() {
+  local task="$1-mujoco"
+  if [ "$block" = steps ]; then
+    echo "expert $task"
+    return
+  fi
+  if [ "$mujoco_bin" = none ] || [ -f "experts/$task/meta.json" ] || [ "$worker" != 0 ]; then
+    return
+  fi
+  say "== expert: $task, TRPO on the true reward"
+  "$mujoco_bin" expert --task "$task" --threads 1 >> "$out/.log-expert-$task.txt" 2>&1 \
+    || echo "the $task expert failed: see $out/.log-expert-$task.txt" >&2
+}
 # The order of the remaining grid. First what the protocol's subsampling changed: BC everywhere
 # (seconds a run), the adversarial learners where their data changed (cart-pole's step, the
 # swing-up's BC start), the double pendulum at its new budget, and GCL, whose demonstration
@@ -199,6 +218,8 @@ queue() {
   panel walker 4,25 5
   panel swimmer 4,25 5
   panel walker 25 5 gail,ebgail 25000000
+  # The one MuJoCo task without an expert yet, for a Humanoid panel to come.
+  expert humanoid
   panel ant 4,25 5
   step ten-seeds hopper 4,25 10 gcl,gail,ebgail
   step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail

@@ -103,7 +103,8 @@ lines += [
     "The steps of `scripts/figure2.sh next` in the order it runs them. A grid run counts in the",
     "first step that runs it; a budget study's runs and a MuJoCo panel's are their own, outside",
     "the grid (a panel is priced by a compare built with MuJoCo, `BIN_MUJOCO`, from its own",
-    "finished runs, and a panel's budget study from the panel's too).",
+    "finished runs, and a panel's budget study from the panel's too). An *expert* row is the one",
+    "TRPO run that trains a task's expert (`compare expert`), done when its `meta.json` exists.",
     "",
     "| step | tasks | trajectories | seeds | learners | runs finished | runs to go | CPU-hours left | "
     "CPU-hours left, cumulative |",
@@ -112,6 +113,14 @@ lines += [
 counted = set()
 cumulative = 0.0
 for line in steps:
+    if line.startswith("expert "):
+        # An expert to train: one TRPO run, not a run of the grid, and not priced (no run of
+        # the plan's kind measures it).
+        task = line.split()[1]
+        done = (root / "experts" / task / "meta.json").exists()
+        lines.append(f"| expert | {task} | | | TRPO | {int(done)} | {1 - int(done)} | "
+                     f"{'0.0' if done else 'not priced'} | {cumulative:.1f} |")
+        continue
     # A panel's line ends with its budget (`protocol`, or steps).
     kind, name, tasks, sizes, seeds, learners, *budget = line.split()
     finished = to_go = 0
