@@ -8,7 +8,7 @@
 //!   four hidden layers of 100 tanh units), its energy the reconstruction error.
 //! * [`GaussianPolicy`], [`FisherOperator`]: the TRPO generator (Section 5: two hidden layers of
 //!   100 tanh units).
-//! * [`Adam`], [`Sgd`], [`Normalizer`]; [`math`]: softplus, sigmoid and the mean the reward
+//! * [`Adam`], [`Normalizer`]; [`math`]: softplus, sigmoid and the mean the reward
 //!   models share.
 //! * [`io`]: the `{ "format": "ebgail-nn", "version": 1, "kind", "data" }` envelope and
 //!   [`NnError`].
@@ -39,7 +39,7 @@ pub use check::ConfigError;
 pub use io::{NnError, Persist};
 pub use mlp::{Mlp, MlpCache, MlpConfig};
 pub use normalizer::{Normalizer, NormalizerConfig, rows_to_mat};
-pub use optim::{Adam, AdamConfig, Sgd};
+pub use optim::{Adam, AdamConfig};
 pub use policy::{
     ActionMode, FisherOperator, GaussianPolicy, GaussianPolicyConfig, fisher_vector_product,
 };

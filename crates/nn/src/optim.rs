@@ -160,23 +160,3 @@ impl Persist for Adam {
         Ok(())
     }
 }
-
-/// Plain gradient descent, `p -= lr · g`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Sgd {
-    /// Step size.
-    pub lr: f32,
-}
-
-impl Sgd {
-    /// One step.
-    ///
-    /// # Panics
-    /// If `params` and `grads` differ in length.
-    pub fn step(&self, params: &mut [f32], grads: &[f32]) {
-        assert_eq!(params.len(), grads.len(), "Sgd::step: length mismatch");
-        for (p, &g) in params.iter_mut().zip(grads) {
-            *p -= self.lr * g;
-        }
-    }
-}

@@ -1,7 +1,7 @@
 //! Adam against hand-computed steps, SGD, and the running normaliser.
 
 use faer::Mat;
-use nn::{Adam, AdamConfig, Normalizer, NormalizerConfig, Sgd};
+use nn::{Adam, AdamConfig, Normalizer, NormalizerConfig};
 
 /// Hand computation, lr = 0.1, β1 = 0.9, β2 = 0.999, eps = 1e-8, one parameter p0 = 1:
 ///
@@ -32,13 +32,6 @@ fn adam_first_steps_match_hand_computation() {
     assert_eq!(adam.step_count(), 2);
     let d = AdamConfig::default();
     assert_eq!((d.lr, d.beta1, d.beta2, d.eps), (1e-3, 0.9, 0.999, 1e-8));
-}
-
-#[test]
-fn sgd_step() {
-    let mut p = vec![1.0f32, -1.0];
-    Sgd { lr: 0.5 }.step(&mut p, &[2.0, -4.0]);
-    assert_eq!(p, vec![0.0, 1.0]);
 }
 
 fn data(n: usize, offset: f32) -> Mat<f32> {
