@@ -220,6 +220,13 @@ queue() {
   panel walker 25 5 gail,ebgail 25000000
   # The one MuJoCo task without an expert yet, for a Humanoid panel to come.
   expert humanoid
+  # Seeds 5-9 of the panels run, cheapest first: on the four tasks run on both engines the
+  # verdict between GAIL and EB-GAIL is the engine's (docs/mujoco.md, "The same comparison on
+  # both engines"), so the MuJoCo cells come before the rapier ones' late seeds.
+  panel half-cheetah 4,25 10
+  panel hopper 4,25 10
+  panel swimmer 4,25 10
+  panel walker 4,25 10
   panel ant 4,25 5
   step ten-seeds hopper 4,25 10 gcl,gail,ebgail
   step ten-seeds swimmer,walker,half-cheetah 25 10 gcl,gail,ebgail
