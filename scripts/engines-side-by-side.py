@@ -4,7 +4,7 @@
 cell, docs/results/figure2/TASK) beside MuJoCo's, at every dataset size both have run, with
 P(EB-GAIL > GAIL) on each and the learners in order of their IQM. Reads the committed
 `summary.json` files only; prints a Markdown table, which scripts/refresh-results.sh writes to
-docs/results/mujoco/engines.md (docs/mujoco.md has the reading).
+docs/results/engines.md (docs/mujoco.md has the reading).
 
     python3 scripts/engines-side-by-side.py
 

@@ -4,7 +4,7 @@
 # each 25M-step budget study's report, docs/results/progress.md and the README's aggregate and
 # verdict blocks; with BIN_MUJOCO (a compare built with `--features mujoco`), the MuJoCo
 # panels' reports and their combined one too (scripts/mujoco-report.sh), and in any case the
-# table of the tasks run on both engines (docs/results/mujoco/engines.md).
+# table of the tasks run on both engines (docs/results/engines.md).
 # `crates/compare/tests/committed_results.rs` fails on a commit that skipped this. Runs in
 # flight are not touched (their files do not exist until they finish), so it may run beside a
 # sweep.
@@ -26,8 +26,8 @@ if [ -n "${BIN_MUJOCO:-}" ]; then
   scripts/mujoco-report.sh "$BIN_MUJOCO"
 fi
 # The engines side by side, from the summaries just written (rapier's and MuJoCo's alike).
-tmp="$(mktemp docs/results/mujoco/.engines.XXXXXX)"
-python3 scripts/engines-side-by-side.py > "$tmp" && mv "$tmp" docs/results/mujoco/engines.md
+tmp="$(mktemp docs/results/.engines.XXXXXX)"
+python3 scripts/engines-side-by-side.py > "$tmp" && mv "$tmp" docs/results/engines.md
 # The rapier grid's plan: a binary built with MuJoCo would count its tasks in the grid.
 BIN="$bin" python3 scripts/progress.py > /dev/null
 python3 scripts/update-readme-table.py
