@@ -177,8 +177,8 @@ panel() {
 # TRPO (`compare expert`, the recipe of the task's family: 25M steps for a locomotion task,
 # checkpointed every iteration, so a stopped queue resumes it) into experts/TASK-mujoco, on
 # worker 0 alone while the other workers go on with the queue. A task with an expert (its
-# meta.json, written whether or not the expert met its criterion) is passed over; one that
-# missed it says so in its meta.json and in docs/mujoco.md, and is not trained again here.
+# meta.json, written whether or not the expert met its criterion, which it records) is passed
+# over, so one that missed it is not trained again here.
 expert() {
   local task="$1-mujoco"
   if [ "$block" = steps ]; then

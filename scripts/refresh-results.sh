@@ -26,8 +26,7 @@ if [ -n "${BIN_MUJOCO:-}" ]; then
   scripts/mujoco-report.sh "$BIN_MUJOCO"
 fi
 # The engines side by side, from the summaries just written (rapier's and MuJoCo's alike).
-tmp="$(mktemp docs/results/.engines.XXXXXX)"
-python3 scripts/engines-side-by-side.py > "$tmp" && mv "$tmp" docs/results/engines.md
+python3 scripts/engines-side-by-side.py > /dev/null
 # The rapier grid's plan: a binary built with MuJoCo would count its tasks in the grid.
 BIN="$bin" python3 scripts/progress.py > /dev/null
 python3 scripts/update-readme-table.py

@@ -28,6 +28,8 @@ scratch="$(mktemp -d)"
 trap 'rm -rf "$scratch"' EXIT
 IFS=, read -r -a list <<< "$tasks"
 mkdir -p "$scratch/all" "$scratch/without"
+# The middle sizes' runs taken out: all of them, or their seeds 5-9.
+if [ "$part" = middle-sizes ]; then seeds='*'; else seeds='[5-9]'; fi
 for t in "${list[@]}"; do
   cp -r "docs/results/figure2/$t" "$scratch/all/$t"
   cp -r "docs/results/figure2/$t" "$scratch/without/$t"
@@ -36,7 +38,6 @@ for t in "${list[@]}"; do
     continue
   fi
   mapfile -t sizes < <(ls "$scratch/without/$t" | sed -n 's/^trajectories-//p' | sort -n)
-  if [ "$part" = middle-sizes ]; then seeds='*'; else seeds='[5-9]'; fi
   for ((k = 1; k + 1 < ${#sizes[@]}; k++)); do
     # $seeds stays unquoted: it is a glob over the run files
     rm -f "$scratch/without/$t/trajectories-${sizes[$k]}"/runs/{gcl,gail,ebgail}-seed$seeds.json

@@ -1,4 +1,4 @@
-//! Adam against hand-computed steps, SGD, and the running normaliser.
+//! Adam against hand-computed steps, and the running normaliser.
 
 use faer::Mat;
 use nn::{Adam, AdamConfig, Normalizer, NormalizerConfig};
