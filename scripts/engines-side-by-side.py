@@ -9,9 +9,10 @@ the reading).
 
     python3 scripts/engines-side-by-side.py
 
-P(EB-GAIL > GAIL) here is the point estimate over all pairs of runs (ties count half), as in
-`claims.md`; its bootstrap interval is in each panel's and task's report. Seed counts can
-differ between the engines (Figure 2 adds seeds 5-9 cell by cell), and are shown.
+P(EB-GAIL > GAIL) is the one `compare report` writes into each comparison of `summary.json`
+(`improvements`: over all pairs of runs, ties half, with its 95% bootstrap interval over seeds),
+as `claims.md` gives it at the largest size. Seed counts can differ between the engines
+(Figure 2 adds seeds 5-9 cell by cell), and are shown.
 """
 import json
 from pathlib import Path
@@ -24,23 +25,40 @@ TASKS = ("swimmer", "hopper", "walker", "half-cheetah", "ant", "humanoid")
 
 
 def sizes_of(summary: Path) -> dict:
-    """{trajectories: {learner: (iqm, lo, hi, scores)}} of one task's summary.json."""
+    """{trajectories: ({learner: (iqm, lo, hi, seeds)}, {other: P(EB-GAIL > other)})} of one
+    task's summary.json, each P an interval (point, lo, hi)."""
     task = json.loads(summary.read_text())["tasks"][0]
     return {
-        size["trajectories"]: {
-            learner["name"]: (learner["iqm"]["point"], learner["iqm"]["lo"],
-                              learner["iqm"]["hi"], learner["scores"])
-            for learner in size["learners"]
-        }
+        size["trajectories"]: (
+            {
+                learner["name"]: (learner["iqm"]["point"], learner["iqm"]["lo"],
+                                  learner["iqm"]["hi"], len(learner["scores"]))
+                for learner in size["learners"]
+            },
+            {
+                i["over"]: (i["probability"]["point"], i["probability"]["lo"],
+                            i["probability"]["hi"])
+                for i in size.get("improvements", [])
+            },
+        )
         for size in task["sizes"]
     }
 
 
-def improvement(xs: list, ys: list) -> float:
-    """P(X > Y) over all pairs of runs, ties half: the point estimate `compare report` gives
-    (the Rust `stats` crate, which also bootstraps it; per-size values are not in its JSON)."""
-    wins = sum((x > y) + 0.5 * (x == y) for x in xs for y in ys)
-    return wins / (len(xs) * len(ys))
+def interval(point: float, lo: float, hi: float) -> str:
+    return f"{point:.2f} [{lo:.2f}, {hi:.2f}]"
+
+
+def verdict(probability: tuple, iqm_gap: float) -> str:
+    """`claims.md`'s reading of P(EB-GAIL > X) (`Verdict::of` in crates/compare/src/grid.rs): ahead when the
+    interval lies above 1/2 and the IQMs differ by at least 0.01, behind the mirror, else
+    level."""
+    _, lo, hi = probability
+    if lo > 0.5 and iqm_gap >= 0.01:
+        return "ahead"
+    if hi < 0.5 and iqm_gap <= -0.01:
+        return "behind"
+    return "level"
 
 
 def main() -> None:
@@ -63,17 +81,17 @@ def main() -> None:
         # before the adversarial learners reach it).
         common = sorted(
             size for size in set.intersection(*(set(e) for e in engines.values()))
-            if all(name in e[size] for e in engines.values() for name in LEARNERS)
+            if all(name in e[size][0] for e in engines.values() for name in LEARNERS)
         )
         for size in common:
             for engine, sizes in engines.items():
-                cell = sizes[size]
-                seeds = "/".join(str(len(cell[name][3])) for name in LEARNERS)
-                scores = " | ".join(f"{cell[n][0]:.2f} [{cell[n][1]:.2f}, {cell[n][2]:.2f}]"
-                                    for n in LEARNERS)
-                p = improvement(cell["ebgail"][3], cell["gail"][3])
+                cell, improvements = sizes[size]
+                seeds = "/".join(str(cell[name][3]) for name in LEARNERS)
+                scores = " | ".join(interval(*cell[n][:3]) for n in LEARNERS)
+                p = interval(*improvements["gail"]) + " " + verdict(
+                    improvements["gail"], cell["ebgail"][0] - cell["gail"][0])
                 order = " > ".join(NAMES[n] for n in sorted(LEARNERS, key=lambda n: -cell[n][0]))
-                add(f"| `{task}` | {size} | {engine} | {seeds} | {scores} | {p:.2f} | {order} |")
+                add(f"| `{task}` | {size} | {engine} | {seeds} | {scores} | {p} | {order} |")
 
     text = "\n".join(lines) + "\n"
     (root / "docs/results/engines.md").write_text(text)

@@ -668,6 +668,7 @@ mod tests {
                     mean_time_spent: None,
                 })
                 .collect(),
+            improvements: Vec::new(),
         }
     }
 

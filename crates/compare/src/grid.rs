@@ -800,6 +800,7 @@ mod tests {
             expert_return: 1.0,
             random_return: 0.0,
             learners,
+            improvements: Vec::new(),
         }
     }
 

@@ -64,6 +64,12 @@ pub struct Summary {
     pub random_return: f64,
     /// One entry per learner.
     pub learners: Vec<LearnerSummary>,
+    /// P(EB-GAIL > X) on this comparison's final scores for every other learner X with runs,
+    /// each with its 95% bootstrap interval over seeds ([`stats::Bootstrap::default`], as the
+    /// IQMs): the per-size figure that `claims.md` gives at the largest size only. Empty
+    /// without EB-GAIL runs.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub improvements: Vec<Improvement>,
 }
 
 /// `summary.json` of a grid.
@@ -187,7 +193,7 @@ pub(crate) fn learners_in<'a>(
 /// The summary of one comparison: per learner of `settings`, its runs among `results`, scored
 /// against `meta`'s expert and random returns.
 pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResult]) -> Summary {
-    let learners = settings
+    let learners: Vec<LearnerSummary> = settings
         .learners
         .iter()
         .map(|&name| {
@@ -233,8 +239,37 @@ pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResu
         trajectories: settings.trajectories,
         expert_return: meta.expert.mean,
         random_return: meta.random.mean,
+        improvements: improvements_of_ebgail(&learners),
         learners,
     }
+}
+
+/// P(EB-GAIL > X) for each learner X of `learners` beside EB-GAIL, where both have scores.
+fn improvements_of_ebgail(learners: &[LearnerSummary]) -> Vec<Improvement> {
+    let scores = |name| {
+        learners
+            .iter()
+            .find(|l| l.name == name && !l.scores.is_empty())
+            .map(|l| std::slice::from_ref(&l.scores))
+    };
+    let Some(ours) = scores(LearnerName::Ebgail) else {
+        return Vec::new();
+    };
+    learners
+        .iter()
+        .filter(|l| l.name != LearnerName::Ebgail)
+        .filter_map(|l| {
+            let probability = stats::Bootstrap::default()
+                .probability_of_improvement(ours, scores(l.name)?)
+                .ok()?;
+            Some(Improvement {
+                learner: LearnerName::Ebgail,
+                over: l.name,
+                comparisons: 1,
+                probability,
+            })
+        })
+        .collect()
 }
 
 /// The seeds' mean learning curve at its last point minus at its first point at or after 80% of
@@ -305,5 +340,59 @@ pub fn print_table(summary: &Summary) {
             mean_ret,
             l.mean_wall_seconds
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn learner(name: LearnerName, scores: &[f64]) -> LearnerSummary {
+        LearnerSummary {
+            name,
+            scores: scores.to_vec(),
+            mean: 0.0,
+            std: 0.0,
+            returns: Vec::new(),
+            mean_wall_seconds: 0.0,
+            mean_time_spent: None,
+            iqm: None,
+            last_fifth_change: None,
+            speed: None,
+        }
+    }
+
+    #[test]
+    fn improvements_are_ebgails_over_each_learner_with_scores() {
+        let learners = [
+            learner(LearnerName::Bc, &[]),
+            learner(LearnerName::Gail, &[0.5, 0.85, 0.7]),
+            learner(LearnerName::Ebgail, &[0.9, 0.8, 1.0]),
+            learner(LearnerName::Gcl, &[0.8, 0.8, 0.8]),
+        ];
+        let found = improvements_of_ebgail(&learners);
+        let over: Vec<LearnerName> = found.iter().map(|i| i.over).collect();
+        // BC has no runs here, so no comparison; EB-GAIL is not compared with itself.
+        assert_eq!(over, [LearnerName::Gail, LearnerName::Gcl]);
+        // 8 of the 9 pairs against GAIL (0.8 < 0.85); against GCL, 2 wins and a tie.
+        let gail = found[0].probability;
+        assert!((gail.point - 8.0 / 9.0).abs() < 1e-12, "{gail:?}");
+        assert!((found[1].probability.point - 2.5 / 3.0).abs() < 1e-12);
+        assert!(0.0 <= gail.lo && gail.lo <= gail.point && gail.point <= gail.hi);
+        assert!(gail.lo < gail.hi && gail.hi <= 1.0, "{gail:?}");
+        assert!(
+            found
+                .iter()
+                .all(|i| i.learner == LearnerName::Ebgail && i.comparisons == 1)
+        );
+    }
+
+    #[test]
+    fn no_improvements_without_ebgail_runs() {
+        let learners = [
+            learner(LearnerName::Gail, &[0.5, 0.6]),
+            learner(LearnerName::Ebgail, &[]),
+        ];
+        assert!(improvements_of_ebgail(&learners).is_empty());
     }
 }
