@@ -778,18 +778,7 @@ mod tests {
     use super::*;
 
     fn learner(name: LearnerName, scores: &[f64]) -> LearnerSummary {
-        LearnerSummary {
-            name,
-            scores: scores.to_vec(),
-            mean: scores.iter().sum::<f64>() / scores.len() as f64,
-            std: 0.0,
-            returns: vec![0.0; scores.len()],
-            mean_wall_seconds: 1.0,
-            mean_time_spent: None,
-            iqm: None,
-            last_fifth_change: None,
-            speed: None,
-        }
+        LearnerSummary::scored(name, scores)
     }
 
     fn size(trajectories: usize, learners: Vec<LearnerSummary>) -> Summary {

@@ -344,22 +344,31 @@ pub fn print_table(summary: &Summary) {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn learner(name: LearnerName, scores: &[f64]) -> LearnerSummary {
+impl LearnerSummary {
+    /// A learner with these final scores and nothing else measured, for the tests of what is
+    /// made from summaries.
+    pub(crate) fn scored(name: LearnerName, scores: &[f64]) -> Self {
         LearnerSummary {
             name,
             scores: scores.to_vec(),
-            mean: 0.0,
+            mean: scores.iter().sum::<f64>() / scores.len() as f64,
             std: 0.0,
-            returns: Vec::new(),
-            mean_wall_seconds: 0.0,
+            returns: vec![0.0; scores.len()],
+            mean_wall_seconds: 1.0,
             mean_time_spent: None,
             iqm: None,
             last_fifth_change: None,
             speed: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn learner(name: LearnerName, scores: &[f64]) -> LearnerSummary {
+        LearnerSummary::scored(name, scores)
     }
 
     #[test]
