@@ -341,6 +341,12 @@ pub fn print_table(summary: &Summary) {
             l.mean_wall_seconds
         );
     }
+    for i in &summary.improvements {
+        println!(
+            "  P({} > {}) = {:.2} [{:.2}, {:.2}]",
+            i.learner, i.over, i.probability.point, i.probability.lo, i.probability.hi
+        );
+    }
 }
 
 #[cfg(test)]
