@@ -308,6 +308,7 @@ pub fn markdown_table(g: &GridSummary) -> String {
             );
         }
     }
+    out += &improvements_markdown(g, &names);
     out += "\nPlateau check: an adversarial learner whose seeds' mean learning curve moved by 0.03 \
             or more over the last fifth of the budget was still changing when the budget ran out.\n\n";
     let mut moving = Vec::new();
@@ -332,6 +333,55 @@ pub fn markdown_table(g: &GridSummary) -> String {
     out += "\n";
     out += &aggregate_markdown(&g.aggregate);
     out
+}
+
+/// P(EB-GAIL > X) on every comparison, X each other learner of `names`, with `claims.md`'s
+/// reading of it: the per-size view of what the claims table states at the largest size.
+fn improvements_markdown(g: &GridSummary, names: &[LearnerName]) -> String {
+    let others: Vec<LearnerName> = names.iter().copied().filter(|&n| n != OURS).collect();
+    let rows: Vec<String> = g
+        .tasks
+        .iter()
+        .flat_map(|t| t.sizes.iter().map(move |s| (t, s)))
+        .filter(|(_, s)| !s.improvements.is_empty())
+        .map(|(t, s)| {
+            let cells: Vec<String> = others
+                .iter()
+                .map(|&other| {
+                    let found = s.improvements.iter().find(|i| i.over == other);
+                    match (found, scored(s, OURS), scored(s, other)) {
+                        (Some(i), Some(mine), Some(theirs)) => {
+                            let verdict = Verdict::of(i.probability, iqm_of(mine) - iqm_of(theirs));
+                            format!("{} {}", interval_cell(i.probability), verdict.as_str())
+                        }
+                        _ => "-".to_owned(),
+                    }
+                })
+                .collect();
+            format!(
+                "| `{}` | {} | {} |\n",
+                t.task,
+                s.trajectories,
+                cells.join(" | ")
+            )
+        })
+        .collect();
+    if rows.is_empty() || others.is_empty() {
+        return String::new();
+    }
+    format!(
+        "\nP({OURS} > X) on each comparison's final scores [95% bootstrap interval over seeds], \
+         read as in `claims.md` (ahead: the interval above 1/2 and the IQMs at least {SMALLEST_GAP} \
+         apart; behind: the mirror; else level):\n\n\
+         | task | trajectories | {} |\n|---|---|{}\n{}",
+        others
+            .iter()
+            .map(|n| format!("P({OURS} > {n})"))
+            .collect::<Vec<_>>()
+            .join(" | "),
+        "---|".repeat(others.len()),
+        rows.concat()
+    )
 }
 
 /// The runs a report left out, one line per task and learner: which sizes, how many runs, why.
@@ -853,6 +903,46 @@ mod tests {
         );
         assert!(ties.contains("1.00 [1.00, 1.00] level"), "{ties}");
         assert!(ties.ends_with("| no |"), "{ties}");
+    }
+
+    #[test]
+    fn the_table_reads_p_of_improvement_on_every_comparison() {
+        let high = [0.97, 0.98, 0.99, 1.0, 1.01];
+        let low = [0.40, 0.45, 0.50, 0.55, 0.60];
+        let with_improvements = |trajectories, learners: Vec<LearnerSummary>| Summary {
+            improvements: crate::summary::improvements_of_ebgail(&learners),
+            ..size(trajectories, learners)
+        };
+        let tasks = vec![TaskGrid {
+            task: "t".to_owned(),
+            sizes: vec![
+                with_improvements(
+                    1,
+                    vec![learner(LearnerName::Gail, &high), learner(OURS, &low)],
+                ),
+                with_improvements(
+                    4,
+                    vec![learner(LearnerName::Gail, &low), learner(OURS, &high)],
+                ),
+                // Without EB-GAIL, no row.
+                with_improvements(7, vec![learner(LearnerName::Gail, &low)]),
+            ],
+        }];
+        let table = markdown_table(&GridSummary {
+            aggregate: aggregate(&tasks).unwrap(),
+            tasks,
+            left_out: Vec::new(),
+        });
+        let (_, improvements) = table.split_once("P(ebgail > X)").expect("the second table");
+        let improvements = improvements.split("Plateau check").next().unwrap();
+        for row in [
+            "| task | trajectories | P(ebgail > gail) |",
+            "| `t` | 1 | 0.00 [0.00, 0.00] behind |",
+            "| `t` | 4 | 1.00 [1.00, 1.00] ahead |",
+        ] {
+            assert!(improvements.contains(row), "{row} not in {table}");
+        }
+        assert!(!improvements.contains("| `t` | 7 | "), "{table}");
     }
 
     #[test]

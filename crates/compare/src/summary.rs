@@ -245,7 +245,7 @@ pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResu
 }
 
 /// P(EB-GAIL > X) for each learner X of `learners` beside EB-GAIL, where both have scores.
-fn improvements_of_ebgail(learners: &[LearnerSummary]) -> Vec<Improvement> {
+pub(crate) fn improvements_of_ebgail(learners: &[LearnerSummary]) -> Vec<Improvement> {
     let scores = |name| {
         learners
             .iter()
