@@ -101,6 +101,12 @@ fn committed_experts_load_and_reproduce_their_recorded_returns() {
         checked.contains(&"cartpole"),
         "the cart-pole expert must be committed (checked: {checked:?})"
     );
+    // Built with MuJoCo, its committed experts are replayed too.
+    #[cfg(feature = "mujoco")]
+    assert!(
+        checked.contains(&"hopper-mujoco"),
+        "the MuJoCo Hopper expert must be committed and checked (checked: {checked:?})"
+    );
 }
 
 /// The bitwise check tells the committed cart-pole expert from a slightly different policy
