@@ -109,6 +109,11 @@ enum Command {
         /// Where to write (default: the one directory given; required with several).
         #[arg(long = "to")]
         to: Option<std::path::PathBuf>,
+        /// Write only the combined files at the top of `--to` (table, claims, verdict,
+        /// summary, figures), not each comparison's and task's again: for reading reports
+        /// that already exist together.
+        #[arg(long)]
+        combined_only: bool,
         /// Directory holding one folder per expert.
         #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
@@ -338,7 +343,19 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
             experts,
             assume_current_config,
         } => migrate_command(&dirs, &experts, assume_current_config),
-        Command::Report { dirs, to, experts } => report_command(&dirs, to, &experts),
+        Command::Report {
+            dirs,
+            to,
+            combined_only,
+            experts,
+        } => {
+            let written = if combined_only {
+                report::Written::CombinedOnly
+            } else {
+                report::Written::Everything
+            };
+            report_command(&dirs, to, written, &experts)
+        }
         Command::Inspect { runs, out } => inspect_command(&runs, out),
         Command::Energy {
             runs,
@@ -541,6 +558,7 @@ fn inspect_command(paths: &[std::path::PathBuf], out: Option<std::path::PathBuf>
 fn report_command(
     dirs: &[std::path::PathBuf],
     to: Option<std::path::PathBuf>,
+    written: report::Written,
     experts: &std::path::Path,
 ) -> Result<()> {
     let to = match (to, dirs) {
@@ -550,7 +568,7 @@ fn report_command(
             "report: with several directories, say where to write the merged results: --to DIR"
         ),
     };
-    report::report(dirs, experts, &to)?;
+    report::report(dirs, experts, &to, written)?;
     println!("results: {}", to.display());
     Ok(())
 }

@@ -235,7 +235,11 @@ pub fn print_aggregate(a: &Aggregate) {
     let pct = 100.0 * a.confidence;
     println!(
         "across {} comparisons: IQM of scaled scores [{pct:.0}% stratified-bootstrap interval, {} resamples]",
-        a.comparisons, a.resamples
+        match a.comparisons {
+            1 => "1 comparison".to_owned(),
+            n => format!("all {n} comparisons"),
+        },
+        a.resamples
     );
     for l in &a.learners {
         println!(
@@ -426,11 +430,15 @@ fn left_out_markdown(left_out: &[LeftOut]) -> String {
 pub fn aggregate_markdown(a: &Aggregate) -> String {
     let pct = 100.0 * a.confidence;
     let mut out = format!(
-        "Across all {} comparisons (stratified bootstrap, {} resamples). Each learner's IQM is \
+        "Across {} (stratified bootstrap, {} resamples). Each learner's IQM is \
          over the comparisons it ran in, P(EB-GAIL > learner) over those both ran in (their \
          number in parentheses), so learners with fewer comparisons are not directly \
          comparable by IQM:\n\n| learner | comparisons | IQM [{pct:.0}% CI] | runs | P(EB-GAIL > learner) [{pct:.0}% CI] |\n|---|---|---|---|---|\n",
-        a.comparisons, a.resamples
+        match a.comparisons {
+            1 => "1 comparison".to_owned(),
+            n => format!("all {n} comparisons"),
+        },
+        a.resamples
     );
     for l in &a.learners {
         let p = a
@@ -742,6 +750,14 @@ pub fn speed_claims_table(tasks: &[TaskGrid]) -> Result<String> {
     Ok(out)
 }
 
+/// `1 comparison`, `2 comparisons`.
+fn comparisons(n: usize) -> String {
+    match n {
+        1 => "1 comparison".to_owned(),
+        n => format!("{n} comparisons"),
+    }
+}
+
 /// The verdict across the grid, read from the aggregate: the final scores, the learning
 /// speed, and what the budgets let either say.
 pub fn verdict(g: &GridSummary) -> String {
@@ -749,11 +765,11 @@ pub fn verdict(g: &GridSummary) -> String {
     let level = crate::speed::EXPERT_LEVEL;
     let read = |i: &Improvement| {
         format!(
-            "{} {} ({}, {} comparisons)",
+            "{} {} ({}, {})",
             interval_cell(i.probability),
             Verdict::of_probability(i.probability).as_str(),
             i.over.display_name(),
-            i.comparisons
+            comparisons(i.comparisons)
         )
     };
     let finals: Vec<String> = a.improvement.iter().map(read).collect();

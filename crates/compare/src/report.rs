@@ -79,9 +79,21 @@ pub(crate) fn json_files_in(dir: &Path) -> Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// What a report writes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Written {
+    /// Every comparison's summary and figures, each task's grid and the combined grid, in the
+    /// layout a sweep writes.
+    Everything,
+    /// The combined grid's files alone, at the top of the output folder: a reading across
+    /// reports that already exist, without copies of them.
+    CombinedOnly,
+}
+
 /// Merges the run files under `dirs` and writes every comparison's summary and figures, each
 /// task's grid and the combined grid under `out` (in the layout a sweep writes: `out/TASK/`
-/// for several tasks, `out/` itself for one). Returns the combined summary.
+/// for several tasks, `out/` itself for one), or only the combined grid (`written`). Returns
+/// the combined summary.
 ///
 /// What it merges and refuses (`docs/cluster.md`, "What a report merges"): every run file
 /// must sit where its content says (its task's folder, its dataset size's `trajectories-N/`,
@@ -95,7 +107,12 @@ pub(crate) fn json_files_in(dir: &Path) -> Result<Vec<PathBuf>> {
 /// No run files; `out` among run files; an unreadable or misplaced run file; two files for
 /// one run that disagree; runs of one comparison made with different settings, or of one
 /// learner with different configs; a task without an expert in `experts_dir`.
-pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSummary> {
+pub fn report(
+    dirs: &[PathBuf],
+    experts_dir: &Path,
+    out: &Path,
+    written: Written,
+) -> Result<GridSummary> {
     refuse_output_among_run_files(out)?;
     let mut found = read_cells(dirs)?;
     let left_out = leave_out_older_configs(&mut found)?;
@@ -151,7 +168,9 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSu
             settings,
             out: settings::cell_dir(&task_out, *trajectories),
         };
-        grid::write_cell(&cell, &summary, &results)?;
+        if written == Written::Everything {
+            grid::write_cell(&cell, &summary, &results)?;
+        }
         print_table(&summary);
         match tasks.last_mut() {
             Some(grid) if grid.task == *task => grid.sizes.push(summary),
@@ -161,7 +180,7 @@ pub fn report(dirs: &[PathBuf], experts_dir: &Path, out: &Path) -> Result<GridSu
             }),
         }
     }
-    if several {
+    if several && written == Written::Everything {
         for task in &tasks {
             let own: Vec<LeftOut> = left_out
                 .iter()

@@ -691,6 +691,30 @@ fn report_merges_run_files_and_refuses_a_conflicting_duplicate() {
         "the sweep's own summary"
     );
 
+    // The combined files alone: the same summary, no comparison's folder written again.
+    let combined = out.join("combined");
+    let only = report_into(&[&a, &b], &combined);
+    assert!(only.status.success(), "{}", text(&only));
+    let only = compare(&[
+        "report",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--to",
+        out.join("combined-only").to_str().unwrap(),
+        "--combined-only",
+    ]);
+    assert!(only.status.success(), "{}", text(&only));
+    assert_eq!(json(&out.join("combined-only/summary.json")), swept);
+    for file in ["table.md", "claims.md", "verdict.md", "aggregate.md"] {
+        assert_eq!(
+            std::fs::read(out.join("combined-only").join(file)).unwrap(),
+            std::fs::read(combined.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    assert!(!out.join("combined-only/trajectories-1").exists());
+    assert!(combined.join("trajectories-1/summary.json").exists());
+
     // A missing seed is listed.
     std::fs::remove_file(b.join("trajectories-4/runs/bc-seed1.json")).unwrap();
     let gap = merge();

@@ -61,7 +61,7 @@ fn readme_block<'a>(readme: &'a str, name: &str) -> &'a str {
 /// Reports `committed` into a scratch folder and fails, naming the files, unless every table,
 /// summary and CSV it writes is the committed one and nothing else is committed there.
 fn holds_what_its_runs_give(committed: &Path) {
-    holds_the_report_of(&[committed.to_path_buf()], committed, Extras::Anywhere);
+    holds_the_report_of(&[committed.to_path_buf()], committed, Extras::Anywhere, &[]);
 }
 
 /// Where a committed output that the report no longer writes counts as stale.
@@ -75,10 +75,11 @@ enum Extras {
     AtTheTop,
 }
 
-/// Reports `inputs` together into a scratch folder and fails, naming the files, unless every
-/// table, summary and CSV it writes is the one committed in `committed`, and no output is
-/// committed there (as `extras` says) that the report no longer writes.
-fn holds_the_report_of(inputs: &[PathBuf], committed: &Path, extras: Extras) {
+/// Reports `inputs` together (with the report's `flags`) into a scratch folder and fails,
+/// naming the files, unless every table, summary and CSV it writes is the one committed in
+/// `committed`, and no output is committed there (as `extras` says) that the report no longer
+/// writes.
+fn holds_the_report_of(inputs: &[PathBuf], committed: &Path, extras: Extras, flags: &[&str]) {
     let scratch = std::env::temp_dir().join(format!(
         "ebgail-committed-report-{}-{}",
         std::process::id(),
@@ -90,6 +91,7 @@ fn holds_the_report_of(inputs: &[PathBuf], committed: &Path, extras: Extras) {
         .args(inputs)
         .arg("--to")
         .arg(&scratch)
+        .args(flags)
         .output()
         .expect("the compare binary runs");
     assert!(
@@ -192,5 +194,14 @@ fn the_committed_mujoco_panels_are_what_their_runs_give() {
     // together in the folder above them: the tasks' combined table, claims and verdict.
     let at_the_protocol: Vec<PathBuf> = folders_in(&mujoco, "-mujoco");
     assert!(at_the_protocol.len() >= 2, "{at_the_protocol:?}");
-    holds_the_report_of(&at_the_protocol, &mujoco, Extras::AtTheTop);
+    holds_the_report_of(&at_the_protocol, &mujoco, Extras::AtTheTop, &[]);
+    // The 25M-step budget studies (`TASK-mujoco-25m`), read together at GAIL's budget.
+    let at_gails_budget: Vec<PathBuf> = folders_in(&mujoco, "-mujoco-25m");
+    assert!(!at_gails_budget.is_empty(), "{at_gails_budget:?}");
+    holds_the_report_of(
+        &at_gails_budget,
+        &mujoco.join("at-gails-budget"),
+        Extras::Anywhere,
+        &["--combined-only"],
+    );
 }
