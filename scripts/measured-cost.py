@@ -14,6 +14,8 @@ runs that a range of commits added or changed, in any clone).
 With --blocks, the rows are the blocks of `scripts/figure2.sh` (1: Walker, Half-Cheetah and
 Swimmer at 25 trajectories, the humanoids at 80; 2: the basic tasks at 1, 4, 7, 10; 3: Hopper
 and Ant at 4, 11, 18, 25) and the rest of the grid, from each run file's own task and size.
+Under the table, the CPU models the counted runs were made on (each run file's `cpu`, recorded
+since 2026-12-24): CPU seconds are comparable only between runs of one model.
 """
 from __future__ import annotations
 
@@ -79,6 +81,7 @@ def main() -> None:
         sys.exit(__doc__)
     only = changed_run_files(args[0], rev, until) if rev else None
     rows = defaultdict(lambda: [0, 0.0, 0.0, 0, 0.0])  # runs, cpu s, wall s, old runs, old wall s
+    by_cpu = defaultdict(lambda: [0, 0.0])  # runs, cpu s
     for dirpath, _, files in os.walk(args[0]):
         if os.path.basename(dirpath) != "runs":
             continue
@@ -91,6 +94,9 @@ def main() -> None:
             run = json.load(open(path))
             task, n = run["settings"]["task"], run["settings"]["trajectories"]
             row = rows[(block(task, n),) if by_block else (f"`{task}`", n)]
+            model = by_cpu[run.get("cpu") or "not recorded"]
+            model[0] += 1
+            model[1] += run.get("cpu_seconds") or 0.0
             if run.get("cpu_seconds") is not None:
                 row[0] += 1
                 row[1] += run["cpu_seconds"]
@@ -108,6 +114,10 @@ def main() -> None:
         total = [a + b for a, b in zip(total, row)]
     blank = " |" * (len(key) - 1) if rows else ""
     print(f"| all |{blank} {total[0]} | {total[1] / 3600:.2f} | {total[2] / 3600:.2f} | {total[3]} ({total[4] / 3600:.2f}) |")
+    if by_cpu:
+        models = "; ".join(f"{name}: {runs} runs, {cpu / 3600:.2f} CPU-hours"
+                           for name, (runs, cpu) in sorted(by_cpu.items()))
+        print(f"\nCPU models: {models}.")
 
 
 if __name__ == "__main__":
