@@ -557,8 +557,7 @@ impl Verdict {
 /// # Errors
 /// If a learner's scores hold a NaN (the `stats` crate refuses them).
 pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
-    let bootstrap = stats::Bootstrap::default();
-    let pct = 100.0 * bootstrap.confidence;
+    let pct = 100.0 * stats::Bootstrap::default().confidence;
     let others: Vec<LearnerName> = learners_in(tasks.iter().flat_map(|t| &t.sizes))
         .into_iter()
         .filter(|&n| n != OURS)
@@ -609,12 +608,12 @@ pub fn claims_table(tasks: &[TaskGrid]) -> Result<String> {
                 ahead_of_all = false;
                 continue;
             };
-            let p = bootstrap
-                .probability_of_improvement(
-                    std::slice::from_ref(&mine.scores),
-                    std::slice::from_ref(&theirs.scores),
+            let p = largest.improvement_of_ebgail_over(other).with_context(|| {
+                format!(
+                    "{} at {} trajectories: P({OURS} > {other}) has no bootstrap interval",
+                    t.task, largest.trajectories
                 )
-                .with_context(|| format!("{}: P({OURS} > {other})", t.task))?;
+            })?;
             let verdict = Verdict::of(p, iqm_of(mine) - iqm_of(theirs));
             ahead_of_all &= verdict == Verdict::Ahead;
             let seeds = match theirs.scores.len() {
@@ -959,6 +958,34 @@ mod tests {
             assert!(improvements.contains(row), "{row} not in {table}");
         }
         assert!(!improvements.contains("| `t` | 7 | "), "{table}");
+    }
+
+    #[test]
+    fn the_claims_table_reads_the_summarys_p_of_improvement_and_computes_it_for_old_summaries() {
+        let gail = [0.5, 0.85, 0.7, 0.6, 0.9];
+        let ours = [0.9, 0.8, 1.0, 0.95, 0.99];
+        let learners = vec![learner(LearnerName::Gail, &gail), learner(OURS, &ours)];
+        let written_before_the_field = vec![TaskGrid {
+            task: "t".to_owned(),
+            sizes: vec![size(25, learners.clone())],
+        }];
+        let mut recorded = written_before_the_field.clone();
+        recorded[0].sizes[0].improvements = crate::summary::improvements_of_ebgail(&learners);
+        let table = claims_table(&recorded).unwrap();
+        assert_eq!(table, claims_table(&written_before_the_field).unwrap());
+        // 22 of the 25 pairs and a tie (0.9 against 0.9): 22.5 / 25.
+        assert!(row(&table, "t").contains("| 0.90 ["), "{table}");
+        // The recorded number is the one shown: the table does not bootstrap it again.
+        recorded[0].sizes[0].improvements[0].probability = stats::Interval {
+            point: 0.25,
+            lo: 0.2,
+            hi: 0.3,
+        };
+        let shown = claims_table(&recorded).unwrap();
+        assert!(
+            row(&shown, "t").contains("0.25 [0.20, 0.30] level"),
+            "{shown}"
+        );
     }
 
     #[test]

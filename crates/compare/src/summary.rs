@@ -244,32 +244,47 @@ pub fn summarize(settings: &SweepSettings, meta: &ExpertMeta, results: &[RunResu
     }
 }
 
+impl Summary {
+    /// P(EB-GAIL > `other`) on this comparison's final scores: as `improvements` records it, or
+    /// computed the same way for a summary written before that field existed. None unless both
+    /// learners have scores.
+    pub fn improvement_of_ebgail_over(&self, other: LearnerName) -> Option<stats::Interval> {
+        self.improvements
+            .iter()
+            .find(|i| i.learner == LearnerName::Ebgail && i.over == other)
+            .map(|i| i.probability)
+            .or_else(|| ebgail_over(&self.learners, other))
+    }
+}
+
 /// P(EB-GAIL > X) for each learner X of `learners` beside EB-GAIL, where both have scores.
 pub(crate) fn improvements_of_ebgail(learners: &[LearnerSummary]) -> Vec<Improvement> {
+    learners
+        .iter()
+        .filter(|l| l.name != LearnerName::Ebgail)
+        .filter_map(|l| {
+            Some(Improvement {
+                learner: LearnerName::Ebgail,
+                over: l.name,
+                comparisons: 1,
+                probability: ebgail_over(learners, l.name)?,
+            })
+        })
+        .collect()
+}
+
+/// P(EB-GAIL > `other`) among `learners` with its bootstrap interval over seeds
+/// ([`stats::Bootstrap::default`], seeded as the IQMs); None unless both have scores.
+fn ebgail_over(learners: &[LearnerSummary], other: LearnerName) -> Option<stats::Interval> {
     let scores = |name| {
         learners
             .iter()
             .find(|l| l.name == name && !l.scores.is_empty())
             .map(|l| std::slice::from_ref(&l.scores))
     };
-    let Some(ours) = scores(LearnerName::Ebgail) else {
-        return Vec::new();
-    };
-    learners
-        .iter()
-        .filter(|l| l.name != LearnerName::Ebgail)
-        .filter_map(|l| {
-            let probability = stats::Bootstrap::default()
-                .probability_of_improvement(ours, scores(l.name)?)
-                .ok()?;
-            Some(Improvement {
-                learner: LearnerName::Ebgail,
-                over: l.name,
-                comparisons: 1,
-                probability,
-            })
-        })
-        .collect()
+    stats::Bootstrap::default()
+        .probability_of_improvement(scores(LearnerName::Ebgail)?, scores(other)?)
+        .ok()
 }
 
 /// The seeds' mean learning curve at its last point minus at its first point at or after 80% of
