@@ -7,7 +7,9 @@ time, and are listed), the runs that exist but will be rerun (made under an olde
 budget or expert), and the CPU-hours the plan estimates for what is left. A second table
 follows the queue of `scripts/figure2.sh next` step by step (`scripts/figure2.sh steps` lists
 them): each planned run counts in the first step that runs it, so the steps add up to the grid,
-and what no step runs yet is its own row.
+and what no step runs yet is its own row. A last table names the CPU models that made the
+committed runs and how their CPU times compare on cells both ran, since the estimates are priced
+from runs whichever model made them.
 
     scripts/progress.py            # uses target/release/compare (built if missing) or $BIN
 
@@ -202,5 +204,62 @@ if waiting:
         f"| in no step yet | {', '.join(sorted({r['task'] for r in waiting}))} | | | | 0 | "
         f"{len(waiting)} | {left:.1f} | {cumulative + left:.1f} |"
     )
+
+
+def mean(values):
+    return sum(values) / len(values)
+
+
+def cpu_models():
+    """The CPU models that ran the committed runs (each run file's `cpu`), and how their CPU
+    times compare on the same work: per cell (a folder of runs, one learner) run on two
+    models, the mean CPU time of one model's runs over the other's."""
+    cells = collections.defaultdict(lambda: collections.defaultdict(list))
+    for path in sorted((root / "docs/results").rglob("runs/*.json")):
+        run = json.loads(path.read_text())
+        if run.get("cpu") and run.get("cpu_seconds") is not None:
+            cell = (path.parent, path.name.split("-seed")[0])
+            cells[cell][run["cpu"]].append(run["cpu_seconds"])
+    models = collections.Counter()
+    hours = collections.Counter()
+    for by_model in cells.values():
+        for model, seconds in by_model.items():
+            models[model] += len(seconds)
+            hours[model] += sum(seconds) / 3600
+    if not models:
+        return []
+    out = [
+        "",
+        "## CPU models",
+        "",
+        "CPU seconds compare only between runs on one CPU model, and the estimates above are",
+        "priced from finished runs whichever model ran them. The models of the committed runs that",
+        "record one (runs written before the field existed do not), and, on the cells (a folder of",
+        "runs, one learner) that both a model and the most used one ran, its CPU time over the",
+        "most used model's: the ratio of the sums (each cell's runs priced at the other model's",
+        "mean for that cell), and the range of the cells' ratios of means.",
+        "",
+        "| CPU model | runs | CPU-hours | cells shared with the most used model | CPU time relative to it |",
+        "|---|---|---|---|---|",
+    ]
+    reference = models.most_common(1)[0][0]
+    for model, count in models.most_common():
+        if model == reference:
+            out.append(f"| {model} | {count} | {hours[model]:.2f} | | 1 (reference) |")
+            continue
+        shared = [c for c in cells.values() if model in c and reference in c]
+        ratios = sorted(mean(c[model]) / mean(c[reference]) for c in shared)
+        if ratios:
+            total = sum(map(sum, (c[model] for c in shared)))
+            priced = sum(mean(c[reference]) * len(c[model]) for c in shared)
+            relative = (f"{total / priced:.2f} (cells from {ratios[0]:.2f} to "
+                        f"{ratios[-1]:.2f})")
+        else:
+            relative = "no shared cell yet"
+        out.append(f"| {model} | {count} | {hours[model]:.2f} | {len(shared)} | {relative} |")
+    return out
+
+
+lines += cpu_models()
 (root / "docs/results/progress.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
