@@ -51,7 +51,8 @@ while true; do
   echo "refresh-results.sh: a run finished while the reports were written; writing them again" >&2
 done
 if $stage; then
-  printf '%s\n' "$counted" | git add --pathspec-from-file=-
+  # (git refuses an empty pathspec: a tree without finished runs stages the reports alone)
+  if [ -n "$counted" ]; then printf '%s\n' "$counted" | git add --pathspec-from-file=-; fi
   git add -A -- README.md docs/results ':(exclude,glob)docs/results/**/runs/**'
 fi
 git status --short -- docs/results README.md | grep -v '/runs/' || true
