@@ -8,8 +8,8 @@ budget or expert), and the CPU-hours the plan estimates for what is left. A seco
 follows the queue of `scripts/figure2.sh next` step by step (`scripts/figure2.sh steps` lists
 them): each planned run counts in the first step that runs it, so the steps add up to the grid,
 and what no step runs yet is its own row. A last table names the CPU models that made the
-committed runs and how their CPU times compare on cells both ran, since the estimates are priced
-from runs whichever model made them.
+committed runs, how their CPU times compare on cells both ran, and the grid's CPU-hours to go at
+each one's pace, since the estimates are priced from runs whichever model made them.
 
     scripts/progress.py            # uses target/release/compare (built if missing) or $BIN
 
@@ -210,16 +210,22 @@ def mean(values):
     return sum(values) / len(values)
 
 
-def cpu_models():
-    """The CPU models that ran the committed runs (each run file's `cpu`), and how their CPU
-    times compare on the same work: per cell (a folder of runs, one learner) run on two
-    models, the mean CPU time of one model's runs over the other's."""
+def cpu_models(left_hours):
+    """The CPU models that ran the committed runs (each run file's `cpu`), how their CPU
+    times compare on the same work (per cell, a folder of runs and one learner, run on two
+    models: the mean CPU time of one model's runs over the other's), and what the grid's runs
+    to go would take at each model's pace."""
     cells = collections.defaultdict(lambda: collections.defaultdict(list))
     for path in sorted((root / "docs/results").rglob("runs/*.json")):
         run = json.loads(path.read_text())
         if run.get("cpu") and run.get("cpu_seconds") is not None:
             cell = (path.parent, path.name.split("-seed")[0])
             cells[cell][run["cpu"]].append(run["cpu_seconds"])
+    # The models whose runs price the grid's estimates (a run without `cpu` predates the field).
+    pricing = collections.Counter(
+        json.loads(path.read_text()).get("cpu") or "not recorded"
+        for path in out_dir.rglob("runs/*.json")
+    )
     models = collections.Counter()
     hours = collections.Counter()
     for by_model in cells.values():
@@ -237,15 +243,20 @@ def cpu_models():
         "record one (runs written before the field existed do not), and, on the cells (a folder of",
         "runs, one learner) that both a model and the most used one ran, its CPU time over the",
         "most used model's: the ratio of the sums (each cell's runs priced at the other model's",
-        "mean for that cell), and the range of the cells' ratios of means.",
+        "mean for that cell), and the range of the cells' ratios of means. The last column is the",
+        f"grid's {left_hours:.1f} CPU-hours to go at that ratio. Those hours are priced from the",
+        "grid's own run files, whose CPU models are: "
+        + ", ".join(f"{model} {n}" for model, n in pricing.most_common()) + ".",
         "",
-        "| CPU model | runs | CPU-hours | cells shared with the most used model | CPU time relative to it |",
-        "|---|---|---|---|---|",
+        "| CPU model | runs | CPU-hours | cells shared with the most used model | CPU time relative to "
+        "it | the grid's runs to go at its pace, CPU-hours |",
+        "|---|---|---|---|---|---|",
     ]
     reference = models.most_common(1)[0][0]
     for model, count in models.most_common():
         if model == reference:
-            out.append(f"| {model} | {count} | {hours[model]:.2f} | | 1 (reference) |")
+            out.append(f"| {model} | {count} | {hours[model]:.2f} | | 1 (reference) | "
+                       f"{left_hours:.1f} |")
             continue
         shared = [c for c in cells.values() if model in c and reference in c]
         ratios = sorted(mean(c[model]) / mean(c[reference]) for c in shared)
@@ -254,12 +265,15 @@ def cpu_models():
             priced = sum(mean(c[reference]) * len(c[model]) for c in shared)
             relative = (f"{total / priced:.2f} (cells from {ratios[0]:.2f} to "
                         f"{ratios[-1]:.2f})")
+            at_its_pace = f"{left_hours * total / priced:.1f}"
         else:
             relative = "no shared cell yet"
-        out.append(f"| {model} | {count} | {hours[model]:.2f} | {len(shared)} | {relative} |")
+            at_its_pace = ""
+        out.append(f"| {model} | {count} | {hours[model]:.2f} | {len(shared)} | {relative} | "
+                   f"{at_its_pace} |")
     return out
 
 
-lines += cpu_models()
+lines += cpu_models(totals["estimated_cpu_hours_to_run"])
 (root / "docs/results/progress.md").write_text("\n".join(lines) + "\n")
 print("\n".join(lines))
