@@ -198,7 +198,8 @@ expert() {
 # density is fitted to the subsampled pairs; then the MuJoCo panels not yet run, seeds 5-9
 # where 5 exist, and the sizes not yet run. The humanoids run at the 15M steps their 25M-step
 # studies chose (docs/results/experiments/simple-humanoid-25m and humanoid-25m, the latter a
-# step of this queue), each Humanoid step beside Simple Humanoid's.
+# step of this queue), each Humanoid step beside Simple Humanoid's, the first of them before the
+# panels' late seeds.
 queue() {
   step protocol-bc "$basic" 1,4,7,10 10 bc
   step protocol-bc "$locomotion" 4,11,18,25 10 bc
@@ -224,6 +225,10 @@ queue() {
   # verdict between GAIL and EB-GAIL is the engine's (docs/mujoco.md, "The same comparison on
   # both engines"), so the MuJoCo cells come before the rapier ones' late seeds.
   panel half-cheetah 4,25 10
+  # The humanoids' cells at their new budget, GAIL and EB-GAIL on the first five seeds: the
+  # grid is reported at the protocol's budgets, so until these run neither humanoid counts in
+  # the verdict against GAIL (their 5M-step runs are left out, docs/results.md).
+  step humanoid-budget "$humanoids" 80 5 gail,ebgail
   panel hopper 4,25 10
   panel swimmer 4,25 10
   panel walker 4,25 10
@@ -268,4 +273,4 @@ if [ "$block" = steps ]; then
 fi
 # A grid in the middle of a change (a cell whose runs are partly at a new budget) cannot be
 # merged yet; the runs stay, and the next report merges them.
-"$bin" report "$out" || echo "the report could not merge $out yet (see above)" >&2
+"$bin" report "$out" --protocol-budgets || echo "the report could not merge $out yet (see above)" >&2

@@ -26,7 +26,8 @@ bin="$(compare_binary)"
 finished_runs() { find docs/results -path '*/runs/*.json' | LC_ALL=C sort; }
 
 write_reports() {
-  "$bin" report docs/results/figure2 > /dev/null
+  # The grid stands for the protocol: runs at a budget a task no longer sets wait for a rerun.
+  "$bin" report docs/results/figure2 --protocol-budgets > /dev/null
   for study in docs/results/experiments/*-25m; do
     if compgen -G "$study/trajectories-*/runs/*.json" > /dev/null; then
       "$bin" report "$study" > /dev/null

@@ -44,7 +44,7 @@ for t in "${list[@]}"; do
   done
 done
 for grid in all without; do
-  "$bin" report "$scratch/$grid" > "$scratch/$grid.log" 2>&1 \
+  "$bin" report "$scratch/$grid" --protocol-budgets > "$scratch/$grid.log" 2>&1 \
     || { cat "$scratch/$grid.log" >&2; exit 1; }
 done
 claims() { sed -n '/^| task/,/^$/p' "$1/claims.md" | head -n -1; }

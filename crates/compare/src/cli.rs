@@ -114,6 +114,11 @@ enum Command {
         /// that already exist together.
         #[arg(long)]
         combined_only: bool,
+        /// Let only each task's protocol budget (`compare tasks`) stand: every run at another
+        /// is left out and listed as an older budget. For a grid that stands for the protocol,
+        /// such as Figure 2's, once a task's budget has changed and before its runs are rerun.
+        #[arg(long)]
+        protocol_budgets: bool,
         /// Directory holding one folder per expert.
         #[arg(long, default_value_os_t = experts::default_experts_dir())]
         experts: std::path::PathBuf,
@@ -347,6 +352,7 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
             dirs,
             to,
             combined_only,
+            protocol_budgets,
             experts,
         } => {
             let written = if combined_only {
@@ -354,7 +360,12 @@ fn run_parsed(cli: Cli, invocation: &str) -> Result<()> {
             } else {
                 report::Written::Everything
             };
-            report_command(&dirs, to, written, &experts)
+            let budgets = if protocol_budgets {
+                report::Budgets::Protocol
+            } else {
+                report::Budgets::AsRun
+            };
+            report_command(&dirs, to, written, budgets, &experts)
         }
         Command::Inspect { runs, out } => inspect_command(&runs, out),
         Command::Energy {
@@ -559,6 +570,7 @@ fn report_command(
     dirs: &[std::path::PathBuf],
     to: Option<std::path::PathBuf>,
     written: report::Written,
+    budgets: report::Budgets,
     experts: &std::path::Path,
 ) -> Result<()> {
     let to = match (to, dirs) {
@@ -568,7 +580,7 @@ fn report_command(
             "report: with several directories, say where to write the merged results: --to DIR"
         ),
     };
-    report::report(dirs, experts, &to, written)?;
+    report::report(dirs, experts, &to, written, budgets)?;
     println!("results: {}", to.display());
     Ok(())
 }

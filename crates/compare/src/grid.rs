@@ -418,8 +418,7 @@ fn left_out_markdown(left_out: &[LeftOut]) -> String {
         .collect();
     format!(
         "\nLeft out until rerun ({} runs; an *older config* is a learner config that today's \
-         defaults no longer give, an *older budget* one the task's protocol no longer sets, in a \
-         comparison being rerun at the protocol's): {}.\n",
+         defaults no longer give, an *older budget* one the task's protocol no longer sets): {}.\n",
         left_out.iter().map(|l| l.runs).sum::<usize>(),
         lines.join("; ")
     )

@@ -90,6 +90,19 @@ pub enum Written {
     CombinedOnly,
 }
 
+/// Which budgets a report lets stand.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Budgets {
+    /// Each comparison's own (one per comparison); runs at a budget other than their task's
+    /// protocol budget are left out only in a comparison being rerun at it, part way.
+    AsRun,
+    /// The task's protocol budget alone: every other run that takes environment steps is left
+    /// out. For a grid that stands for the protocol (Figure 2's): after a task's budget
+    /// changed, its old runs are not this version's results, and no table or verdict should
+    /// count them before they are rerun.
+    Protocol,
+}
+
 /// Merges the run files under `dirs` and writes every comparison's summary and figures, each
 /// task's grid and the combined grid under `out` (in the layout a sweep writes: `out/TASK/`
 /// for several tasks, `out/` itself for one), or only the combined grid (`written`). Returns
@@ -100,7 +113,8 @@ pub enum Written {
 /// the name `LEARNER-seedK.json` of its own learner and seed); the runs of one comparison
 /// must share its budget, warm start and evaluation schedule, and the runs of one learner in
 /// it one config; runs of a config that today's defaults no longer give are left out and
-/// listed. Missing runs are counted against the plan the run files record: every learner any
+/// listed, and so are, with [`Budgets::Protocol`], runs at another budget than their task's
+/// protocol budget. Missing runs are counted against the plan the run files record: every learner any
 /// of a comparison's sweeps named, every seed below the largest seed count they ran with.
 ///
 /// # Errors
@@ -112,10 +126,11 @@ pub fn report(
     experts_dir: &Path,
     out: &Path,
     written: Written,
+    budgets: Budgets,
 ) -> Result<GridSummary> {
     refuse_output_among_run_files(out)?;
     let mut found = read_cells(dirs)?;
-    let left_out = leave_out_older_configs(&mut found)?;
+    let left_out = leave_out_older_configs(&mut found, budgets)?;
     let several = found.names.len() > 1;
     let mut tasks: Vec<TaskGrid> = Vec::new();
     let mut missing = Vec::new();
@@ -151,12 +166,17 @@ pub fn report(
         seed_counts.extend(plan.disagreement(&format!("{task} ({trajectories} traj.)")));
         let mut learners: Vec<LearnerName> = runs.keys().map(|&(l, _)| l).collect();
         learners.dedup();
-        let settings = SweepSettings {
+        let mut settings = SweepSettings {
             learners,
             seeds: runs.keys().map(|(_, s)| s + 1).max().unwrap_or(0),
             overrides: Vec::new(),
             ..first.run.settings.clone()
         };
+        if budgets == Budgets::Protocol {
+            // Every run left takes the protocol's steps, or none (BC, which any budget gives
+            // alike), so the comparison's budget is the protocol's even where only BC is left.
+            settings.budget = envs::protocol(task)?.budget;
+        }
         let results: Vec<RunResult> = runs.values().map(|f| f.run.clone()).collect();
         let summary = summarize(&settings, meta, &results);
         let task_out = if several {
@@ -328,12 +348,12 @@ fn refuse_output_among_run_files(out: &Path) -> Result<()> {
 }
 
 /// Leaves out the runs that today's defaults would not make again: they are not this
-/// version's results (a sweep reruns them). Those are runs of an older learner config, and, in
-/// a comparison whose runs were made under several budgets one of which is the task's
-/// protocol budget (a rerun after the budget changed, part way), the runs of the other
-/// budgets. Returns them by comparison and learner, and drops the comparisons left without
-/// runs.
-fn leave_out_older_configs(found: &mut FoundCells) -> Result<Vec<LeftOut>> {
+/// version's results (a sweep reruns them). Those are runs of an older learner config, and the
+/// runs at a budget other than the task's protocol budget: with [`Budgets::Protocol`] all of
+/// them, else only in a comparison whose runs were made under several budgets one of which is
+/// the protocol's (a rerun after the budget changed, part way). Returns them by comparison and
+/// learner, and drops the comparisons left without runs.
+fn leave_out_older_configs(found: &mut FoundCells, budgets: Budgets) -> Result<Vec<LeftOut>> {
     let mut left_out: Vec<LeftOut> = Vec::new();
     let mut defaults: BTreeMap<String, (TaskDefaults, u64)> = BTreeMap::new();
     for ((t, trajectories), runs) in found.cells.iter_mut() {
@@ -345,17 +365,18 @@ fn leave_out_older_configs(found: &mut FoundCells) -> Result<Vec<LeftOut>> {
             defaults.insert(task.clone(), (TaskDefaults::of(task)?, budget));
         }
         let (task_defaults, protocol_budget) = defaults[task];
-        let budgets: std::collections::BTreeSet<u64> = runs
+        let made_under: std::collections::BTreeSet<u64> = runs
             .values()
             .filter_map(|f| f.run.shaping_budget())
             .collect();
-        let rerun_at_protocol_budget = budgets.len() > 1 && budgets.contains(&protocol_budget);
+        let protocol_budget_only = budgets == Budgets::Protocol
+            || (made_under.len() > 1 && made_under.contains(&protocol_budget));
         let stale: Vec<((LearnerName, u64), &str)> = runs
             .iter()
             .filter_map(|(&key, f)| {
                 if is_older_config(&f.run, task_defaults) {
                     Some((key, "older config"))
-                } else if rerun_at_protocol_budget
+                } else if protocol_budget_only
                     && f.run.shaping_budget().is_some_and(|b| b != protocol_budget)
                 {
                     Some((key, "older budget"))
@@ -728,7 +749,9 @@ mod tests {
 
     /// A comparison being rerun after its task's budget changed: the runs at the old budget
     /// are left out (listed as an older budget) while some runs have the protocol's; a
-    /// comparison whose budgets disagree with none of them the protocol's stays refused.
+    /// comparison whose budgets disagree with none of them the protocol's stays refused, and
+    /// one made at a single other budget stands, but for a report of the protocol's budgets
+    /// alone, which leaves out all of its runs (and BC's, which take no steps, stand).
     #[test]
     fn runs_at_an_older_budget_are_left_out_of_a_comparison_being_rerun() {
         let gail = committed("docs/results/figure2/walker/trajectories-25/runs/gail-seed1.json");
@@ -747,17 +770,46 @@ mod tests {
             cells: [((0, 25), runs.into_iter().collect())].into(),
             names: [(0, "walker".to_owned())].into(),
         };
-        let mut rerun = cells(vec![at(protocol, 0), at(protocol / 5, 1)]);
-        let left_out = leave_out_older_configs(&mut rerun).unwrap();
-        assert_eq!(left_out.len(), 1);
-        assert_eq!(
-            (left_out[0].runs, left_out[0].why.as_str()),
-            (1, "older budget")
-        );
-        assert_eq!(rerun.cells[&(0, 25)].len(), 1);
+        for budgets in [Budgets::AsRun, Budgets::Protocol] {
+            let mut rerun = cells(vec![at(protocol, 0), at(protocol / 5, 1)]);
+            let left_out = leave_out_older_configs(&mut rerun, budgets).unwrap();
+            assert_eq!(left_out.len(), 1);
+            assert_eq!(
+                (left_out[0].runs, left_out[0].why.as_str()),
+                (1, "older budget")
+            );
+            assert_eq!(rerun.cells[&(0, 25)].len(), 1);
+        }
         let mut mixed = cells(vec![at(protocol / 2, 0), at(protocol / 5, 1)]);
-        assert!(leave_out_older_configs(&mut mixed).unwrap().is_empty());
+        assert!(
+            leave_out_older_configs(&mut mixed, Budgets::AsRun)
+                .unwrap()
+                .is_empty()
+        );
         assert_eq!(mixed.cells[&(0, 25)].len(), 2);
+
+        let bc = || {
+            let ((_, seed), mut found) = at(protocol / 5, 2);
+            found.run.learner = LearnerName::Bc;
+            found.run.config = None;
+            ((LearnerName::Bc, seed), found)
+        };
+        let superseded = || cells(vec![at(protocol / 5, 0), at(protocol / 5, 1), bc()]);
+        let mut as_run = superseded();
+        assert!(
+            leave_out_older_configs(&mut as_run, Budgets::AsRun)
+                .unwrap()
+                .is_empty()
+        );
+        assert_eq!(as_run.cells[&(0, 25)].len(), 3);
+        let mut at_protocol = superseded();
+        let left_out = leave_out_older_configs(&mut at_protocol, Budgets::Protocol).unwrap();
+        assert_eq!(
+            (left_out.len(), left_out[0].runs, left_out[0].why.as_str()),
+            (1, 2, "older budget")
+        );
+        let standing: Vec<_> = at_protocol.cells[&(0, 25)].keys().copied().collect();
+        assert_eq!(standing, vec![(LearnerName::Bc, 2)]);
     }
 
     /// A committed Walker GAIL run stands; the same run with one field of its config changed

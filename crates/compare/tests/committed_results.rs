@@ -1,6 +1,7 @@
 //! The committed results are what the committed run files give: `compare report` over a results
 //! folder into a scratch folder writes every table, summary and claim the repository holds
-//! there, byte for byte. Checked: Figure 2 (`docs/results/figure2`, and the README's aggregate
+//! there, byte for byte. Checked: Figure 2 (`docs/results/figure2`, reported at the tasks'
+//! protocol budgets alone, `--protocol-budgets`, and the README's aggregate
 //! and verdict blocks, which must be its `aggregate.md` and `verdict.md`, and the MuJoCo
 //! verdict block, `docs/results/mujoco/verdict.md`), the queue's 25M-step
 //! budget studies (`docs/results/experiments/*-25m`), and, built with `--features mujoco`, the
@@ -153,8 +154,14 @@ fn folders_in(dir: &Path, suffix: &str) -> Vec<PathBuf> {
 
 #[test]
 fn the_committed_figure2_tables_and_the_readme_are_what_the_runs_give() {
+    // The grid stands for the protocol: a run at a budget its task no longer sets does not count.
     let committed = root().join("docs/results/figure2");
-    holds_what_its_runs_give(&committed);
+    holds_the_report_of(
+        std::slice::from_ref(&committed),
+        &committed,
+        Extras::Anywhere,
+        &["--protocol-budgets"],
+    );
     let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
     // The MuJoCo panels' combined verdict is checked against its runs where MuJoCo is built
     // (below); the README holds the committed file, whichever build runs this.
