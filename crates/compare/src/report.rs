@@ -114,8 +114,9 @@ pub enum Budgets {
 /// must share its budget, warm start and evaluation schedule, and the runs of one learner in
 /// it one config; runs of a config that today's defaults no longer give are left out and
 /// listed, and so are, with [`Budgets::Protocol`], runs at another budget than their task's
-/// protocol budget. Missing runs are counted against the plan the run files record: every learner any
-/// of a comparison's sweeps named, every seed below the largest seed count they ran with.
+/// protocol budget. Missing runs are counted against the plan the run files record: every
+/// learner any of a comparison's sweeps named, every seed below the largest seed count they
+/// ran with.
 ///
 /// # Errors
 /// No run files; `out` among run files; an unreadable or misplaced run file; two files for
