@@ -5,8 +5,9 @@
 //! and verdict blocks, which must be its `aggregate.md` and `verdict.md`, and the MuJoCo
 //! verdict block, `docs/results/mujoco/verdict.md`), the queue's 25M-step
 //! budget studies (`docs/results/experiments/*-25m`), and, built with `--features mujoco`, the
-//! MuJoCo panels (`docs/results/mujoco/*`) and their combined report (`docs/results/mujoco`,
-//! over the panels at the protocol's budget, `*-mujoco`). A run file committed without its tables being
+//! MuJoCo panels (`docs/results/mujoco/*`, those at the protocol's budget, `*-mujoco`, reported
+//! with `--protocol-budgets` as Figure 2 is) and their combined report (`docs/results/mujoco`,
+//! over the `*-mujoco` panels). A run file committed without its tables being
 //! regenerated, a hand-edited table or a stale README fails here, naming the file. (The other
 //! experiments ran under configs or formats that today's report leaves out, by design.)
 //!
@@ -195,13 +196,25 @@ fn the_committed_mujoco_panels_are_what_their_runs_give() {
     let panels = folders_in(&mujoco, "");
     assert!(panels.len() >= 3, "{panels:?}");
     for panel in &panels {
-        holds_what_its_runs_give(panel);
+        // A panel at the protocol's budget is reported as Figure 2 is; a budget study at its own.
+        let at_the_protocol = panel.to_string_lossy().ends_with("-mujoco");
+        let flags: &[&str] = if at_the_protocol {
+            &["--protocol-budgets"]
+        } else {
+            &[]
+        };
+        holds_the_report_of(std::slice::from_ref(panel), panel, Extras::Anywhere, flags);
     }
     // The panels at the protocol's budget (`TASK-mujoco`, not their budget studies), reported
     // together in the folder above them: the tasks' combined table, claims and verdict.
     let at_the_protocol: Vec<PathBuf> = folders_in(&mujoco, "-mujoco");
     assert!(at_the_protocol.len() >= 2, "{at_the_protocol:?}");
-    holds_the_report_of(&at_the_protocol, &mujoco, Extras::AtTheTop, &[]);
+    holds_the_report_of(
+        &at_the_protocol,
+        &mujoco,
+        Extras::AtTheTop,
+        &["--protocol-budgets"],
+    );
     // The 25M-step budget studies (`TASK-mujoco-25m`), read together at GAIL's budget.
     let at_gails_budget: Vec<PathBuf> = folders_in(&mujoco, "-mujoco-25m");
     assert!(!at_gails_budget.is_empty(), "{at_gails_budget:?}");
