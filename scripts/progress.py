@@ -216,16 +216,15 @@ def cpu_models(left_hours):
     models: the mean CPU time of one model's runs over the other's), and what the grid's runs
     to go would take at each model's pace."""
     cells = collections.defaultdict(lambda: collections.defaultdict(list))
+    # The models whose runs price the grid's estimates (a run without `cpu` predates the field).
+    pricing = collections.Counter()
     for path in sorted((root / "docs/results").rglob("runs/*.json")):
         run = json.loads(path.read_text())
+        if path.is_relative_to(out_dir):
+            pricing[run.get("cpu") or "not recorded"] += 1
         if run.get("cpu") and run.get("cpu_seconds") is not None:
             cell = (path.parent, path.name.split("-seed")[0])
             cells[cell][run["cpu"]].append(run["cpu_seconds"])
-    # The models whose runs price the grid's estimates (a run without `cpu` predates the field).
-    pricing = collections.Counter(
-        json.loads(path.read_text()).get("cpu") or "not recorded"
-        for path in out_dir.rglob("runs/*.json")
-    )
     models = collections.Counter()
     hours = collections.Counter()
     for by_model in cells.values():
